@@ -1,0 +1,13 @@
+// Entry points of the subcommands (one *_main.cc each). Flags are already parsed when they run.
+#ifndef COLLINEAR_APPS_MAINS_H_
+#define COLLINEAR_APPS_MAINS_H_
+
+namespace collinear {
+namespace apps {
+
+int VersionMain();
+
+}  // namespace apps
+}  // namespace collinear
+
+#endif  // COLLINEAR_APPS_MAINS_H_

@@ -1,0 +1,33 @@
+// Shared fixtures for the test suites: the dissertation's rigs, paths to configs and to the
+// external data, numeric differentiation, and temporary folders.
+#ifndef COLLINEAR_TESTS_TEST_SUPPORT_H_
+#define COLLINEAR_TESTS_TEST_SUPPORT_H_
+
+#include <functional>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace collinear {
+namespace testing {
+
+// <source>/configs/<name>
+std::string ConfigPath(const std::string& name);
+// The external data folder (COLLINEAR_SHARED_DATA_DIR), "" when absent.
+std::string SharedDataDir();
+// <build>/bin/collinear
+std::string CollinearBinary();
+// A fresh empty folder under the system temp dir, removed at exit.
+std::string MakeTempDir(const std::string& prefix);
+// Runs a shell command, returns its exit status; stdout+stderr captured into *output if given.
+int RunCommand(const std::string& command, std::string* output = nullptr);
+
+// Central-difference Jacobian of f: R^n -> R^m at x, step h * max(1, |x_i|).
+Eigen::MatrixXd NumericJacobian(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
+                                const Eigen::VectorXd& x,
+                                double h = 1e-6);
+
+}  // namespace testing
+}  // namespace collinear
+
+#endif  // COLLINEAR_TESTS_TEST_SUPPORT_H_
