@@ -1,0 +1,61 @@
+// Frames and synchronized frame sets: what every frame source (GigE via Aravis, a recorded
+// dataset, the renderer) delivers to the per-camera frontend.
+#ifndef COLLINEAR_FRONTEND_FRAME_H_
+#define COLLINEAR_FRONTEND_FRAME_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace collinear {
+
+// Pixel formats of the sensor data (GenICam names).
+enum class PixelFormat { kMono8, kRgb8, kBayerRg8 };
+const char* PixelFormatName(PixelFormat format);  // "Mono8", "RGB8", "BayerRG8"
+// Throws InputError for an unknown name.
+PixelFormat PixelFormatFromName(const std::string& name);
+
+// Why a camera's slot in a frame set holds no usable image.
+enum class FrameStatus {
+  kOk = 0,
+  kMissing,     // no frame arrived in time for this set
+  kIncomplete,  // the frame arrived with lost packets that were not recovered
+  kError,       // the source reported an error for this camera
+};
+const char* FrameStatusName(FrameStatus status);
+
+// One camera's image. Mono8 and BayerRG8 are CV_8UC1, RGB8 is CV_8UC3 (in R, G, B order).
+struct Frame {
+  std::string camera;          // camera name, as in the rig
+  int64_t frame_id = -1;       // the source's frame counter (dataset frame index, GigE frame id)
+  int64_t t_ns = 0;            // scene/exposure time, ns
+  int64_t received_t_ns = 0;   // host time when the frame was complete, ns (steady clock)
+  PixelFormat format = PixelFormat::kMono8;
+  FrameStatus status = FrameStatus::kOk;
+  cv::Mat image;               // empty unless status == kOk
+};
+
+// Frames of all cameras taken at one scene time, in rig order.
+struct FrameSet {
+  int64_t index = -1;  // running index of the set
+  int64_t t_ns = 0;    // scene time, ns
+  std::vector<Frame> frames;
+};
+
+// A source of synchronized frame sets. Implementations: RecordedDatasetSource (a dataset folder),
+// GigeFrameSource (Aravis), RendererSource (the synthetic world). Not thread-safe: one consumer.
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Camera names, in the order of FrameSet::frames.
+  virtual std::vector<std::string> CameraNames() const = 0;
+  // The next frame set; false at the end of the source (or when stopped).
+  virtual bool Next(FrameSet* set) = 0;
+};
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_FRAME_H_
