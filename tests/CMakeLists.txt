@@ -6,3 +6,8 @@ target_compile_definitions(collinear_test_support PUBLIC
   COLLINEAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   COLLINEAR_BINARY_DIR="${CMAKE_BINARY_DIR}")
 collinear_add_tests(DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS collinear::apps)
+
+# find_package(collinear) from a separate project after cmake --install.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
