@@ -28,8 +28,8 @@ const char* ProjectionStatusName(ProjectionStatus status) {
   return "?";
 }
 
-Camera::Camera(std::string name, const Iop& iop, const Eop& eop, ImageSize image_size,
-               double pixel_size_mm)
+Camera::Camera(
+    std::string name, const Iop& iop, const Eop& eop, ImageSize image_size, double pixel_size_mm)
     : name_(std::move(name)), iop_(iop), image_size_(image_size), pixel_size_mm_(pixel_size_mm) {
   set_eop(eop);
   UpdateDomain();
@@ -48,9 +48,14 @@ void Camera::set_eop(const Eop& eop) {
 // The domain is the disc rr <= domain_rr_mm2_ about the principal point in measured coordinates.
 // Its radius is the smaller of (a) the first radius where the radial part of the correction stops
 // increasing, d/drho [rho (1 + k1 rho^2 + k2 rho^4 + k3 rho^6)] = 0, found by a fine scan, with a
-// 5% margin for the decentering terms, and (b) twice the frame's half-diagonal (or 10 f for a
-// camera without image geometry). DistortPhoto also rejects any point where the full 2x2
-// Jacobian is not positive.
+// 5% margin for the decentering terms, and (b) twice the frame's half-diagonal plus the principal
+// point offset (or 10 f for a camera without image geometry). DistortPhoto also rejects any point
+// where the full 2x2 Jacobian is not positive.
+//
+// max_ideal_rr_mm2_ bounds the squared ideal radius of every measured point of the domain: the
+// radial part |rho (1 + k1 u + k2 u^2 + k3 u^3)| at its largest over the scan, plus a bound on
+// the decentering part, |(xd, yd)| <= 3 sqrt(2) (|p1| + |p2|) (1 + |p3| u) u, with u = rho^2.
+// An ideal point beyond it has no preimage in the domain, so projection rejects it at once.
 void Camera::UpdateDomain() {
   double cap_mm;
   if (has_image_geometry()) {
@@ -74,6 +79,24 @@ void Camera::UpdateDomain() {
   }
   const double radius = std::min(cap_mm, fold_mm);
   domain_rr_mm2_ = radius * radius;
+  const double p_sum = std::abs(iop_[kIopP1]) + std::abs(iop_[kIopP2]);
+  double max_ideal_mm = 0.0;
+  for (int i = 1; i <= kSteps; ++i) {
+    const double rho = radius * i / kSteps;
+    const double u = rho * rho;
+    const double radial = std::abs(rho * (1.0 + u * (k1 + u * (k2 + u * k3))));
+    const double decentering =
+        3.0 * std::sqrt(2.0) * p_sum * (1.0 + std::abs(iop_[kIopP3]) * u) * u;
+    max_ideal_mm = std::max(max_ideal_mm, radial + decentering);
+  }
+  // 1% for the scan's step.
+  max_ideal_rr_mm2_ = 1.0201 * max_ideal_mm * max_ideal_mm;
+}
+
+DistortOptions Camera::distort_options() const {
+  DistortOptions options;
+  options.max_rr_mm2 = domain_rr_mm2_;
+  return options;
 }
 
 PhotoPoint Camera::PixelToPhoto(const PixelPoint& p) const {
@@ -106,12 +129,10 @@ Eigen::Matrix2d Camera::CorrectPhotoJacobian(const PhotoPoint& measured) const {
   return out;
 }
 
-bool Camera::DistortPhoto(const PhotoPoint& ideal, PhotoPoint* measured) const {
+bool Camera::DistortPhoto(const PhotoPoint& ideal, PhotoPoint* measured, int* iterations) const {
   const double in[2] = {ideal.x, ideal.y};
   double out[2];
-  if (!collinear::DistortPhoto(iop_.data(), in, out)) return false;
-  const double xb = out[0] - iop_.xo(), yb = out[1] - iop_.yo();
-  if (xb * xb + yb * yb > domain_rr_mm2_) return false;
+  if (!collinear::DistortPhoto(iop_.data(), in, out, distort_options(), iterations)) return false;
   measured->x = out[0];
   measured->y = out[1];
   return true;
@@ -123,9 +144,11 @@ ProjectionStatus Camera::ProjectToPhoto(const Eigen::Vector3d& point_in_world,
   if (!(rsq[2] < 0.0)) return ProjectionStatus::kBehindCamera;
   double ideal[2];
   CollinearityPhoto(iop_.data(), rsq, ideal);
-  // Reject ideal points far beyond the domain before iterating (cheap, avoids runaway Newton).
+  // Ideal points beyond the image of the domain have no preimage in it: no iteration needed.
   const double xb = ideal[0] - iop_.xo(), yb = ideal[1] - iop_.yo();
-  if (xb * xb + yb * yb > 16.0 * domain_rr_mm2_) return ProjectionStatus::kOutsideDistortionDomain;
+  if (!(xb * xb + yb * yb <= max_ideal_rr_mm2_)) {
+    return ProjectionStatus::kOutsideDistortionDomain;
+  }
   if (!DistortPhoto({ideal[0], ideal[1]}, measured)) {
     return ProjectionStatus::kOutsideDistortionDomain;
   }

@@ -13,11 +13,10 @@
 #ifndef COLLINEAR_ESTIMATION_CAMERA_H_
 #define COLLINEAR_ESTIMATION_CAMERA_H_
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "estimation/types.h"
 
@@ -34,8 +33,8 @@ class Camera {
  public:
   Camera() = default;
   // image_size and pixel_size_mm may be zero for a camera observed in photo coordinates only.
-  Camera(std::string name, const Iop& iop, const Eop& eop, ImageSize image_size,
-         double pixel_size_mm);
+  Camera(
+      std::string name, const Iop& iop, const Eop& eop, ImageSize image_size, double pixel_size_mm);
 
   const std::string& name() const { return name_; }
   void set_name(std::string name) { name_ = std::move(name); }
@@ -69,11 +68,16 @@ class Camera {
   // d(ideal)/d(measured) at a measured point, row-major 2x2.
   Eigen::Matrix2d CorrectPhotoJacobian(const PhotoPoint& measured) const;
   // Ideal -> measured photo coordinates; false when the ideal point has no preimage inside the
-  // distortion domain.
-  bool DistortPhoto(const PhotoPoint& ideal, PhotoPoint* measured) const;
+  // distortion domain. *iterations, when given, receives the Newton steps taken.
+  bool DistortPhoto(const PhotoPoint& ideal, PhotoPoint* measured, int* iterations = nullptr) const;
   // Squared radius (mm^2, about the principal point, measured coordinates) of the distortion
   // domain.
   double distortion_domain_rr_mm2() const { return domain_rr_mm2_; }
+  // A bound (mm^2) on the squared ideal radius of every measured point of the domain.
+  double max_ideal_rr_mm2() const { return max_ideal_rr_mm2_; }
+  // The options DistortPhoto uses (the domain of this camera), for the templated DistortPhoto
+  // on Jets in cost functions.
+  DistortOptions distort_options() const;
 
   // Object point -> measured photo coordinates / pixel, following the projection policy above.
   ProjectionStatus ProjectToPhoto(const Eigen::Vector3d& point_in_world,
@@ -99,6 +103,7 @@ class Camera {
   std::optional<Eop> eop_sigma_;
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();
   double domain_rr_mm2_ = 0.0;
+  double max_ideal_rr_mm2_ = 0.0;
 };
 
 // The cameras of an installation, in file order.

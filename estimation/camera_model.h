@@ -7,18 +7,18 @@
 //   image (c, r)      pixels, column and row, origin at the top-left pixel, r down
 //
 // Parameter blocks, in this order everywhere (Ceres blocks, LESS columns, files):
-//   iop[9] = {f, xo, yo, k1, k2, k3, p1, p2, p3}   mm, mm, mm, mm^-2, mm^-4, mm^-6, mm^-1, mm^-1, mm^-2
-//   eop[6] = {omega, phi, kappa, XL, YL, ZL}       rad, rad, rad, m, m, m
-//   point[3] = {X, Y, Z}                           m
+//   iop[9] = {f, xo, yo, k1, k2, k3, p1, p2, p3}   mm, mm, mm, mm^-2, mm^-4, mm^-6, mm^-1, mm^-1,
+//   mm^-2 eop[6] = {omega, phi, kappa, XL, YL, ZL}       rad, rad, rad, m, m, m point[3] = {X, Y,
+//   Z}                           m
 //
 // Lens correction (Eq. 2.16-2.18) is a function of the *measured* photo coordinates: measured ->
 // ideal is direct (CorrectPhoto), ideal -> measured needs the inverse (DistortPhoto, Newton).
 #ifndef COLLINEAR_ESTIMATION_CAMERA_MODEL_H_
 #define COLLINEAR_ESTIMATION_CAMERA_MODEL_H_
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
+#include <limits>
 
 namespace collinear {
 
@@ -71,8 +71,8 @@ inline Eigen::Matrix<T, 3, 3> RotationMatrix(const T& omega, const T& phi, const
 // q < 0 for a point in front of the camera.
 template <typename T>
 inline Eigen::Matrix<T, 3, 1> PointInPhotoFrame(const Eigen::Matrix<T, 3, 3>& m,
-                                                 const T* eop,
-                                                 const T* point) {
+                                                const T* eop,
+                                                const T* point) {
   const Eigen::Matrix<T, 3, 1> d(point[0] - eop[kEopXL], point[1] - eop[kEopYL],
                                  point[2] - eop[kEopZL]);
   return m * d;
@@ -147,34 +147,106 @@ inline void CorrectPhotoJacobian(const T* iop, const T& x_mm, const T& y_mm, T* 
   j[3] = T(1.0) + radial + yb * dradial * T(2.0) * yb + two_p3 * yb * uy + tang * duy_dy;
 }
 
-// Ideal -> measured photo coordinates: solves CorrectPhoto(measured) = ideal by Newton's method,
-// starting from the ideal point. Converges quadratically inside the domain where the correction is
-// invertible; returns false when it does not converge within max_iterations to tolerance_mm (the
-// caller decides the domain, see Camera::DistortPhoto). Works for ceres::Jet: the iteration count
-// is decided on the scalar part and the derivatives follow the converged Newton step.
+// Ideal -> measured photo coordinates: solves CorrectPhoto(measured) = ideal by Newton's method.
+//
+// Start: one fixed-point step, measured_0 = ideal - correction(ideal), which removes the first-
+// order part of the distortion and saves about one Newton iteration over starting at the ideal
+// point (measured in camera_test.cc and benchmarks/bench_camera.cc); when that start is outside
+// the domain or the Jacobian there is not positive, the ideal point itself, then the ideal point
+// pulled radially inside the domain, then the principal point.
+//
+// Domain: iterates are kept inside the disc rr <= options.max_rr_mm2 about the principal point
+// (measured coordinates) where the Jacobian is positive: a Newton step that would leave it is
+// halved until it does not. A solution outside the domain is therefore never returned; when the
+// ideal point has no preimage inside it, the iteration stalls at the boundary and the function
+// returns false (see Camera::DistortPhoto and the projection policy in camera.h). The default
+// domain is the whole plane, with the positive-Jacobian test alone.
+//
+// Converged when a full (not halved) Newton step is below options.tolerance_mm on both axes. Works
+// for ceres::Jet: decisions are taken on the scalar part and the derivatives follow the converged
+// Newton step (the implicit-function derivative). *iterations, when given, receives the number of
+// Newton steps taken.
+struct DistortOptions {
+  int max_iterations = 30;      // Newton steps
+  double tolerance_mm = 1e-13;  // last full step below this on both axes, mm (3e-11 px)
+  // The domain: squared radius about the principal point, measured coordinates, mm^2.
+  double max_rr_mm2 = std::numeric_limits<double>::infinity();
+  // Start from one fixed-point step (true) or from the ideal point (false, for comparison).
+  bool fixed_point_start = true;
+};
+
 template <typename T>
 inline bool DistortPhoto(const T* iop,
                          const T* ideal,
                          T* measured,
-                         int max_iterations = 30,
-                         double tolerance_mm = 1e-13) {
-  T m[2] = {ideal[0], ideal[1]};
+                         const DistortOptions& options = DistortOptions(),
+                         int* iterations = nullptr) {
+  const int max_iterations = options.max_iterations;
+  const double tolerance_mm = options.tolerance_mm;
+  const double max_rr_mm2 = options.max_rr_mm2;
+  using internal::ScalarPart;
+  const double xo = ScalarPart(iop[kIopXo]), yo = ScalarPart(iop[kIopYo]);
+  // True when m is inside the domain and the Jacobian there is positive; *j receives it.
+  auto admissible = [&](const T* m, T* j) {
+    const double xb = ScalarPart(m[0]) - xo, yb = ScalarPart(m[1]) - yo;
+    if (!(xb * xb + yb * yb <= max_rr_mm2)) return false;  // also rejects NaN
+    CorrectPhotoJacobian(iop, m[0], m[1], j);
+    return ScalarPart(j[0] * j[3] - j[1] * j[2]) > 0.0;
+  };
+  if (iterations != nullptr) *iterations = 0;
+  T m[2];
+  T j[4];
+  {
+    // Candidate starts, the first admissible one wins.
+    T dx, dy;
+    LensCorrection(iop, ideal[0], ideal[1], &dx, &dy);
+    m[0] = ideal[0] - dx;
+    m[1] = ideal[1] - dy;
+    if (!options.fixed_point_start || !admissible(m, j)) {
+      m[0] = ideal[0];
+      m[1] = ideal[1];
+      if (!admissible(m, j)) {
+        // The ideal point pulled radially just inside the domain, then the principal point.
+        const double rho = std::hypot(ScalarPart(ideal[0]) - xo, ScalarPart(ideal[1]) - yo);
+        const double shrink = rho > 0.0 ? 0.999 * std::sqrt(max_rr_mm2) / rho : 0.0;
+        m[0] = iop[kIopXo] + shrink * (ideal[0] - iop[kIopXo]);
+        m[1] = iop[kIopYo] + shrink * (ideal[1] - iop[kIopYo]);
+        if (!admissible(m, j)) {
+          m[0] = iop[kIopXo];
+          m[1] = iop[kIopYo];
+          if (!admissible(m, j)) return false;
+        }
+      }
+    }
+  }
   for (int it = 0; it < max_iterations; ++it) {
+    if (iterations != nullptr) *iterations = it + 1;
     T f[2];
     CorrectPhoto(iop, m, f);
     const T ex = f[0] - ideal[0];
     const T ey = f[1] - ideal[1];
-    T j[4];
-    CorrectPhotoJacobian(iop, m[0], m[1], j);
     const T det = j[0] * j[3] - j[1] * j[2];
-    if (!(internal::ScalarPart(det) > 0.0)) return false;
     const T step_x = (j[3] * ex - j[1] * ey) / det;
     const T step_y = (-j[2] * ex + j[0] * ey) / det;
-    m[0] -= step_x;
-    m[1] -= step_y;
-    const double sx = internal::ScalarPart(step_x), sy = internal::ScalarPart(step_y);
+    const double sx = ScalarPart(step_x), sy = ScalarPart(step_y);
     if (!std::isfinite(sx) || !std::isfinite(sy)) return false;
-    if (std::abs(sx) < tolerance_mm && std::abs(sy) < tolerance_mm) {
+    double scale = 1.0;
+    T next[2];
+    T j_next[4];
+    for (int halving = 0;; ++halving) {
+      next[0] = m[0] - scale * step_x;
+      next[1] = m[1] - scale * step_y;
+      if (admissible(next, j_next)) break;
+      if (halving == 40) return false;
+      scale *= 0.5;
+    }
+    const bool small = std::abs(scale * sx) < tolerance_mm && std::abs(scale * sy) < tolerance_mm;
+    // A halved step that is already tiny means the iteration is pinned at the domain boundary.
+    if (small && scale < 1.0) return false;
+    m[0] = next[0];
+    m[1] = next[1];
+    for (int k = 0; k < 4; ++k) j[k] = j_next[k];
+    if (small) {
       measured[0] = m[0];
       measured[1] = m[1];
       return true;

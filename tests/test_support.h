@@ -3,10 +3,12 @@
 #ifndef COLLINEAR_TESTS_TEST_SUPPORT_H_
 #define COLLINEAR_TESTS_TEST_SUPPORT_H_
 
+#include <Eigen/Core>
 #include <functional>
 #include <string>
+#include <vector>
 
-#include <Eigen/Core>
+#include "estimation/camera.h"
 
 namespace collinear {
 namespace testing {
@@ -21,6 +23,14 @@ std::string CollinearBinary();
 std::string MakeTempDir(const std::string& prefix);
 // Runs a shell command, returns its exit status; stdout+stderr captured into *output if given.
 int RunCommand(const std::string& command, std::string* output = nullptr);
+
+// The dissertation's rigs as code, values exactly as in configs/room_rig.yaml (Tables 3.1, 3.2:
+// CAM0..CAM3 with eop_sigma) and configs/stereo_rig.yaml (Tables 4.1, 4.2: CAM4, CAM5 with
+// eop_sigma). Independent of the rig file reader, so that the two can be cross-checked.
+Rig RoomRig();
+Rig StereoRig();
+// CAM0..CAM5: the cameras of both rigs.
+std::vector<Camera> AllRigCameras();
 
 // Central-difference Jacobian of f: R^n -> R^m at x, step h * max(1, |x_i|).
 Eigen::MatrixXd NumericJacobian(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
