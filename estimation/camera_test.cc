@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "estimation/rig_io.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -451,6 +452,33 @@ TEST(CameraTest, AFoldingPolynomialNeverYieldsAFoldedBackPixel) {
     PhotoPoint m;
     ASSERT_TRUE(cam.DistortPhoto({ideal_rho, 0.0}, &m)) << k2;
     EXPECT_NEAR(m.x, BisectRadial(iop, ideal_rho, fold), 1e-9) << k2;
+  }
+}
+
+// The fixtures are typed in from the tables; the files are read by rig_io. They must agree.
+TEST(RigTest, FixturesEqualTheConfigFiles) {
+  const std::vector<std::pair<std::string, Rig>> rigs = {{"room_rig.yaml", RoomRig()},
+                                                         {"stereo_rig.yaml", StereoRig()}};
+  for (const auto& [file, fixture] : rigs) {
+    const Rig read = ReadRig(testing::ConfigPath(file));
+    ASSERT_EQ(read.cameras.size(), fixture.cameras.size()) << file;
+    for (size_t i = 0; i < read.cameras.size(); ++i) {
+      const Camera& a = read.cameras[i];
+      const Camera& b = fixture.cameras[i];
+      EXPECT_EQ(a.name(), b.name());
+      EXPECT_EQ(a.image_size().cols, b.image_size().cols);
+      EXPECT_EQ(a.image_size().rows, b.image_size().rows);
+      EXPECT_EQ(a.pixel_size_mm(), b.pixel_size_mm());
+      for (int k = 0; k < kNumIop; ++k)
+        EXPECT_EQ(a.iop()[k], b.iop()[k]) << a.name() << " " << IopName(k);
+      for (int k = 0; k < kNumEop; ++k)
+        EXPECT_EQ(a.eop()[k], b.eop()[k]) << a.name() << " " << EopName(k);
+      ASSERT_TRUE(a.eop_sigma().has_value());
+      ASSERT_TRUE(b.eop_sigma().has_value());
+      for (int k = 0; k < kNumEop; ++k)
+        EXPECT_EQ((*a.eop_sigma())[k], (*b.eop_sigma())[k]) << a.name();
+      EXPECT_EQ(a.iop_sigma().has_value(), b.iop_sigma().has_value());
+    }
   }
 }
 
