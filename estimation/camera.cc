@@ -140,7 +140,12 @@ bool Camera::DistortPhoto(const PhotoPoint& ideal, PhotoPoint* measured, int* it
 
 ProjectionStatus Camera::ProjectToPhoto(const Eigen::Vector3d& point_in_world,
                                         PhotoPoint* measured) const {
-  const Eigen::Vector3d rsq = PointInPhotoFrame(rotation_, eop_.data(), point_in_world.data());
+  return ProjectPhotoFrameToPhoto(PointInPhotoFrame(rotation_, eop_.data(), point_in_world.data()),
+                                  measured);
+}
+
+ProjectionStatus Camera::ProjectPhotoFrameToPhoto(const Eigen::Vector3d& rsq,
+                                                  PhotoPoint* measured) const {
   if (!(rsq[2] < 0.0)) return ProjectionStatus::kBehindCamera;
   double ideal[2];
   CollinearityPhoto(iop_.data(), rsq, ideal);

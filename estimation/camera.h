@@ -83,6 +83,9 @@ class Camera {
   ProjectionStatus ProjectToPhoto(const Eigen::Vector3d& point_in_world,
                                   PhotoPoint* measured) const;
   ProjectionStatus ProjectToPixel(const Eigen::Vector3d& point_in_world, PixelPoint* pixel) const;
+  // The same for a vector (r, s, q) already in the photo frame, M (X - XL) up to a positive
+  // factor (Eq. 2.9); with a direction it gives the vanishing point of that direction.
+  ProjectionStatus ProjectPhotoFrameToPhoto(const Eigen::Vector3d& rsq, PhotoPoint* measured) const;
 
   // The unit direction, in the object frame, of the ray from the perspective centre through a
   // measured photo point (lens correction applied).
