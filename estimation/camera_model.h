@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace collinear {
 
@@ -219,6 +220,7 @@ inline bool DistortPhoto(const T* iop,
       }
     }
   }
+  double previous_step_mm = 0.0;  // the last full Newton step, 0 before the first
   for (int it = 0; it < max_iterations; ++it) {
     if (iterations != nullptr) *iterations = it + 1;
     T f[2];
@@ -240,9 +242,20 @@ inline bool DistortPhoto(const T* iop,
       if (halving == 40) return false;
       scale *= 0.5;
     }
-    const bool small = std::abs(scale * sx) < tolerance_mm && std::abs(scale * sy) < tolerance_mm;
+    const double step_mm = scale * std::max(std::abs(sx), std::abs(sy));
+    bool small = step_mm < tolerance_mm;
     // A halved step that is already tiny means the iteration is pinned at the domain boundary.
     if (small && scale < 1.0) return false;
+    // Doubles stop one iteration early when the quadratic convergence seen so far predicts the
+    // next step below tolerance_mm/10: |s_k+1| ~ K |s_k|^2 with K = |s_k| / |s_k-1|^2. Jets take
+    // that last step, which makes their derivative part exact too.
+    if constexpr (std::is_same_v<T, double>) {
+      if (!small && scale == 1.0 && previous_step_mm > 0.0 && step_mm < 1e-3 * previous_step_mm) {
+        const double k = step_mm / (previous_step_mm * previous_step_mm);
+        small = 10.0 * k * step_mm * step_mm < tolerance_mm;
+      }
+    }
+    previous_step_mm = scale == 1.0 ? step_mm : 0.0;
     m[0] = next[0];
     m[1] = next[1];
     for (int k = 0; k < 4; ++k) j[k] = j_next[k];

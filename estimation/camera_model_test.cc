@@ -278,8 +278,8 @@ TEST(DistortPhotoTest, InvertsCorrectPhotoForDoubleAndJet) {
       double ideal[2], back[2];
       CorrectPhoto(iop.data(), m.data(), ideal);
       ASSERT_TRUE(DistortPhoto(iop.data(), ideal, back)) << camera.name();
-      EXPECT_NEAR(back[0], m.x(), 1e-12);
-      EXPECT_NEAR(back[1], m.y(), 1e-12);
+      EXPECT_NEAR(back[0], m.x(), 1e-13);
+      EXPECT_NEAR(back[1], m.y(), 1e-13);
       // Jet: the derivative of the inverse is the inverse of the Jacobian at the solution.
       const J ideal_j[2] = {J(ideal[0], 0), J(ideal[1], 1)};
       J back_j[2];
