@@ -1,0 +1,107 @@
+// collinear motion-sim: the simulation of Table 4.3 (Lee 2014, Section 4.3.2). A point moves on a
+// straight line; its exact (or noisy) image motions in every camera of the rig that sees it give
+// the 3D motion by the space intersection of motion, chained from the true start; the per-frame
+// true and recovered positions and the motion and position errors (Figures 4.5, 4.6) go to a CSV.
+#include <gflags/gflags.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "apps/mains.h"
+#include "estimation/atomic_file.h"
+#include "estimation/errors.h"
+#include "estimation/motion.h"
+#include "estimation/rig_io.h"
+
+DEFINE_string(rig, "", "rig file (YAML), e.g. configs/stereo_rig.yaml");
+DEFINE_string(from, "140,249,352", "start position X,Y,Z of frame 0, m");
+DEFINE_string(to, "144,245.5,350.5", "position X,Y,Z of the last frame, m");
+DEFINE_int32(frames, 553, "number of positions (frames 0 .. frames-1), at least 2");
+DEFINE_string(output,
+              "",
+              "output CSV: frame,X,Y,Z,X_est,Y_est,Z_est,motion_error_m,position_error_m");
+DEFINE_double(noise_px, 0.0, "standard deviation of each image-motion component, pixels");
+DEFINE_uint32(seed, 1, "seed of the image-motion noise");
+
+namespace collinear {
+namespace apps {
+namespace {
+
+// "X,Y,Z" -> three finite numbers; InputError naming the flag otherwise.
+Eigen::Vector3d ParsePoint(const std::string& flag, const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) items.push_back(item);
+  if (items.size() != 3 || text.empty() || text.back() == ',') {
+    throw InputError("", 0, "--" + flag, "expected three numbers X,Y,Z, got '" + text + "'");
+  }
+  Eigen::Vector3d p;
+  for (int k = 0; k < 3; ++k) {
+    size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(items[k], &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != items[k].size() || !std::isfinite(v)) {
+      throw InputError("", 0, "--" + flag, "'" + items[k] + "' is not a finite number");
+    }
+    p[k] = v;
+  }
+  return p;
+}
+
+MotionSimOptions OptionsFromFlags() {
+  MotionSimOptions options;
+  options.from_m = ParsePoint("from", FLAGS_from);
+  options.to_m = ParsePoint("to", FLAGS_to);
+  options.frames = FLAGS_frames;
+  options.noise_px = FLAGS_noise_px;
+  options.seed = FLAGS_seed;
+  std::string error;
+  if (!options.Check(&error)) throw InputError("", 0, "", error);
+  return options;
+}
+
+}  // namespace
+
+int MotionSimMain() {
+  if (FLAGS_rig.empty()) throw InputError("", 0, "--rig", "a rig file is required");
+  if (FLAGS_output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
+  const MotionSimOptions options = OptionsFromFlags();
+  const Rig rig = ReadRig(FLAGS_rig);
+  const std::vector<MotionSimFrame> frames = SimulateLineMotion(rig, options);
+
+  AtomicFile out(FLAGS_output);
+  out.stream() << "frame,X,Y,Z,X_est,Y_est,Z_est,motion_error_m,position_error_m\n";
+  char line[512];
+  double max_motion_error = 0.0, max_position_error = 0.0;
+  for (const MotionSimFrame& f : frames) {
+    std::snprintf(line, sizeof(line), "%d,%.12f,%.12f,%.12f,%.12f,%.12f,%.12f,%.6e,%.6e\n", f.frame,
+                  f.position_true_m.x(), f.position_true_m.y(), f.position_true_m.z(),
+                  f.position_est_m.x(), f.position_est_m.y(), f.position_est_m.z(),
+                  f.motion_error_m, f.position_error_m);
+    out.stream() << line;
+    max_motion_error = std::max(max_motion_error, f.motion_error_m);
+    max_position_error = std::max(max_position_error, f.position_error_m);
+  }
+  out.Commit();
+  double travelled = (options.to_m - options.from_m).norm();
+  std::printf(
+      "motion-sim: %d frames, %zu cameras, %.4f m travelled, image-motion noise %g px\n"
+      "  largest 3D motion error   %.3e m\n"
+      "  largest position error    %.3e m (last frame %.3e m)\n"
+      "  written %s\n",
+      options.frames, rig.cameras.size(), travelled, options.noise_px, max_motion_error,
+      max_position_error, frames.back().position_error_m, FLAGS_output.c_str());
+  return 0;
+}
+
+}  // namespace apps
+}  // namespace collinear
