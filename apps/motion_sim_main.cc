@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -26,6 +28,7 @@ DEFINE_string(output,
               "output CSV: frame,X,Y,Z,X_est,Y_est,Z_est,motion_error_m,position_error_m");
 DEFINE_double(noise_px, 0.0, "standard deviation of each image-motion component, pixels");
 DEFINE_uint32(seed, 1, "seed of the image-motion noise");
+DEFINE_string(plot, "", "optional PNG of the motion and position error curves (log scale)");
 
 namespace collinear {
 namespace apps {
@@ -55,6 +58,49 @@ Eigen::Vector3d ParsePoint(const std::string& flag, const std::string& text) {
     p[k] = v;
   }
   return p;
+}
+
+// Figures 4.5 and 4.6 in one picture: log10 of the motion error (blue) and of the position
+// error (red), in metres, against the frame number. Written atomically.
+void WriteErrorPlot(const std::string& path, const std::vector<MotionSimFrame>& frames) {
+  const int width = 960, height = 540, left = 80, right = 20, top = 40, bottom = 50;
+  cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  double lo = 0.0, hi = -30.0;
+  for (const MotionSimFrame& f : frames) {
+    for (double e : {f.motion_error_m, f.position_error_m}) {
+      if (e <= 0.0) continue;
+      lo = std::min(lo, std::log10(e));
+      hi = std::max(hi, std::log10(e));
+    }
+  }
+  lo = std::floor(lo);
+  hi = std::max(std::ceil(hi), lo + 1.0);
+  const double n = std::max<double>(1.0, frames.size() - 1);
+  const auto to_px = [&](double frame, double error) {
+    const double y = error > 0.0 ? std::log10(error) : lo;
+    return cv::Point(static_cast<int>(left + (width - left - right) * frame / n),
+                     static_cast<int>(top + (height - top - bottom) * (hi - y) / (hi - lo)));
+  };
+  for (double e = lo; e <= hi + 1e-9; e += 1.0) {
+    const int y = to_px(0, std::pow(10.0, e)).y;
+    cv::line(image, {left, y}, {width - right, y}, cv::Scalar(225, 225, 225));
+    cv::putText(image, "1e" + std::to_string(static_cast<int>(e)), {8, y + 5},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0));
+  }
+  cv::rectangle(image, {left, top}, {width - right, height - bottom}, cv::Scalar(0, 0, 0));
+  for (size_t k = 1; k + 1 < frames.size(); ++k) {
+    cv::line(image, to_px(k, frames[k].motion_error_m), to_px(k + 1, frames[k + 1].motion_error_m),
+             cv::Scalar(200, 80, 0), 1, cv::LINE_AA);
+    cv::line(image, to_px(k, frames[k].position_error_m),
+             to_px(k + 1, frames[k + 1].position_error_m), cv::Scalar(0, 0, 210), 1, cv::LINE_AA);
+  }
+  cv::putText(image, "3D motion error [m] (blue), position error [m] (red) vs frame", {left, 25},
+              cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0));
+  cv::putText(image, "frame 0 .. " + std::to_string(frames.size() - 1), {left, height - 18},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0));
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", image, png)) throw InputError(path, 0, "--plot", "cannot encode PNG");
+  WriteFileAtomic(path, std::string(png.begin(), png.end()));
 }
 
 MotionSimOptions OptionsFromFlags() {
@@ -92,14 +138,16 @@ int MotionSimMain() {
     max_position_error = std::max(max_position_error, f.position_error_m);
   }
   out.Commit();
+  if (!FLAGS_plot.empty()) WriteErrorPlot(FLAGS_plot, frames);
   double travelled = (options.to_m - options.from_m).norm();
   std::printf(
       "motion-sim: %d frames, %zu cameras, %.4f m travelled, image-motion noise %g px\n"
       "  largest 3D motion error   %.3e m\n"
       "  largest position error    %.3e m (last frame %.3e m)\n"
-      "  written %s\n",
+      "  written %s%s%s\n",
       options.frames, rig.cameras.size(), travelled, options.noise_px, max_motion_error,
-      max_position_error, frames.back().position_error_m, FLAGS_output.c_str());
+      max_position_error, frames.back().position_error_m, FLAGS_output.c_str(),
+      FLAGS_plot.empty() ? "" : " and ", FLAGS_plot.c_str());
   return 0;
 }
 

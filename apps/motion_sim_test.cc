@@ -71,7 +71,11 @@ TEST(MotionSimAppTest, NoiseIsReproducibleBySeed) {
                            " motion-sim --rig=" + ConfigPath("stereo_rig.yaml") +
                            " --frames=100 --noise_px=0.05 --seed=7 --output=";
   ASSERT_EQ(RunCommand(base + dir + "/a.csv", &log), 0) << log;
-  ASSERT_EQ(RunCommand(base + dir + "/b.csv", &log), 0) << log;
+  ASSERT_EQ(RunCommand(base + dir + "/b.csv --plot=" + dir + "/b.png", &log), 0) << log;
+  std::ifstream png(dir + "/b.png", std::ios::binary);
+  char magic[8] = {};
+  png.read(magic, 8);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
   const auto a = ReadRows(dir + "/a.csv", &h1), b = ReadRows(dir + "/b.csv", &h2);
   ASSERT_EQ(a.size(), 100u);
   EXPECT_EQ(a, b);
