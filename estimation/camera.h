@@ -9,7 +9,16 @@
 //      half-diagonal, since the calibration says nothing beyond; else kOutsideDistortionDomain.
 //      The polynomial folds over far outside the frame (CAM0 has k2 < 0): a folded-back pixel is
 //      never returned.
-// Whether the pixel lies inside the image is a separate question (InImage).
+//      DistortPhoto keeps its Newton iterates inside that disc, so it cannot converge to a
+//      preimage beyond the fold (tested with a strongly negative k2 in camera_test).
+// Whether the pixel lies inside the image is a separate question (InImage). A non-finite point
+// fails test 1 and is reported as kBehindCamera.
+//
+// Pixel convention (Eq. 2.14, 2.15): pixel centres sit at integer (c, r), as in OpenCV; pixel
+// (0, 0) covers [-0.5, 0.5]^2 and the sensor [-0.5, nCols - 0.5] x [-0.5, nRows - 0.5]. The photo
+// origin is at (c, r) = (nCols/2, nRows/2), i.e. the centre of pixel (646, 482) on a 1292 x 964
+// sensor, half a pixel right and down of the sensor's geometric centre (645.5, 481.5); the
+// principal point offset (xo, yo) is measured from there. x = (c - nCols/2) PS, y = (nRows/2 - r) PS.
 #ifndef COLLINEAR_ESTIMATION_CAMERA_H_
 #define COLLINEAR_ESTIMATION_CAMERA_H_
 
