@@ -146,7 +146,8 @@ ProjectionStatus Camera::ProjectToPhoto(const Eigen::Vector3d& point_in_world,
 
 ProjectionStatus Camera::ProjectPhotoFrameToPhoto(const Eigen::Vector3d& rsq,
                                                   PhotoPoint* measured) const {
-  if (!(rsq[2] < 0.0)) return ProjectionStatus::kBehindCamera;
+  // A non-finite point is "behind the camera": it is in front of nothing (camera.h).
+  if (!(rsq[2] < 0.0) || !rsq.allFinite()) return ProjectionStatus::kBehindCamera;
   double ideal[2];
   CollinearityPhoto(iop_.data(), rsq, ideal);
   // Ideal points beyond the image of the domain have no preimage in it: no iteration needed.

@@ -11,8 +11,8 @@
 //      never returned.
 //      DistortPhoto keeps its Newton iterates inside that disc, so it cannot converge to a
 //      preimage beyond the fold (tested with a strongly negative k2 in camera_test).
-// Whether the pixel lies inside the image is a separate question (InImage). A non-finite point
-// fails test 1 and is reported as kBehindCamera.
+// Whether the pixel lies inside the image is a separate question (InImage). A point with a NaN or
+// infinite coordinate is reported as kBehindCamera.
 //
 // Pixel convention (Eq. 2.14, 2.15): pixel centres sit at integer (c, r), as in OpenCV; pixel
 // (0, 0) covers [-0.5, 0.5]^2 and the sensor [-0.5, nCols - 0.5] x [-0.5, nRows - 0.5]. The photo

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -352,6 +353,13 @@ TEST(CameraTest, PointsBehindTheCameraAreReportedAsSuch) {
     const Eigen::Vector3d side = cam.rotation().transpose() * Eigen::Vector3d(1, 0, 1e-9);
     EXPECT_EQ(cam.ProjectToPixel(cam.center() + side, &p), ProjectionStatus::kBehindCamera);
     EXPECT_EQ(p.c, -7.0);  // untouched
+    // Non-finite points.
+    const double inf = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& x :
+         {Eigen::Vector3d(std::nan(""), 246.0, 351.0), Eigen::Vector3d(inf, 0.0, 0.0),
+          Eigen::Vector3d(cam.center() + inf * axis)}) {
+      EXPECT_EQ(cam.ProjectToPixel(x, &p), ProjectionStatus::kBehindCamera) << x.transpose();
+    }
     EXPECT_STREQ(ProjectionStatusName(ProjectionStatus::kBehindCamera), "behind camera");
   }
 }
