@@ -101,7 +101,7 @@ void P3P(const Eigen::Vector3d* world, const Eigen::Vector3d* bearing, std::vect
     depths(s1, k, &s2, &s3);
     return (s2 * bearing[1] - s3 * bearing[2]).norm() - a;
   };
-  const int kSteps = 4000;
+  const int kSteps = 2000;
   for (int k = 0; k < 4; ++k) {
     double prev_s = 0.0, prev_f = residual(0.0, k);
     for (int i = 1; i <= kSteps; ++i) {
@@ -286,8 +286,13 @@ ResectionResult ResectCamera(const Camera& camera,
   // well-spread triples, ranked by their bearing error on all points.
   std::vector<Pose> candidates;
   Pose dlt;
-  if (n >= 6 && sv[2] > 0.05 * sv[0] && Dlt(world, bearing, &dlt)) candidates.push_back(dlt);
-  {
+  bool dlt_good = false;
+  if (n >= 6 && sv[2] > 0.05 * sv[0] && Dlt(world, bearing, &dlt)) {
+    candidates.push_back(dlt);
+    // A DLT within 0.01 rad RMS of every bearing is well inside LESS's convergence basin.
+    dlt_good = BearingError(dlt, world, bearing) < 1e-4 * n;
+  }
+  if (!dlt_good) {
     // Triple 1: the point farthest from the centroid, the farthest from it, and the one making
     // the largest triangle; then a few more spread by index.
     int i0 = 0;
