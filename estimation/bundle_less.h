@@ -55,6 +55,16 @@ struct BundleLessResult {
   std::vector<Eigen::Vector3d> control_residuals_m;
 };
 
+// d(model - ideal)/d iop of one observation (row-major 2x9, IopIndex order): the design-matrix
+// columns of the IOP unknowns in a self-calibration, for e = ideal(measured; iop) - model(iop).
+// m = RotationMatrix of eop. The point must be in front of the camera.
+void IopJacobian(const double* iop,
+                 const double* eop,
+                 const Eigen::Matrix3d& m,
+                 const double* point,
+                 const PhotoPoint& measured,
+                 double* d_iop);
+
 // Throws GeometryError for a datum (gauge) defect or any rank-deficient normal matrix (naming
 // the undetermined photos / points / IOP), a point behind a photo, divergence; InputError for bad
 // indices or sigmas in the network.
