@@ -15,6 +15,25 @@
 
 namespace collinear {
 
+const char* ReducedSolverName(ReducedSolver solver) {
+  switch (solver) {
+    case ReducedSolver::kAuto:
+      return "auto";
+    case ReducedSolver::kDense:
+      return "dense";
+    case ReducedSolver::kSparse:
+      return "sparse";
+  }
+  return "?";
+}
+
+ReducedSolver ReducedSolverFromName(const std::string& name) {
+  if (name == "auto") return ReducedSolver::kAuto;
+  if (name == "dense") return ReducedSolver::kDense;
+  if (name == "sparse") return ReducedSolver::kSparse;
+  throw InputError("unknown reduced solver '" + name + "' (auto, dense or sparse)");
+}
+
 bool BundleLessOptions::Check(std::string* error) const {
   if (!less.Check(error)) {
     *error = "less." + *error;
@@ -265,6 +284,8 @@ BundleLessResult BundleAdjustLess(const Network& network, const BundleLessOption
   Eigen::VectorXd scale;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
   Eigen::SparseMatrix<double> s_matrix;
+  Eigen::LLT<Eigen::MatrixXd> dense_llt;
+  bool use_dense = false;
   bool converged = false;
   while (!converged) {
     // Linearise and build the reduced camera system S = U - sum_j W_j V_j^-1 W_j^T.
@@ -415,35 +436,63 @@ BundleLessResult BundleAdjustLess(const Network& network, const BundleLessOption
         }
       }
     }
-    s_matrix.resize(lay.num_reduced, lay.num_reduced);
-    s_matrix.setFromTriplets(triplets.begin(), triplets.end());
+    const double n_red = static_cast<double>(lay.num_reduced);
+    use_dense = options.reduced_solver == ReducedSolver::kDense ||
+                (options.reduced_solver == ReducedSolver::kAuto &&
+                 (lay.num_reduced <= 300 || 2.0 * triplets.size() > 0.1 * n_red * n_red));
     Eigen::VectorXd dx_c = Eigen::VectorXd::Zero(lay.num_reduced);
     if (lay.num_reduced > 0) {
-      ldlt.compute(s_matrix);
-      bool ok = ldlt.info() == Eigen::Success && scale.minCoeff() > 0.0;
+      bool ok = scale.minCoeff() > 0.0;
       int worst = -1;
-      if (ok) {
-        const Eigen::VectorXd d = ldlt.vectorD();
-        Eigen::Index k = 0;
-        ok = d.allFinite() && d.minCoeff(&k) > options.less.rank_tolerance;
-        worst = static_cast<int>(k);
+      Eigen::MatrixXd dense;
+      if (use_dense) {
+        dense = Eigen::MatrixXd::Zero(lay.num_reduced, lay.num_reduced);
+        for (const auto& t : triplets) {
+          dense(t.row(), t.col()) += t.value();
+          if (t.row() != t.col()) dense(t.col(), t.row()) += t.value();
+        }
+        dense_llt.compute(dense);
+        ok = ok && dense_llt.info() == Eigen::Success;
+        if (ok) {
+          // LDL^T pivots of the unit-diagonal matrix: the squared diagonal of L.
+          const Eigen::VectorXd d = dense_llt.matrixLLT().diagonal().cwiseAbs2();
+          Eigen::Index k = 0;
+          ok = d.allFinite() && d.minCoeff(&k) > options.less.rank_tolerance;
+          worst = static_cast<int>(k);
+        }
+      } else {
+        s_matrix.resize(lay.num_reduced, lay.num_reduced);
+        s_matrix.setFromTriplets(triplets.begin(), triplets.end());
+        ldlt.compute(s_matrix);
+        ok = ok && ldlt.info() == Eigen::Success;
+        if (ok) {
+          const Eigen::VectorXd d = ldlt.vectorD();
+          Eigen::Index k = 0;
+          ok = d.allFinite() && d.minCoeff(&k) > options.less.rank_tolerance;
+          worst = static_cast<int>(ldlt.permutationPinv().indices()[k]);
+        }
       }
       if (!ok) {
         if (lay.num_reduced <= 1200) {
-          const Eigen::SparseMatrix<double> full = s_matrix.selfadjointView<Eigen::Lower>();
-          const Eigen::MatrixXd dense(full);
+          if (!use_dense) {
+            s_matrix.resize(lay.num_reduced, lay.num_reduced);
+            s_matrix.setFromTriplets(triplets.begin(), triplets.end());
+            const Eigen::SparseMatrix<double> full = s_matrix.selfadjointView<Eigen::Lower>();
+            dense = Eigen::MatrixXd(full);
+          }
           // Name the null space of the reduced system (scaled; the namer sees columns).
           ThrowRankDefect(dense, options.less.rank_tolerance, reduced_namer,
                           what + " [reduced camera system; a datum defect needs fixed or "
                                  "weighted control, or held photos]");
         }
-        std::string where = worst >= 0 ? reduced_namer(ldlt.permutationPinv().indices()[worst])
-                                        : std::string("?");
+        const std::string where = worst >= 0 ? reduced_namer(worst) : std::string("?");
         throw GeometryError(what + ": the reduced camera system is rank deficient (a datum "
                                    "defect needs fixed or weighted control, or held photos); "
                                    "first dependent parameter: " + where);
       }
-      dx_c = scale.cwiseProduct(ldlt.solve(scale.cwiseProduct(rhs)));
+      const Eigen::VectorXd scaled_rhs = scale.cwiseProduct(rhs);
+      dx_c = scale.cwiseProduct(use_dense ? Eigen::VectorXd(dense_llt.solve(scaled_rhs))
+                                          : Eigen::VectorXd(ldlt.solve(scaled_rhs)));
     }
     // Back-substitute the points: dx_j = V^-1 (c_j - W_j^T dx_c).
     double norm2 = dx_c.dot(rhs);
@@ -520,7 +569,8 @@ BundleLessResult BundleAdjustLess(const Network& network, const BundleLessOption
     // S^-1 (unscaled), dense: the reduced system's cofactor matrix.
     Eigen::MatrixXd s_inv(lay.num_reduced, lay.num_reduced);
     if (lay.num_reduced > 0) {
-      s_inv = ldlt.solve(Eigen::MatrixXd::Identity(lay.num_reduced, lay.num_reduced));
+      const Eigen::MatrixXd eye = Eigen::MatrixXd::Identity(lay.num_reduced, lay.num_reduced);
+      s_inv = use_dense ? Eigen::MatrixXd(dense_llt.solve(eye)) : Eigen::MatrixXd(ldlt.solve(eye));
       s_inv = scale.asDiagonal() * s_inv * scale.asDiagonal();
     }
     for (int i = 0; i < num_photos; ++i) {

@@ -6,8 +6,8 @@
 // a weighted control point adds the prior e = xyz_prior - xyz, whitened by 1/sigma_m.
 //
 // Block structure: the point unknowns are eliminated per point (3x3 blocks); the reduced camera
-// system (photos + IOP) is solved by a sparse LDLT after Jacobi scaling and its rank is checked;
-// the points are back-substituted. Covariances: photo 6x6 and IOP blocks from the inverse of the
+// system (photos + IOP) is Jacobi-scaled, factorised (dense Cholesky or sparse LDL^T) and its
+// rank is checked; the points are back-substituted. Covariances: photo 6x6 and IOP blocks from the inverse of the
 // reduced system, point 3x3 blocks from V^-1 + V^-1 W^T S^-1 W V^-1.
 #ifndef COLLINEAR_ESTIMATION_BUNDLE_LESS_H_
 #define COLLINEAR_ESTIMATION_BUNDLE_LESS_H_
@@ -22,6 +22,16 @@
 
 namespace collinear {
 
+// How the reduced camera system is factorised.
+enum class ReducedSolver {
+  kAuto,    // dense when small (<= 300 unknowns) or more than 10 % filled, else sparse
+  kDense,   // dense Cholesky (Eigen LLT, blocked): fast for well-connected networks
+  kSparse,  // sparse LDL^T with AMD ordering (Eigen SimplicialLDLT): for sparse networks
+};
+const char* ReducedSolverName(ReducedSolver solver);  // "auto", "dense", "sparse"
+// Throws InputError for an unknown name.
+ReducedSolver ReducedSolverFromName(const std::string& name);
+
 struct BundleLessOptions {
   // Iteration, convergence (sigma-scaled update norm), divergence and rank control.
   LessOptions less;
@@ -30,8 +40,11 @@ struct BundleLessOptions {
   std::vector<int> estimate_iop;
   // Photos whose EOP is held (indices into Network::photos), e.g. to fix a gauge by photos.
   std::vector<int> fixed_photos;
-  // Compute the covariance blocks (needs the inverse of the reduced camera system).
+  // Compute the covariance blocks (needs the dense inverse of the reduced camera system:
+  // memory 8 bytes x (6 photos + IOP unknowns)^2).
   bool compute_covariance = true;
+  // Factorisation of the reduced camera system.
+  ReducedSolver reduced_solver = ReducedSolver::kAuto;
 
   bool Check(std::string* error) const;
 };

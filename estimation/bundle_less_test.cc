@@ -84,11 +84,20 @@ Scene MakeScene(int num_photos,
 
 Eigen::Matrix3d Rot(const Eop& e) { return RotationMatrix(e.omega(), e.phi(), e.kappa()); }
 
-TEST(BundleLessTest, NoiseFreeRecoversTruth) {
+class BundleBothSolvers : public ::testing::TestWithParam<ReducedSolver> {
+ protected:
+  BundleLessOptions Options() const {
+    BundleLessOptions o;
+    o.reduced_solver = GetParam();
+    return o;
+  }
+};
+
+TEST_P(BundleBothSolvers, NoiseFreeRecoversTruth) {
   std::mt19937 rng(1);
   for (auto kind : {NetworkPoint::Kind::kFixedControl, NetworkPoint::Kind::kWeightedControl}) {
     const Scene s = MakeScene(8, 40, 6, kind, 0.002, false, &rng);
-    const BundleLessResult r = BundleAdjustLess(s.net);
+    const BundleLessResult r = BundleAdjustLess(s.net, Options());
     for (size_t i = 0; i < s.true_eops.size(); ++i) {
       EXPECT_LT((Rot(r.eops[i]) - Rot(s.true_eops[i])).norm(), 1e-9) << i;
       for (int k = 3; k < 6; ++k) {
@@ -147,10 +156,10 @@ Eigen::VectorXd WhitenedResiduals(const Network& net, const Eigen::VectorXd& x) 
   return Eigen::Map<Eigen::VectorXd>(out.data(), out.size());
 }
 
-TEST(BundleLessTest, CovarianceBlocksMatchDenseNumericInverse) {
+TEST_P(BundleBothSolvers, CovarianceBlocksMatchDenseNumericInverse) {
   std::mt19937 rng(2);
   const Scene s = MakeScene(4, 14, 4, NetworkPoint::Kind::kWeightedControl, 0.002, true, &rng);
-  const BundleLessResult r = BundleAdjustLess(s.net);
+  const BundleLessResult r = BundleAdjustLess(s.net, Options());
   // Independent: N = J^T J from numeric differentiation at the estimate.
   Eigen::VectorXd x(6 * 4 + 3 * 14);
   for (int i = 0; i < 4; ++i) {
@@ -172,6 +181,41 @@ TEST(BundleLessTest, CovarianceBlocksMatchDenseNumericInverse) {
   const Eigen::VectorXd e = WhitenedResiduals(s.net, x);
   EXPECT_LT((jac.transpose() * e).norm(), 1e-6 * (jac.transpose() * jac).norm());
   EXPECT_NEAR(r.weighted_ssr, e.squaredNorm(), 1e-9 * e.squaredNorm());
+}
+
+TEST_P(BundleBothSolvers, DatumDefectWithoutControl) {
+  std::mt19937 rng(6);
+  const Scene s = MakeScene(4, 20, 0, NetworkPoint::Kind::kFixedControl, 0.002, true, &rng);
+  const std::string msg = [&] {
+    try {
+      BundleAdjustLess(s.net, Options());
+    } catch (const GeometryError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no GeometryError");
+  }();
+  printf("%s\n", msg.c_str());
+  EXPECT_NE(msg.find("rank deficient"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("defect 7"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("datum"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("photo CAM"), std::string::npos) << msg;
+  // Holding two photos fixes the datum (7 of 12 parameters).
+  BundleLessOptions options = Options();
+  options.fixed_photos = {0, 1};
+  EXPECT_NO_THROW(BundleAdjustLess(s.net, options));
+}
+
+INSTANTIATE_TEST_SUITE_P(Solvers, BundleBothSolvers,
+                         ::testing::Values(ReducedSolver::kDense, ReducedSolver::kSparse),
+                         [](const ::testing::TestParamInfo<ReducedSolver>& info) {
+                           return std::string(ReducedSolverName(info.param));
+                         });
+
+TEST(BundleLessTest, ReducedSolverNames) {
+  for (auto s : {ReducedSolver::kAuto, ReducedSolver::kDense, ReducedSolver::kSparse}) {
+    EXPECT_EQ(ReducedSolverFromName(ReducedSolverName(s)), s);
+  }
+  EXPECT_THROW(ReducedSolverFromName("cholmod"), InputError);
 }
 
 TEST(BundleLessTest, MonteCarloSigmasMatchScatter) {
@@ -308,21 +352,6 @@ std::string ThrowMessage(const Network& net, const BundleLessOptions& options = 
     return e.what();
   }
   return "no GeometryError";
-}
-
-TEST(BundleLessDegenerate, DatumDefectWithoutControl) {
-  std::mt19937 rng(6);
-  const Scene s = MakeScene(4, 20, 0, NetworkPoint::Kind::kFixedControl, 0.002, true, &rng);
-  const std::string msg = ThrowMessage(s.net);
-  printf("%s\n", msg.c_str());
-  EXPECT_NE(msg.find("rank deficient"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("defect 7"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("datum"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("photo CAM"), std::string::npos) << msg;
-  // Holding two photos fixes the datum (7 of 12 parameters).
-  BundleLessOptions options;
-  options.fixed_photos = {0, 1};
-  EXPECT_NO_THROW(BundleAdjustLess(s.net, options));
 }
 
 TEST(BundleLessDegenerate, PointInOnePhoto) {

@@ -124,14 +124,21 @@ void IntersectCore(const Rig& rig,
     throw GeometryError("intersection: cameras " + CameraList(p, num_obs) +
                         " have coincident perspective centres (no baseline)");
   }
-  if (std::asin(std::min(1.0, max_sin)) < options.min_ray_angle_rad) {
+  // sin of the threshold, cached: the options rarely change between calls.
+  thread_local double cached_angle = -1.0, cached_sin = 0.0;
+  if (options.min_ray_angle_rad != cached_angle) {
+    cached_angle = options.min_ray_angle_rad;
+    cached_sin = std::sin(std::min(cached_angle, M_PI / 2));
+  }
+  if (max_sin < cached_sin) {
     std::ostringstream msg;
     msg << "intersection: the rays of cameras " << CameraList(p, num_obs)
         << " are near-parallel (largest angle " << std::asin(std::min(1.0, max_sin))
         << " rad, minimum " << options.min_ray_angle_rad << " rad)";
     throw GeometryError(msg.str());
   }
-  Eigen::Vector3d x = a_lin.ldlt().solve(b_lin);
+  // a_lin is positive definite once two rays are not parallel (checked above).
+  Eigen::Vector3d x = a_lin.inverse() * b_lin;
   double mean_distance_m = 0.0;
   for (int i = 0; i < num_obs; ++i) mean_distance_m += (x - p[i].camera->center()).norm();
   mean_distance_m /= num_obs;
@@ -186,16 +193,17 @@ void IntersectCore(const Rig& rig,
     // Rank check on the Jacobi-scaled normal matrix (unit diagonal).
     const Eigen::Vector3d s = n.diagonal().cwiseMax(0.0).cwiseSqrt().cwiseInverse();
     const Eigen::Matrix3d scaled = s.asDiagonal() * n * s.asDiagonal();
-    const Eigen::LLT<Eigen::Matrix3d> llt(scaled);
-    const Eigen::Vector3d pivots = llt.matrixLLT().diagonal().cwiseAbs2();
-    if (llt.info() != Eigen::Success || !s.allFinite() ||
-        !(pivots.minCoeff() > options.rank_tolerance)) {
+    // LDL^T pivots of the unit-diagonal matrix in closed form: 1, 1 - a12^2, det / (1 - a12^2).
+    const double d2 = 1.0 - scaled(0, 1) * scaled(0, 1);
+    const double det = scaled.determinant();
+    if (!s.allFinite() || !(d2 > options.rank_tolerance) ||
+        !(det > options.rank_tolerance * d2)) {
       static const char* kNames[3] = {"X", "Y", "Z"};
       ThrowRankDefect(
           n, options.rank_tolerance, [](int k) { return std::string(kNames[k]); },
           "intersection (cameras " + CameraList(p, num_obs) + ")");
     }
-    cofactor = s.asDiagonal() * llt.solve(Eigen::Matrix3d::Identity()) * s.asDiagonal();
+    cofactor = s.asDiagonal() * scaled.inverse() * s.asDiagonal();
     dx = cofactor * c;
     x += dx;
     const double step = dx.cwiseAbs().maxCoeff();

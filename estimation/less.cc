@@ -123,7 +123,8 @@ GaussMarkovSolution SolveGaussMarkov(const Eigen::MatrixXd& a,
                                      const Eigen::VectorXd& y,
                                      const Eigen::MatrixXd& p,
                                      const ParameterNamer& namer,
-                                     const std::string& what) {
+                                     const std::string& what,
+                                     double rank_tolerance) {
   const int n = static_cast<int>(a.rows()), u = static_cast<int>(a.cols());
   if (y.size() != n || (p.size() != 0 && (p.rows() != n || p.cols() != n))) {
     throw GeometryError(what + ": inconsistent sizes of A, y and P");
@@ -138,7 +139,7 @@ GaussMarkovSolution SolveGaussMarkov(const Eigen::MatrixXd& a,
   const Eigen::MatrixXd pa = unit ? a : Eigen::MatrixXd(p * a);
   const Eigen::MatrixXd nmat = a.transpose() * pa;
   const Eigen::VectorXd c = pa.transpose() * y;
-  const NormalFactor factor(nmat, 1e-10, namer, what);
+  const NormalFactor factor(nmat, rank_tolerance, namer, what);
   GaussMarkovSolution s;
   s.xi = factor.Solve(c);
   s.cofactor = factor.Inverse();

@@ -102,7 +102,8 @@ GaussMarkovSolution SolveGaussMarkov(const Eigen::MatrixXd& a,
                                      const Eigen::VectorXd& y,
                                      const Eigen::MatrixXd& p,
                                      const ParameterNamer& namer,
-                                     const std::string& what);
+                                     const std::string& what,
+                                     double rank_tolerance = LessOptions().rank_tolerance);
 
 // A non-linear least-squares model in whitened form: observations y(x) = W (observed - model(x)),
 // design matrix A = W d model / dx.

@@ -44,7 +44,9 @@ struct ResectionOptions {
 };
 
 struct ResectionResult {
-  Eop eop;  // omega, phi, kappa (normalised as OpkFromRotation), XL, YL, ZL
+  // omega, phi, kappa wrapped to (-pi, pi] (the iteration starts on OpkFromRotation's branch,
+  // phi in [-pi/2, pi/2]; the tables' unnormalised angles describe the same rotation), XL, YL, ZL.
+  Eop eop;
   // D = sigma0^2 N^-1 with the a priori sigma0 = 1, in EopIndex order, rad^2, rad m, m^2.
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   double sigma0_hat = 0.0;  // NaN when redundancy == 0
