@@ -230,7 +230,6 @@ void IntersectCore(const Rig& rig,
           << " m)";
       throw GeometryError(msg.str());
     }
-    last_step = step;
   }
 
   // Residuals predicted to the final estimate, e~ = y - B dx (Eq. 2.5).

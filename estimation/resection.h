@@ -54,6 +54,11 @@ struct ResectionResult {
   int iterations = 0;       // LESS iterations after the closed-form start
   // Per observation, in input order: corrected measured - model at the estimate, mm.
   std::vector<Eigen::Vector2d> residuals_mm;
+
+  // D with the estimated reference variance, sigma0_hat^2 N^-1 (NaN when redundancy == 0).
+  Eigen::Matrix<double, 6, 6> EstimatedCovariance() const {
+    return sigma0_hat * sigma0_hat * covariance;
+  }
 };
 
 // camera: its IOP and name are used, its EOP ignored. Throws GeometryError for fewer than three
