@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "estimation/errors.h"
+#include "estimation/rig_io.h"
 #include "tests/less_fixtures.h"
+#include "tests/test_support.h"
 
 namespace collinear {
 namespace {
@@ -45,6 +47,38 @@ TEST(IntersectionTest, ExtraCamerasLookAtTheRoom) {
     ASSERT_EQ(rig.cameras[c].ProjectToPhoto(target, &p), ProjectionStatus::kOk);
     // The target is on the optical axis: it projects to the principal point.
     EXPECT_LT(std::hypot(p.x - rig.cameras[c].iop().xo(), p.y - rig.cameras[c].iop().yo()), 1e-9);
+  }
+}
+
+TEST(IntersectionTest, FixtureRoomRigIsTheConfig) {
+  // The fixture copies configs/room_rig.yaml (so that benchmarks need no file): keep them equal.
+  const Rig file = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  const Rig copy = testing::LessRoomRig();
+  ASSERT_EQ(file.cameras.size(), copy.cameras.size());
+  for (size_t c = 0; c < copy.cameras.size(); ++c) {
+    EXPECT_EQ(file.cameras[c].name(), copy.cameras[c].name());
+    for (int k = 0; k < kNumIop; ++k) EXPECT_EQ(file.cameras[c].iop()[k], copy.cameras[c].iop()[k]);
+    for (int k = 0; k < kNumEop; ++k) EXPECT_EQ(file.cameras[c].eop()[k], copy.cameras[c].eop()[k]);
+    EXPECT_EQ(file.cameras[c].pixel_size_mm(), copy.cameras[c].pixel_size_mm());
+  }
+}
+
+TEST(IntersectionTest, StereoRigFromConfig) {
+  // CAM4/CAM5 (Table 4.2, phi near 90 degrees, baseline 0.71 m), targets 1.5-3 m in front (-X).
+  const Rig rig = ReadRig(testing::ConfigPath("stereo_rig.yaml"));
+  ASSERT_EQ(rig.cameras.size(), 2u);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> ux(146.0, 147.5), uy(245.6, 246.6), uz(351.0, 351.6);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d truth(ux(rng), uy(rng), uz(rng));
+    std::vector<IntersectionObservation> obs;
+    for (int c = 0; c < 2; ++c) {
+      PixelPoint px;
+      ASSERT_EQ(rig.cameras[c].ProjectToPixel(truth, &px), ProjectionStatus::kOk);
+      obs.push_back({c, rig.cameras[c].PixelToPhoto(px), 0.0035});
+    }
+    const IntersectionResult r = IntersectPoint(rig, obs);
+    EXPECT_LT((r.point - truth).norm() / truth.norm(), 1e-9) << truth.transpose();
   }
 }
 

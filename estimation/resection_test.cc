@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "estimation/errors.h"
+#include "estimation/rig_io.h"
 #include "tests/less_fixtures.h"
+#include "tests/test_support.h"
 
 namespace collinear {
 namespace {
@@ -98,6 +100,23 @@ TEST_P(NoiseFreeResection, RecoversEveryRoomCamera) {
 
 // 4 and 5 points: P3P start; 6 and 20: DLT start.
 INSTANTIATE_TEST_SUITE_P(Points, NoiseFreeResection, ::testing::Values(4, 5, 6, 20));
+
+TEST(ResectionTest, StereoRigFromConfig) {
+  // CAM4/CAM5 of Table 4.2: phi = 1.83 and 1.65 rad lie beyond 90 degrees, so the estimate is the
+  // same rotation on the other branch of omega-phi-kappa.
+  const Rig rig = ReadRig(testing::ConfigPath("stereo_rig.yaml"));
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> ux(146.0, 147.8), uy(245.2, 246.9), uz(350.7, 351.8);
+  for (const Camera& cam : rig.cameras) {
+    std::vector<Eigen::Vector3d> pts;
+    for (int i = 0; i < 12; ++i) pts.push_back({ux(rng), uy(rng), uz(rng)});
+    const auto obs = Observe(cam, pts, 0.0035);
+    ASSERT_EQ(obs.size(), 12u);
+    const ResectionResult r = ResectCamera(cam, obs);
+    ExpectRecovers(cam, r, 1e-9, 1e-7);
+    EXPECT_LE(std::abs(r.eop.phi()), M_PI / 2);
+  }
+}
 
 TEST(ResectionTest, ThreePointsReproduceTheObservations) {
   // Three points: up to four exact solutions (P3P); any one reproduces the data.
