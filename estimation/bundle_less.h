@@ -2,7 +2,8 @@
 // weighted-control point, fixed control held, optionally a subset of the IOP per camera group
 // (self-calibration). Same residual and weights as the Ceres path (network.h):
 //   e = CorrectPhoto(measured; iop) - (xo - f r/q, yo - f s/q),  whitened W e,
-// W computed once from the initial IOP and held constant (as a Ceres cost function built once);
+// W computed once from the initial IOP of the observation's photo and held constant (as a Ceres
+// cost function built once); a camera group's IOP starts from its first photo's IOP;
 // a weighted control point adds the prior e = xyz_prior - xyz, whitened by 1/sigma_m.
 //
 // Block structure: the point unknowns are eliminated per point (3x3 blocks); the reduced camera

@@ -218,10 +218,13 @@ TEST(BundleLessTest, ReducedSolverNames) {
   EXPECT_THROW(ReducedSolverFromName("cholmod"), InputError);
 }
 
-TEST(BundleLessTest, MonteCarloSigmasMatchScatter) {
+class BundleMonteCarlo : public ::testing::TestWithParam<NetworkPoint::Kind> {};
+
+TEST_P(BundleMonteCarlo, SigmasMatchScatter) {
   std::mt19937 rng(3);
-  const Scene base = MakeScene(5, 24, 6, NetworkPoint::Kind::kFixedControl, 0.0035, false, &rng,
-                               /*perturb=*/false);
+  const NetworkPoint::Kind kind = GetParam();
+  const bool weighted = kind == NetworkPoint::Kind::kWeightedControl;
+  const Scene base = MakeScene(5, 24, 6, kind, 0.0035, false, &rng, /*perturb=*/false);
   const int kReps = 1200;
   const int np = 5, nq = 24;
   const int dim = 6 * np + 3 * nq;
@@ -234,6 +237,13 @@ TEST(BundleLessTest, MonteCarloSigmasMatchScatter) {
     for (auto& ob : net.observations) {
       ob.measured.x += ob.sigma_mm * n01(rng);
       ob.measured.y += ob.sigma_mm * n01(rng);
+    }
+    if (weighted) {
+      // The priors are observations too: draw them around the truth with their sigma (1 mm).
+      for (auto& p : net.points) {
+        if (p.kind != NetworkPoint::Kind::kWeightedControl) continue;
+        for (int k = 0; k < 3; ++k) p.xyz[k] += p.sigma_m[k] * n01(rng);
+      }
     }
     const BundleLessResult r = BundleAdjustLess(net, options);
     Eigen::VectorXd d(dim), v(dim);
@@ -263,11 +273,20 @@ TEST(BundleLessTest, MonteCarloSigmasMatchScatter) {
     EXPECT_LT(ratio, 1.1) << "parameter " << k;
   }
   const double rms_s0 = std::sqrt(sum_s02 / kReps);
-  printf("bundle MC (%d photos, %d points, %d reps): empirical/reported std in [%.3f, %.3f] over "
-         "all free parameters, RMS sigma0_hat %.3f\n",
-         np, nq, kReps, lo, hi, rms_s0);
+  printf("bundle MC (%d photos, %d points, 6 %s control, %d reps): empirical/reported std in "
+         "[%.3f, %.3f] over all free parameters, RMS sigma0_hat %.3f\n",
+         np, nq, weighted ? "weighted" : "fixed", kReps, lo, hi, rms_s0);
   EXPECT_NEAR(rms_s0, 1.0, 0.05);
 }
+
+INSTANTIATE_TEST_SUITE_P(Control, BundleMonteCarlo,
+                         ::testing::Values(NetworkPoint::Kind::kFixedControl,
+                                           NetworkPoint::Kind::kWeightedControl),
+                         [](const ::testing::TestParamInfo<NetworkPoint::Kind>& info) {
+                           return std::string(info.param == NetworkPoint::Kind::kFixedControl
+                                                  ? "fixed"
+                                                  : "weighted");
+                         });
 
 TEST(BundleLessTest, IopJacobianMatchesNumeric) {
   const Rig rig = LessRigWithCameras(4);
