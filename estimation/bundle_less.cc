@@ -285,13 +285,44 @@ BundleLessResult BundleAdjustLess(const Network& network, const BundleLessOption
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
   Eigen::SparseMatrix<double> s_matrix;
   Eigen::LLT<Eigen::MatrixXd> dense_llt;
-  bool use_dense = false;
+  // Dense or sparse reduced system, decided once from its block pattern.
+  bool use_dense = options.reduced_solver == ReducedSolver::kDense;
+  if (options.reduced_solver == ReducedSolver::kAuto) {
+    use_dense = lay.num_reduced <= 300;
+    if (!use_dense) {
+      std::unordered_map<int64_t, int> pairs;
+      std::vector<int> bl;
+      for (int j = 0; j < num_points; ++j) {
+        bl.clear();
+        for (int o : obs_of_point[j]) {
+          const int i = network.observations[o].photo;
+          if (lay.photo_block[i] >= 0) bl.push_back(lay.photo_block[i]);
+          if (lay.group_block[lay.group_of_photo[i]] >= 0) {
+            bl.push_back(lay.group_block[lay.group_of_photo[i]]);
+          }
+        }
+        for (int a : bl) {
+          for (int b : bl) pairs[Key(a, b)] = lay.block_size[a] * lay.block_size[b];
+        }
+      }
+      double nnz = 0.0;
+      for (const auto& kv : pairs) nnz += kv.second;
+      use_dense = nnz > 0.1 * static_cast<double>(lay.num_reduced) * lay.num_reduced;
+    }
+  }
+  Eigen::MatrixXd s_dense;
   bool converged = false;
   while (!converged) {
-    // Linearise and build the reduced camera system S = U - sum_j W_j V_j^-1 W_j^T.
+    // Linearise and build the reduced camera system S = U - sum_j W_j V_j^-1 W_j^T: dense, or
+    // as a map of blocks (a <= b) for the sparse path.
     std::unordered_map<int64_t, int> block_index;
     std::vector<BlockMatrix> blocks;
-    auto block = [&](int a, int b) -> BlockMatrix& {
+    if (use_dense) s_dense.setZero(lay.num_reduced, lay.num_reduced);
+    auto block = [&](int a, int b) -> Eigen::Ref<BlockMatrix> {
+      if (use_dense) {
+        return s_dense.block(lay.block_offset[a], lay.block_offset[b], lay.block_size[a],
+                             lay.block_size[b]);
+      }
       const int64_t key = Key(a, b);
       auto it = block_index.find(key);
       if (it == block_index.end()) {
@@ -410,48 +441,50 @@ BundleLessResult BundleAdjustLess(const Network& network, const BundleLessOption
       }
     }
 
-    // Assemble the lower triangle of S, Jacobi-scaled.
+    // Jacobi scaling s = diag(S)^-1/2, and assembly of the scaled S: the dense matrix in place
+    // (upper blocks mirrored), or the lower triangle as triplets for the sparse path.
     std::vector<Eigen::Triplet<double>> triplets;
     scale = Eigen::VectorXd::Zero(lay.num_reduced);
-    for (const auto& kv : block_index) {
-      const int a = static_cast<int>(kv.first >> 32), b = static_cast<int>(kv.first & 0xffffffff);
-      if (a == b) {
-        const BlockMatrix& m = blocks[kv.second];
-        for (int k = 0; k < lay.block_size[a]; ++k) scale[lay.block_offset[a] + k] = m(k, k);
+    if (use_dense) {
+      scale = s_dense.diagonal();
+    } else {
+      for (const auto& kv : block_index) {
+        const int a = static_cast<int>(kv.first >> 32), b = static_cast<int>(kv.first & 0xffffffff);
+        if (a == b) {
+          const BlockMatrix& m = blocks[kv.second];
+          for (int k = 0; k < lay.block_size[a]; ++k) scale[lay.block_offset[a] + k] = m(k, k);
+        }
       }
     }
     for (int k = 0; k < lay.num_reduced; ++k) {
       scale[k] = scale[k] > 0.0 ? 1.0 / std::sqrt(scale[k]) : 0.0;
     }
-    for (const auto& kv : block_index) {
-      const int a = static_cast<int>(kv.first >> 32), b = static_cast<int>(kv.first & 0xffffffff);
-      const BlockMatrix& m = blocks[kv.second];
-      // Block (a, b) with a <= b is the upper part; store its transpose in the lower triangle.
-      for (int r = 0; r < m.rows(); ++r) {
-        for (int c = 0; c < m.cols(); ++c) {
-          const int gr = lay.block_offset[a] + r, gc = lay.block_offset[b] + c;
-          if (a == b && c > r) continue;
-          const double v = m(r, c) * scale[gr] * scale[gc];
-          if (v != 0.0) triplets.emplace_back(std::max(gr, gc), std::min(gr, gc), v);
+    if (use_dense) {
+      s_dense.triangularView<Eigen::StrictlyLower>() = s_dense.transpose();
+      s_dense.array().colwise() *= scale.array();
+      s_dense.array().rowwise() *= scale.transpose().array();
+    } else {
+      for (const auto& kv : block_index) {
+        const int a = static_cast<int>(kv.first >> 32), b = static_cast<int>(kv.first & 0xffffffff);
+        const BlockMatrix& m = blocks[kv.second];
+        // Block (a, b) with a <= b is the upper part; store its transpose in the lower triangle.
+        for (int r = 0; r < m.rows(); ++r) {
+          for (int c = 0; c < m.cols(); ++c) {
+            const int gr = lay.block_offset[a] + r, gc = lay.block_offset[b] + c;
+            if (a == b && c > r) continue;
+            const double v = m(r, c) * scale[gr] * scale[gc];
+            if (v != 0.0) triplets.emplace_back(std::max(gr, gc), std::min(gr, gc), v);
+          }
         }
       }
     }
-    const double n_red = static_cast<double>(lay.num_reduced);
-    use_dense = options.reduced_solver == ReducedSolver::kDense ||
-                (options.reduced_solver == ReducedSolver::kAuto &&
-                 (lay.num_reduced <= 300 || 2.0 * triplets.size() > 0.1 * n_red * n_red));
     Eigen::VectorXd dx_c = Eigen::VectorXd::Zero(lay.num_reduced);
     if (lay.num_reduced > 0) {
       bool ok = scale.minCoeff() > 0.0;
       int worst = -1;
       Eigen::MatrixXd dense;
       if (use_dense) {
-        dense = Eigen::MatrixXd::Zero(lay.num_reduced, lay.num_reduced);
-        for (const auto& t : triplets) {
-          dense(t.row(), t.col()) += t.value();
-          if (t.row() != t.col()) dense(t.col(), t.row()) += t.value();
-        }
-        dense_llt.compute(dense);
+        dense_llt.compute(s_dense);
         ok = ok && dense_llt.info() == Eigen::Success;
         if (ok) {
           // LDL^T pivots of the unit-diagonal matrix: the squared diagonal of L.
@@ -474,7 +507,9 @@ BundleLessResult BundleAdjustLess(const Network& network, const BundleLessOption
       }
       if (!ok) {
         if (lay.num_reduced <= 1200) {
-          if (!use_dense) {
+          if (use_dense) {
+            dense = s_dense;
+          } else {
             s_matrix.resize(lay.num_reduced, lay.num_reduced);
             s_matrix.setFromTriplets(triplets.begin(), triplets.end());
             const Eigen::SparseMatrix<double> full = s_matrix.selfadjointView<Eigen::Lower>();
