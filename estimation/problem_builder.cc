@@ -588,13 +588,19 @@ void CheckDatumOfPlan(const Network& network, const Plan& plan) {
     }
   }
   if (rank == 7) return;
-  // Describe the free transformations.
+  // Describe the free transformations: the parts of the null vectors (unit norm) that matter.
   std::string free;
+  bool t_free = false, w_free = false, s_free = false;
   for (int i = rank; i < 7; ++i) {
     const Eigen::Matrix<double, 7, 1> n = v.col(i);
-    const double t = n.head<3>().norm(), w = n.segment<3>(3).norm(), s = std::abs(n[6]);
-    const char* what = (t >= w && t >= s) ? "translation" : (w >= s ? "rotation" : "scale");
-    if (free.find(what) == std::string::npos) free += std::string(free.empty() ? "" : ", ") + what;
+    t_free = t_free || n.head<3>().norm() > 0.2;
+    w_free = w_free || n.segment<3>(3).norm() > 0.2;
+    s_free = s_free || std::abs(n[6]) > 0.2;
+  }
+  for (const auto& [flag, what] : {std::pair<bool, const char*>{t_free, "translation"},
+                                   {w_free, "rotation"},
+                                   {s_free, "scale"}}) {
+    if (flag) free += std::string(free.empty() ? "" : ", ") + what;
   }
   throw GeometryError(
       "the network has no datum: " + std::to_string(7 - rank) +
