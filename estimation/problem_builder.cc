@@ -416,6 +416,22 @@ Plan MakePlan(const Network& network, const AdjustmentConfig& config) {
     }
   }
 
+  // A free point needs two rays (or a prior) to be determined.
+  {
+    std::vector<std::set<int>> photos_of_point(n_points);
+    for (int o : plan.active_observations) {
+      photos_of_point[network.observations[o].point].insert(network.observations[o].photo);
+    }
+    for (int j = 0; j < n_points; ++j) {
+      if (plan.point_used[j] && plan.point_free[j] && !plan.point_weighted[j] &&
+          photos_of_point[j].size() < 2) {
+        throw GeometryError("point " + PointLabel(network, j) +
+                            " is observed in one photo only and cannot be intersected; hold it, "
+                            "weight it or leave it out");
+      }
+    }
+  }
+
   // Priors: from the rig's sigmas, then the config's (which win on the same component).
   plan.iop_priors.resize(plan.iop_block_free.size());
   plan.eop_priors.resize(n_photos);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include <Eigen/LU>
 #include <glog/logging.h>
@@ -115,8 +116,15 @@ SnoopingResult AdjustWithDataSnooping(const Network& network,
               [](const ObservationTest* a, const ObservationTest* b) {
                 return a->statistic > b->statistic;
               });
-    const int n = std::min<int>(snooping.rejections_per_round, static_cast<int>(above.size()));
-    for (int k = 0; k < n; ++k) {
+    // The worst first, at most one per point in a round: a blunder inflates the other rays of
+    // its point most.
+    std::set<int> points_this_round;
+    int taken = 0;
+    for (size_t k = 0; k < above.size() && taken < snooping.rejections_per_round; ++k) {
+      if (!points_this_round.insert(network.observations[above[k]->observation].point).second) {
+        continue;
+      }
+      ++taken;
       if (static_cast<int>(out.rejected.size()) >= max_rejected) {
         throw GeometryError("data snooping rejected " + std::to_string(out.rejected.size()) +
                             " of " + std::to_string(total) +
@@ -136,6 +144,25 @@ SnoopingResult AdjustWithDataSnooping(const Network& network,
       cfg.excluded_observations.insert(t.observation);
       VLOG(1) << "data snooping: rejected observation " << t.observation << " (photo "
               << obs.photo << ", point " << obs.point << ") statistic " << t.statistic;
+    }
+    // A free point left with a single ray is no longer determined: drop that ray too.
+    std::vector<std::set<int>> photos_of_point(network.points.size());
+    std::vector<int> last_observation(network.points.size(), -1);
+    for (int o = 0; o < static_cast<int>(network.observations.size()); ++o) {
+      if (cfg.excluded_observations.count(o) != 0) continue;
+      const NetworkObservation& obs = network.observations[o];
+      photos_of_point[obs.point].insert(obs.photo);
+      last_observation[obs.point] = o;
+    }
+    for (size_t j = 0; j < network.points.size(); ++j) {
+      const NetworkPoint& pt = network.points[j];
+      const bool held = cfg.fixed_points.count(static_cast<int>(j)) != 0 ||
+                        (cfg.datum == DatumKind::kControl &&
+                         pt.kind != NetworkPoint::Kind::kUnknown);
+      if (!held && photos_of_point[j].size() == 1) {
+        cfg.excluded_observations.insert(last_observation[j]);
+        out.dropped_observations.push_back(last_observation[j]);
+      }
     }
     current = adj.network;
   }

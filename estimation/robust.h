@@ -39,9 +39,9 @@ struct SnoopingOptions {
   // Observations whose statistic exceeds this are rejected (sigma units, see above).
   double critical_value = 3.29;
   bool use_a_posteriori_sigma0 = false;
-  // Observations rejected per round (the worst first): 1 is Baarda's one-at-a-time. More is
-  // faster on networks with many blunders, at some risk of rejecting a good observation that a
-  // blunder inflated.
+  // Observations rejected per round (the worst first, at most one per point): 1 is Baarda's
+  // one-at-a-time. More is faster on networks with many blunders, at some risk of rejecting a
+  // good observation that a blunder inflated.
   int rejections_per_round = 1;
   // Stop rejecting when this fraction of the observations is rejected (a GeometryError then).
   double max_rejected_fraction = 0.3;
@@ -75,6 +75,9 @@ struct SnoopingResult {
   AdjustmentResult adjustment;  // the final least-squares adjustment without the rejected ones
   std::vector<ObservationTest> tests;  // of the final adjustment, one per active observation
   std::vector<RejectedObservation> rejected;
+  // Observations left out because a rejection left their free point with a single ray (the
+  // point is then not determined and is dropped from the adjustment).
+  std::vector<int> dropped_observations;
   int rounds = 0;               // adjustments solved
   int num_untestable = 0;       // in the final adjustment
 };
