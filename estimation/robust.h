@@ -14,6 +14,9 @@
 // sigma0 is the a priori 1 (Baarda) or, with use_a_posteriori_sigma0, the estimate (Pope's tau,
 // whose exact distribution is not the normal one: treat the critical value as approximate).
 //
+// Only the image observations are tested; prior rows (weighted control, parameter priors) are
+// not (a blunder in a surveyed coordinate shows as large residuals of that point's rays).
+//
 // The loop: solve (with SolveOptions::loss, which keeps blunders from dragging the solution and
 // masking themselves), test, reject the worst observation above the critical value, re-solve from
 // the previous solution, repeat; when none is above, a final least-squares solve (no loss) is

@@ -78,7 +78,9 @@ void ExpectBlundersFoundAndEstimatesUnaffected(const BlunderCase& c,
   // The final adjustment is clean and its estimates are within their sigmas of the blunder-free
   // solution.
   for (const auto& t : snoop.tests) {
-    if (t.testable) EXPECT_LE(t.statistic, 3.29);
+    if (t.testable) {
+      EXPECT_LE(t.statistic, 3.29);
+    }
   }
   // Removing 10% of the rays moves an estimate by about sqrt(1/0.9 - 1) = 0.33 of its sigma
   // (standard deviation); over ~110 components allow 1.5 sigma.
