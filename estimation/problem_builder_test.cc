@@ -330,10 +330,18 @@ TEST(Adjust, LinearSolversAgreeAndProgressIsReported) {
     results.push_back(Adjust(net, AdjustmentConfig(), options));
     EXPECT_GT(calls, 1);
   }
+  // The sparse covariance path gives the same sigmas as the dense one.
+  SolveOptions sparse_cov;
+  sparse_cov.covariance = CovarianceChoice::kSparseQr;
+  results.push_back(Adjust(net, AdjustmentConfig(), sparse_cov));
   EXPECT_EQ(results[0].linear_solver, "DENSE_SCHUR");
   EXPECT_EQ(results[1].linear_solver, "SPARSE_SCHUR");
   EXPECT_EQ(results[2].linear_solver, "DENSE_QR");
-  for (int k = 1; k < 3; ++k) {
+  for (int k = 1; k < 4; ++k) {
+    for (int p = 0; p < 4; ++p) {
+      const Eop a = results[k].EopSigma(p, false), b = results[0].EopSigma(p, false);
+      for (int i = 0; i < 6; ++i) EXPECT_NEAR(a[i], b[i], 1e-8 * b[i]) << k;
+    }
     for (int j = 0; j < 40; ++j) {
       EXPECT_LT((results[k].network.points[j].xyz - results[0].network.points[j].xyz).norm(),
                 1e-8);
@@ -364,6 +372,41 @@ TEST(Adjust, IopSharingFollowsCameraGroups) {
   EXPECT_EQ(res.iop_block_of_photo[0], -1);
   EXPECT_EQ(res.IopSigma(0, false)[kIopF], 0.0);
   EXPECT_GT(res.IopSigma(4, false)[kIopF], 0.0);
+}
+
+TEST(Adjust, RobustLossesLimitTheInfluenceOfBlunders) {
+  const Network truth = RoomSurvey(40, 0.0, 17);
+  std::mt19937 rng(18);
+  Network net = truth;
+  net.observations.clear();
+  testing::Observe(&net, 0.3, &rng);
+  // 30 px blunders on every tenth observation.
+  for (size_t o = 0; o < net.observations.size(); o += 10) {
+    net.observations[o].measured.x += 30 * 0.0035;
+  }
+  auto eop_error = [&](const AdjustmentResult& r) {
+    double worst = 0.0;
+    for (int p = 0; p < 4; ++p) {
+      const Eop s = r.EopSigma(p, false);
+      for (int i = 0; i < 6; ++i) {
+        worst = std::max(worst,
+                         std::abs(r.network.photos[p].eop()[i] - truth.photos[p].eop()[i]) / s[i]);
+      }
+    }
+    return worst;
+  };
+  const double ls = eop_error(Adjust(net, AdjustmentConfig(), SolveOptions()));
+  EXPECT_GT(ls, 5.0);  // least squares is dragged away
+  for (LossKind kind : {LossKind::kHuber, LossKind::kCauchy, LossKind::kTukey}) {
+    SolveOptions options;
+    options.loss = kind;
+    options.loss_scale_sigma = 3.0;
+    const double robust = eop_error(Adjust(net, AdjustmentConfig(), options));
+    EXPECT_LT(robust, 0.5 * ls) << LossKindName(kind);
+    if (kind != LossKind::kHuber) {
+      EXPECT_LT(robust, 4.0) << LossKindName(kind);  // redescending: blunders ignored
+    }
+  }
 }
 
 TEST(Options, CheckNamesTheBadFieldAndNamesRoundTrip) {
