@@ -6,6 +6,8 @@ namespace collinear {
 namespace apps {
 
 int VersionMain();
+int BalMain();
+int ImportPhotoModelerMain();
 
 }  // namespace apps
 }  // namespace collinear

@@ -1,0 +1,305 @@
+#include "estimation/bal.h"
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include <ceres/ceres.h>
+
+#include "estimation/errors.h"
+
+namespace collinear {
+namespace {
+
+// Whitespace-separated tokens with the line each came from, so that every message names a line.
+class TokenReader {
+ public:
+  explicit TokenReader(const std::string& path) : path_(path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, 0, "", "cannot open the file for reading");
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    text_ = buffer.str();
+  }
+
+  const std::string& path() const { return path_; }
+  // Line of the last token read.
+  int line() const { return token_line_; }
+
+  // Reads the next token; false at the end of the file.
+  bool Next(std::string* token) {
+    while (pos_ < text_.size()) {
+      const char ch = text_[pos_];
+      if (ch == '\n') {
+        ++line_;
+        ++pos_;
+      } else if (ch == ' ' || ch == '\t' || ch == '\r' || ch == '\f' || ch == '\v') {
+        ++pos_;
+      } else {
+        break;
+      }
+    }
+    // At the end, line() stays at the last token's line: the last line with data.
+    if (pos_ >= text_.size()) return false;
+    const size_t begin = pos_;
+    while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
+    token->assign(text_, begin, pos_ - begin);
+    token_line_ = line_;
+    return true;
+  }
+
+  // The next token as a finite double; `what` names it in messages.
+  double Double(const std::string& what) {
+    std::string token;
+    if (!Next(&token)) Truncated(what);
+    errno = 0;
+    char* end = nullptr;
+    const double v = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0' || errno == ERANGE) {
+      throw InputError(path_, token_line_, what, "'" + token + "' is not a number");
+    }
+    if (!std::isfinite(v)) {
+      throw InputError(path_, token_line_, what, "'" + token + "' is not finite");
+    }
+    return v;
+  }
+
+  // The next token as a non-negative integer below `limit`.
+  int Index(const std::string& what, long limit) {
+    std::string token;
+    if (!Next(&token)) Truncated(what);
+    errno = 0;
+    char* end = nullptr;
+    const long v = std::strtol(token.c_str(), &end, 10);
+    if (end == token.c_str() || *end != '\0' || errno == ERANGE) {
+      throw InputError(path_, token_line_, what, "'" + token + "' is not an integer");
+    }
+    if (v < 0 || v >= limit) {
+      std::ostringstream msg;
+      msg << token << " is out of range [0, " << limit << ")";
+      throw InputError(path_, token_line_, what, msg.str());
+    }
+    return static_cast<int>(v);
+  }
+
+  [[noreturn]] void Truncated(const std::string& what) const {
+    throw InputError(path_, token_line_, what,
+                     "the file ends here (truncated): expected " + what);
+  }
+
+ private:
+  std::string path_;
+  std::string text_;
+  size_t pos_ = 0;
+  int line_ = 1;
+  int token_line_ = 1;
+};
+
+std::string Nth(const char* what, long i) {
+  std::ostringstream s;
+  s << what << " " << i;
+  return s.str();
+}
+
+// One progress line per iteration: cost, step norm, and time, in Ceres' own units.
+class ProgressCallback : public ceres::IterationCallback {
+ public:
+  explicit ProgressCallback(std::ostream* out) : out_(out) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    std::ostringstream line;
+    line << "iter " << std::setw(3) << s.iteration << "  cost " << std::scientific
+         << std::setprecision(6) << s.cost << "  cost_change " << std::setprecision(3)
+         << s.cost_change << "  |step| " << s.step_norm << "  tr_radius "
+         << s.trust_region_radius << (s.step_is_successful ? "" : "  (rejected)")
+         << std::defaultfloat << std::fixed << std::setprecision(3) << "  iter_time "
+         << s.iteration_time_in_seconds << " s  total " << s.cumulative_time_in_seconds
+         << " s\n";
+    *out_ << line.str() << std::flush;
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  std::ostream* out_;
+};
+
+}  // namespace
+
+BalProblem ReadBalProblem(const std::string& path) {
+  TokenReader in(path);
+  BalProblem problem;
+  const long kMaxCount = 1L << 30;
+  problem.num_cameras = in.Index("num_cameras", kMaxCount);
+  problem.num_points = in.Index("num_points", kMaxCount);
+  const int header_line = in.line();
+  const int num_observations = in.Index("num_observations", kMaxCount);
+  if (in.line() != header_line) {
+    throw InputError(path, in.line(), "num_observations",
+                     "the header must hold num_cameras num_points num_observations on one line");
+  }
+  if (problem.num_cameras == 0 || problem.num_points == 0 || num_observations == 0) {
+    throw InputError(path, header_line, "header",
+                     "num_cameras, num_points and num_observations must be positive");
+  }
+  problem.observations.resize(num_observations);
+  std::vector<int> camera_seen(problem.num_cameras, 0), point_seen(problem.num_points, 0);
+  for (int i = 0; i < num_observations; ++i) {
+    BalObservation& o = problem.observations[i];
+    o.camera = in.Index(Nth("camera index of observation", i), problem.num_cameras);
+    const int line = in.line();
+    o.point = in.Index(Nth("point index of observation", i), problem.num_points);
+    o.x = in.Double(Nth("x of observation", i));
+    o.y = in.Double(Nth("y of observation", i));
+    if (in.line() != line) {
+      throw InputError(path, in.line(), Nth("observation", i),
+                       "an observation is one line: camera point x y");
+    }
+    camera_seen[o.camera] = 1;
+    point_seen[o.point] = 1;
+  }
+  problem.cameras.resize(static_cast<size_t>(problem.num_cameras) * kBalCameraSize);
+  static const char* kCameraFields[kBalCameraSize] = {"rx", "ry", "rz", "tx", "ty",
+                                                      "tz", "f",  "k1", "k2"};
+  for (int c = 0; c < problem.num_cameras; ++c) {
+    for (int k = 0; k < kBalCameraSize; ++k) {
+      problem.camera(c)[k] = in.Double(Nth("camera", c) + " " + kCameraFields[k]);
+    }
+  }
+  problem.points.resize(static_cast<size_t>(problem.num_points) * kBalPointSize);
+  static const char* kPointFields[kBalPointSize] = {"X", "Y", "Z"};
+  for (int p = 0; p < problem.num_points; ++p) {
+    for (int k = 0; k < kBalPointSize; ++k) {
+      problem.point(p)[k] = in.Double(Nth("point", p) + " " + kPointFields[k]);
+    }
+  }
+  std::string extra;
+  if (in.Next(&extra)) {
+    throw InputError(path, in.line(), "",
+                     "unexpected data '" + extra +
+                         "' after the last point: the counts in the header are wrong");
+  }
+  for (int c = 0; c < problem.num_cameras; ++c) {
+    if (!camera_seen[c]) {
+      throw InputError(path, header_line, Nth("camera", c), "camera has no observation");
+    }
+  }
+  for (int p = 0; p < problem.num_points; ++p) {
+    if (!point_seen[p]) {
+      throw InputError(path, header_line, Nth("point", p), "point has no observation");
+    }
+  }
+  return problem;
+}
+
+bool BalSolveOptions::Check(std::string* error) const {
+  if (num_threads < 1) {
+    *error = "num_threads must be >= 1";
+    return false;
+  }
+  if (max_num_iterations < 1) {
+    *error = "max_num_iterations must be >= 1";
+    return false;
+  }
+  if (!(function_tolerance > 0.0)) {
+    *error = "function_tolerance must be > 0";
+    return false;
+  }
+  if (!(gradient_tolerance > 0.0)) {
+    *error = "gradient_tolerance must be > 0";
+    return false;
+  }
+  if (!(parameter_tolerance > 0.0)) {
+    *error = "parameter_tolerance must be > 0";
+    return false;
+  }
+  return true;
+}
+
+ceres::Solver::Options BalSolverOptions(const BalSolveOptions& options) {
+  ceres::Solver::Options o;
+  o.minimizer_type = ceres::TRUST_REGION;
+  o.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  o.linear_solver_type = ceres::SPARSE_SCHUR;
+  o.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  o.num_threads = options.num_threads;
+  o.max_num_iterations = options.max_num_iterations;
+  o.function_tolerance = options.function_tolerance;
+  o.gradient_tolerance = options.gradient_tolerance;
+  o.parameter_tolerance = options.parameter_tolerance;
+  o.minimizer_progress_to_stdout = false;
+  o.logging_type = ceres::SILENT;
+  return o;
+}
+
+BalSolveSummary SolveBal(const BalSolveOptions& options,
+                         BalProblem* problem,
+                         std::ostream* progress) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("", 0, "BalSolveOptions", error);
+  ceres::Problem::Options problem_options;
+  ceres::Problem ceres_problem(problem_options);
+  for (const BalObservation& o : problem->observations) {
+    ceres_problem.AddResidualBlock(SnavelyReprojectionError::Create(o.x, o.y),
+                                   /*loss_function=*/nullptr, problem->camera(o.camera),
+                                   problem->point(o.point));
+  }
+  ceres::Solver::Options solver_options = BalSolverOptions(options);
+  // Points first: the Schur complement eliminates them, leaving the reduced camera system.
+  auto* ordering = new ceres::ParameterBlockOrdering;
+  for (int p = 0; p < problem->num_points; ++p) ordering->AddElementToGroup(problem->point(p), 0);
+  for (int c = 0; c < problem->num_cameras; ++c) {
+    ordering->AddElementToGroup(problem->camera(c), 1);
+  }
+  solver_options.linear_solver_ordering.reset(ordering);
+  ProgressCallback callback(progress);
+  if (options.progress && progress != nullptr) {
+    solver_options.callbacks.push_back(&callback);
+    solver_options.update_state_every_iteration = false;
+  }
+  if (!solver_options.IsValid(&error)) throw InputError("", 0, "ceres::Solver::Options", error);
+
+  ceres::Solver::Summary summary;
+  const auto start = std::chrono::steady_clock::now();
+  ceres::Solve(solver_options, &ceres_problem, &summary);
+  const auto stop = std::chrono::steady_clock::now();
+
+  BalSolveSummary out;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  out.successful_iterations = summary.num_successful_steps;
+  out.time_s = std::chrono::duration<double>(stop - start).count();
+  out.usable = summary.IsSolutionUsable();
+  out.termination =
+      std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " +
+      summary.message;
+  out.linear_solver =
+      std::string(ceres::LinearSolverTypeToString(summary.linear_solver_type_used)) + " (" +
+      ceres::SparseLinearAlgebraLibraryTypeToString(
+          solver_options.sparse_linear_algebra_library_type) +
+      ")";
+  return out;
+}
+
+double BalCost(const BalProblem& problem) {
+  double sum = 0.0;
+  for (size_t i = 0; i < problem.observations.size(); ++i) {
+    const BalObservation& o = problem.observations[i];
+    double xy[2];
+    if (!SnavelyProject(problem.camera(o.camera), problem.point(o.point), xy)) {
+      std::ostringstream msg;
+      msg << "observation " << i << ": point " << o.point << " lies on the principal plane of camera "
+          << o.camera;
+      throw GeometryError(msg.str());
+    }
+    const double ex = xy[0] - o.x, ey = xy[1] - o.y;
+    sum += ex * ex + ey * ey;
+  }
+  return 0.5 * sum;
+}
+
+}  // namespace collinear
