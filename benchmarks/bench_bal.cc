@@ -57,9 +57,12 @@ struct PlainSnavelyError {
   double observed_y;
 };
 
+// range(0): threads; range(1): 0 analytic Jacobians (the default of `collinear bal`), 1 ceres::Jet.
 void BM_BalCollinear(benchmark::State& state) {
   const collinear::BalProblem& original = Problem();
   collinear::BalSolveOptions options;
+  options.jacobian = state.range(1) == 0 ? collinear::BalJacobian::kAnalytic
+                                         : collinear::BalJacobian::kAutomatic;
   options.progress = false;
   options.num_threads = static_cast<int>(state.range(0));
   double final_cost = 0.0;
@@ -117,7 +120,7 @@ void BM_BalPlainCeres(benchmark::State& state) {
   state.counters["iterations"] = iterations;
 }
 
-BENCHMARK(BM_BalCollinear)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BalCollinear)->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_BalPlainCeres)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace

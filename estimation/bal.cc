@@ -11,6 +11,8 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Core>
+
 #include "estimation/errors.h"
 
 namespace collinear {
@@ -127,7 +129,81 @@ class ProgressCallback : public ceres::IterationCallback {
   std::ostream* out_;
 };
 
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
 }  // namespace
+
+bool SnavelyReprojectionErrorAnalytic::Evaluate(double const* const* parameters,
+                                                double* residuals,
+                                                double** jacobians) const {
+  const double* camera = parameters[0];
+  const double* point = parameters[1];
+  const Eigen::Map<const Eigen::Vector3d> w(camera);
+  const Eigen::Map<const Eigen::Vector3d> x(point);
+  Eigen::Matrix3d r;  // column-major, as ceres::AngleAxisToRotationMatrix writes it
+  ceres::AngleAxisToRotationMatrix(camera, r.data());
+  const Eigen::Vector3d p = r * x + Eigen::Vector3d(camera[3], camera[4], camera[5]);
+  if (p.z() == 0.0) return false;
+  const double xp = -p.x() / p.z();
+  const double yp = -p.y() / p.z();
+  const double r2 = xp * xp + yp * yp;
+  const double k1 = camera[7], k2 = camera[8], f = camera[6];
+  const double d = 1.0 + r2 * (k1 + k2 * r2);
+  residuals[0] = f * d * xp - x_px_;
+  residuals[1] = f * d * yp - y_px_;
+  if (jacobians == nullptr || (jacobians[0] == nullptr && jacobians[1] == nullptr)) return true;
+
+  // d(u, v)/dP through (xp, yp).
+  const double dd = k1 + 2.0 * k2 * r2;  // dd/dr2
+  Eigen::Matrix2d duv_dxy;
+  duv_dxy << f * (d + 2.0 * dd * xp * xp), f * 2.0 * dd * xp * yp, f * 2.0 * dd * xp * yp,
+      f * (d + 2.0 * dd * yp * yp);
+  Eigen::Matrix<double, 2, 3> dxy_dp;
+  const double iz = 1.0 / p.z();
+  dxy_dp << -iz, 0.0, p.x() * iz * iz, 0.0, -iz, p.y() * iz * iz;
+  const Eigen::Matrix<double, 2, 3> duv_dp = duv_dxy * dxy_dp;
+
+  if (jacobians[0] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 2, kBalCameraSize, Eigen::RowMajor>> j(jacobians[0]);
+    const double theta2 = w.squaredNorm();
+    Eigen::Matrix3d dp_dw;
+    if (theta2 > 1e-10) {
+      dp_dw = -r * Skew(x) *
+              (w * w.transpose() + (r.transpose() - Eigen::Matrix3d::Identity()) * Skew(w)) /
+              theta2;
+    } else {
+      // |w| < 1e-5: the bracket cancels badly; its expansion I - [w]x / 2 is exact to |w|^2.
+      dp_dw = -r * Skew(x) * (Eigen::Matrix3d::Identity() - 0.5 * Skew(w));
+    }
+    j.block<2, 3>(0, 0) = duv_dp * dp_dw;
+    j.block<2, 3>(0, 3) = duv_dp;
+    j(0, 6) = d * xp;
+    j(1, 6) = d * yp;
+    j(0, 7) = f * r2 * xp;
+    j(1, 7) = f * r2 * yp;
+    j(0, 8) = f * r2 * r2 * xp;
+    j(1, 8) = f * r2 * r2 * yp;
+  }
+  if (jacobians[1] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 2, kBalPointSize, Eigen::RowMajor>> j(jacobians[1]);
+    j = duv_dp * r;
+  }
+  return true;
+}
+
+const char* BalJacobianName(BalJacobian jacobian) {
+  return jacobian == BalJacobian::kAnalytic ? "analytic" : "automatic";
+}
+
+BalJacobian BalJacobianFromName(const std::string& name) {
+  if (name == "analytic") return BalJacobian::kAnalytic;
+  if (name == "automatic") return BalJacobian::kAutomatic;
+  throw InputError("", 0, "jacobian", "unknown Jacobian '" + name + "' (analytic|automatic)");
+}
 
 BalProblem ReadBalProblem(const std::string& path) {
   TokenReader in(path);
@@ -243,7 +319,10 @@ BalSolveSummary SolveBal(const BalSolveOptions& options,
   ceres::Problem::Options problem_options;
   ceres::Problem ceres_problem(problem_options);
   for (const BalObservation& o : problem->observations) {
-    ceres_problem.AddResidualBlock(SnavelyReprojectionError::Create(o.x, o.y),
+    ceres::CostFunction* cost = options.jacobian == BalJacobian::kAnalytic
+                                    ? new SnavelyReprojectionErrorAnalytic(o.x, o.y)
+                                    : SnavelyReprojectionError::Create(o.x, o.y);
+    ceres_problem.AddResidualBlock(cost,
                                    /*loss_function=*/nullptr, problem->camera(o.camera),
                                    problem->point(o.point));
   }

@@ -20,6 +20,7 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
 #include <ceres/solver.h>
 
 namespace collinear {
@@ -106,7 +107,32 @@ class SnavelyReprojectionError {
   double y_px_;
 };
 
+// The same residual with analytic Jacobians (what SolveBal uses): the derivative of the rotated
+// point with respect to the angle-axis vector w is -R [X]x (w w^T + (R^T - I) [w]x) / |w|^2
+// (Gallego and Yezzi, J. Math. Imaging Vis. 2015), expanded for |w| < 1e-5; the rest is the chain rule
+// through p = -P / P.z and the radial polynomial. Checked against SnavelyReprojectionError's
+// automatic derivatives in bal_test.cc.
+class SnavelyReprojectionErrorAnalytic : public ceres::SizedCostFunction<2, kBalCameraSize, kBalPointSize> {
+ public:
+  SnavelyReprojectionErrorAnalytic(double x_px, double y_px) : x_px_(x_px), y_px_(y_px) {}
+  bool Evaluate(double const* const* parameters,
+                double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double x_px_;
+  double y_px_;
+};
+
+// Which residual SolveBal builds: analytic Jacobians (default) or ceres::Jet automatic ones.
+enum class BalJacobian { kAnalytic, kAutomatic };
+const char* BalJacobianName(BalJacobian jacobian);  // "analytic", "automatic"
+// Throws InputError for an unknown name.
+BalJacobian BalJacobianFromName(const std::string& name);
+
 struct BalSolveOptions {
+  // How the residual's Jacobians are computed.
+  BalJacobian jacobian = BalJacobian::kAnalytic;
   // Threads for the Jacobian evaluation and the Schur elimination.
   int num_threads = 2;
   // Upper bound on Levenberg-Marquardt iterations.

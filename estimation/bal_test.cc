@@ -124,6 +124,43 @@ TEST(BalProjection, JetInstantiationAndAutodiffJacobianMatchNumeric) {
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(jpt[3 + c], numeric(1, 9 + c), 1e-5 * (1 + std::abs(numeric(1, 9 + c))));
 }
 
+// The analytic Jacobians against ceres::Jet automatic differentiation of the templated functor,
+// over random cameras, including rotations near and at zero.
+TEST(BalProjection, AnalyticJacobianMatchesAutomatic) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const double scale = trial < 10 ? 0.0 : (trial < 20 ? 1e-9 : 1.5);
+    double camera[9] = {scale * u(rng), scale * u(rng), scale * u(rng), u(rng), u(rng), -5 + u(rng),
+                        500 + 100 * u(rng), 0.1 * u(rng), 0.01 * u(rng)};
+    double point[3] = {u(rng), u(rng), u(rng)};
+    const double* params[2] = {camera, point};
+    std::unique_ptr<ceres::CostFunction> automatic(SnavelyReprojectionError::Create(3.0, -4.0));
+    SnavelyReprojectionErrorAnalytic analytic(3.0, -4.0);
+    double ra[2], rb[2], ja_cam[18], ja_pt[6], jb_cam[18], jb_pt[6];
+    double* ja[2] = {ja_cam, ja_pt};
+    double* jb[2] = {jb_cam, jb_pt};
+    ASSERT_TRUE(automatic->Evaluate(params, ra, ja));
+    ASSERT_TRUE(analytic.Evaluate(params, rb, jb));
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(ra[i], rb[i], 1e-9 * (1 + std::abs(ra[i])));
+    // For |w| near 1e-9 Ceres' rotation switches to its first-order form, whose derivative
+    // differs from the exact one by O(f |w|) ~ 1e-6.
+    const double slack = scale == 1e-9 ? 1e-6 : 0.0;
+    for (int i = 0; i < 18; ++i) {
+      EXPECT_NEAR(ja_cam[i], jb_cam[i], slack + 1e-8 * (1 + std::abs(ja_cam[i])))
+          << "trial " << trial << " camera derivative " << i % 9 << " row " << i / 9;
+    }
+    for (int i = 0; i < 6; ++i) {
+      EXPECT_NEAR(ja_pt[i], jb_pt[i], 1e-8 * (1 + std::abs(ja_pt[i]))) << "trial " << trial;
+    }
+    // Residuals only, and one Jacobian only.
+    double* only_point[2] = {nullptr, jb_pt};
+    ASSERT_TRUE(analytic.Evaluate(params, rb, only_point));
+    ASSERT_TRUE(analytic.Evaluate(params, rb, nullptr));
+    EXPECT_NEAR(ra[0], rb[0], 1e-9 * (1 + std::abs(ra[0])));
+  }
+}
+
 TEST(BalReader, ReadsSmallProblem) {
   const BalProblem p = ReadBalProblem(WriteFile("ok.txt", SmallProblemText()));
   ASSERT_EQ(p.num_cameras, 2);
@@ -235,12 +272,30 @@ TEST(BalSolve, RecoversNoiseFreeSyntheticProblem) {
   options.gradient_tolerance = 1e-16;
   options.parameter_tolerance = 1e-14;
   options.max_num_iterations = 100;
-  const BalSolveSummary s = SolveBal(options, &start);
-  EXPECT_NEAR(s.initial_cost, initial, 1e-10 * initial);
-  EXPECT_TRUE(s.usable) << s.termination;
-  EXPECT_LT(s.final_cost, 1e-12 * initial);
-  EXPECT_NEAR(BalCost(start), s.final_cost, 1e-9 + 1e-9 * s.final_cost);
-  EXPECT_EQ(s.linear_solver, "SPARSE_SCHUR (SUITE_SPARSE)");
+  for (BalJacobian jacobian : {BalJacobian::kAnalytic, BalJacobian::kAutomatic}) {
+    SCOPED_TRACE(BalJacobianName(jacobian));
+    options.jacobian = jacobian;
+    BalProblem problem = start;
+    const BalSolveSummary s = SolveBal(options, &problem);
+    EXPECT_NEAR(s.initial_cost, initial, 1e-10 * initial);
+    EXPECT_TRUE(s.usable) << s.termination;
+    EXPECT_LT(s.final_cost, 1e-12 * initial);
+    EXPECT_NEAR(BalCost(problem), s.final_cost, 1e-9 + 1e-9 * s.final_cost);
+    EXPECT_EQ(s.linear_solver, "SPARSE_SCHUR (SUITE_SPARSE)");
+    double max_error = 0.0;
+    for (size_t i = 0; i < problem.points.size(); ++i) {
+      max_error = std::max(max_error, std::abs(problem.points[i] - truth.points[i]));
+    }
+    // The gauge (7 dof) is free, so the points are recovered only up to a similarity: the cost,
+    // not the coordinates, is the truth here; still they cannot wander far from the start.
+    EXPECT_LT(max_error, 0.2);
+  }
+}
+
+TEST(BalSolve, JacobianNames) {
+  EXPECT_EQ(BalJacobianFromName("analytic"), BalJacobian::kAnalytic);
+  EXPECT_EQ(BalJacobianFromName(BalJacobianName(BalJacobian::kAutomatic)), BalJacobian::kAutomatic);
+  EXPECT_THROW(BalJacobianFromName("numeric"), InputError);
 }
 
 TEST(BalSolve, OptionsCheckNamesTheField) {
