@@ -468,4 +468,66 @@ void WritePhotoModelerImport(const PhotoModelerImport& import, const std::string
   WriteControlPoints(output_dir + "/control.csv", import.control);
 }
 
+PmReport ReadPhotoModelerReport(const std::string& path) {
+  LineReader in(path);
+  PmReport report;
+  PmReportPhoto* photo = nullptr;
+  std::string parameter;  // Omega, Phi, Kappa, Xc, Yc, Zc of the current photo
+  auto number_after = [&in](const std::string& line, const std::string& key) {
+    const size_t at = line.find(key);
+    std::istringstream rest(line.substr(at + key.size()));
+    std::string token;
+    rest >> token;
+    double v = 0.0;
+    if (!ParseFiniteDouble(token, &v)) in.Fail(key, "'" + token + "' is not a number");
+    return v;
+  };
+  bool have_last_error = false;
+  while (!in.AtEnd()) {
+    const std::string& line = in.Next("report line");
+    const std::vector<std::string> t = Tokens(line);
+    if (t.empty()) continue;
+    if (line.find("Last Error:") != std::string::npos) {
+      report.last_error = number_after(line, "Last Error:");
+      have_last_error = true;
+    } else if (line.find("Overall RMS:") != std::string::npos &&
+               line.find("pixels") != std::string::npos) {
+      report.overall_rms_px = number_after(line, "Overall RMS:");
+    } else if (t.size() == 3 && t[0] == "Photo" && t[1].back() == ':') {
+      report.photos.emplace_back();
+      photo = &report.photos.back();
+      photo->number = std::atoi(t[1].c_str());
+      photo->name = Stem(t[2]);
+      parameter.clear();
+    } else if (photo != nullptr && t.size() == 1 &&
+               (t[0] == "Omega" || t[0] == "Phi" || t[0] == "Kappa" || t[0] == "Xc" ||
+                t[0] == "Yc" || t[0] == "Zc")) {
+      parameter = t[0];
+    } else if (photo != nullptr && !parameter.empty() && t[0] == "Value:") {
+      const double v = number_after(line, "Value:");
+      if (parameter == "Omega") photo->omega_deg = v;
+      if (parameter == "Phi") photo->phi_deg = v;
+      if (parameter == "Kappa") photo->kappa_deg = v;
+      if (parameter == "Xc") photo->x = v;
+      if (parameter == "Yc") photo->y = v;
+      if (parameter == "Zc") photo->z = v;
+    } else if (photo != nullptr && !parameter.empty() && t[0] == "Deviation:" && t.size() >= 3) {
+      const double v = number_after(line, t[1]);
+      if (parameter == "Omega") photo->sigma_omega_deg = v;
+      if (parameter == "Phi") photo->sigma_phi_deg = v;
+      if (parameter == "Kappa") photo->sigma_kappa_deg = v;
+      if (parameter == "Xc") photo->sigma_x = v;
+      if (parameter == "Yc") photo->sigma_y = v;
+      if (parameter == "Zc") photo->sigma_z = v;
+      if (parameter == "Zc") parameter.clear();
+    } else if (t[0] == "Quality" || (t.size() >= 2 && t[0] == "Point" && t[1] == "Marking")) {
+      photo = nullptr;
+      parameter.clear();
+    }
+  }
+  if (!have_last_error) throw InputError(path, 0, "Last Error", "the report has no Last Error");
+  if (report.photos.empty()) throw InputError(path, 0, "Photo", "the report lists no photo");
+  return report;
+}
+
 }  // namespace collinear

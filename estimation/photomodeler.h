@@ -149,6 +149,25 @@ void WritePhotoModelerImport(const PhotoModelerImport& import, const std::string
 // Reads a control-point file of DBAT's format (see PhotoModelerImportOptions::control_path).
 std::vector<ControlPoint> ReadPhotoModelerControlFile(const std::string& path);
 
+// The published answer: PhotoModeler's status report (*-pmreport.txt), the part that a survey is
+// compared with.
+struct PmReportPhoto {
+  int number = 0;        // 1-based, as the report counts
+  std::string name;      // image file name without extension
+  double omega_deg = 0.0, phi_deg = 0.0, kappa_deg = 0.0;
+  double x = 0.0, y = 0.0, z = 0.0;  // perspective centre, m
+  double sigma_omega_deg = 0.0, sigma_phi_deg = 0.0, sigma_kappa_deg = 0.0;
+  double sigma_x = 0.0, sigma_y = 0.0, sigma_z = 0.0;
+};
+struct PmReport {
+  double last_error = 0.0;  // "Last Error": the reference standard deviation sigma0
+  double overall_rms_px = 0.0;  // "Point Marking Residuals / Overall RMS"
+  std::vector<PmReportPhoto> photos;
+};
+// Reads the photo standard deviations block and the totals of a PhotoModeler report. Throws
+// InputError (file, line) when a value is missing or malformed.
+PmReport ReadPhotoModelerReport(const std::string& path);
+
 }  // namespace collinear
 
 #endif  // COLLINEAR_ESTIMATION_PHOTOMODELER_H_
