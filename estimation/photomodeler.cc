@@ -153,6 +153,16 @@ PmCamera BestCamera(const PhotoModelerExport& pm, size_t photo) {
   return pm.default_camera;
 }
 
+// The field of a report photo that a parameter block ("Omega" ... "Zc") fills.
+double* ReportField(PmReportPhoto* p, const std::string& parameter, bool sigma) {
+  if (parameter == "Omega") return sigma ? &p->sigma_omega_deg : &p->omega_deg;
+  if (parameter == "Phi") return sigma ? &p->sigma_phi_deg : &p->phi_deg;
+  if (parameter == "Kappa") return sigma ? &p->sigma_kappa_deg : &p->kappa_deg;
+  if (parameter == "Xc") return sigma ? &p->sigma_x : &p->x;
+  if (parameter == "Yc") return sigma ? &p->sigma_y : &p->y;
+  return sigma ? &p->sigma_z : &p->z;
+}
+
 }  // namespace
 
 PhotoModelerExport ReadPhotoModelerExport(const std::string& path) {
@@ -504,21 +514,9 @@ PmReport ReadPhotoModelerReport(const std::string& path) {
                 t[0] == "Yc" || t[0] == "Zc")) {
       parameter = t[0];
     } else if (photo != nullptr && !parameter.empty() && t[0] == "Value:") {
-      const double v = number_after(line, "Value:");
-      if (parameter == "Omega") photo->omega_deg = v;
-      if (parameter == "Phi") photo->phi_deg = v;
-      if (parameter == "Kappa") photo->kappa_deg = v;
-      if (parameter == "Xc") photo->x = v;
-      if (parameter == "Yc") photo->y = v;
-      if (parameter == "Zc") photo->z = v;
+      *ReportField(photo, parameter, /*sigma=*/false) = number_after(line, "Value:");
     } else if (photo != nullptr && !parameter.empty() && t[0] == "Deviation:" && t.size() >= 3) {
-      const double v = number_after(line, t[1]);
-      if (parameter == "Omega") photo->sigma_omega_deg = v;
-      if (parameter == "Phi") photo->sigma_phi_deg = v;
-      if (parameter == "Kappa") photo->sigma_kappa_deg = v;
-      if (parameter == "Xc") photo->sigma_x = v;
-      if (parameter == "Yc") photo->sigma_y = v;
-      if (parameter == "Zc") photo->sigma_z = v;
+      *ReportField(photo, parameter, /*sigma=*/true) = number_after(line, t[1]);
       if (parameter == "Zc") parameter.clear();
     } else if (t[0] == "Quality" || (t.size() >= 2 && t[0] == "Point" && t[1] == "Marking")) {
       photo = nullptr;
