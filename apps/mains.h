@@ -6,6 +6,9 @@ namespace collinear {
 namespace apps {
 
 int VersionMain();
+int IntersectMain();
+int ResectMain();
+int DemoMain();
 
 }  // namespace apps
 }  // namespace collinear
