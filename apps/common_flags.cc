@@ -32,7 +32,7 @@ namespace collinear {
 namespace apps {
 
 std::string RequiredFlag(const char* name, const std::string& value) {
-  if (value.empty()) throw InputError("", 0, std::string("--") + name, "flag is required");
+  if (value.empty()) throw InputError(std::string("flag --") + name + " is required");
   return value;
 }
 

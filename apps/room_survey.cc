@@ -31,6 +31,7 @@ bool RoomSurveyOptions::Check(std::string* error) const {
     return fail("ceiling_above_cameras_m must be in [0, room_z_m)");
   }
   if (!(min_target_spacing_m >= 0.0)) return fail("min_target_spacing_m must be >= 0");
+  if (min_views_per_target < 1) return fail("min_views_per_target must be >= 1");
   if (!(image_margin_px >= 0.0)) return fail("image_margin_px must be >= 0");
   if (!(check_max.array() > check_min.array()).all()) {
     return fail("check_max must exceed check_min in X, Y and Z");
@@ -106,7 +107,7 @@ std::vector<ControlPoint> PlaceTargets(const Rig& rig, const RoomSurveyOptions& 
       case 3: p.y() = lo.y(); break;
       default: p.y() = hi.y(); break;
     }
-    if (CountViews(rig, p, options.image_margin_px) < 2) continue;
+    if (CountViews(rig, p, options.image_margin_px) < options.min_views_per_target) continue;
     bool crowded = false;
     for (const ControlPoint& t : targets) {
       crowded = crowded || (t.xyz - p).norm() < options.min_target_spacing_m;
@@ -118,8 +119,9 @@ std::vector<ControlPoint> PlaceTargets(const Rig& rig, const RoomSurveyOptions& 
     targets.push_back(t);
   }
   if (static_cast<int>(targets.size()) < options.num_targets) {
-    throw GeometryError(Format("could place only %d of %d targets seen by two cameras in the room",
-                               static_cast<int>(targets.size()), options.num_targets));
+    throw GeometryError(Format("could place only %d of %d targets seen by %d camera(s) in the room",
+                               static_cast<int>(targets.size()), options.num_targets,
+                               options.min_views_per_target));
   }
   return targets;
 }
@@ -292,11 +294,13 @@ RoomSurveySummary Summarize(const RoomSurveyResult& r) {
   }
   s.eop_z_rms = std::sqrt(zz / (kNumEop * r.cameras.size()));
   s.resection_sigma0_rms = std::sqrt(s0 / r.cameras.size());
-  double c0 = 0.0;
+  double c0 = 0.0, t0 = 0.0;
   for (const RoomSurveyCheckPoint& cp : r.check_points) {
     c0 += cp.resected.sigma0_hat * cp.resected.sigma0_hat;
+    t0 += cp.true_rig.sigma0_hat * cp.true_rig.sigma0_hat;
   }
   s.check_sigma0_rms = std::sqrt(c0 / r.check_points.size());
+  s.true_rig_check_sigma0_rms = std::sqrt(t0 / r.check_points.size());
   s.true_rig = Stats(r, true, false);
   s.resected = Stats(r, false, false);
   s.resected_with_eop = Stats(r, false, true);
@@ -353,7 +357,7 @@ void PrintRoomSurveyReport(std::ostream& out, const RoomSurveyResult& r) {
                 static_cast<int>(r.check_points.size()), o.check_min.x(), o.check_max.x(),
                 o.check_min.y(), o.check_max.y(), o.check_min.z(), o.check_max.z(), min_views,
                 max_views)
-      << Format("%-34s%27s%27s%11s%10s\n", "", "RMSE X, Y, Z; 3D [mm]",
+      << Format("%-34s%28s%28s%11s%10s\n", "", "RMSE X, Y, Z; 3D [mm]",
                 "rms sigma X, Y, Z; 3D [mm]", "RMSE/sig", "chi2/dof");
   auto stats_row = [&](const char* label, const CheckPointStats& c) {
     out << Format("%-34s %6.3f %6.3f %6.3f; %5.3f %6.3f %6.3f %6.3f; %5.3f %10.3f %9.3f\n", label,
@@ -364,8 +368,10 @@ void PrintRoomSurveyReport(std::ostream& out, const RoomSurveyResult& r) {
   stats_row("true rig (image noise only)", s.true_rig);
   stats_row("resected rig, sigma of the obs.", s.resected);
   stats_row("resected rig, sigma incl. EOP", s.resected_with_eop);
-  out << Format("\nestimated sigma0: resections rms %.3f, check points rms %.3f (expected 1)\n",
-                s.resection_sigma0_rms, s.check_sigma0_rms)
+  out << Format("\nestimated sigma0, rms: resections %.3f, check points with the true rig %.3f "
+                "(both expected 1),\n  with the resected rig %.3f (above 1: the EOP errors make "
+                "the rays disagree)\n",
+                s.resection_sigma0_rms, s.true_rig_check_sigma0_rms, s.check_sigma0_rms)
       << "(the resected-rig errors share each camera's one EOP error, so they scatter as one draw "
          "of it;\n the observation-only sigmas leave that error out)\n"
       << Format("job time %.2f s\n", r.seconds);

@@ -7,7 +7,9 @@
 //      sit at the upper corners).
 //   2. 82 control targets on the four walls and the floor (area-weighted, seeded), each kept when
 //      it lands at least min_target_spacing_m from the others and projects inside the image
-//      (image_margin_px from the border) of at least two cameras, as in Figure 3.4.
+//      (image_margin_px from the border) of at least min_views_per_target cameras, as in Figure
+//      3.4. (With the cameras' 48 x 37 degree views, no part of the long wall Y = min is seen by
+//      two cameras, so requiring two would leave it bare.)
 //   3. Observations: every target that projects inside a camera's image, with Gaussian noise of
 //      sigma_px on c and on r (the same sigma is their a priori sigma).
 //   4. Each camera resected from its noisy control observations with no initial EOP (LESS).
@@ -45,6 +47,7 @@ struct RoomSurveyOptions {
   double room_z_m = 2.5;               // room height, m
   double ceiling_above_cameras_m = 0.2;  // ceiling above the cameras' mean ZL, m
   double min_target_spacing_m = 0.25;  // targets at least this far apart, m
+  int min_views_per_target = 1;        // a target is kept when this many cameras see it
   double image_margin_px = 2.0;        // observed only this far inside the image border, pixels
   Eigen::Vector3d check_min{148.4, 245.2, 350.5};  // tracking volume, m (equations.md)
   Eigen::Vector3d check_max{151.3, 248.3, 352.3};
@@ -98,6 +101,7 @@ struct RoomSurveySummary {
   double eop_z_max = 0.0;  // largest |(estimate - truth) / sigma|
   double resection_sigma0_rms = 0.0;  // rms of the cameras' estimated sigma0
   double check_sigma0_rms = 0.0;      // rms of the check points' estimated sigma0 (resected rig)
+  double true_rig_check_sigma0_rms = 0.0;  // the same with the true rig
   CheckPointStats true_rig;           // observation noise only
   CheckPointStats resected;           // resected rig, sigmas from the observations only
   CheckPointStats resected_with_eop;  // resected rig, sigmas including the EOP covariance
