@@ -66,7 +66,7 @@ int ResectMain() {
 
   std::vector<ResectionObservation> input;
   std::vector<const Observation*> used;
-  int other_points = 0;
+  int other_points = 0, weighted = 0;
   bool frames = false;
   for (const Observation& o : obs) {
     if (o.camera != cam) continue;
@@ -76,6 +76,7 @@ int ResectMain() {
       continue;
     }
     input.push_back({control[it->second].xyz, o.measured, o.sigma_mm, o.point});
+    weighted += control[it->second].sigma_m.has_value();
     used.push_back(&o);
     frames = frames || o.frame >= 0;
   }
@@ -136,7 +137,13 @@ int ResectMain() {
     std::cout << "resect " << camera_name << " (" << SolverName(Solver::kLess) << "): "
               << input.size() << " control observations";
     if (other_points > 0) std::cout << " (" << other_points << " of non-control points ignored)";
-    std::cout << " -> " << out_path << "\n\n";
+    std::cout << " -> " << out_path << "\n";
+    if (weighted > 0) {
+      std::cout << "note: " << weighted
+                << " observations of weighted control points: their sX, sY, sZ are not used (the "
+                   "resection holds control fixed)\n";
+    }
+    std::cout << "\n";
     EopColumn column{camera_name, eop, sigma, std::nullopt};
     if (has_reference) column.reference = camera.eop();
     PrintEopTable(std::cout, {column}, "rig file");

@@ -197,6 +197,38 @@ TEST(AppsResect, NoisyControlGivesErrorsWithinTheSigmasForEveryCamera) {
   EXPECT_LT(std::sqrt(z2 / 24), 1.7);
 }
 
+TEST(AppsResect, FramesOfAStaticCameraPoolAndAreNamedInTheResiduals) {
+  // The same control seen in two frames (a static camera): both frames' observations are used
+  // and each residual carries its frame.
+  const Rig rig = RoomRig();
+  const Scene s = MakeScene(/*drop_eop=*/true, 0.0, 24);
+  std::string obs = "frame,camera,point,c,r\n";
+  int n = 0;
+  for (int frame = 0; frame < 2; ++frame) {
+    for (const SeenPoint& p : s.points) {
+      for (size_t k = 0; k < p.cameras.size(); ++k) {
+        if (p.cameras[k] != 2) continue;
+        obs += std::to_string(frame) + ",CAM2," + p.name + "," + Num17(p.pixels[k].c) + "," +
+               Num17(p.pixels[k].r) + "\n";
+        ++n;
+      }
+    }
+  }
+  const std::string obs_path = WriteText(s.dir, "frames.csv", obs);
+  const std::string out = s.dir + "/cam2.yaml";
+  ASSERT_EQ(RunCollinear("resect --quiet --rig=" + s.rig + " --camera=CAM2 --control=" +
+                         s.control + " --observations=" + obs_path + " --output=" + out),
+            0);
+  const YAML::Node e = YAML::LoadFile(out);
+  EXPECT_EQ(e["n_observations"].as<int>(), n);
+  int frame1 = 0;
+  for (const YAML::Node& r : e["residuals"]) frame1 += r["frame"].as<int>() == 1;
+  EXPECT_EQ(frame1, n / 2);
+  const Eop eop = ReadEop(e["eop"]);
+  EXPECT_LT((Rotation(eop) - rig.cameras[2].rotation()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((Eigen::Vector3d(eop[3], eop[4], eop[5]) - rig.cameras[2].center()).norm(), 1e-7);
+}
+
 }  // namespace
 }  // namespace testing
 }  // namespace collinear
