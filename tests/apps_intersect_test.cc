@@ -1,5 +1,6 @@
 // `collinear intersect` end to end: the real binary on files written at full precision.
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <map>
@@ -89,6 +90,8 @@ TEST(AppsIntersect, NoiseFreeObservationsRecoverTheTruthAndTheSigmas) {
     EXPECT_LT(csv.GetDouble("sigma0"), 1e-5);
   }
   EXPECT_EQ(rows, 60);
+  std::printf("worst relative coordinate error %.2e, worst relative sigma difference %.2e\n",
+              worst_relative, worst_sigma);
   EXPECT_LT(worst_relative, 1e-9);
   EXPECT_LT(worst_sigma, 1e-5);
   EXPECT_NE(output.find("60 points in 3 frame(s)"), std::string::npos) << output;
@@ -116,6 +119,46 @@ TEST(AppsIntersect, WithoutAFrameColumnTheFrameFieldIsEmpty) {
     ++rows;
   }
   EXPECT_EQ(rows, 5);
+}
+
+TEST(AppsIntersect, PhotoCoordinatesInMmOnARigWithoutImageGeometry) {
+  // A rig with no image_size / pixel_size_mm and observations in photo coordinates (mm).
+  const Rig rig = RoomRig();
+  const std::vector<SeenPoint> points = RandomSeenPoints(rig, 20, 13);
+  const std::string dir = MakeTempDir("intersect_");
+  YAML::Node root = YAML::LoadFile(ConfigPath("room_rig.yaml"));
+  for (YAML::Node camera : root["cameras"]) {
+    camera.remove("image_size");
+    camera.remove("pixel_size_mm");
+  }
+  YAML::Emitter emitter;
+  emitter << root;
+  const std::string rig_path = WriteText(dir, "rig.yaml", emitter.c_str());
+  std::string text = "camera,point,x_mm,y_mm,sigma_mm\n";
+  for (const SeenPoint& p : points) {
+    for (int k : p.cameras) {
+      PhotoPoint m;
+      ASSERT_EQ(rig.cameras[k].ProjectToPhoto(p.xyz, &m), ProjectionStatus::kOk);
+      text += rig.cameras[k].name() + "," + p.name + "," + Num17(m.x) + "," + Num17(m.y) +
+              ",0.00175\n";
+    }
+  }
+  const std::string obs = WriteText(dir, "obs.csv", text);
+  std::string output;
+  ASSERT_EQ(RunCollinear("intersect --quiet --rig=" + rig_path + " --observations=" + obs +
+                             " --output=" + dir + "/p.csv",
+                         &output),
+            0)
+      << output;
+  CsvReader csv(dir + "/p.csv");
+  int rows = 0;
+  while (csv.NextRow()) {
+    const SeenPoint& p = points[rows++];
+    const Eigen::Vector3d x(csv.GetDouble("X"), csv.GetDouble("Y"), csv.GetDouble("Z"));
+    for (int a = 0; a < 3; ++a) EXPECT_LT(std::abs(x[a] - p.xyz[a]) / std::abs(p.xyz[a]), 1e-9);
+    EXPECT_EQ(csv.GetInt("n_cameras"), static_cast<int64_t>(p.cameras.size()));
+  }
+  EXPECT_EQ(rows, 20);
 }
 
 TEST(AppsIntersect, NoisyObservationsScatterAsTheirSigmas) {

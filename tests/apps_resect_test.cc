@@ -94,6 +94,9 @@ TEST(AppsResect, RecoversTheTruthWithNoInitialEopAndWritesTheDocumentedKeys) {
 
   // Same rotation and centre as the truth (the angles may be on the other branch: no rig eop).
   const Eop eop = ReadEop(e["eop"]);
+  std::printf("rotation max |dM| %.2e, centre error %.2e m\n",
+              (Rotation(eop) - truth.rotation()).cwiseAbs().maxCoeff(),
+              (Eigen::Vector3d(eop[3], eop[4], eop[5]) - truth.center()).norm());
   EXPECT_LT((Rotation(eop) - truth.rotation()).cwiseAbs().maxCoeff(), 1e-9);
   for (int i = kEopXL; i <= kEopZL; ++i) {
     EXPECT_LT(std::abs(eop[i] - truth.eop()[i]) / std::abs(truth.eop()[i]), 1e-9) << EopName(i);
