@@ -119,6 +119,21 @@ TEST_F(AppsBadInput, MalformedRigFiles) {
                  {bad_rig, ":17", "f", "4.99x7"});
 }
 
+TEST_F(AppsBadInput, RaysMeetingBehindACameraAreDegenerate) {
+  // CAM0's top-left corner and CAM2's bottom-left corner: the rays' closest approach lies behind
+  // CAM0 (GeometryError, exit 2), named by file, line and point.
+  ExpectIntersectRejects("camera,point,c,r\nCAM0,A,600,400\nCAM1,A,610,420\nCAM0,B,0,0\n"
+                         "CAM2,B,0,963\n",
+                         {":4", "'B'", "behind camera CAM0"});
+}
+
+TEST_F(AppsBadInput, DemoOutputFolderThatCannotBeCreated) {
+  const std::string blocker = WriteText(dir_, "a_file", "x\n");
+  std::string output;
+  EXPECT_EQ(RunCollinear("demo --quiet --output_dir=" + blocker + "/demo", &output), 2) << output;
+  EXPECT_NE(output.find(blocker + "/demo"), std::string::npos) << output;
+}
+
 TEST_F(AppsBadInput, BadControlFile) {
   const std::string control = WriteText(dir_, "bad_control.csv",
                                         "point,X,Y,Z\nA,150,246,351\nB,150.5,x,351\n");
