@@ -8,6 +8,9 @@ namespace apps {
 int VersionMain();
 int BalMain();
 int ImportPhotoModelerMain();
+int IntersectMain();
+int ResectMain();
+int DemoMain();
 
 }  // namespace apps
 }  // namespace collinear
