@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/bal.h"
 #include "estimation/errors.h"
@@ -14,7 +15,6 @@
 DEFINE_string(input, "", "input file: a BAL problem (bal), a PhotoModeler text export (import-photomodeler)");
 DEFINE_int32(threads, 2, "threads for the Jacobian evaluation and the Schur elimination");
 DEFINE_int32(max_iterations, 50, "upper bound on Levenberg-Marquardt iterations");
-DEFINE_bool(quiet, false, "do not print one progress line per iteration");
 
 namespace collinear {
 namespace apps {

@@ -5,12 +5,12 @@
 
 #include <iostream>
 
+#include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/errors.h"
 #include "estimation/photomodeler.h"
 
 DECLARE_string(input);  // defined in bal_main.cc
-DEFINE_string(output_dir, "", "folder to write rig.yaml, observations.csv and control.csv into");
 DEFINE_string(pm_control, "",
               "optional a priori control points (DBAT's ctrlpts format: id, name, X, Y, Z[, sX, "
               "sY, sZ]), moved into the export's frame by their mean offset; needed for weighted "

@@ -8,6 +8,7 @@ namespace apps {
 int VersionMain();
 int BalMain();
 int ImportPhotoModelerMain();
+int SurveyMain();
 int IntersectMain();
 int ResectMain();
 int DemoMain();

@@ -15,6 +15,15 @@ const std::vector<Subcommand>& Subcommands() {
       {"import-photomodeler", "convert a PhotoModeler text export into rig, observations, control",
        "collinear import-photomodeler --input=X-pmexport.txt --output_dir=D [--pm_control=ctrlpts.txt]",
        {"input", "output_dir", "pm_control"}, &ImportPhotoModelerMain},
+      {"survey", "EOP of installed cameras from control points: bundle adjustment, IOP held",
+       "collinear survey --rig=R --control=C --observations=O --output=rig.yaml "
+       "[--report=report.txt]\n  [--solver=ceres|less] [--robust=none|huber|cauchy|tukey] "
+       "[--snooping] [--plot=residuals.png] [--weight_model=propagated|isotropic]\n"
+       "initial EOP from the rig where it has them, else a resection of the camera",
+       {"rig", "control", "observations", "output", "report", "solver", "robust", "snooping",
+        "critical_value", "plot", "weight_model", "sigma_px", "threads", "max_iterations",
+        "quiet"},
+       &SurveyMain},
       {"intersect", "space intersection of every point of every frame (LESS)",
        "collinear intersect --rig=R --observations=O --output=P.csv [--solver=less]\n"
        "writes frame,point,X,Y,Z,sX,sY,sZ,sigma0,n_cameras (m; sigmas with the a priori "
