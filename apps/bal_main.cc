@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "apps/batch_progress.h"
 #include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/bal.h"
@@ -24,7 +25,7 @@ BalSolveOptions OptionsFromFlags() {
   BalSolveOptions options;
   options.num_threads = FLAGS_threads;
   options.max_num_iterations = FLAGS_max_iterations;
-  options.progress = !FLAGS_quiet;
+  if (!FLAGS_quiet) options.progress = StdoutProgress();
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "flags", error);
   return options;
@@ -39,7 +40,7 @@ int BalMain() {
   std::cout << "BAL problem " << FLAGS_input << ": " << problem.num_cameras << " cameras, "
             << problem.num_points << " points, " << problem.observations.size()
             << " observations\n";
-  const BalSolveSummary s = SolveBal(options, &problem, &std::cout);
+  const BalSolveSummary s = SolveBal(options, &problem);
   std::cout << std::setprecision(15) << "linear solver   " << s.linear_solver << "\n"
             << "initial cost    " << s.initial_cost << "  (half the sum of squared residuals, px^2)\n"
             << "final cost      " << s.final_cost << "\n"

@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "apps/batch_progress.h"
 #include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/atomic_file.h"
@@ -51,15 +52,7 @@ SurveyOptions OptionsFromFlags() {
   options.snooping_options.critical_value = FLAGS_critical_value;
   options.num_threads = FLAGS_threads;
   options.max_iterations = FLAGS_max_iterations;
-  if (!FLAGS_quiet) {
-    options.progress = [](const IterationProgress& p) {
-      std::cout << "iter " << std::setw(3) << p.iteration << "  cost " << std::scientific
-                << std::setprecision(6) << p.cost << "  |step| " << std::setprecision(3)
-                << p.step_norm << "  |gradient| " << p.gradient_max_norm << std::fixed
-                << std::setprecision(3) << "  time " << p.time_s << " s" << std::defaultfloat
-                << "\n";
-    };
-  }
+  if (!FLAGS_quiet) options.progress = StdoutProgress();
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "flags", error);
   return options;

@@ -63,7 +63,6 @@ void BM_BalCollinear(benchmark::State& state) {
   collinear::BalSolveOptions options;
   options.jacobian = state.range(1) == 0 ? collinear::BalJacobian::kAnalytic
                                          : collinear::BalJacobian::kAutomatic;
-  options.progress = false;
   options.num_threads = static_cast<int>(state.range(0));
   double final_cost = 0.0;
   int iterations = 0;

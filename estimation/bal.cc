@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <iomanip>
 #include <sstream>
 
 #include <ceres/ceres.h>
@@ -108,25 +107,23 @@ std::string Nth(const char* what, long i) {
   return s.str();
 }
 
-// One progress line per iteration: cost, step norm, and time, in Ceres' own units.
+// Forwards Ceres' per-iteration summary as the builder's IterationProgress.
 class ProgressCallback : public ceres::IterationCallback {
  public:
-  explicit ProgressCallback(std::ostream* out) : out_(out) {}
+  explicit ProgressCallback(const std::function<void(const IterationProgress&)>& f) : f_(f) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    std::ostringstream line;
-    line << "iter " << std::setw(3) << s.iteration << "  cost " << std::scientific
-         << std::setprecision(6) << s.cost << "  cost_change " << std::setprecision(3)
-         << s.cost_change << "  |step| " << s.step_norm << "  tr_radius "
-         << s.trust_region_radius << (s.step_is_successful ? "" : "  (rejected)")
-         << std::defaultfloat << std::fixed << std::setprecision(3) << "  iter_time "
-         << s.iteration_time_in_seconds << " s  total " << s.cumulative_time_in_seconds
-         << " s\n";
-    *out_ << line.str() << std::flush;
+    IterationProgress p;
+    p.iteration = s.iteration;
+    p.cost = s.cost;
+    p.step_norm = s.step_norm;
+    p.gradient_max_norm = s.gradient_max_norm;
+    p.time_s = s.cumulative_time_in_seconds;
+    f_(p);
     return ceres::SOLVER_CONTINUE;
   }
 
  private:
-  std::ostream* out_;
+  const std::function<void(const IterationProgress&)>& f_;
 };
 
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
@@ -311,9 +308,7 @@ ceres::Solver::Options BalSolverOptions(const BalSolveOptions& options) {
   return o;
 }
 
-BalSolveSummary SolveBal(const BalSolveOptions& options,
-                         BalProblem* problem,
-                         std::ostream* progress) {
+BalSolveSummary SolveBal(const BalSolveOptions& options, BalProblem* problem) {
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "BalSolveOptions", error);
   ceres::Problem::Options problem_options;
@@ -334,8 +329,8 @@ BalSolveSummary SolveBal(const BalSolveOptions& options,
     ordering->AddElementToGroup(problem->camera(c), 1);
   }
   solver_options.linear_solver_ordering.reset(ordering);
-  ProgressCallback callback(progress);
-  if (options.progress && progress != nullptr) {
+  ProgressCallback callback(options.progress);
+  if (options.progress) {
     solver_options.callbacks.push_back(&callback);
     solver_options.update_state_every_iteration = false;
   }

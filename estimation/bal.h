@@ -14,7 +14,7 @@
 #ifndef COLLINEAR_ESTIMATION_BAL_H_
 #define COLLINEAR_ESTIMATION_BAL_H_
 
-#include <ostream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +22,8 @@
 #include <ceres/rotation.h>
 #include <ceres/sized_cost_function.h>
 #include <ceres/solver.h>
+
+#include "estimation/problem_builder.h"
 
 namespace collinear {
 
@@ -141,8 +143,9 @@ struct BalSolveOptions {
   double function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
-  // Print one line per iteration (cost, step norm, time) to the progress stream.
-  bool progress = true;
+  // Called after every iteration (cost, step norm, time) when set: the same progress type as the
+  // photogrammetric problem builder's (problem_builder.h), so that every job reports alike.
+  std::function<void(const IterationProgress&)> progress;
 
   // False (and *error naming the field) for a non-positive thread count, iteration bound or
   // tolerance.
@@ -165,11 +168,9 @@ struct BalSolveSummary {
   std::string linear_solver;   // e.g. "SPARSE_SCHUR (SUITE_SPARSE)"
 };
 
-// Solves the problem in place (cameras and points updated). Progress lines go to *progress when
-// options.progress and progress is not null. Throws InputError for invalid options.
-BalSolveSummary SolveBal(const BalSolveOptions& options,
-                         BalProblem* problem,
-                         std::ostream* progress = nullptr);
+// Solves the problem in place (cameras and points updated). Throws InputError for invalid
+// options.
+BalSolveSummary SolveBal(const BalSolveOptions& options, BalProblem* problem);
 
 // Half the sum of squared residuals at the current parameters, evaluated directly (no Ceres
 // problem), px^2. Throws GeometryError when a point lies on a camera's principal plane.

@@ -267,7 +267,6 @@ TEST(BalSolve, RecoversNoiseFreeSyntheticProblem) {
   const double initial = BalCost(start);
   ASSERT_GT(initial, 1.0);
   BalSolveOptions options;
-  options.progress = false;
   options.function_tolerance = 1e-14;
   options.gradient_tolerance = 1e-16;
   options.parameter_tolerance = 1e-14;
@@ -324,7 +323,6 @@ TEST(BalLadybug, InitialCostAndConvergence) {
   const double kPublished = 8.50912460680839605629e+05;
   EXPECT_NEAR(BalCost(p), kPublished, 1e-10 * kPublished);
   BalSolveOptions options;
-  options.progress = false;
   const BalSolveSummary s = SolveBal(options, &p);
   EXPECT_NEAR(s.initial_cost, kPublished, 1e-10 * kPublished);
   EXPECT_TRUE(s.usable) << s.termination;

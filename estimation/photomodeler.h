@@ -11,7 +11,7 @@
 //   row down, on the same pixel grid as ours: they are written unchanged as (c, r). Its photo
 //   coordinates in mm are x_pm = c PS, y_pm = r PS, origin at the top-left corner of the format.
 //   Shifting either by half a pixel raises the RMS residual at PhotoModeler's own solution from
-//   0.24 px to 0.68 px or more.
+//   0.24 px to 0.76 px or more.
 //
 //   Principal point. xp, yp are measured from the top-left corner of the format, x right and y
 //   DOWN (yp = 2.6087 mm is above the centre 2.72 mm of a 5.4399 mm format). Ours is measured
