@@ -10,6 +10,8 @@
 // BAL_PROBLEM to use another. Results are in benchmarks/README.md, section "BAL".
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -27,6 +29,14 @@ std::string ProblemPath() {
   std::string source = __FILE__;
   source = source.substr(0, source.rfind("/benchmarks/"));
   return source + "/../shared/data/bal/problem-49-7776-pre.txt";
+}
+
+// CPU time of the whole process (every thread), s: on a shared machine the wall time mostly
+// measures the other jobs, this the work done.
+double ProcessCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 const collinear::BalProblem& Problem() {
@@ -64,29 +74,33 @@ void BM_BalCollinear(benchmark::State& state) {
   options.jacobian = state.range(1) == 0 ? collinear::BalJacobian::kAnalytic
                                          : collinear::BalJacobian::kAutomatic;
   options.num_threads = static_cast<int>(state.range(0));
-  double final_cost = 0.0;
+  double final_cost = 0.0, cpu_s = 0.0;
   int iterations = 0;
   for (auto _ : state) {
     state.PauseTiming();
     collinear::BalProblem problem = original;
     state.ResumeTiming();
+    const double cpu0 = ProcessCpuSeconds();
     const collinear::BalSolveSummary s = collinear::SolveBal(options, &problem);
+    cpu_s += ProcessCpuSeconds() - cpu0;
     final_cost = s.final_cost;
     iterations = s.iterations;
   }
   state.counters["final_cost"] = final_cost;
   state.counters["iterations"] = iterations;
+  state.counters["process_cpu_s"] = cpu_s / state.iterations();
 }
 
 void BM_BalPlainCeres(benchmark::State& state) {
   const collinear::BalProblem& original = Problem();
-  double final_cost = 0.0;
+  double final_cost = 0.0, cpu_s = 0.0;
   int iterations = 0;
   for (auto _ : state) {
     state.PauseTiming();
     std::vector<double> cameras = original.cameras;
     std::vector<double> points = original.points;
     state.ResumeTiming();
+    const double cpu0 = ProcessCpuSeconds();
     ceres::Problem problem;
     for (const collinear::BalObservation& o : original.observations) {
       problem.AddResidualBlock(
@@ -112,11 +126,13 @@ void BM_BalPlainCeres(benchmark::State& state) {
     options.linear_solver_ordering.reset(ordering);
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
+    cpu_s += ProcessCpuSeconds() - cpu0;
     final_cost = summary.final_cost;
     iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
   }
   state.counters["final_cost"] = final_cost;
   state.counters["iterations"] = iterations;
+  state.counters["process_cpu_s"] = cpu_s / state.iterations();
 }
 
 BENCHMARK(BM_BalCollinear)->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
