@@ -416,6 +416,22 @@ Plan MakePlan(const Network& network, const AdjustmentConfig& config) {
     }
   }
 
+  // A free point needs two rays (or a prior) to be determined.
+  {
+    std::vector<std::set<int>> photos_of_point(n_points);
+    for (int o : plan.active_observations) {
+      photos_of_point[network.observations[o].point].insert(network.observations[o].photo);
+    }
+    for (int j = 0; j < n_points; ++j) {
+      if (plan.point_used[j] && plan.point_free[j] && !plan.point_weighted[j] &&
+          photos_of_point[j].size() < 2) {
+        throw GeometryError("point " + PointLabel(network, j) +
+                            " is observed in one photo only and cannot be intersected; hold it, "
+                            "weight it or leave it out");
+      }
+    }
+  }
+
   // Priors: from the rig's sigmas, then the config's (which win on the same component).
   plan.iop_priors.resize(plan.iop_block_free.size());
   plan.eop_priors.resize(n_photos);
@@ -588,13 +604,19 @@ void CheckDatumOfPlan(const Network& network, const Plan& plan) {
     }
   }
   if (rank == 7) return;
-  // Describe the free transformations.
+  // Describe the free transformations: the parts of the null vectors (unit norm) that matter.
   std::string free;
+  bool t_free = false, w_free = false, s_free = false;
   for (int i = rank; i < 7; ++i) {
     const Eigen::Matrix<double, 7, 1> n = v.col(i);
-    const double t = n.head<3>().norm(), w = n.segment<3>(3).norm(), s = std::abs(n[6]);
-    const char* what = (t >= w && t >= s) ? "translation" : (w >= s ? "rotation" : "scale");
-    if (free.find(what) == std::string::npos) free += std::string(free.empty() ? "" : ", ") + what;
+    t_free = t_free || n.head<3>().norm() > 0.2;
+    w_free = w_free || n.segment<3>(3).norm() > 0.2;
+    s_free = s_free || std::abs(n[6]) > 0.2;
+  }
+  for (const auto& [flag, what] : {std::pair<bool, const char*>{t_free, "translation"},
+                                   {w_free, "rotation"},
+                                   {s_free, "scale"}}) {
+    if (flag) free += std::string(free.empty() ? "" : ", ") + what;
   }
   throw GeometryError(
       "the network has no datum: " + std::to_string(7 - rank) +

@@ -14,6 +14,9 @@
 // sigma0 is the a priori 1 (Baarda) or, with use_a_posteriori_sigma0, the estimate (Pope's tau,
 // whose exact distribution is not the normal one: treat the critical value as approximate).
 //
+// Only the image observations are tested; prior rows (weighted control, parameter priors) are
+// not (a blunder in a surveyed coordinate shows as large residuals of that point's rays).
+//
 // The loop: solve (with SolveOptions::loss, which keeps blunders from dragging the solution and
 // masking themselves), test, reject the worst observation above the critical value, re-solve from
 // the previous solution, repeat; when none is above, a final least-squares solve (no loss) is
@@ -39,9 +42,9 @@ struct SnoopingOptions {
   // Observations whose statistic exceeds this are rejected (sigma units, see above).
   double critical_value = 3.29;
   bool use_a_posteriori_sigma0 = false;
-  // Observations rejected per round (the worst first): 1 is Baarda's one-at-a-time. More is
-  // faster on networks with many blunders, at some risk of rejecting a good observation that a
-  // blunder inflated.
+  // Observations rejected per round (the worst first, at most one per point): 1 is Baarda's
+  // one-at-a-time. More is faster on networks with many blunders, at some risk of rejecting a
+  // good observation that a blunder inflated.
   int rejections_per_round = 1;
   // Stop rejecting when this fraction of the observations is rejected (a GeometryError then).
   double max_rejected_fraction = 0.3;
@@ -75,6 +78,9 @@ struct SnoopingResult {
   AdjustmentResult adjustment;  // the final least-squares adjustment without the rejected ones
   std::vector<ObservationTest> tests;  // of the final adjustment, one per active observation
   std::vector<RejectedObservation> rejected;
+  // Observations left out because a rejection left their free point with a single ray (the
+  // point is then not determined and is dropped from the adjustment).
+  std::vector<int> dropped_observations;
   int rounds = 0;               // adjustments solved
   int num_untestable = 0;       // in the final adjustment
 };
