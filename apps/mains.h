@@ -7,6 +7,12 @@ namespace apps {
 
 int VersionMain();
 int MotionSimMain();
+int BalMain();
+int ImportPhotoModelerMain();
+int SurveyMain();
+int IntersectMain();
+int ResectMain();
+int DemoMain();
 
 }  // namespace apps
 }  // namespace collinear

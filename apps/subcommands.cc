@@ -10,6 +10,39 @@ const std::vector<Subcommand>& Subcommands() {
       {"version", "print the version and the libraries it was built with",
        "collinear version", {}, &VersionMain},
       {"motion-sim", "Table 4.3: 3D motion from image motions along a line, chained (Eq. 4.9-4.13)", "collinear motion-sim --rig=configs/stereo_rig.yaml --from=140,249,352 --to=144,245.5,350.5 --frames=553 --output=sim.csv [--noise_px=0.05 --seed=K --plot=errors.png]", {"rig", "from", "to", "frames", "output", "noise_px", "seed", "plot"}, &MotionSimMain},
+      {"bal", "solve a Bundle Adjustment in the Large problem (Snavely camera model, Ceres)",
+       "collinear bal --input=problem.txt [--threads=2] [--max_iterations=50] [--quiet]",
+       {"input", "threads", "max_iterations", "quiet"}, &BalMain},
+      {"import-photomodeler", "convert a PhotoModeler text export into rig, observations, control",
+       "collinear import-photomodeler --input=X-pmexport.txt --output_dir=D [--pm_control=ctrlpts.txt]",
+       {"input", "output_dir", "pm_control"}, &ImportPhotoModelerMain},
+      {"survey", "EOP of installed cameras from control points: bundle adjustment, IOP held",
+       "collinear survey --rig=R --control=C --observations=O --output=rig.yaml "
+       "[--report=report.txt]\n  [--solver=ceres|less] [--robust=none|huber|cauchy|tukey] "
+       "[--snooping] [--plot=residuals.png] [--weight_model=propagated|isotropic]\n"
+       "initial EOP from the rig where it has them, else a resection of the camera",
+       {"rig", "control", "observations", "output", "report", "solver", "robust", "snooping",
+        "critical_value", "plot", "weight_model", "sigma_px", "threads", "max_iterations",
+        "quiet"},
+       &SurveyMain},
+      {"intersect", "space intersection of every point of every frame (LESS)",
+       "collinear intersect --rig=R --observations=O --output=P.csv [--solver=less]\n"
+       "writes frame,point,X,Y,Z,sX,sY,sZ,sigma0,n_cameras (m; sigmas with the a priori "
+       "sigma0 = 1)",
+       {"rig", "observations", "output", "solver", "sigma_px", "weight_model", "quiet"},
+       &IntersectMain},
+      {"resect", "EOP of one camera from control points, no initial EOP needed (LESS)",
+       "collinear resect --rig=R --camera=NAME --control=C --observations=O --output=E.yaml\n"
+       "writes camera, eop, eop_sigma, sigma0, redundancy, iterations, n_observations, residuals",
+       {"rig", "camera", "control", "observations", "output", "solver", "sigma_px",
+        "weight_model", "quiet"},
+       &ResectMain},
+      {"demo", "survey of the dissertation's room: resection and intersection on synthetic data",
+       "collinear demo [--seed=1] [--sigma_px=0.5] [--output_dir=D] [--rig=R]\n"
+       "simulates 82 control targets in the 8 x 5 x 2.5 m room seen by CAM0..CAM3 of "
+       "configs/room_rig.yaml,\nresects every camera, intersects check points, prints a Table "
+       "3.2-shaped report",
+       {"seed", "sigma_px", "output_dir", "rig", "weight_model", "quiet"}, &DemoMain},
   };
   return kSubcommands;
 }
