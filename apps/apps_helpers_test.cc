@@ -9,8 +9,8 @@
 #include "apps/report.h"
 #include "estimation/camera_model.h"
 #include "estimation/errors.h"
-#include "tests/test_support.h"
 #include "estimation/rig_io.h"
+#include "tests/test_support.h"
 
 namespace collinear {
 namespace apps {

@@ -41,9 +41,10 @@ TEST(RoomSurvey, ReportedSigmasMatchTheScatterOverSeeds) {
   chi2_eop /= kSeeds;
   chi2_obs /= kSeeds;
   const double s0 = std::sqrt(s0_2 / kSeeds);
-  std::printf("mean EOP z^2 %.3f, chi2/dof true rig %.3f, resected with EOP %.3f, obs only %.3f, "
-              "resection sigma0 rms %.4f\n",
-              eop_z2, chi2_true, chi2_eop, chi2_obs, s0);
+  std::printf(
+      "mean EOP z^2 %.3f, chi2/dof true rig %.3f, resected with EOP %.3f, obs only %.3f, "
+      "resection sigma0 rms %.4f\n",
+      eop_z2, chi2_true, chi2_eop, chi2_obs, s0);
   // 960 EOP errors over their sigmas (correlated within a camera): mean square 1 within ~10%.
   EXPECT_NEAR(eop_z2, 1.0, 0.15);
   // 24000 check-point errors with the true rig: 1 within a few percent.

@@ -1,8 +1,8 @@
 #include "apps/common_flags.h"
 
 #include <algorithm>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <utility>
 
@@ -11,7 +11,8 @@
 #include "estimation/errors.h"
 
 DEFINE_string(rig, "", "rig YAML file (cameras with iop, eop; see README 'Rig files')");
-DEFINE_string(observations, "",
+DEFINE_string(observations,
+              "",
               "observation CSV: camera,point and c,r (pixels) or x_mm,y_mm (mm); optional frame, "
               "sigma_px or sigma_mm");
 DEFINE_string(control, "", "control-point CSV: point,X,Y,Z (m), optional sX,sY,sZ (m)");
@@ -19,10 +20,12 @@ DEFINE_string(output, "", "output file (written atomically: complete or not at a
 DEFINE_string(output_dir, "", "output folder (files written atomically)");
 DEFINE_string(camera, "", "name of a camera of the rig");
 DEFINE_string(solver, "less", "estimator: less (the LESS Gauss-Markov solvers)");
-DEFINE_double(sigma_px, 0.5,
+DEFINE_double(sigma_px,
+              0.5,
               "sigma of an image coordinate, pixels: the a priori sigma of observations without a "
               "sigma column (demo: also the simulated noise)");
-DEFINE_string(weight_model, "propagated",
+DEFINE_string(weight_model,
+              "propagated",
               "how an observation sigma weights the corrected coordinates: propagated (through "
               "the lens correction's Jacobian) or isotropic (PhotoModeler's convention)");
 DEFINE_bool(quiet, false, "print nothing but errors");
@@ -93,16 +96,15 @@ std::vector<ObservationGroup> GroupByFramePoint(const std::vector<Observation>& 
   std::vector<ObservationGroup> groups;
   for (int i = 0; i < static_cast<int>(observations.size()); ++i) {
     const Observation& o = observations[i];
-    auto [it, inserted] = index.emplace(std::make_pair(o.frame, o.point),
-                                        static_cast<int>(groups.size()));
+    auto [it, inserted] =
+        index.emplace(std::make_pair(o.frame, o.point), static_cast<int>(groups.size()));
     if (inserted) groups.push_back({o.frame, o.point, {}});
     groups[it->second].indices.push_back(i);
   }
   // Frames ascending; within a frame the order of first appearance (stable).
-  std::stable_sort(groups.begin(), groups.end(),
-                   [](const ObservationGroup& a, const ObservationGroup& b) {
-                     return a.frame < b.frame;
-                   });
+  std::stable_sort(
+      groups.begin(), groups.end(),
+      [](const ObservationGroup& a, const ObservationGroup& b) { return a.frame < b.frame; });
   return groups;
 }
 

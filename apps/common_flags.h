@@ -51,7 +51,7 @@ ResectionOptions ResectionOptionsFromFlags();
 
 // The observations of one point in one frame (one intersection).
 struct ObservationGroup {
-  int64_t frame = -1;        // -1 when the file has no frame column
+  int64_t frame = -1;  // -1 when the file has no frame column
   std::string point;
   std::vector<int> indices;  // into the observation list, in file order
 };
@@ -69,8 +69,8 @@ void CheckPartners(const std::vector<ObservationGroup>& groups,
                    const std::string& path);
 
 // The intersection input of one group.
-std::vector<IntersectionObservation> IntersectionInput(const ObservationGroup& group,
-                                                       const std::vector<Observation>& observations);
+std::vector<IntersectionObservation> IntersectionInput(
+    const ObservationGroup& group, const std::vector<Observation>& observations);
 
 // Intersects every group with the observations' cameras of rig, all before anything is written.
 // A degenerate point is a GeometryError naming the file, the line of its first observation, the

@@ -29,7 +29,8 @@ int IntersectMain() {
   const IntersectionOptions options = IntersectionOptionsFromFlags();
 
   const Rig rig = ReadRig(rig_path);
-  const std::vector<Observation> obs = ReadObservations(obs_path, rig, ObservationOptionsFromFlags());
+  const std::vector<Observation> obs =
+      ReadObservations(obs_path, rig, ObservationOptionsFromFlags());
   const std::vector<ObservationGroup> groups = GroupByFramePoint(obs);
   CheckPartners(groups, obs, rig, obs_path);
 
@@ -61,8 +62,8 @@ int IntersectMain() {
       }
     }
     std::cout << "intersect (" << SolverName(Solver::kLess) << "): " << groups.size()
-              << " points in " << frames << " frame(s) from " << obs.size()
-              << " observations -> " << out_path << "\n"
+              << " points in " << frames << " frame(s) from " << obs.size() << " observations -> "
+              << out_path << "\n"
               << Format("  median sigma X, Y, Z: %.3f, %.3f, %.3f mm (a priori sigma0 = 1)\n",
                         1e3 * Median(sx), 1e3 * Median(sy), 1e3 * Median(sz));
     if (!s0.empty()) {

@@ -4,12 +4,11 @@
 #ifndef COLLINEAR_APPS_REPORT_H_
 #define COLLINEAR_APPS_REPORT_H_
 
+#include <Eigen/Core>
 #include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "estimation/types.h"
 
@@ -34,7 +33,8 @@ struct EopColumn {
   std::string camera;
   Eop estimate;
   Eop sigma;
-  std::optional<Eop> reference;  // truth or the rig's value; adds rows reference, error, error/sigma
+  std::optional<Eop>
+      reference;  // truth or the rig's value; adds rows reference, error, error/sigma
 };
 
 // Prints, per EOP parameter, the rows "estimate", "+-sigma" and, when a column has a reference,

@@ -62,7 +62,8 @@ int ResectMain() {
   const Camera& camera = rig.cameras[cam];
   const std::vector<ControlPoint> control = ReadControlPoints(control_path);
   const std::map<std::string, int> control_index = IndexByName(control);
-  const std::vector<Observation> obs = ReadObservations(obs_path, rig, ObservationOptionsFromFlags());
+  const std::vector<Observation> obs =
+      ReadObservations(obs_path, rig, ObservationOptionsFromFlags());
 
   std::vector<ResectionObservation> input;
   std::vector<const Observation*> used;
@@ -81,9 +82,9 @@ int ResectMain() {
     frames = frames || o.frame >= 0;
   }
   if (input.empty()) {
-    throw InputError(obs_path, 0, "camera",
-                     "no observation of camera " + camera_name + " is of a point in " +
-                         control_path);
+    throw InputError(
+        obs_path, 0, "camera",
+        "no observation of camera " + camera_name + " is of a point in " + control_path);
   }
 
   Camera start = camera;
@@ -134,8 +135,8 @@ int ResectMain() {
   WriteFileAtomic(out_path, std::string(out.c_str()) + "\n");
 
   if (!FLAGS_quiet) {
-    std::cout << "resect " << camera_name << " (" << SolverName(Solver::kLess) << "): "
-              << input.size() << " control observations";
+    std::cout << "resect " << camera_name << " (" << SolverName(Solver::kLess)
+              << "): " << input.size() << " control observations";
     if (other_points > 0) std::cout << " (" << other_points << " of non-control points ignored)";
     std::cout << " -> " << out_path << "\n";
     if (weighted > 0) {
@@ -153,7 +154,8 @@ int ResectMain() {
       std::cout << Format(", residual rms %.3f px, max %.3f px (point %s)",
                           std::sqrt(ss_px / (2.0 * input.size())), max_px, worst.c_str());
     }
-    std::cout << "\n(sigmas with the a priori sigma0 = 1; scale by sigma0 for the a posteriori ones)\n";
+    std::cout
+        << "\n(sigmas with the a priori sigma0 = 1; scale by sigma0 for the a posteriori ones)\n";
   }
   return 0;
 }

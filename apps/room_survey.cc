@@ -42,7 +42,9 @@ bool RoomSurveyOptions::Check(std::string* error) const {
 namespace {
 
 // The pixel of a point in a camera when it projects inside the image, margin_px from the border.
-bool Observe(const Camera& camera, const Eigen::Vector3d& point, double margin_px,
+bool Observe(const Camera& camera,
+             const Eigen::Vector3d& point,
+             double margin_px,
              PixelPoint* pixel) {
   if (camera.ProjectToPixel(point, pixel) != ProjectionStatus::kOk) return false;
   const ImageSize& size = camera.image_size();
@@ -58,8 +60,11 @@ int CountViews(const Rig& rig, const Eigen::Vector3d& point, double margin_px) {
 }
 
 // Observations of a point by every camera it projects into, with noise.
-void AddObservations(const Rig& rig, const std::string& name, const Eigen::Vector3d& point,
-                     const RoomSurveyOptions& options, std::mt19937_64* rng,
+void AddObservations(const Rig& rig,
+                     const std::string& name,
+                     const Eigen::Vector3d& point,
+                     const RoomSurveyOptions& options,
+                     std::mt19937_64* rng,
                      std::vector<Observation>* out) {
   std::normal_distribution<double> noise(0.0, options.sigma_px);
   for (int k = 0; k < static_cast<int>(rig.cameras.size()); ++k) {
@@ -82,8 +87,10 @@ std::string Name(const char* prefix, int i, int width) {
 }
 
 // Targets on the four walls and the floor, area-weighted (Figure 3.4).
-std::vector<ControlPoint> PlaceTargets(const Rig& rig, const RoomSurveyOptions& options,
-                                       const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+std::vector<ControlPoint> PlaceTargets(const Rig& rig,
+                                       const RoomSurveyOptions& options,
+                                       const Eigen::Vector3d& lo,
+                                       const Eigen::Vector3d& hi,
                                        std::mt19937_64* rng) {
   const Eigen::Vector3d size = hi - lo;
   // Surfaces: floor, walls X = lo, X = hi (Y x Z), walls Y = lo, Y = hi (X x Z).
@@ -95,17 +102,27 @@ std::vector<ControlPoint> PlaceTargets(const Rig& rig, const RoomSurveyOptions& 
   constexpr double kEdge = 0.05;  // m
   std::vector<ControlPoint> targets;
   const int max_attempts = 2000 * options.num_targets;
-  for (int attempt = 0; attempt < max_attempts &&
-                        static_cast<int>(targets.size()) < options.num_targets;
+  for (int attempt = 0;
+       attempt < max_attempts && static_cast<int>(targets.size()) < options.num_targets;
        ++attempt) {
     Eigen::Vector3d p;
     for (int i = 0; i < 3; ++i) p[i] = lo[i] + kEdge + u(*rng) * (size[i] - 2 * kEdge);
     switch (surface(*rng)) {
-      case 0: p.z() = lo.z(); break;
-      case 1: p.x() = lo.x(); break;
-      case 2: p.x() = hi.x(); break;
-      case 3: p.y() = lo.y(); break;
-      default: p.y() = hi.y(); break;
+      case 0:
+        p.z() = lo.z();
+        break;
+      case 1:
+        p.x() = lo.x();
+        break;
+      case 2:
+        p.x() = hi.x();
+        break;
+      case 3:
+        p.y() = lo.y();
+        break;
+      default:
+        p.y() = hi.y();
+        break;
     }
     if (CountViews(rig, p, options.image_margin_px) < options.min_views_per_target) continue;
     bool crowded = false;
@@ -128,7 +145,9 @@ std::vector<ControlPoint> PlaceTargets(const Rig& rig, const RoomSurveyOptions& 
 
 // d point / d eop of camera k (numeric, central differences), at the rig's EOP of camera k
 // replaced by eop_k: the intersected point as a function of the EOP the resection estimated.
-Eigen::Matrix<double, 3, 6> PointEopJacobian(Rig* rig, int k, const Eop& eop_k,
+Eigen::Matrix<double, 3, 6> PointEopJacobian(Rig* rig,
+                                             int k,
+                                             const Eop& eop_k,
                                              const std::vector<IntersectionObservation>& input,
                                              const IntersectionOptions& options) {
   const Eop saved = rig->cameras[k].eop();
@@ -253,8 +272,7 @@ RoomSurveyResult RunRoomSurvey(const Rig& truth_rig, const RoomSurveyOptions& op
       cp.covariance_with_eop += j * cam.resection.covariance * j.transpose();
     }
   }
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
@@ -313,8 +331,8 @@ void PrintRoomSurveyReport(std::ostream& out, const RoomSurveyResult& r) {
   out << "collinear demo: survey of the dissertation's room, " << r.rig_path
       << " (its EOP, Table 3.2, as the truth)\n"
       << Format("  room %.1f x %.1f x %.1f m: X %.2f..%.2f, Y %.2f..%.2f, Z %.2f..%.2f m\n",
-                o.room_x_m, o.room_y_m, o.room_z_m, r.room_min.x(), r.room_max.x(),
-                r.room_min.y(), r.room_max.y(), r.room_min.z(), r.room_max.z())
+                o.room_x_m, o.room_y_m, o.room_z_m, r.room_min.x(), r.room_max.x(), r.room_min.y(),
+                r.room_max.y(), r.room_min.z(), r.room_max.z())
       << Format("  %d control targets on the walls and the floor, image noise %.2f px, seed %d\n",
                 static_cast<int>(r.control.size()), o.sigma_px, o.seed)
       << "  targets observed:";
@@ -334,29 +352,28 @@ void PrintRoomSurveyReport(std::ostream& out, const RoomSurveyResult& r) {
     for (const RoomSurveyCamera& c : r.cameras) out << Format("%15s", cell(c).c_str());
     out << "\n";
   };
-  camera_row("sigma0", [](const RoomSurveyCamera& c) {
-    return Format("%.4f", c.resection.sigma0_hat);
-  });
-  camera_row("redundancy", [](const RoomSurveyCamera& c) {
-    return Format("%d", c.resection.redundancy);
-  });
-  camera_row("iterations", [](const RoomSurveyCamera& c) {
-    return Format("%d", c.resection.iterations);
-  });
-  out << Format("\nEOP error/sigma over %d parameters: rms %.2f, max %.2f (expected about 1 and "
-                "below 4)\n",
-                static_cast<int>(kNumEop * r.cameras.size()), s.eop_z_rms, s.eop_z_max);
+  camera_row("sigma0",
+             [](const RoomSurveyCamera& c) { return Format("%.4f", c.resection.sigma0_hat); });
+  camera_row("redundancy",
+             [](const RoomSurveyCamera& c) { return Format("%d", c.resection.redundancy); });
+  camera_row("iterations",
+             [](const RoomSurveyCamera& c) { return Format("%d", c.resection.iterations); });
+  out << Format(
+      "\nEOP error/sigma over %d parameters: rms %.2f, max %.2f (expected about 1 and "
+      "below 4)\n",
+      static_cast<int>(kNumEop * r.cameras.size()), s.eop_z_rms, s.eop_z_max);
 
   int min_views = 99, max_views = 0;
   for (const ObservationGroup& g : r.check_groups) {
     min_views = std::min(min_views, static_cast<int>(g.indices.size()));
     max_views = std::max(max_views, static_cast<int>(g.indices.size()));
   }
-  out << Format("\nCheck points: %d in X %.1f-%.1f, Y %.1f-%.1f, Z %.1f-%.1f m, each seen by %d-%d "
-                "cameras, intersected by LESS\n\n",
-                static_cast<int>(r.check_points.size()), o.check_min.x(), o.check_max.x(),
-                o.check_min.y(), o.check_max.y(), o.check_min.z(), o.check_max.z(), min_views,
-                max_views)
+  out << Format(
+             "\nCheck points: %d in X %.1f-%.1f, Y %.1f-%.1f, Z %.1f-%.1f m, each seen by %d-%d "
+             "cameras, intersected by LESS\n\n",
+             static_cast<int>(r.check_points.size()), o.check_min.x(), o.check_max.x(),
+             o.check_min.y(), o.check_max.y(), o.check_min.z(), o.check_max.z(), min_views,
+             max_views)
       << Format("%-34s%28s%28s%11s%10s\n", "", "RMSE X, Y, Z; 3D [mm]",
                 "rms sigma X, Y, Z; 3D [mm]", "RMSE/sig", "chi2/dof");
   auto stats_row = [&](const char* label, const CheckPointStats& c) {
@@ -368,17 +385,17 @@ void PrintRoomSurveyReport(std::ostream& out, const RoomSurveyResult& r) {
   stats_row("true rig (image noise only)", s.true_rig);
   stats_row("resected rig, sigma of the obs.", s.resected);
   stats_row("resected rig, sigma incl. EOP", s.resected_with_eop);
-  out << Format("\nestimated sigma0, rms: resections %.3f, check points with the true rig %.3f "
-                "(both expected 1),\n  with the resected rig %.3f (above 1: the EOP errors make "
-                "the rays disagree)\n",
-                s.resection_sigma0_rms, s.true_rig_check_sigma0_rms, s.check_sigma0_rms)
+  out << Format(
+             "\nestimated sigma0, rms: resections %.3f, check points with the true rig %.3f "
+             "(both expected 1),\n  with the resected rig %.3f (above 1: the EOP errors make "
+             "the rays disagree)\n",
+             s.resection_sigma0_rms, s.true_rig_check_sigma0_rms, s.check_sigma0_rms)
       << "(the resected-rig errors share each camera's one EOP error, so they scatter as one draw "
          "of it;\n the observation-only sigmas leave that error out)\n"
       << Format("job time %.2f s\n", r.seconds);
 }
 
-std::vector<std::string> WriteRoomSurveyFiles(const std::string& dir,
-                                              const RoomSurveyResult& r) {
+std::vector<std::string> WriteRoomSurveyFiles(const std::string& dir, const RoomSurveyResult& r) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);

@@ -22,11 +22,10 @@
 #ifndef COLLINEAR_APPS_ROOM_SURVEY_H_
 #define COLLINEAR_APPS_ROOM_SURVEY_H_
 
+#include <Eigen/Core>
 #include <ostream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "apps/common_flags.h"
 #include "estimation/camera.h"
@@ -38,17 +37,17 @@ namespace collinear {
 namespace apps {
 
 struct RoomSurveyOptions {
-  int seed = 1;                        // seed of the target layout, noise and check points
-  double sigma_px = 0.5;               // image noise (and a priori sigma) of c and of r, pixels
-  int num_targets = 82;                // control targets (section 3.1.2)
-  int num_check_points = 200;          // intersected check points
-  double room_x_m = 8.0;               // room length along X, m
-  double room_y_m = 5.0;               // room width along Y, m
-  double room_z_m = 2.5;               // room height, m
+  int seed = 1;                          // seed of the target layout, noise and check points
+  double sigma_px = 0.5;                 // image noise (and a priori sigma) of c and of r, pixels
+  int num_targets = 82;                  // control targets (section 3.1.2)
+  int num_check_points = 200;            // intersected check points
+  double room_x_m = 8.0;                 // room length along X, m
+  double room_y_m = 5.0;                 // room width along Y, m
+  double room_z_m = 2.5;                 // room height, m
   double ceiling_above_cameras_m = 0.2;  // ceiling above the cameras' mean ZL, m
-  double min_target_spacing_m = 0.25;  // targets at least this far apart, m
-  int min_views_per_target = 1;        // a target is kept when this many cameras see it
-  double image_margin_px = 2.0;        // observed only this far inside the image border, pixels
+  double min_target_spacing_m = 0.25;    // targets at least this far apart, m
+  int min_views_per_target = 1;          // a target is kept when this many cameras see it
+  double image_margin_px = 2.0;          // observed only this far inside the image border, pixels
   Eigen::Vector3d check_min{148.4, 245.2, 350.5};  // tracking volume, m (equations.md)
   Eigen::Vector3d check_max{151.3, 248.3, 352.3};
   WeightModel weight_model = WeightModel::kPropagated;  // observation weights (network.h)
@@ -57,19 +56,19 @@ struct RoomSurveyOptions {
 };
 
 struct RoomSurveyCamera {
-  int num_observations = 0;        // control targets it observes
-  ResectionResult resection;       // as the solver returns it
-  Eop estimate;                    // resection.eop in the angle branch nearest the truth
-  Eop sigma;                       // sqrt(diag(resection.covariance)), a priori sigma0 = 1
-  Eop truth;                       // the room rig's EOP
+  int num_observations = 0;   // control targets it observes
+  ResectionResult resection;  // as the solver returns it
+  Eop estimate;               // resection.eop in the angle branch nearest the truth
+  Eop sigma;                  // sqrt(diag(resection.covariance)), a priori sigma0 = 1
+  Eop truth;                  // the room rig's EOP
 };
 
 struct RoomSurveyCheckPoint {
   std::string name;
   Eigen::Vector3d truth = Eigen::Vector3d::Zero();
-  IntersectionResult resected;            // with the resected rig; covariance from observations
+  IntersectionResult resected;  // with the resected rig; covariance from observations
   Eigen::Matrix3d covariance_with_eop = Eigen::Matrix3d::Zero();  // + propagated EOP covariance
-  IntersectionResult true_rig;            // the same observations with the true rig
+  IntersectionResult true_rig;  // the same observations with the true rig
 };
 
 struct RoomSurveyResult {
@@ -77,34 +76,34 @@ struct RoomSurveyResult {
   std::string rig_path;
   Eigen::Vector3d room_min = Eigen::Vector3d::Zero(), room_max = Eigen::Vector3d::Zero();  // m
   Rig truth_rig;
-  Rig resected_rig;  // truth_rig with the resected EOP and their sigmas
-  std::vector<ControlPoint> control;                // the targets (fixed control)
-  std::vector<Observation> control_observations;    // noisy, of the targets
-  std::vector<Observation> check_observations;      // noisy, of the check points
-  std::vector<ObservationGroup> check_groups;       // check_observations by point
-  std::vector<RoomSurveyCamera> cameras;            // in rig order
-  std::vector<RoomSurveyCheckPoint> check_points;   // in check_groups order
-  double seconds = 0.0;                             // wall time of the job
+  Rig resected_rig;                   // truth_rig with the resected EOP and their sigmas
+  std::vector<ControlPoint> control;  // the targets (fixed control)
+  std::vector<Observation> control_observations;   // noisy, of the targets
+  std::vector<Observation> check_observations;     // noisy, of the check points
+  std::vector<ObservationGroup> check_groups;      // check_observations by point
+  std::vector<RoomSurveyCamera> cameras;           // in rig order
+  std::vector<RoomSurveyCheckPoint> check_points;  // in check_groups order
+  double seconds = 0.0;                            // wall time of the job
 };
 
 // Accuracy of intersected check points against the truth, for one choice of rig and covariance.
 struct CheckPointStats {
   Eigen::Vector3d rmse_m = Eigen::Vector3d::Zero();       // per axis, m
-  double rmse_3d_m = 0.0;                                  // sqrt(mean |error|^2), m
+  double rmse_3d_m = 0.0;                                 // sqrt(mean |error|^2), m
   Eigen::Vector3d rms_sigma_m = Eigen::Vector3d::Zero();  // sqrt(mean sigma^2) per axis, m
-  double rms_sigma_3d_m = 0.0;                             // sqrt(mean trace(C)), m
+  double rms_sigma_3d_m = 0.0;                            // sqrt(mean trace(C)), m
   double mean_chi2_per_dof = 0.0;  // mean of error^T C^-1 error / 3 (1 when sigmas fit)
 };
 
 struct RoomSurveySummary {
-  double eop_z_rms = 0.0;  // rms of (estimate - truth) / sigma over every camera's 6 EOP
-  double eop_z_max = 0.0;  // largest |(estimate - truth) / sigma|
+  double eop_z_rms = 0.0;             // rms of (estimate - truth) / sigma over every camera's 6 EOP
+  double eop_z_max = 0.0;             // largest |(estimate - truth) / sigma|
   double resection_sigma0_rms = 0.0;  // rms of the cameras' estimated sigma0
   double check_sigma0_rms = 0.0;      // rms of the check points' estimated sigma0 (resected rig)
   double true_rig_check_sigma0_rms = 0.0;  // the same with the true rig
-  CheckPointStats true_rig;           // observation noise only
-  CheckPointStats resected;           // resected rig, sigmas from the observations only
-  CheckPointStats resected_with_eop;  // resected rig, sigmas including the EOP covariance
+  CheckPointStats true_rig;                // observation noise only
+  CheckPointStats resected;                // resected rig, sigmas from the observations only
+  CheckPointStats resected_with_eop;       // resected rig, sigmas including the EOP covariance
 };
 RoomSurveySummary Summarize(const RoomSurveyResult& result);
 

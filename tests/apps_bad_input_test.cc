@@ -66,8 +66,7 @@ TEST_F(AppsBadInput, EmptyField) {
 TEST_F(AppsBadInput, NanAndInfinity) {
   ExpectIntersectRejects("camera,point,c,r\nCAM0,A,600,400\nCAM1,A,nan,420\n", {":3", "'c'"});
   ExpectIntersectRejects("camera,point,c,r\nCAM0,A,600,400\nCAM1,A,610,inf\n", {":3", "'r'"});
-  ExpectIntersectRejects("camera,point,c,r\nCAM0,A,600,400\nCAM1,A,610,-Infinity\n",
-                         {":3", "'r'"});
+  ExpectIntersectRejects("camera,point,c,r\nCAM0,A,600,400\nCAM1,A,610,-Infinity\n", {":3", "'r'"});
 }
 
 TEST_F(AppsBadInput, UnknownCameraName) {
@@ -76,9 +75,10 @@ TEST_F(AppsBadInput, UnknownCameraName) {
 }
 
 TEST_F(AppsBadInput, ObservationWithNoPartner) {
-  ExpectIntersectRejects("frame,camera,point,c,r\n0,CAM0,A,600,400\n0,CAM1,A,610,420\n"
-                         "1,CAM0,A,600,400\n0,CAM2,B,500,500\n0,CAM3,B,510,490\n",
-                         {":4", "'point'", "'A'", "frame 1", "CAM0 only"});
+  ExpectIntersectRejects(
+      "frame,camera,point,c,r\n0,CAM0,A,600,400\n0,CAM1,A,610,420\n"
+      "1,CAM0,A,600,400\n0,CAM2,B,500,500\n0,CAM3,B,510,490\n",
+      {":4", "'point'", "'A'", "frame 1", "CAM0 only"});
 }
 
 TEST_F(AppsBadInput, EmptyAndHeaderOnlyFiles) {
@@ -108,10 +108,9 @@ TEST_F(AppsBadInput, UnwritableOutputFolder) {
 TEST_F(AppsBadInput, MalformedRigFiles) {
   // Truncated YAML (an unclosed flow map) and a non-numeric IOP value: file, line and key.
   std::string text = ReadText(rig_);
-  const std::string truncated = WriteText(dir_, "truncated.yaml", text.substr(0, text.find(
-                                                                      "k3: 4.0233e-6")));
-  ExpectBadInput("intersect --rig=" + truncated + " --observations=" + good_obs_,
-                 {truncated, ":"});
+  const std::string truncated =
+      WriteText(dir_, "truncated.yaml", text.substr(0, text.find("k3: 4.0233e-6")));
+  ExpectBadInput("intersect --rig=" + truncated + " --observations=" + good_obs_, {truncated, ":"});
   std::string bad = text;
   bad.replace(bad.find("f: 4.9987"), 9, "f: 4.99x7");
   const std::string bad_rig = WriteText(dir_, "bad_f.yaml", bad);
@@ -122,9 +121,10 @@ TEST_F(AppsBadInput, MalformedRigFiles) {
 TEST_F(AppsBadInput, RaysMeetingBehindACameraAreDegenerate) {
   // CAM0's top-left corner and CAM2's bottom-left corner: the rays' closest approach lies behind
   // CAM0 (GeometryError, exit 2), named by file, line and point.
-  ExpectIntersectRejects("camera,point,c,r\nCAM0,A,600,400\nCAM1,A,610,420\nCAM0,B,0,0\n"
-                         "CAM2,B,0,963\n",
-                         {":4", "'B'", "behind camera CAM0"});
+  ExpectIntersectRejects(
+      "camera,point,c,r\nCAM0,A,600,400\nCAM1,A,610,420\nCAM0,B,0,0\n"
+      "CAM2,B,0,963\n",
+      {":4", "'B'", "behind camera CAM0"});
 }
 
 TEST_F(AppsBadInput, DemoOutputFolderThatCannotBeCreated) {
@@ -135,8 +135,8 @@ TEST_F(AppsBadInput, DemoOutputFolderThatCannotBeCreated) {
 }
 
 TEST_F(AppsBadInput, BadControlFile) {
-  const std::string control = WriteText(dir_, "bad_control.csv",
-                                        "point,X,Y,Z\nA,150,246,351\nB,150.5,x,351\n");
+  const std::string control =
+      WriteText(dir_, "bad_control.csv", "point,X,Y,Z\nA,150,246,351\nB,150.5,x,351\n");
   ExpectBadInput("resect --rig=" + rig_ + " --camera=CAM0 --control=" + control +
                      " --observations=" + good_obs_,
                  {control, ":3", "'Y'"});
@@ -150,11 +150,12 @@ TEST_F(AppsBadInput, UnknownCameraFlag) {
 
 TEST_F(AppsBadInput, TooFewControlPointsIsDegenerate) {
   // Two control points observed: the resection is underdetermined (GeometryError, exit 2).
-  const std::string obs = WriteText(dir_, "two.csv", "camera,point,c,r\nCAM0,A,600,400\n"
-                                                     "CAM0,B,700,420\n");
-  ExpectBadInput("resect --rig=" + rig_ + " --camera=CAM0 --control=" + control_ +
-                     " --observations=" + obs,
-                 {"CAM0"});
+  const std::string obs = WriteText(dir_, "two.csv",
+                                    "camera,point,c,r\nCAM0,A,600,400\n"
+                                    "CAM0,B,700,420\n");
+  ExpectBadInput(
+      "resect --rig=" + rig_ + " --camera=CAM0 --control=" + control_ + " --observations=" + obs,
+      {"CAM0"});
 }
 
 TEST_F(AppsBadInput, UnknownFlagAndMissingRequiredFlag) {
@@ -164,8 +165,7 @@ TEST_F(AppsBadInput, UnknownFlagAndMissingRequiredFlag) {
   ExpectBadInput("intersect --rig=" + rig_ + " --observations=" + good_obs_ + " --camera=CAM0",
                  {"unknown flag --camera"});
   ExpectBadInput("intersect --rig=" + rig_, {"--observations", "required"});
-  ExpectBadInput("resect --rig=" + rig_ + " --control=" + control_ + " --observations=" +
-                     good_obs_,
+  ExpectBadInput("resect --rig=" + rig_ + " --control=" + control_ + " --observations=" + good_obs_,
                  {"--camera", "required"});
   std::string output;
   EXPECT_EQ(RunCollinear("intersect --rig=" + rig_ + " --observations=" + good_obs_, &output), 2);
@@ -181,8 +181,9 @@ TEST_F(AppsBadInput, UnknownFlagAndMissingRequiredFlag) {
 
 TEST_F(AppsBadInput, AnExistingOutputIsLeftUntouched) {
   const std::string out = WriteText(dir_, "points.csv", "precious\n");
-  const std::string obs = WriteText(dir_, "nan.csv", "camera,point,c,r\nCAM0,A,600,400\n"
-                                                     "CAM1,A,nan,420\n");
+  const std::string obs = WriteText(dir_, "nan.csv",
+                                    "camera,point,c,r\nCAM0,A,600,400\n"
+                                    "CAM1,A,nan,420\n");
   std::string output;
   EXPECT_EQ(RunCollinear("intersect --rig=" + rig_ + " --observations=" + obs + " --output=" + out,
                          &output),

@@ -3,15 +3,14 @@
 #ifndef COLLINEAR_TESTS_APPS_FIXTURES_H_
 #define COLLINEAR_TESTS_APPS_FIXTURES_H_
 
+#include <Eigen/Core>
+#include <Eigen/Dense>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Dense>
 
 #include "estimation/camera.h"
 #include "estimation/rig_io.h"
@@ -38,7 +37,8 @@ inline std::string FirstLine(const std::string& path) {
 
 inline bool FileExists(const std::string& path) { return std::ifstream(path).good(); }
 
-inline std::string WriteText(const std::string& dir, const std::string& name,
+inline std::string WriteText(const std::string& dir,
+                             const std::string& name,
                              const std::string& text) {
   const std::string path = dir + "/" + name;
   std::ofstream(path) << text;
@@ -63,7 +63,9 @@ struct SeenPoint {
   std::vector<int> cameras;
   std::vector<PixelPoint> pixels;
 };
-inline std::vector<SeenPoint> RandomSeenPoints(const Rig& rig, int n, uint64_t seed,
+inline std::vector<SeenPoint> RandomSeenPoints(const Rig& rig,
+                                               int n,
+                                               uint64_t seed,
                                                const Eigen::Vector3d& lo = {148.4, 245.2, 350.5},
                                                const Eigen::Vector3d& hi = {151.3, 248.3, 352.3}) {
   std::mt19937_64 rng(seed);

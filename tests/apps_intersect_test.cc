@@ -16,10 +16,12 @@ constexpr double kSigmaPx = 0.5;
 
 // Writes the observations of the points (frame = index % num_frames, or no frame column when
 // num_frames == 0); point i is observed by min(2 + i % 3, seen) of its cameras.
-std::string WriteObservationFile(const std::string& dir, const Rig& rig,
-                                 const std::vector<SeenPoint>& points, int num_frames) {
-  std::string text = num_frames > 0 ? "frame,camera,point,c,r,sigma_px\n"
-                                    : "camera,point,c,r,sigma_px\n";
+std::string WriteObservationFile(const std::string& dir,
+                                 const Rig& rig,
+                                 const std::vector<SeenPoint>& points,
+                                 int num_frames) {
+  std::string text =
+      num_frames > 0 ? "frame,camera,point,c,r,sigma_px\n" : "camera,point,c,r,sigma_px\n";
   for (size_t i = 0; i < points.size(); ++i) {
     const SeenPoint& p = points[i];
     const size_t n = std::min<size_t>(2 + i % 3, p.cameras.size());
@@ -55,8 +57,8 @@ TEST(AppsIntersect, NoiseFreeObservationsRecoverTheTruthAndTheSigmas) {
   const std::string dir = MakeTempDir("intersect_");
   const std::string obs = WriteObservationFile(dir, rig, points, 3);
   std::string output;
-  ASSERT_EQ(RunCollinear("intersect --rig=" + ConfigPath("room_rig.yaml") + " --observations=" +
-                             obs + " --output=" + dir + "/points.csv",
+  ASSERT_EQ(RunCollinear("intersect --rig=" + ConfigPath("room_rig.yaml") +
+                             " --observations=" + obs + " --output=" + dir + "/points.csv",
                          &output),
             0)
       << output;
@@ -139,8 +141,8 @@ TEST(AppsIntersect, PhotoCoordinatesInMmOnARigWithoutImageGeometry) {
     for (int k : p.cameras) {
       PhotoPoint m;
       ASSERT_EQ(rig.cameras[k].ProjectToPhoto(p.xyz, &m), ProjectionStatus::kOk);
-      text += rig.cameras[k].name() + "," + p.name + "," + Num17(m.x) + "," + Num17(m.y) +
-              ",0.00175\n";
+      text +=
+          rig.cameras[k].name() + "," + p.name + "," + Num17(m.x) + "," + Num17(m.y) + ",0.00175\n";
     }
   }
   const std::string obs = WriteText(dir, "obs.csv", text);

@@ -36,8 +36,8 @@ Scene MakeScene(bool drop_eop, double noise_px, uint64_t seed) {
   std::mt19937_64 rng(seed + 1);
   std::normal_distribution<double> noise(0.0, noise_px > 0 ? noise_px : 1.0);
   for (const SeenPoint& p : s.points) {
-    control += p.name + "," + Num17(p.xyz.x()) + "," + Num17(p.xyz.y()) + "," + Num17(p.xyz.z()) +
-               "\n";
+    control +=
+        p.name + "," + Num17(p.xyz.x()) + "," + Num17(p.xyz.y()) + "," + Num17(p.xyz.z()) + "\n";
     for (size_t k = 0; k < p.cameras.size(); ++k) {
       const double dc = noise_px > 0 ? noise(rng) : 0.0, dr = noise_px > 0 ? noise(rng) : 0.0;
       obs += rig.cameras[p.cameras[k]].name() + "," + p.name + "," + Num17(p.pixels[k].c + dc) +
@@ -147,8 +147,8 @@ TEST(AppsResect, WithARigEopTheAnglesAreOnItsBranch) {
   const Rig rig = RoomRig();
   const Scene s = MakeScene(/*drop_eop=*/false, 0.0, 22);
   const std::string out = s.dir + "/cam1.yaml";
-  ASSERT_EQ(RunCollinear("resect --quiet --rig=" + s.rig + " --camera=CAM1 --control=" +
-                         s.control + " --observations=" + s.observations + " --output=" + out),
+  ASSERT_EQ(RunCollinear("resect --quiet --rig=" + s.rig + " --camera=CAM1 --control=" + s.control +
+                         " --observations=" + s.observations + " --output=" + out),
             0);
   const Eop eop = ReadEop(YAML::LoadFile(out)["eop"]);
   for (int i = 0; i < kNumEop; ++i) {
@@ -166,8 +166,7 @@ TEST(AppsResect, NoisyControlGivesErrorsWithinTheSigmasForEveryCamera) {
     const std::string out = s.dir + "/" + name + ".yaml";
     std::string output;
     ASSERT_EQ(RunCollinear("resect --rig=" + s.rig + " --camera=" + name + " --control=" +
-                               s.control + " --observations=" + s.observations +
-                               " --output=" + out,
+                               s.control + " --observations=" + s.observations + " --output=" + out,
                            &output),
               0)
         << output;
@@ -219,8 +218,8 @@ TEST(AppsResect, FramesOfAStaticCameraPoolAndAreNamedInTheResiduals) {
   }
   const std::string obs_path = WriteText(s.dir, "frames.csv", obs);
   const std::string out = s.dir + "/cam2.yaml";
-  ASSERT_EQ(RunCollinear("resect --quiet --rig=" + s.rig + " --camera=CAM2 --control=" +
-                         s.control + " --observations=" + obs_path + " --output=" + out),
+  ASSERT_EQ(RunCollinear("resect --quiet --rig=" + s.rig + " --camera=CAM2 --control=" + s.control +
+                         " --observations=" + obs_path + " --output=" + out),
             0);
   const YAML::Node e = YAML::LoadFile(out);
   EXPECT_EQ(e["n_observations"].as<int>(), n);
