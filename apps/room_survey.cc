@@ -153,7 +153,9 @@ Eigen::Matrix<double, 3, 6> PointEopJacobian(Rig* rig,
   const Eop saved = rig->cameras[k].eop();
   Eigen::Matrix<double, 3, 6> j;
   for (int i = 0; i < kNumEop; ++i) {
-    const double h = i < 3 ? 1e-7 : 1e-6;  // rad, m: well above the solver's tolerance effects
+    // rad, m: moves the point by microns, far above the intersection tolerance (1e-9 m), while
+    // the second-order error stays negligible.
+    const double h = i < 3 ? 1e-6 : 1e-5;
     Eop plus = eop_k, minus = eop_k;
     plus[i] += h;
     minus[i] -= h;
