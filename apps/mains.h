@@ -6,6 +6,7 @@ namespace collinear {
 namespace apps {
 
 int VersionMain();
+int RenderMain();
 
 }  // namespace apps
 }  // namespace collinear

@@ -1,0 +1,852 @@
+#include "frontend/renderer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <functional>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <thread>
+
+#include "estimation/errors.h"
+
+namespace collinear {
+namespace {
+
+constexpr int kTile = 16;                 // tile size of the candidate lists, pixels
+constexpr int kRegionsPerPrim = 64;       // region id = prim * 64 + band/ring/face/square
+constexpr double kEps = 1e-9;             // self-intersection guard along a ray, m
+constexpr int kNoiseTableBits = 20;
+
+using Vec3 = Eigen::Vector3d;
+using Vec3f = Eigen::Vector3f;
+
+// ---------------------------------------------------------------- procedural texture
+inline uint32_t HashInt(int x, int y, int z, uint32_t seed) {
+  uint32_t h = static_cast<uint32_t>(x) * 73856093u ^ static_cast<uint32_t>(y) * 19349663u ^
+               static_cast<uint32_t>(z) * 83492791u ^ seed * 2654435761u;
+  h ^= h >> 13;
+  h *= 0x5bd1e995u;
+  h ^= h >> 15;
+  return h;
+}
+
+inline double Lattice(int x, int y, int z, uint32_t seed) {
+  return (HashInt(x, y, z, seed) & 0xffffff) * (1.0 / 16777215.0);
+}
+
+// Smooth value noise in [0, 1], deterministic in the point.
+double ValueNoise(const Vec3& p, uint32_t seed) {
+  const double fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+  const int ix = static_cast<int>(fx), iy = static_cast<int>(fy), iz = static_cast<int>(fz);
+  double ux = p.x() - fx, uy = p.y() - fy, uz = p.z() - fz;
+  ux = ux * ux * (3 - 2 * ux);
+  uy = uy * uy * (3 - 2 * uy);
+  uz = uz * uz * (3 - 2 * uz);
+  double v[2][2][2];
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < 2; ++c) v[a][b][c] = Lattice(ix + a, iy + b, iz + c, seed);
+  auto lerp = [](double a, double b, double t) { return a + t * (b - a); };
+  const double x00 = lerp(v[0][0][0], v[1][0][0], ux), x10 = lerp(v[0][1][0], v[1][1][0], ux);
+  const double x01 = lerp(v[0][0][1], v[1][0][1], ux), x11 = lerp(v[0][1][1], v[1][1][1], ux);
+  return lerp(lerp(x00, x10, uy), lerp(x01, x11, uy), uz);
+}
+
+Vec3 Albedo(const Material& m, const Vec3& world, uint32_t seed) {
+  if (m.texture == TextureKind::kSolid || m.texture_contrast <= 0.0) return m.albedo;
+  const Vec3 q = world / m.texture_scale_m;
+  const double n = 0.6 * ValueNoise(q, seed) + 0.4 * ValueNoise(2.7 * q + Vec3(17, 5, 3), seed);
+  const double f = 1.0 + m.texture_contrast * (2.0 * n - 1.0);
+  return (m.albedo * f).cwiseMax(0.0).cwiseMin(1.0);
+}
+
+// ---------------------------------------------------------------- primitives
+struct Prim {
+  Shape shape;
+  Eigen::Matrix3d rt;  // world -> local (transpose of the shape frame)
+  Vec3 sphere_center;  // bounding sphere, m
+  double sphere_radius = 0.0;
+  uint32_t seed = 0;   // texture seed (from the name)
+  bool dynamic = false;
+};
+
+struct Hit {
+  double t = std::numeric_limits<double>::infinity();
+  int prim = -1;
+  int region = -1;  // band / ring / face / square
+  Vec3 local;       // hit point in the shape frame
+  Vec3 normal_local;
+};
+
+Prim MakePrim(const Shape& s, bool dynamic) {
+  Prim p;
+  p.shape = s;
+  p.rt = s.frame.transpose();
+  p.dynamic = dynamic;
+  const Vec3 z = s.frame.col(2);
+  switch (s.kind) {
+    case ShapeKind::kBox:
+      p.sphere_center = s.origin;
+      p.sphere_radius = s.size.norm();
+      break;
+    case ShapeKind::kCylinder:
+      p.sphere_center = s.origin + 0.5 * s.size.z() * z;
+      p.sphere_radius = std::hypot(s.size.x(), 0.5 * s.size.z());
+      break;
+    case ShapeKind::kCone:
+      p.sphere_center = s.origin + 0.5 * s.size.z() * z;
+      p.sphere_radius = std::hypot(s.size.x(), 0.5 * s.size.z());
+      break;
+    case ShapeKind::kSphere:
+    case ShapeKind::kDisc:
+      p.sphere_center = s.origin;
+      p.sphere_radius = s.size.x();
+      break;
+    case ShapeKind::kRect:
+      p.sphere_center = s.origin;
+      p.sphere_radius = std::hypot(s.size.x(), s.size.y());
+      break;
+  }
+  uint32_t h = 2166136261u;
+  for (char c : s.name) h = (h ^ static_cast<unsigned char>(c)) * 16777619u;
+  p.seed = h;
+  return p;
+}
+
+inline bool SphereHit(const Vec3& c, double r, const Vec3& o, const Vec3& d, double t_max) {
+  const Vec3 oc = c - o;
+  const double b = oc.dot(d);
+  const double dist2 = oc.squaredNorm() - b * b;
+  if (dist2 > r * r) return false;
+  if (b + r < 0.0) return false;
+  if (b - r > t_max) return false;
+  return true;
+}
+
+int BandOf(const Shape& s, double z) {
+  for (size_t i = 0; i < s.bands.size(); ++i) {
+    if (z >= s.bands[i].from_m && z < s.bands[i].to_m) return static_cast<int>(i);
+  }
+  return s.bands.empty() ? 0 : static_cast<int>(kRegionsPerPrim - 1);
+}
+
+int DiscRegion(const Shape& s, double x, double y) {
+  if (s.pattern == SurfacePattern::kQuadrants) return (x >= 0.0 ? 1 : 0) + (y >= 0.0 ? 2 : 0);
+  const double r = std::hypot(x, y);
+  for (size_t i = 0; i < s.rings.size(); ++i) {
+    if (r < s.rings[i].outer_radius_m) return static_cast<int>(i);
+  }
+  return static_cast<int>(s.rings.size());
+}
+
+int RectRegion(const Shape& s, double x, double y) {
+  if (s.pattern == SurfacePattern::kPlain || s.square_m <= 0.0) return 0;
+  const double gx = x + 0.5 * s.board_cols * s.square_m;
+  const double gy = y + 0.5 * s.board_rows * s.square_m;
+  const int i = static_cast<int>(std::floor(gx / s.square_m));
+  const int j = static_cast<int>(std::floor(gy / s.square_m));
+  if (i < 0 || j < 0 || i >= s.board_cols || j >= s.board_rows) return 0;
+  if (s.pattern == SurfacePattern::kChessboard) return 1 + ((i + j) & 1);
+  const double cx = (i + 0.5) * s.square_m - gx, cy = (j + 0.5) * s.square_m - gy;
+  return std::hypot(cx, cy) < 0.25 * s.square_m ? 1 : 0;
+}
+
+// Exact ray-shape intersection in the shape's frame; updates *hit when nearer than hit->t.
+bool Intersect(const Prim& p, int index, const Vec3& o_world, const Vec3& d_world, Hit* hit) {
+  const Shape& s = p.shape;
+  const Vec3 o = p.rt * (o_world - s.origin);
+  const Vec3 d = p.rt * d_world;
+  double best = hit->t;
+  int region = -1;
+  Vec3 n;
+  auto consider = [&](double t, int reg, const Vec3& normal) {
+    if (t > kEps && t < best) {
+      best = t;
+      region = reg;
+      n = normal;
+    }
+  };
+  switch (s.kind) {
+    case ShapeKind::kBox: {
+      double tn = -std::numeric_limits<double>::infinity();
+      double tf = std::numeric_limits<double>::infinity();
+      int an = -1, af = -1;
+      for (int a = 0; a < 3; ++a) {
+        if (std::abs(d[a]) < 1e-300) {
+          if (std::abs(o[a]) > s.size[a]) return false;
+          continue;
+        }
+        double t1 = (-s.size[a] - o[a]) / d[a], t2 = (s.size[a] - o[a]) / d[a];
+        if (t1 > t2) std::swap(t1, t2);
+        if (t1 > tn) {
+          tn = t1;
+          an = a;
+        }
+        if (t2 < tf) {
+          tf = t2;
+          af = a;
+        }
+      }
+      if (tn > tf) return false;
+      if (s.inside) {
+        if (af < 0) return false;
+        const int face = 2 * af + (d[af] > 0 ? 1 : 0);
+        Vec3 nn = Vec3::Zero();
+        nn[af] = d[af] > 0 ? -1.0 : 1.0;
+        consider(tf, face, nn);
+      } else if (an >= 0) {
+        const int face = 2 * an + (d[an] > 0 ? 0 : 1);
+        Vec3 nn = Vec3::Zero();
+        nn[an] = d[an] > 0 ? -1.0 : 1.0;
+        consider(tn, face, nn);
+      }
+      break;
+    }
+    case ShapeKind::kCylinder: {
+      const double r = s.size.x(), len = s.size.z();
+      const double a = d.x() * d.x() + d.y() * d.y();
+      if (a > 1e-300) {
+        const double b = o.x() * d.x() + o.y() * d.y();
+        const double c = o.x() * o.x() + o.y() * o.y() - r * r;
+        const double disc = b * b - a * c;
+        if (disc >= 0.0) {
+          const double sq = std::sqrt(disc);
+          for (double t : {(-b - sq) / a, (-b + sq) / a}) {
+            const double z = o.z() + t * d.z();
+            if (z >= 0.0 && z <= len) {
+              const Vec3 q = o + t * d;
+              consider(t, BandOf(s, z), Vec3(q.x() / r, q.y() / r, 0.0));
+            }
+          }
+        }
+      }
+      if (std::abs(d.z()) > 1e-300) {
+        for (int cap = 0; cap < 2; ++cap) {
+          const double t = ((cap ? len : 0.0) - o.z()) / d.z();
+          const Vec3 q = o + t * d;
+          if (q.x() * q.x() + q.y() * q.y() <= r * r) {
+            consider(t, kRegionsPerPrim - 3 + cap, Vec3(0, 0, cap ? 1.0 : -1.0));
+          }
+        }
+      }
+      break;
+    }
+    case ShapeKind::kCone: {
+      const double k = s.size.x() / s.size.z(), h = s.size.z();
+      const double k2 = k * k;
+      const double a = d.x() * d.x() + d.y() * d.y() - k2 * d.z() * d.z();
+      const double b = o.x() * d.x() + o.y() * d.y() - k2 * o.z() * d.z();
+      const double c = o.x() * o.x() + o.y() * o.y() - k2 * o.z() * o.z();
+      auto side = [&](double t) {
+        const Vec3 q = o + t * d;
+        if (q.z() >= 0.0 && q.z() <= h) {
+          consider(t, 0, Vec3(q.x(), q.y(), -k2 * q.z()).normalized());
+        }
+      };
+      if (std::abs(a) > 1e-300) {
+        const double disc = b * b - a * c;
+        if (disc >= 0.0) {
+          const double sq = std::sqrt(disc);
+          side((-b - sq) / a);
+          side((-b + sq) / a);
+        }
+      } else if (std::abs(b) > 1e-300) {
+        side(-c / (2 * b));
+      }
+      if (std::abs(d.z()) > 1e-300) {
+        const double t = (h - o.z()) / d.z();
+        const Vec3 q = o + t * d;
+        if (q.x() * q.x() + q.y() * q.y() <= s.size.x() * s.size.x()) {
+          consider(t, 1, Vec3(0, 0, 1));
+        }
+      }
+      break;
+    }
+    case ShapeKind::kSphere: {
+      const double r = s.size.x();
+      const double b = o.dot(d);
+      const double c = o.squaredNorm() - r * r;
+      const double disc = b * b - c;
+      if (disc >= 0.0) {
+        const double sq = std::sqrt(disc);
+        for (double t : {-b - sq, -b + sq}) {
+          const Vec3 q = o + t * d;
+          consider(t, 0, q / r);
+        }
+      }
+      break;
+    }
+    case ShapeKind::kDisc:
+    case ShapeKind::kRect: {
+      if (std::abs(d.z()) < 1e-300) return false;
+      const double t = -o.z() / d.z();
+      const Vec3 q = o + t * d;
+      if (s.kind == ShapeKind::kDisc) {
+        if (q.x() * q.x() + q.y() * q.y() <= s.size.x() * s.size.x()) {
+          consider(t, DiscRegion(s, q.x(), q.y()), Vec3(0, 0, 1));
+        }
+      } else if (std::abs(q.x()) <= s.size.x() && std::abs(q.y()) <= s.size.y()) {
+        consider(t, RectRegion(s, q.x(), q.y()), Vec3(0, 0, 1));
+      }
+      break;
+    }
+  }
+  if (region < 0) return false;
+  hit->t = best;
+  hit->prim = index;
+  hit->region = region;
+  hit->local = o + best * d;
+  hit->normal_local = n;
+  return true;
+}
+
+const Material& RegionMaterial(const Shape& s, int region) {
+  switch (s.kind) {
+    case ShapeKind::kBox:
+      if (!s.faces.empty() && region >= 0 && region < static_cast<int>(s.faces.size())) {
+        return s.faces[region];
+      }
+      return s.material;
+    case ShapeKind::kCylinder:
+      if (region >= 0 && region < static_cast<int>(s.bands.size())) return s.bands[region].material;
+      return s.material;
+    case ShapeKind::kDisc:
+      if (s.pattern == SurfacePattern::kQuadrants) {
+        return (region == 0 || region == 3) && !s.rings.empty() ? s.rings[0].material
+                                                                : s.material;
+      }
+      if (region >= 0 && region < static_cast<int>(s.rings.size())) return s.rings[region].material;
+      return s.material;
+    default:
+      return s.material;
+  }
+}
+
+Vec3 RectAlbedo(const Shape& s, int region) {
+  if (s.pattern == SurfacePattern::kChessboard) {
+    return region == 1 ? Vec3(0.04, 0.04, 0.04) : Vec3(0.9, 0.9, 0.9);
+  }
+  if (s.pattern == SurfacePattern::kCircles) {
+    return region == 1 ? Vec3(0.04, 0.04, 0.04) : Vec3(0.9, 0.9, 0.9);
+  }
+  return s.material.albedo;
+}
+
+Vec3 Shade(const Prim& p, const Hit& h, const Vec3& o, const Vec3& d, double ambient) {
+  const Shape& s = p.shape;
+  const Vec3 world = o + h.t * d;
+  Vec3 albedo;
+  if (s.kind == ShapeKind::kRect && s.pattern != SurfacePattern::kPlain) {
+    albedo = RectAlbedo(s, h.region);
+  } else {
+    albedo = Albedo(RegionMaterial(s, h.region), world, p.seed);
+  }
+  const Vec3 n = s.frame * h.normal_local;
+  const double cosine = std::abs(n.dot(d)) / std::max(1e-12, n.norm());
+  return albedo * (ambient + (1.0 - ambient) * cosine);
+}
+
+// ---------------------------------------------------------------- per camera
+struct CameraCache {
+  Camera camera;
+  int cols = 0, rows = 0;
+  int tiles_x = 0, tiles_y = 0;
+  Vec3 center;
+  Vec3 axis;
+  double ppr_max = 0.0;      // largest pixels per radian over the frame
+  double theta_max = 0.0;    // largest angle between the axis and a pixel ray, rad
+  std::vector<Vec3f> center_rays;   // cols * rows
+  std::vector<Vec3f> corner_rays;   // (cols + 1) * (rows + 1); corner (i, j) = pixel (i-.5, j-.5)
+  std::vector<Vec3f> radiance;      // static background, cols * rows, light level 1
+  std::vector<int32_t> corner_region;  // static region id at each corner
+  std::vector<float> corner_depth;     // static depth at each corner, m
+  std::vector<std::vector<int>> tile_static;  // per tile: static prims that can be seen there
+
+  Vec3 CornerRay(int i, int j) const { return corner_rays[j * (cols + 1) + i].cast<double>(); }
+  Vec3 CenterRay(int x, int y) const { return center_rays[y * cols + x].cast<double>(); }
+};
+
+// Pixel rectangle [x0, x1] x [y0, y1] that a sphere can reach; false when it cannot be seen.
+bool SphereRect(const CameraCache& cc, const Vec3& c, double r, int* x0, int* y0, int* x1,
+                int* y1) {
+  const Vec3 v = c - cc.center;
+  const double dist = v.norm();
+  auto full = [&]() {
+    *x0 = 0;
+    *y0 = 0;
+    *x1 = cc.cols - 1;
+    *y1 = cc.rows - 1;
+    return true;
+  };
+  if (dist <= r * 1.01) return full();
+  const double alpha = std::asin(std::min(1.0, r / dist));
+  const double beta = std::acos(std::clamp(v.dot(cc.axis) / dist, -1.0, 1.0));
+  if (beta - alpha > cc.theta_max + 0.02) return false;
+  PixelPoint px;
+  if (cc.camera.ProjectToPixel(c, &px) != ProjectionStatus::kOk) return full();
+  const double rad = alpha * cc.ppr_max * 1.15 + 3.0;
+  *x0 = std::max(0, static_cast<int>(std::floor(px.c - rad)));
+  *y0 = std::max(0, static_cast<int>(std::floor(px.r - rad)));
+  *x1 = std::min(cc.cols - 1, static_cast<int>(std::ceil(px.c + rad)));
+  *y1 = std::min(cc.rows - 1, static_cast<int>(std::ceil(px.r + rad)));
+  return *x0 <= *x1 && *y0 <= *y1;
+}
+
+// Moving shapes of one time sample, in groups (0: the target, then one per occluder).
+struct DynamicSet {
+  std::vector<Prim> prims;
+  std::vector<int> group_of;           // per prim
+  std::vector<Vec3> group_center;
+  std::vector<double> group_radius;
+};
+
+void AddGroup(DynamicSet* set, const std::vector<Shape>& shapes) {
+  if (shapes.empty()) return;
+  const int g = static_cast<int>(set->group_center.size());
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  const size_t first = set->prims.size();
+  for (const Shape& s : shapes) {
+    set->prims.push_back(MakePrim(s, true));
+    set->group_of.push_back(g);
+    const Prim& p = set->prims.back();
+    lo = lo.cwiseMin(p.sphere_center - Vec3::Constant(p.sphere_radius));
+    hi = hi.cwiseMax(p.sphere_center + Vec3::Constant(p.sphere_radius));
+  }
+  const Vec3 c = 0.5 * (lo + hi);
+  double r = 0.0;
+  for (size_t i = first; i < set->prims.size(); ++i) {
+    r = std::max(r, (set->prims[i].sphere_center - c).norm() + set->prims[i].sphere_radius);
+  }
+  set->group_center.push_back(c);
+  set->group_radius.push_back(r);
+}
+
+uint64_t SplitMix(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+void ParallelFor(int n, int threads, const std::function<void(int)>& body) {
+  std::atomic<int> next{0};
+  auto worker = [&]() {
+    for (int i = next++; i < n; i = next++) body(i);
+  };
+  threads = std::max(1, std::min(threads, n));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+}
+
+}  // namespace
+
+bool RenderOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (supersampling < 1 || supersampling > 8) return fail("supersampling must lie in 1..8");
+  if (!(exposure > 0.0) || !std::isfinite(exposure)) return fail("exposure must be positive");
+  if (!(read_noise_dn >= 0.0)) return fail("read_noise_dn must not be negative");
+  if (!(shot_noise_gain >= 0.0)) return fail("shot_noise_gain must not be negative");
+  if (motion_blur_samples < 1 || motion_blur_samples > 16) {
+    return fail("motion_blur_samples must lie in 1..16");
+  }
+  if (!(shutter_s >= 0.0)) return fail("shutter_s must not be negative");
+  if (threads < 1) return fail("threads must be at least 1");
+  return true;
+}
+
+class Renderer::Impl {
+ public:
+  Impl(const Scene& scene, const Rig& rig, const RenderOptions& options)
+      : scene_(scene), rig_(rig), options_(options) {
+    std::string error;
+    if (!options.Check(&error)) throw InputError("", 0, "render options", error);
+    for (const Camera& c : rig.cameras) {
+      if (!c.has_image_geometry()) {
+        throw InputError(scene.rig_path, 0, c.name(), "camera needs image_size and pixel_size_mm");
+      }
+    }
+    room_ = MakePrim(scene.room, false);
+    for (const Shape& s : StaticShapes(scene)) static_.push_back(MakePrim(s, false));
+    noise_.resize(size_t{1} << kNoiseTableBits);
+    std::mt19937_64 gen(SplitMix(options.seed));
+    std::normal_distribution<float> normal(0.0f, 1.0f);
+    for (float& v : noise_) v = normal(gen);
+    for (int dn = 0; dn < 256; ++dn) {
+      sigma_lut_[dn] = static_cast<float>(std::sqrt(
+          options.read_noise_dn * options.read_noise_dn + options.shot_noise_gain * dn));
+    }
+    cameras_.resize(rig.cameras.size());
+    for (size_t k = 0; k < rig.cameras.size(); ++k) BuildCamera(static_cast<int>(k));
+  }
+
+  const Rig& rig() const { return rig_; }
+  const RenderOptions& options() const { return options_; }
+
+  // Nearest static hit: the room and the static prims of a candidate list (or all).
+  void TraceStatic(const Vec3& o, const Vec3& d, const std::vector<int>* candidates,
+                   Hit* hit) const {
+    Intersect(room_, 0, o, d, hit);
+    if (candidates) {
+      for (int i : *candidates) {
+        const Prim& p = static_[i];
+        if (SphereHit(p.sphere_center, p.sphere_radius, o, d, hit->t)) {
+          Intersect(p, i + 1, o, d, hit);
+        }
+      }
+    } else {
+      for (size_t i = 0; i < static_.size(); ++i) {
+        const Prim& p = static_[i];
+        if (SphereHit(p.sphere_center, p.sphere_radius, o, d, hit->t)) {
+          Intersect(p, static_cast<int>(i) + 1, o, d, hit);
+        }
+      }
+    }
+  }
+
+  // Nearest dynamic hit among the groups of a mask; prim ids follow the static ones.
+  void TraceDynamic(const DynamicSet& set, uint64_t mask, const Vec3& o, const Vec3& d,
+                    Hit* hit) const {
+    const int base = static_cast<int>(static_.size()) + 1;
+    for (size_t i = 0; i < set.prims.size(); ++i) {
+      if (!((mask >> set.group_of[i]) & 1u)) continue;
+      const Prim& p = set.prims[i];
+      if (SphereHit(p.sphere_center, p.sphere_radius, o, d, hit->t)) {
+        Intersect(p, base + static_cast<int>(i), o, d, hit);
+      }
+    }
+  }
+
+  const Prim& PrimOf(const DynamicSet* set, int id) const {
+    if (id == 0) return room_;
+    if (id <= static_cast<int>(static_.size())) return static_[id - 1];
+    return set->prims[id - 1 - static_.size()];
+  }
+
+  Vec3 ShadeHit(const DynamicSet* set, const Hit& h, const Vec3& o, const Vec3& d) const {
+    if (h.prim < 0) return Vec3::Zero();
+    return Shade(PrimOf(set, h.prim), h, o, d, scene_.light.ambient);
+  }
+
+  static int RegionId(const Hit& h) { return h.prim < 0 ? -1 : h.prim * kRegionsPerPrim + h.region; }
+
+  void BuildCamera(int k) {
+    CameraCache& cc = cameras_[k];
+    cc.camera = rig_.cameras[k];
+    cc.cols = cc.camera.image_size().cols;
+    cc.rows = cc.camera.image_size().rows;
+    cc.center = cc.camera.center();
+    cc.tiles_x = (cc.cols + kTile - 1) / kTile;
+    cc.tiles_y = (cc.rows + kTile - 1) / kTile;
+    const int W = cc.cols, H = cc.rows;
+    cc.center_rays.resize(static_cast<size_t>(W) * H);
+    cc.corner_rays.resize(static_cast<size_t>(W + 1) * (H + 1));
+    ParallelFor(H + 1, options_.threads, [&](int j) {
+      for (int i = 0; i <= W; ++i) {
+        cc.corner_rays[j * (W + 1) + i] =
+            cc.camera.RayDirection(PixelPoint{i - 0.5, j - 0.5}).cast<float>();
+      }
+      if (j < H) {
+        for (int i = 0; i < W; ++i) {
+          cc.center_rays[j * W + i] =
+              cc.camera.RayDirection(PixelPoint{static_cast<double>(i),
+                                                static_cast<double>(j)}).cast<float>();
+        }
+      }
+    });
+    cc.axis = cc.camera.RayDirection(
+        cc.camera.PhotoToPixel(PhotoPoint{cc.camera.iop().xo(), cc.camera.iop().yo()}));
+    double min_angle = 1e9, theta = 0.0;
+    for (int j = 0; j < H; j += 4) {
+      for (int i = 0; i < W; i += 4) {
+        const Vec3 a = cc.CornerRay(i, j);
+        const double da = std::acos(std::clamp(a.dot(cc.CornerRay(i + 1, j)), -1.0, 1.0));
+        const double db = std::acos(std::clamp(a.dot(cc.CornerRay(i, j + 1)), -1.0, 1.0));
+        min_angle = std::min({min_angle, da, db});
+        theta = std::max(theta, std::acos(std::clamp(a.dot(cc.axis), -1.0, 1.0)));
+      }
+    }
+    for (int j = 0; j <= H; j += H) {
+      for (int i = 0; i <= W; i += W) {
+        theta = std::max(theta, std::acos(std::clamp(cc.CornerRay(i, j).dot(cc.axis), -1.0, 1.0)));
+      }
+    }
+    cc.ppr_max = 1.0 / min_angle;
+    cc.theta_max = theta;
+    // Candidate lists per tile.
+    cc.tile_static.assign(static_cast<size_t>(cc.tiles_x) * cc.tiles_y, {});
+    for (size_t i = 0; i < static_.size(); ++i) {
+      int x0, y0, x1, y1;
+      if (!SphereRect(cc, static_[i].sphere_center, static_[i].sphere_radius, &x0, &y0, &x1, &y1)) {
+        continue;
+      }
+      for (int ty = y0 / kTile; ty <= y1 / kTile; ++ty) {
+        for (int tx = x0 / kTile; tx <= x1 / kTile; ++tx) {
+          cc.tile_static[ty * cc.tiles_x + tx].push_back(static_cast<int>(i));
+        }
+      }
+    }
+    // Static corners, then the background radiance.
+    cc.corner_region.resize(cc.corner_rays.size());
+    cc.corner_depth.resize(cc.corner_rays.size());
+    ParallelFor(H + 1, options_.threads, [&](int j) {
+      for (int i = 0; i <= W; ++i) {
+        const int tx = std::min(i, W - 1) / kTile, ty = std::min(j, H - 1) / kTile;
+        Hit h;
+        TraceStatic(cc.center, cc.CornerRay(i, j), &cc.tile_static[ty * cc.tiles_x + tx], &h);
+        cc.corner_region[j * (W + 1) + i] = RegionId(h);
+        cc.corner_depth[j * (W + 1) + i] = static_cast<float>(h.t);
+      }
+    });
+    cc.radiance.resize(cc.center_rays.size());
+    ParallelFor(H, options_.threads, [&](int y) {
+      for (int x = 0; x < W; ++x) {
+        const std::vector<int>* cand = &cc.tile_static[(y / kTile) * cc.tiles_x + x / kTile];
+        const int c00 = cc.corner_region[y * (W + 1) + x];
+        const bool uniform = c00 == cc.corner_region[y * (W + 1) + x + 1] &&
+                             c00 == cc.corner_region[(y + 1) * (W + 1) + x] &&
+                             c00 == cc.corner_region[(y + 1) * (W + 1) + x + 1];
+        Vec3 rgb = Vec3::Zero();
+        if (uniform) {
+          const Vec3 d = cc.CenterRay(x, y);
+          Hit h;
+          TraceStatic(cc.center, d, cand, &h);
+          rgb = ShadeHit(nullptr, h, cc.center, d);
+        } else {
+          const int n = options_.supersampling;
+          for (int b = 0; b < n; ++b) {
+            for (int a = 0; a < n; ++a) {
+              const Vec3 d = cc.camera.RayDirection(
+                  PixelPoint{x - 0.5 + (a + 0.5) / n, y - 0.5 + (b + 0.5) / n});
+              Hit h;
+              TraceStatic(cc.center, d, cand, &h);
+              rgb += ShadeHit(nullptr, h, cc.center, d);
+            }
+          }
+          rgb /= n * n;
+        }
+        cc.radiance[y * W + x] = rgb.cast<float>();
+      }
+    });
+  }
+
+  DynamicSet MakeDynamicSet(const SceneState& state, double frac) const {
+    DynamicSet set;
+    TargetPose pose = state.target;
+    const double t = state.t_s + frac * options_.shutter_s;
+    if (frac != 0.0) {
+      pose.position = (1 - frac) * state.target.position + frac * state.target_end.position;
+      pose.direction = ((1 - frac) * state.target.direction + frac * state.target_end.direction)
+                           .normalized();
+      pose.roll_rad = (1 - frac) * state.target.roll_rad + frac * state.target_end.roll_rad;
+    }
+    if (state.moving_objects) AddGroup(&set, TargetShapes(scene_, pose));
+    if (set.group_center.empty()) {  // keep group 0 = target even without one
+      set.group_center.push_back(Vec3::Zero());
+      set.group_radius.push_back(0.0);
+    }
+    if (!state.moving_objects) return set;
+    for (const Shape& s : OccluderShapes(scene_, t)) AddGroup(&set, {s});
+    return set;
+  }
+
+  // Radiance of one pixel with the moving shapes of one time sample.
+  Vec3 DynamicPixel(const CameraCache& cc, const DynamicSet& set, uint64_t mask, int x, int y,
+                    const std::vector<int>* cand) const {
+    const int W = cc.cols;
+    int winner[4];
+    const int ci[4] = {x, x + 1, x, x + 1}, cj[4] = {y, y, y + 1, y + 1};
+    int dyn_prim = -1;
+    for (int k = 0; k < 4; ++k) {
+      const size_t idx = static_cast<size_t>(cj[k]) * (W + 1) + ci[k];
+      Hit h;
+      h.t = cc.corner_depth[idx];
+      TraceDynamic(set, mask, cc.center, cc.CornerRay(ci[k], cj[k]), &h);
+      if (h.prim >= 0 && h.t < cc.corner_depth[idx]) {
+        winner[k] = RegionId(h);
+        dyn_prim = h.prim;
+      } else {
+        winner[k] = cc.corner_region[idx];
+      }
+    }
+    const bool uniform = winner[0] == winner[1] && winner[0] == winner[2] &&
+                         winner[0] == winner[3];
+    if (uniform && dyn_prim < 0) return cc.radiance[y * W + x].cast<double>();
+    if (uniform) {
+      const Vec3 d = cc.CenterRay(x, y);
+      Hit h;
+      TraceDynamic(set, mask, cc.center, d, &h);
+      if (h.prim >= 0) return ShadeHit(&set, h, cc.center, d);
+    }
+    const int n = options_.supersampling;
+    Vec3 rgb = Vec3::Zero();
+    for (int b = 0; b < n; ++b) {
+      for (int a = 0; a < n; ++a) {
+        const Vec3 d =
+            cc.camera.RayDirection(PixelPoint{x - 0.5 + (a + 0.5) / n, y - 0.5 + (b + 0.5) / n});
+        Hit h;
+        TraceStatic(cc.center, d, cand, &h);
+        TraceDynamic(set, mask, cc.center, d, &h);
+        rgb += ShadeHit(&set, h, cc.center, d);
+      }
+    }
+    return rgb / (n * n);
+  }
+
+  void Render(const SceneState& state, int64_t frame_index, std::vector<cv::Mat>* images) {
+    const int samples = options_.motion_blur_samples;
+    std::vector<DynamicSet> sets;
+    for (int s = 0; s < samples; ++s) {
+      sets.push_back(MakeDynamicSet(state, samples == 1 ? 0.0 : s / double(samples - 1)));
+    }
+    const double gain = 255.0 * options_.exposure * scene_.light.LevelAt(state.t_s);
+    images->resize(cameras_.size());
+    // Per camera: a mask of the groups that can reach each tile, per time sample.
+    std::vector<std::vector<std::vector<uint64_t>>> masks(cameras_.size());
+    for (size_t k = 0; k < cameras_.size(); ++k) {
+      const CameraCache& cc = cameras_[k];
+      const int type = options_.format == PixelFormat::kRgb8 ? CV_8UC3 : CV_8UC1;
+      if ((*images)[k].rows != cc.rows || (*images)[k].cols != cc.cols ||
+          (*images)[k].type() != type) {
+        (*images)[k].create(cc.rows, cc.cols, type);
+      }
+      masks[k].assign(samples, std::vector<uint64_t>(cc.tiles_x * cc.tiles_y, 0));
+      for (int s = 0; s < samples; ++s) {
+        const DynamicSet& set = sets[s];
+        for (size_t g = 0; g < set.group_center.size() && g < 64; ++g) {
+          if (set.group_radius[g] <= 0.0) continue;
+          int x0, y0, x1, y1;
+          if (!SphereRect(cc, set.group_center[g], set.group_radius[g], &x0, &y0, &x1, &y1)) {
+            continue;
+          }
+          for (int ty = y0 / kTile; ty <= y1 / kTile; ++ty) {
+            for (int tx = x0 / kTile; tx <= x1 / kTile; ++tx) {
+              masks[k][s][ty * cc.tiles_x + tx] |= uint64_t{1} << g;
+            }
+          }
+        }
+      }
+    }
+    // Jobs: one tile row of one camera.
+    std::vector<std::pair<int, int>> jobs;
+    for (size_t k = 0; k < cameras_.size(); ++k) {
+      for (int ty = 0; ty < cameras_[k].tiles_y; ++ty) jobs.emplace_back(static_cast<int>(k), ty);
+    }
+    ParallelFor(static_cast<int>(jobs.size()), options_.threads, [&](int job) {
+      const int k = jobs[job].first, ty = jobs[job].second;
+      const CameraCache& cc = cameras_[k];
+      cv::Mat& img = (*images)[k];
+      std::vector<Vec3f> row(cc.cols);
+      for (int y = ty * kTile; y < std::min(cc.rows, (ty + 1) * kTile); ++y) {
+        for (int tx = 0; tx < cc.tiles_x; ++tx) {
+          const int x_end = std::min(cc.cols, (tx + 1) * kTile);
+          bool any = false;
+          for (int s = 0; s < samples; ++s) any |= masks[k][s][ty * cc.tiles_x + tx] != 0;
+          if (!any) {
+            for (int x = tx * kTile; x < x_end; ++x) row[x] = cc.radiance[y * cc.cols + x];
+            continue;
+          }
+          const std::vector<int>* cand = &cc.tile_static[ty * cc.tiles_x + tx];
+          for (int x = tx * kTile; x < x_end; ++x) {
+            Vec3 acc = Vec3::Zero();
+            for (int s = 0; s < samples; ++s) {
+              const uint64_t m = masks[k][s][ty * cc.tiles_x + tx];
+              acc += m ? DynamicPixel(cc, sets[s], m, x, y, cand)
+                       : cc.radiance[y * cc.cols + x].cast<double>();
+            }
+            row[x] = (acc / samples).cast<float>();
+          }
+        }
+        WriteRow(cc, k, frame_index, y, gain, row, &img);
+      }
+    });
+  }
+
+  void WriteRow(const CameraCache& cc, int camera, int64_t frame, int y, double gain,
+                const std::vector<Vec3f>& row, cv::Mat* img) const {
+    const uint64_t mask = (uint64_t{1} << kNoiseTableBits) - 1;
+    uint64_t start = SplitMix(options_.seed ^ SplitMix(static_cast<uint64_t>(frame) * 1315423911u ^
+                                                       (static_cast<uint64_t>(camera) << 40) ^
+                                                       static_cast<uint64_t>(y)));
+    const bool noisy = options_.read_noise_dn > 0.0 || options_.shot_noise_gain > 0.0;
+    const float g = static_cast<float>(gain);
+    auto quantise = [&](float signal, uint64_t i) -> uint8_t {
+      float v = signal;
+      if (noisy) {
+        const int level = static_cast<int>(std::clamp(signal, 0.0f, 255.0f));
+        v += sigma_lut_[level] * noise_[(start + i) & mask];
+      }
+      v = std::nearbyint(v);
+      return static_cast<uint8_t>(std::clamp(v, 0.0f, 255.0f));
+    };
+    uint8_t* out = img->ptr<uint8_t>(y);
+    switch (options_.format) {
+      case PixelFormat::kMono8:
+        for (int x = 0; x < cc.cols; ++x) {
+          const Vec3f& c = row[x];
+          out[x] = quantise(g * (0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2]), x);
+        }
+        break;
+      case PixelFormat::kRgb8:
+        for (int x = 0; x < cc.cols; ++x) {
+          for (int ch = 0; ch < 3; ++ch) out[3 * x + ch] = quantise(g * row[x][ch], 3 * x + ch);
+        }
+        break;
+      case PixelFormat::kBayerRg8:
+        // RGGB: even rows R G R G ..., odd rows G B G B ...
+        for (int x = 0; x < cc.cols; ++x) {
+          const int ch = (y & 1) == 0 ? ((x & 1) == 0 ? 0 : 1) : ((x & 1) == 0 ? 1 : 2);
+          out[x] = quantise(g * row[x][ch], x);
+        }
+        break;
+    }
+  }
+
+  RayHit CastPixel(int camera, const PixelPoint& pixel, const SceneState& state) const {
+    const Camera& cam = rig_.cameras.at(camera);
+    const Vec3 d = cam.RayDirection(pixel);
+    const Vec3 o = cam.center();
+    const DynamicSet set = MakeDynamicSet(state, 0.0);
+    Hit h;
+    TraceStatic(o, d, nullptr, &h);
+    TraceDynamic(set, ~uint64_t{0}, o, d, &h);
+    RayHit out;
+    if (h.prim < 0) return out;
+    const Prim& p = PrimOf(&set, h.prim);
+    out.hit = true;
+    out.shape = p.shape.name;
+    out.band = h.region;
+    out.dynamic = p.dynamic;
+    out.distance_m = h.t;
+    return out;
+  }
+
+ private:
+  Scene scene_;
+  Rig rig_;
+  RenderOptions options_;
+  Prim room_;
+  std::vector<Prim> static_;
+  std::vector<CameraCache> cameras_;
+  std::vector<float> noise_;
+  float sigma_lut_[256];
+};
+
+Renderer::Renderer(const Scene& scene, const Rig& rig, const RenderOptions& options)
+    : impl_(new Impl(scene, rig, options)) {}
+Renderer::~Renderer() = default;
+const Rig& Renderer::rig() const { return impl_->rig(); }
+const RenderOptions& Renderer::options() const { return impl_->options(); }
+void Renderer::Render(const SceneState& state, int64_t frame_index, std::vector<cv::Mat>* images) {
+  impl_->Render(state, frame_index, images);
+}
+RayHit Renderer::CastPixel(int camera, const PixelPoint& pixel, const SceneState& state) const {
+  return impl_->CastPixel(camera, pixel, state);
+}
+
+}  // namespace collinear

@@ -1,0 +1,93 @@
+// The ray-casting renderer of the synthetic world (issue 4 §2).
+//
+// Every pixel's ray comes from Camera::RayDirection (the lens correction of Eq. 2.16-2.18 and
+// collinearity back-projection), so the distortion in the images is the model's own. Per camera
+// the renderer keeps, once:
+//   - a table of the rays through every pixel centre and every pixel corner (float directions:
+//     1e-7 rad, far below 1e-3 px);
+//   - the static scene (room, control targets, furniture) rendered with anti-aliasing into a
+//     radiance image, with the region hit at each pixel corner and its depth;
+//   - per 16 x 16 tile, the static shapes whose bounding spheres can reach the tile.
+// Per frame only the moving groups (the target, each occluder) are cast, in the tiles their
+// bounding spheres reach, over the cached background. A pixel whose four corners see the same
+// region (shape and painted band/ring/square) is shaded from its centre ray; a pixel whose
+// corners disagree is supersampled n x n with exact rays. Then light level, exposure, sensor noise
+// (seeded) and the output format (Mono8, RGB8, BayerRG8).
+//
+// Shading: radiance = albedo (procedural noise texture where the material has one) x (ambient +
+// (1 - ambient) |n . ray|), a light at the camera, scaled by the scene's light level.
+#ifndef COLLINEAR_FRONTEND_RENDERER_H_
+#define COLLINEAR_FRONTEND_RENDERER_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "estimation/camera.h"
+#include "frontend/frame.h"
+#include "frontend/scene.h"
+
+namespace collinear {
+
+struct RenderOptions {
+  PixelFormat format = PixelFormat::kMono8;
+  int supersampling = 4;        // n: n x n samples in pixels whose corners disagree (1..8)
+  double exposure = 0.9;        // digital numbers per unit radiance / 255 (white 0.92 -> ~211 DN)
+  double read_noise_dn = 1.5;   // sensor read noise sigma, DN; 0 with shot_noise 0 = clean
+  double shot_noise_gain = 0.05;  // shot noise variance per DN of signal, DN
+  int motion_blur_samples = 1;  // time samples of the moving objects over the shutter (1 = off)
+  double shutter_s = 0.01;      // shutter interval for motion blur, s
+  int threads = 2;              // worker threads per frame set
+  uint64_t seed = 1;            // sensor noise seed
+
+  bool Check(std::string* error) const;
+};
+
+// The state of the moving parts at one scene time.
+struct SceneState {
+  double t_s = 0.0;         // scene time, s (occluders, light)
+  TargetPose target;        // pose of the drill or book (ignored when the scene has none)
+  TargetPose target_end;    // pose at the end of the shutter, for motion blur (= target if equal)
+  bool moving_objects = true;  // false: the empty room (no target, no occluders)
+};
+
+// What a ray sees first.
+struct RayHit {
+  bool hit = false;
+  std::string shape;   // name of the shape ("room", "bwb", "T01", "person", ...)
+  int band = -1;       // painted band / ring / face index on that shape
+  bool dynamic = false;  // part of the target or an occluder
+  double distance_m = 0.0;
+};
+
+class Renderer {
+ public:
+  // Builds the per-camera tables and the static background (the expensive part, once). Every
+  // camera must have image geometry. Throws InputError for bad options.
+  Renderer(const Scene& scene, const Rig& rig, const RenderOptions& options);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  const Rig& rig() const;
+  const RenderOptions& options() const;
+
+  // Renders every camera at a scene state. frame_index selects the noise realisation.
+  void Render(const SceneState& state, int64_t frame_index, std::vector<cv::Mat>* images);
+
+  // The first surface along the ray from camera's centre through a pixel, at a scene state
+  // (exact ray, no tables). For visibility truth.
+  RayHit CastPixel(int camera, const PixelPoint& pixel, const SceneState& state) const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_RENDERER_H_
