@@ -61,6 +61,15 @@ Vec3 Albedo(const Material& m, const Vec3& world, uint32_t seed) {
   return (m.albedo * f).cwiseMax(0.0).cwiseMin(1.0);
 }
 
+// Sub-sample (a, b) of n x n in pixel (x, y): stratified with a deterministic jitter per pixel
+// and stratum, so that the coverage errors of neighbouring edge pixels do not correlate (a regular
+// grid quantises a straight edge identically along its length and biases its position).
+inline PixelPoint SubSample(int x, int y, int a, int b, int n) {
+  const uint32_t h = HashInt(x, y, a * 16 + b, 0x9e3779b9u);
+  const double ja = (h & 0xffff) * (1.0 / 65536.0), jb = (h >> 16) * (1.0 / 65536.0);
+  return PixelPoint{x - 0.5 + (a + ja) / n, y - 0.5 + (b + jb) / n};
+}
+
 // ---------------------------------------------------------------- primitives
 struct Prim {
   Shape shape;
@@ -621,8 +630,7 @@ class Renderer::Impl {
           const int n = options_.supersampling;
           for (int b = 0; b < n; ++b) {
             for (int a = 0; a < n; ++a) {
-              const Vec3 d = cc.camera.RayDirection(
-                  PixelPoint{x - 0.5 + (a + 0.5) / n, y - 0.5 + (b + 0.5) / n});
+              const Vec3 d = cc.camera.RayDirection(SubSample(x, y, a, b, n));
               Hit h;
               TraceStatic(cc.center, d, cand, &h);
               rgb += ShadeHit(nullptr, h, cc.center, d);
@@ -687,8 +695,7 @@ class Renderer::Impl {
     Vec3 rgb = Vec3::Zero();
     for (int b = 0; b < n; ++b) {
       for (int a = 0; a < n; ++a) {
-        const Vec3 d =
-            cc.camera.RayDirection(PixelPoint{x - 0.5 + (a + 0.5) / n, y - 0.5 + (b + 0.5) / n});
+        const Vec3 d = cc.camera.RayDirection(SubSample(x, y, a, b, n));
         Hit h;
         TraceStatic(cc.center, d, cand, &h);
         TraceDynamic(set, mask, cc.center, d, &h);
