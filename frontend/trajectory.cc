@@ -225,13 +225,17 @@ std::vector<TrajectorySample> MakeTrajectory(const Scene& scene, const Rig& rig,
   }
   std::vector<TrajectorySample> out;
   for (int i = 0; i < frames; ++i) {
-    if (CamerasSeeing(rig, poses[i].position, 0.0) == 0) {
+    const Eigen::Vector3d room_offset = (poses[i].position - scene.room.origin).cwiseAbs();
+    const bool in_room = (scene.room.size - room_offset).minCoeff() > 0.0;
+    if (!in_room || CamerasSeeing(rig, poses[i].position, 0.0) == 0) {
       std::ostringstream msg;
       msg.precision(10);
       msg << "trajectory '" << TrajectoryKindName(options.kind)
           << "' leaves every camera's view at frame " << i << ": the target point ("
           << poses[i].position.x() << ", " << poses[i].position.y() << ", "
-          << poses[i].position.z() << ") projects into no image of " << scene.rig_path;
+          << poses[i].position.z() << ") "
+          << (in_room ? "projects into no image of " + scene.rig_path
+                      : std::string("lies outside the room of ") + scene.path);
       throw GeometryError(msg.str());
     }
     TrajectorySample s;
