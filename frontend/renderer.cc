@@ -664,27 +664,37 @@ class Renderer::Impl {
   }
 
   // Radiance of one pixel with the moving shapes of one time sample.
-  Vec3 DynamicPixel(const CameraCache& cc, const DynamicSet& set, uint64_t mask, int x, int y,
-                    const std::vector<int>* cand) const {
+  // The region that wins (nearest of static and moving) at every corner of a tile, row-major
+  // with stride kTile + 1, and whether it belongs to a moving shape. Corners are shared by four
+  // pixels, so they are cast once per tile.
+  void TileCorners(const CameraCache& cc, const DynamicSet& set, uint64_t mask, int tx, int ty,
+                   int* winner, char* dynamic) const {
     const int W = cc.cols;
-    int winner[4];
-    const int ci[4] = {x, x + 1, x, x + 1}, cj[4] = {y, y, y + 1, y + 1};
-    int dyn_prim = -1;
-    for (int k = 0; k < 4; ++k) {
-      const size_t idx = static_cast<size_t>(cj[k]) * (W + 1) + ci[k];
-      Hit h;
-      h.t = cc.corner_depth[idx];
-      TraceDynamic(set, mask, cc.center, cc.CornerRay(ci[k], cj[k]), &h);
-      if (h.prim >= 0 && h.t < cc.corner_depth[idx]) {
-        winner[k] = RegionId(h);
-        dyn_prim = h.prim;
-      } else {
-        winner[k] = cc.corner_region[idx];
+    const int x0 = tx * kTile, y0 = ty * kTile;
+    const int nx = std::min(kTile, cc.cols - x0), ny = std::min(kTile, cc.rows - y0);
+    for (int j = 0; j <= ny; ++j) {
+      for (int i = 0; i <= nx; ++i) {
+        const size_t idx = static_cast<size_t>(y0 + j) * (W + 1) + x0 + i;
+        Hit h;
+        h.t = cc.corner_depth[idx];
+        TraceDynamic(set, mask, cc.center, cc.CornerRay(x0 + i, y0 + j), &h);
+        const int k = j * (kTile + 1) + i;
+        dynamic[k] = h.prim >= 0 && h.t < cc.corner_depth[idx];
+        winner[k] = dynamic[k] ? RegionId(h) : cc.corner_region[idx];
       }
     }
-    const bool uniform = winner[0] == winner[1] && winner[0] == winner[2] &&
-                         winner[0] == winner[3];
-    if (uniform && dyn_prim < 0) return cc.radiance[y * W + x].cast<double>();
+  }
+
+  // Radiance of one pixel with the moving shapes of one time sample, given its tile's corners.
+  Vec3 DynamicPixel(const CameraCache& cc, const DynamicSet& set, uint64_t mask, int x, int y,
+                    const std::vector<int>* cand, const int* winner, const char* dynamic) const {
+    const int W = cc.cols;
+    const int k0 = (y % kTile) * (kTile + 1) + x % kTile;
+    const int k[4] = {k0, k0 + 1, k0 + kTile + 1, k0 + kTile + 2};
+    const bool uniform = winner[k[0]] == winner[k[1]] && winner[k[0]] == winner[k[2]] &&
+                         winner[k[0]] == winner[k[3]];
+    const bool any_dynamic = dynamic[k[0]] || dynamic[k[1]] || dynamic[k[2]] || dynamic[k[3]];
+    if (uniform && !any_dynamic) return cc.radiance[y * W + x].cast<double>();
     if (uniform) {
       const Vec3 d = cc.CenterRay(x, y);
       Hit h;
@@ -749,6 +759,10 @@ class Renderer::Impl {
       const CameraCache& cc = cameras_[k];
       cv::Mat& img = (*images)[k];
       std::vector<Vec3f> row(cc.cols);
+      // Corner winners of the tiles of this row (per tile, per time sample).
+      std::vector<int> winners(static_cast<size_t>(cc.tiles_x) * samples * (kTile + 1) *
+                               (kTile + 1));
+      std::vector<char> dynamics(winners.size());
       for (int y = ty * kTile; y < std::min(cc.rows, (ty + 1) * kTile); ++y) {
         for (int tx = 0; tx < cc.tiles_x; ++tx) {
           const int x_end = std::min(cc.cols, (tx + 1) * kTile);
@@ -759,11 +773,25 @@ class Renderer::Impl {
             continue;
           }
           const std::vector<int>* cand = &cc.tile_static[ty * cc.tiles_x + tx];
+          // Corners of this tile for every time sample, cast on the tile's first row.
+          const size_t stride = (kTile + 1) * (kTile + 1);
+          const size_t tile_slot = static_cast<size_t>(tx) * samples * stride;
+          if (y % kTile == 0) {
+            for (int s = 0; s < samples; ++s) {
+              const uint64_t m = masks[k][s][ty * cc.tiles_x + tx];
+              if (m) {
+                TileCorners(cc, sets[s], m, tx, ty, &winners[tile_slot + s * stride],
+                            &dynamics[tile_slot + s * stride]);
+              }
+            }
+          }
           for (int x = tx * kTile; x < x_end; ++x) {
             Vec3 acc = Vec3::Zero();
             for (int s = 0; s < samples; ++s) {
               const uint64_t m = masks[k][s][ty * cc.tiles_x + tx];
-              acc += m ? DynamicPixel(cc, sets[s], m, x, y, cand)
+              acc += m ? DynamicPixel(cc, sets[s], m, x, y, cand,
+                                      &winners[tile_slot + s * stride],
+                                      &dynamics[tile_slot + s * stride])
                        : cc.radiance[y * cc.cols + x].cast<double>();
             }
             row[x] = (acc / samples).cast<float>();

@@ -1,0 +1,97 @@
+// Renderer speed (issue 4 §2): a 4-camera 1292 x 964 frame set of the room with the drill, both
+// cores busy (2 threads). Target: under 0.5 s per frame set. Wall time (UseRealTime), since the
+// work runs on worker threads.
+#include <benchmark/benchmark.h>
+
+#include <time.h>
+
+#include <cstdlib>
+
+#include "estimation/rig_io.h"
+#include "frontend/renderer.h"
+#include "frontend/trajectory.h"
+
+namespace collinear {
+namespace {
+
+// CPU time of the whole process (all threads), s: the cost independent of other load.
+double ProcessCpuS() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// Run from the source folder, or set COLLINEAR_SOURCE_DIR.
+std::string Config(const std::string& name) {
+  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
+  return std::string(root ? root : ".") + "/configs/" + name;
+}
+
+void RenderFrames(benchmark::State& state, const std::string& scene_name, PixelFormat format,
+                  int motion_blur) {
+  const Scene scene = ReadScene(Config("scenes/" + scene_name));
+  const Rig rig = ReadRig(scene.rig_path);
+  RenderOptions o;
+  o.format = format;
+  o.threads = static_cast<int>(state.range(0));
+  o.motion_blur_samples = motion_blur;
+  Renderer renderer(scene, rig, o);
+  TrajectoryOptions t;
+  t.frames = 200;
+  const auto traj = MakeTrajectory(scene, rig, t);
+  std::vector<cv::Mat> images;
+  size_t i = 0;
+  const double cpu0 = ProcessCpuS();
+  for (auto _ : state) {
+    const TrajectorySample& s = traj[i % traj.size()];
+    SceneState st;
+    st.t_s = s.t_ns * 1e-9 + 20.0 * (i / traj.size());
+    st.target = s.pose;
+    st.target_end = traj[(i + 1) % traj.size()].pose;
+    renderer.Render(st, static_cast<int64_t>(i), &images);
+    benchmark::DoNotOptimize(images[0].data);
+    ++i;
+  }
+  state.counters["cpu_ms_all_threads"] =
+      1e3 * (ProcessCpuS() - cpu0) / static_cast<double>(state.iterations());
+  state.counters["frame_sets_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_RenderFrameSet(benchmark::State& state) {
+  RenderFrames(state, "room.yaml", PixelFormat::kMono8, 1);
+}
+BENCHMARK(BM_RenderFrameSet)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_RenderFrameSetRgb8(benchmark::State& state) {
+  RenderFrames(state, "room.yaml", PixelFormat::kRgb8, 1);
+}
+BENCHMARK(BM_RenderFrameSetRgb8)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_RenderFrameSetCluttered(benchmark::State& state) {
+  RenderFrames(state, "room_cluttered.yaml", PixelFormat::kMono8, 1);
+}
+BENCHMARK(BM_RenderFrameSetCluttered)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_RenderFrameSetMotionBlur4(benchmark::State& state) {
+  RenderFrames(state, "room.yaml", PixelFormat::kMono8, 4);
+}
+BENCHMARK(BM_RenderFrameSetMotionBlur4)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The one-off cost: ray tables and the anti-aliased static background of four cameras.
+void BM_BuildRenderer(benchmark::State& state) {
+  const Scene scene = ReadScene(Config("scenes/room.yaml"));
+  const Rig rig = ReadRig(scene.rig_path);
+  RenderOptions o;
+  o.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    Renderer renderer(scene, rig, o);
+    benchmark::DoNotOptimize(&renderer);
+  }
+}
+BENCHMARK(BM_BuildRenderer)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+}  // namespace collinear
+
+BENCHMARK_MAIN();
