@@ -84,10 +84,13 @@ void BM_BuildRenderer(benchmark::State& state) {
   const Rig rig = ReadRig(scene.rig_path);
   RenderOptions o;
   o.threads = static_cast<int>(state.range(0));
+  const double cpu0 = ProcessCpuS();
   for (auto _ : state) {
     Renderer renderer(scene, rig, o);
     benchmark::DoNotOptimize(&renderer);
   }
+  state.counters["cpu_ms_all_threads"] =
+      1e3 * (ProcessCpuS() - cpu0) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_BuildRenderer)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 
