@@ -133,6 +133,15 @@ void Progress(std::ostream* out, int done, int total, double elapsed_s) {
   *out << buf << (done == total ? "\n" : "") << std::flush;
 }
 
+// a + f (b - a) for a pose (direction renormalised).
+TargetPose Blend(const TargetPose& a, const TargetPose& b, double f) {
+  TargetPose p;
+  p.position = a.position + f * (b.position - a.position);
+  p.direction = (a.direction + f * (b.direction - a.direction)).normalized();
+  p.roll_rad = a.roll_rad + f * (b.roll_rad - a.roll_rad);
+  return p;
+}
+
 const char* TargetPartName(TargetKind kind) { return kind == TargetKind::kBook ? "marker" : "bwb"; }
 
 // Control targets each camera sees in the empty room: facing it by more than 15 degrees, the whole
@@ -242,18 +251,16 @@ DatasetSummary WriteDataset(const DatasetOptions& options, std::ostream* progres
     SceneState state;
     state.t_s = s.t_ns * 1e-9;
     state.target = s.pose;
-    state.target_end = i + 1 < samples.size() ? samples[i + 1].pose : s.pose;
-    if (options.render.motion_blur_samples > 1 && i + 1 < samples.size()) {
-      // The shutter covers shutter_s of the frame interval: interpolate towards the next pose.
-      const double frac = std::min(1.0, options.render.shutter_s * scene.frame_rate_hz);
-      state.target_end.position = s.pose.position + frac * (samples[i + 1].pose.position -
-                                                             s.pose.position);
-      state.target_end.direction = (s.pose.direction + frac * (samples[i + 1].pose.direction -
-                                                               s.pose.direction)).normalized();
-      state.target_end.roll_rad = s.pose.roll_rad + frac * (samples[i + 1].pose.roll_rad -
-                                                            s.pose.roll_rad);
-    } else {
-      state.target_end = s.pose;
+    state.target_end = s.pose;
+    if (options.render.motion_blur_samples > 1 && samples.size() > 1) {
+      // The shutter (shutter_s) is centred on the frame time, so the truth is the pose at
+      // mid-exposure: blur from half a shutter before to half a shutter after, along the
+      // trajectory's neighbouring frames.
+      const double half = 0.5 * std::min(1.0, options.render.shutter_s * scene.frame_rate_hz);
+      const TargetPose& prev = samples[i > 0 ? i - 1 : i].pose;
+      const TargetPose& next = samples[i + 1 < samples.size() ? i + 1 : i].pose;
+      state.target = Blend(s.pose, prev, half);
+      state.target_end = Blend(s.pose, next, half);
     }
     renderer.Render(state, s.frame, &images);
     std::vector<std::thread> writers;
@@ -286,7 +293,9 @@ DatasetSummary WriteDataset(const DatasetOptions& options, std::ostream* progres
       const bool t_ok = cam.ProjectToPixel(tip, &pt) == ProjectionStatus::kOk;
       bool visible = false;
       if (c_ok && cam.InImage(pc)) {
-        const RayHit h = renderer.CastPixel(static_cast<int>(k), pc, state);
+        SceneState at_frame = state;  // visibility at the frame time, not the shutter's start
+        at_frame.target = s.pose;
+        const RayHit h = renderer.CastPixel(static_cast<int>(k), pc, at_frame);
         visible = h.hit && h.shape == part;
       }
       summary.visible_observations += visible;

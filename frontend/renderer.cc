@@ -646,7 +646,9 @@ class Renderer::Impl {
   DynamicSet MakeDynamicSet(const SceneState& state, double frac) const {
     DynamicSet set;
     TargetPose pose = state.target;
-    const double t = state.t_s + frac * options_.shutter_s;
+    // Time samples span the shutter centred on the frame time.
+    const double t =
+        state.t_s + (options_.motion_blur_samples > 1 ? (frac - 0.5) * options_.shutter_s : 0.0);
     if (frac != 0.0) {
       pose.position = (1 - frac) * state.target.position + frac * state.target_end.position;
       pose.direction = ((1 - frac) * state.target.direction + frac * state.target_end.direction)

@@ -50,8 +50,11 @@ struct RenderOptions {
 // The state of the moving parts at one scene time.
 struct SceneState {
   double t_s = 0.0;         // scene time, s (occluders, light)
-  TargetPose target;        // pose of the drill or book (ignored when the scene has none)
-  TargetPose target_end;    // pose at the end of the shutter, for motion blur (= target if equal)
+  // Pose of the drill or book (ignored when the scene has none). With motion blur the time
+  // samples run from target (shutter opens) to target_end (shutter closes); without, target_end
+  // is unused.
+  TargetPose target;
+  TargetPose target_end;
   bool moving_objects = true;  // false: the empty room (no target, no occluders)
 };
 

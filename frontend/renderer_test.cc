@@ -341,6 +341,47 @@ TEST(RendererTest, NoiseIsSeededAndHasTheRequestedSigma) {
   EXPECT_NEAR(mean[0], 0.0, 0.02);
 }
 
+TEST(RendererTest, LightLevelScalesTheImage) {
+  Scene scene = DrillOnlyScene();
+  scene.light.level = 1.0;
+  scene.light.changes = {{10.0, 0.5, 0.0}};
+  const Rig rig = OneCamera("room_rig.yaml", "CAM0");
+  Renderer renderer(scene, rig, Clean());
+  SceneState a, b;
+  a.moving_objects = b.moving_objects = false;
+  a.t_s = 0.0;
+  b.t_s = 20.0;
+  std::vector<cv::Mat> ia, ib;
+  renderer.Render(a, 0, &ia);
+  renderer.Render(b, 0, &ib);
+  const double ma = cv::mean(ia[0])[0], mb = cv::mean(ib[0])[0];
+  EXPECT_NEAR(mb / ma, 0.5, 0.01) << ma << " " << mb;
+}
+
+TEST(RendererTest, MotionBlurSpreadsTheMovingDrillOnly) {
+  const Scene scene = DrillOnlyScene();
+  const Rig rig = OneCamera("room_rig.yaml", "CAM1");
+  RenderOptions blur = Clean();
+  blur.motion_blur_samples = 4;
+  SceneState still;
+  still.target.position = {149.8, 246.6, 351.3};
+  still.target.direction = {0, 1, 0};
+  still.target_end = still.target;
+  std::vector<cv::Mat> sharp, blurred_still, blurred_moving;
+  Renderer(scene, rig, Clean()).Render(still, 0, &sharp);
+  Renderer blurred(scene, rig, blur);
+  blurred.Render(still, 0, &blurred_still);
+  // Four equal samples average to the sharp image.
+  EXPECT_EQ(cv::countNonZero(sharp[0] != blurred_still[0]), 0);
+  SceneState moving = still;
+  moving.target_end.position += Eigen::Vector3d(0.0, 0.0, 0.05);
+  blurred.Render(moving, 0, &blurred_moving);
+  const int changed = cv::countNonZero(sharp[0] != blurred_moving[0]);
+  EXPECT_GT(changed, 100);
+  // Only around the drill: a small part of the frame.
+  EXPECT_LT(changed, static_cast<int>(sharp[0].total() / 50));
+}
+
 TEST(RendererTest, BadOptionsAreRefused) {
   const Scene scene = DrillOnlyScene();
   const Rig rig = OneCamera("room_rig.yaml", "CAM0");
