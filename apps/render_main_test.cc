@@ -118,5 +118,35 @@ TEST(RenderMainTest, CalibrationImageryMatchesItsTruth) {
   }
 }
 
+TEST(RenderMainTest, CircleGridImageryMatchesItsTruth) {
+  const std::string dir = testing::MakeTempDir("render_main_test");
+  const std::string out = dir + "/circles";
+  std::string err;
+  ASSERT_EQ(RunRender({"--scene=calib", "--rig=" + testing::ConfigPath("room_rig.yaml"),
+                       "--camera=CAM1", "--frames=1", "--seed=9", "--calib_board=9x6",
+                       "--calib_square=0.04", "--calib_pattern=circles", "--output=" + out,
+                       "--format=Mono8", "--noise_dn=0", "--shot_noise=0", "--quiet"},
+                      &err),
+            0)
+      << err;
+  const Rig stations = ReadRig(out + "/rig.yaml");
+  const auto obs = ReadObservations(out + "/board_observations.csv", stations);
+  const cv::Mat img = cv::imread(out + "/images/000000.png", cv::IMREAD_GRAYSCALE);
+  std::vector<cv::Point2f> centres;
+  ASSERT_TRUE(cv::findCirclesGrid(img, cv::Size(9, 6), centres, cv::CALIB_CB_SYMMETRIC_GRID));
+  double worst = 0;
+  for (const cv::Point2f& c : centres) {
+    double best = 1e9;
+    for (const Observation& o : obs) {
+      const PixelPoint p = stations.cameras[0].PhotoToPixel(o.measured);
+      best = std::min(best, std::hypot(p.c - c.x, p.r - c.y));
+    }
+    worst = std::max(worst, best);
+  }
+  std::cout << "circle centres (OpenCV blobs) vs truth: max " << worst << " px\n";
+  // Blob centroids carry the perspective eccentricity of 2 cm circles at about 1 m.
+  EXPECT_LT(worst, 0.5);
+}
+
 }  // namespace
 }  // namespace collinear

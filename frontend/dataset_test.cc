@@ -29,14 +29,16 @@ std::string SceneWithCameras(const std::string& dir, const std::string& scene_na
   const Rig full = ReadRig(testing::ConfigPath(rig_name));
   Rig rig;
   for (const std::string& n : names) rig.cameras.push_back(full.cameras.at(full.FindCamera(n)));
-  const std::string rig_path = dir + "/rig_subset.yaml";
+  std::string tag;
+  for (const std::string& n : names) tag += "_" + n;
+  const std::string rig_path = dir + "/rig" + tag + ".yaml";
   WriteRig(rig_path, rig);
   std::ifstream in(testing::ConfigPath("scenes/" + scene_name));
   std::stringstream text;
   text << in.rdbuf();
   const std::string scene =
       std::regex_replace(text.str(), std::regex("\nrig: [^\n]*"), "\nrig: " + rig_path);
-  const std::string path = dir + "/" + scene_name;
+  const std::string path = dir + "/scene" + tag + "_" + scene_name;
   std::ofstream(path) << scene;
   return path;
 }
@@ -182,6 +184,29 @@ TEST_F(DatasetTest, RoundTripsBitForBit) {
     }
   }
   EXPECT_FALSE(source.Next(&set));
+}
+
+TEST_F(DatasetTest, Rgb8RoundTripsInRgbOrder) {
+  const std::string scene = SceneWithCameras(*dir_, "room.yaml", "room_rig.yaml", {"CAM2"});
+  DatasetOptions o = SmallDataset(scene, *dir_ + "/ds_rgb");
+  o.trajectory.kind = TrajectoryKind::kMockup;  // one camera: the random walk needs two
+  o.trajectory.frames = 1;
+  o.render.format = PixelFormat::kRgb8;
+  WriteDataset(o, nullptr);
+  RecordedDatasetSource source(*dir_ + "/ds_rgb");
+  FrameSet set;
+  ASSERT_TRUE(source.Next(&set));
+  const Scene sc = ReadScene(scene);
+  const Rig rig = ReadRig(sc.rig_path);
+  SceneState state;
+  state.target = MakeTrajectory(sc, rig, o.trajectory)[0].pose;
+  state.target_end = state.target;
+  std::vector<cv::Mat> images;
+  Renderer(sc, rig, o.render).Render(state, 0, &images);
+  ASSERT_EQ(set.frames[0].image.type(), CV_8UC3);
+  cv::Mat diff;
+  cv::absdiff(set.frames[0].image, images[0], diff);
+  EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0);
 }
 
 TEST_F(DatasetTest, ControlObservationsAreTrueProjections) {
