@@ -13,6 +13,7 @@ int SurveyMain();
 int IntersectMain();
 int ResectMain();
 int DemoMain();
+int RenderMain();
 
 }  // namespace apps
 }  // namespace collinear

@@ -53,6 +53,7 @@ const std::vector<Subcommand>& Subcommands() {
        "3.2-shaped report",
        {"seed", "sigma_px", "output_dir", "rig", "weight_model", "quiet"},
        &DemoMain},
+      {"render", "render a synthetic dataset (scene, trajectory, truth) or calibration imagery", "collinear render --scene=configs/scenes/room.yaml --trajectory=random_walk --frames=N --seed=K --output=DIR [--format=Mono8|RGB8|BayerRG8]\ncollinear render --scene=calib --rig=configs/room_rig.yaml --camera=CAM0 --frames=20 --output=DIR", {"scene", "trajectory", "frames", "seed", "output", "format", "noise_dn", "shot_noise", "exposure", "supersampling", "motion_blur", "shutter_s", "render_threads", "control_noise_px", "calib_pattern", "calib_board", "calib_square", "rig", "camera", "quiet"}, &RenderMain},
   };
   return kSubcommands;
 }
