@@ -1,0 +1,497 @@
+#include "frontend/gige_source.h"
+
+#include <arpa/inet.h>
+#include <arv.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "estimation/errors.h"
+
+namespace collinear {
+namespace {
+
+int64_t SteadyNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+bool IsIpv4Address(const std::string& text) {
+  in_addr a;
+  return inet_pton(AF_INET, text.c_str(), &a) == 1;
+}
+
+// Takes ownership of a GError and returns its message ("" when none).
+std::string TakeError(GError** error) {
+  if (*error == nullptr) return "";
+  std::string message = (*error)->message != nullptr ? (*error)->message : "unknown error";
+  g_clear_error(error);
+  return message;
+}
+
+}  // namespace
+
+const char* GigeTriggerName(GigeTrigger trigger) {
+  return trigger == GigeTrigger::kSoftware ? "software" : "free";
+}
+
+GigeTrigger GigeTriggerFromName(const std::string& name) {
+  if (name == "software") return GigeTrigger::kSoftware;
+  if (name == "free") return GigeTrigger::kFreeRun;
+  throw InputError("", 0, "trigger", "unknown trigger '" + name + "' (software or free)");
+}
+
+bool GigeSourceOptions::Check(std::string* error) const {
+  if (cameras.empty()) {
+    *error = "cameras: none given";
+  } else if (!names.empty() && names.size() != cameras.size()) {
+    *error = "names: " + std::to_string(names.size()) + " names for " +
+             std::to_string(cameras.size()) + " cameras";
+  } else if (!(fps >= 0.0 && fps <= 10000.0)) {
+    *error = "fps: must be in [0, 10000] Hz";
+  } else if (!pixel_format.empty() && pixel_format != "Mono8" && pixel_format != "BayerRG8" &&
+             pixel_format != "RGB8") {
+    *error = "pixel_format: '" + pixel_format + "' is not Mono8, BayerRG8 or RGB8";
+  } else if (width < 0 || height < 0) {
+    *error = "width/height: negative";
+  } else if (n_buffers < 2) {
+    *error = "n_buffers: at least 2";
+  } else if (packet_timeout_ms <= 0 || frame_retention_ms <= 0) {
+    *error = "packet_timeout_ms/frame_retention_ms: must be positive";
+  } else if (frame_timeout_ms <= 0) {
+    *error = "frame_timeout_ms: must be positive";
+  } else if (reconnect_interval_ms <= 0) {
+    *error = "reconnect_interval_ms: must be positive";
+  } else if (max_sets < 0) {
+    *error = "max_sets: negative";
+  } else {
+    for (const std::string& id : cameras) {
+      if (!IsIpv4Address(id) && !allow_discovery) {
+        *error = "cameras: '" + id +
+                 "' is not an IPv4 address; opening by serial needs GigE Vision discovery, a "
+                 "broadcast on every interface (allow it only inside a private network namespace)";
+        return false;
+      }
+    }
+    return true;
+  }
+  return false;
+}
+
+struct GigeFrameSource::Impl {
+  struct Worker {
+    Impl* src = nullptr;
+    int index = 0;
+    std::string id;
+    std::string name;
+    // Owned by the worker thread (and by the constructor before the thread starts).
+    ArvCamera* camera = nullptr;
+    ArvStream* stream = nullptr;
+    gulong control_lost_handler = 0;
+    std::atomic<bool> control_lost{false};
+    int64_t next_reconnect_ns = 0;
+    uint64_t base_resend_requests = 0, base_resent = 0, base_missing_packets = 0;
+    // Guarded by Impl::mu.
+    int64_t requested = -1;     // newest set asked for
+    bool busy = false;          // working on a request (maybe one of a closed set)
+    bool in_time = false;       // `requested` was issued while this worker was idle
+    int64_t result_set = -1;    // set of `result`
+    Frame result;
+    GigeCameraStats stats;
+    std::thread thread;
+  };
+
+  GigeSourceOptions options;
+  std::vector<std::unique_ptr<Worker>> workers;
+  mutable std::mutex mu;
+  std::condition_variable work_cv;   // workers wait for a request
+  std::condition_variable done_cv;   // Next() waits for answers
+  bool stop = false;
+  std::atomic<bool> stop_requested{false};
+  int64_t current_set = -1;  // the open set, -1 between sets
+  int64_t next_index = 0;
+  int64_t schedule_start_ns = 0;
+
+  static void OnControlLost(ArvGvDevice* device, gpointer data) {
+    static_cast<Worker*>(data)->control_lost = true;
+  }
+
+  // Opens, configures and starts one camera; on failure returns the reason and leaves the
+  // worker disconnected.
+  std::string Connect(Worker* w) {
+    GError* error = nullptr;
+    ArvCamera* camera = arv_camera_new(w->id.c_str(), &error);
+    if (camera == nullptr || error != nullptr) {
+      std::string why = TakeError(&error);
+      if (camera != nullptr) g_object_unref(camera);
+      return "cannot open: " + (why.empty() ? std::string("no answer") : why);
+    }
+    auto fail = [&](const std::string& what) {
+      std::string why = TakeError(&error);
+      g_object_unref(camera);
+      return what + ": " + why;
+    };
+    if (!options.pixel_format.empty()) {
+      arv_camera_set_pixel_format_from_string(camera, options.pixel_format.c_str(), &error);
+      if (error != nullptr) return fail("PixelFormat " + options.pixel_format);
+    }
+    if (options.width > 0) {
+      arv_camera_set_integer(camera, "Width", options.width, &error);
+      if (error != nullptr) return fail("Width");
+    }
+    if (options.height > 0) {
+      arv_camera_set_integer(camera, "Height", options.height, &error);
+      if (error != nullptr) return fail("Height");
+    }
+    if (options.exposure_us > 0.0) {
+      arv_camera_set_exposure_time(camera, options.exposure_us, &error);
+      if (error != nullptr) return fail("ExposureTime");
+    }
+    arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, &error);
+    if (error != nullptr) return fail("AcquisitionMode");
+    if (options.trigger == GigeTrigger::kSoftware) {
+      arv_camera_set_trigger(camera, "Software", &error);
+      if (error != nullptr) return fail("TriggerMode/TriggerSource Software");
+    } else {
+      arv_camera_clear_triggers(camera, &error);
+      if (error != nullptr) return fail("TriggerMode Off");
+      if (options.fps > 0.0 && arv_camera_is_frame_rate_available(camera, nullptr)) {
+        arv_camera_set_frame_rate(camera, options.fps, &error);
+        if (error != nullptr) return fail("AcquisitionFrameRate");
+      }
+    }
+    std::string name;
+    if (options.names.empty()) {
+      const char* serial = arv_camera_get_device_serial_number(camera, &error);
+      if (error != nullptr || serial == nullptr) return fail("DeviceSerialNumber");
+      name = serial;
+    } else {
+      name = options.names[w->index];
+    }
+    const guint payload = arv_camera_get_payload(camera, &error);
+    if (error != nullptr || payload == 0) return fail("PayloadSize");
+    ArvStream* stream = arv_camera_create_stream(camera, nullptr, nullptr, &error);
+    if (stream == nullptr || error != nullptr) {
+      if (stream != nullptr) g_object_unref(stream);
+      return fail("stream");
+    }
+    if (ARV_IS_GV_STREAM(stream)) {
+      g_object_set(stream, "packet-resend",
+                   options.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS
+                                         : ARV_GV_STREAM_PACKET_RESEND_NEVER,
+                   "packet-timeout", static_cast<guint>(options.packet_timeout_ms * 1000),
+                   "frame-retention", static_cast<guint>(options.frame_retention_ms * 1000),
+                   nullptr);
+    }
+    for (int i = 0; i < options.n_buffers; ++i) {
+      arv_stream_push_buffer(stream, arv_buffer_new_allocate(payload));
+    }
+    ArvDevice* device = arv_camera_get_device(camera);
+    w->control_lost = false;
+    w->control_lost_handler =
+        g_signal_connect(device, "control-lost", G_CALLBACK(&Impl::OnControlLost), w);
+    arv_camera_start_acquisition(camera, &error);
+    if (error != nullptr) {
+      g_signal_handler_disconnect(device, w->control_lost_handler);
+      g_object_unref(stream);
+      return fail("AcquisitionStart");
+    }
+    w->camera = camera;
+    w->stream = stream;
+    std::lock_guard<std::mutex> lock(mu);
+    w->name = name;
+    w->stats.name = name;
+    w->stats.connected = true;
+    return "";
+  }
+
+  // Stream counters (this stream plus the ones before it).
+  void UpdateStreamStats(Worker* w) {
+    uint64_t resent = 0, missing = 0, requests = 0;
+    if (w->stream != nullptr && ARV_IS_GV_STREAM(w->stream)) {
+      arv_gv_stream_get_statistics(ARV_GV_STREAM(w->stream), &resent, &missing);
+      requests = arv_stream_get_info_uint64_by_name(w->stream, "n_resend_requests");
+    }
+    std::lock_guard<std::mutex> lock(mu);
+    w->stats.resent_packets = w->base_resent + resent;
+    w->stats.missing_packets = w->base_missing_packets + missing;
+    w->stats.resend_requests = w->base_resend_requests + requests;
+  }
+
+  // Tears the camera down. `lost`: it stopped answering, so skip the polite AcquisitionStop.
+  void Disconnect(Worker* w, bool lost, const std::string& why) {
+    if (w->camera == nullptr) return;
+    UpdateStreamStats(w);
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      w->base_resent = w->stats.resent_packets;
+      w->base_missing_packets = w->stats.missing_packets;
+      w->base_resend_requests = w->stats.resend_requests;
+      w->stats.connected = false;
+      if (lost) {
+        ++w->stats.disconnects;
+        w->stats.last_error = why;
+      }
+    }
+    ArvDevice* device = arv_camera_get_device(w->camera);
+    if (w->control_lost_handler != 0) g_signal_handler_disconnect(device, w->control_lost_handler);
+    w->control_lost_handler = 0;
+    if (!lost) arv_camera_stop_acquisition(w->camera, nullptr);
+    g_clear_object(&w->stream);
+    g_clear_object(&w->camera);
+    w->next_reconnect_ns = SteadyNs() + int64_t{options.reconnect_interval_ms} * 1000000;
+  }
+
+  // Converts a complete buffer to a frame image (a copy; the buffer goes back to the pool).
+  static bool CopyImage(ArvBuffer* buffer, Frame* frame) {
+    size_t size = 0;
+    const void* data = arv_buffer_get_image_data(buffer, &size);
+    const int w = arv_buffer_get_image_width(buffer);
+    const int h = arv_buffer_get_image_height(buffer);
+    const ArvPixelFormat pf = arv_buffer_get_image_pixel_format(buffer);
+    int type = CV_8UC1;
+    if (pf == ARV_PIXEL_FORMAT_MONO_8) {
+      frame->format = PixelFormat::kMono8;
+    } else if (pf == ARV_PIXEL_FORMAT_BAYER_RG_8) {
+      frame->format = PixelFormat::kBayerRg8;
+    } else if (pf == ARV_PIXEL_FORMAT_RGB_8_PACKED) {
+      frame->format = PixelFormat::kRgb8;
+      type = CV_8UC3;
+    } else {
+      return false;
+    }
+    const size_t need = static_cast<size_t>(w) * h * CV_MAT_CN(type);
+    if (data == nullptr || w <= 0 || h <= 0 || size < need) return false;
+    frame->image = cv::Mat(h, w, type, const_cast<void*>(data)).clone();
+    return true;
+  }
+
+  // Triggers the camera (in software mode) and waits for its frame until deadline_ns.
+  Frame Capture(Worker* w, int64_t deadline_ns, int64_t* stale) {
+    Frame f;
+    f.status = FrameStatus::kMissing;
+    // Frames still queued belong to earlier sets that were closed without them.
+    while (ArvBuffer* old = arv_stream_try_pop_buffer(w->stream)) {
+      ++*stale;
+      arv_stream_push_buffer(w->stream, old);
+    }
+    const uint64_t request_real_ns = static_cast<uint64_t>(g_get_real_time()) * 1000;
+    if (options.trigger == GigeTrigger::kSoftware) {
+      GError* error = nullptr;
+      arv_camera_software_trigger(w->camera, &error);
+      if (error != nullptr) {
+        Disconnect(w, true, "TriggerSoftware: " + TakeError(&error));
+        f.status = FrameStatus::kError;
+        return f;
+      }
+    }
+    while (true) {
+      const int64_t remaining_ns = deadline_ns - SteadyNs();
+      if (remaining_ns <= 0) break;
+      ArvBuffer* buffer = arv_stream_timeout_pop_buffer(w->stream, remaining_ns / 1000 + 1);
+      if (buffer == nullptr) break;
+      // A frame whose first packet came before the request is an old one.
+      if (arv_buffer_get_system_timestamp(buffer) < request_real_ns) {
+        ++*stale;
+        arv_stream_push_buffer(w->stream, buffer);
+        continue;
+      }
+      f.frame_id = static_cast<int64_t>(arv_buffer_get_frame_id(buffer));
+      f.t_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
+      f.received_t_ns = SteadyNs();
+      if (arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS && CopyImage(buffer, &f)) {
+        f.status = FrameStatus::kOk;
+      } else {
+        f.status = FrameStatus::kIncomplete;
+        f.image.release();
+      }
+      arv_stream_push_buffer(w->stream, buffer);
+      break;
+    }
+    if (w->control_lost) Disconnect(w, true, "control lost (no heartbeat answer)");
+    return f;
+  }
+
+  void WorkerLoop(Worker* w) {
+    int64_t handled = -1;
+    while (true) {
+      int64_t set = 0;
+      int64_t deadline_ns = 0;
+      bool in_time = false;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        work_cv.wait(lock, [&] { return stop || w->requested > handled; });
+        if (stop) break;
+        set = w->requested;
+        deadline_ns = set_deadline_ns;
+        handled = set;
+        in_time = w->in_time && set == current_set;
+        w->busy = true;
+      }
+      Frame f;
+      f.status = FrameStatus::kMissing;
+      int64_t stale = 0;
+      if (!in_time) {
+        // A set requested while this worker was busy: its trigger would reach the camera late,
+        // out of step with the others' (a frame of another scene time). Skip to the next set.
+      } else if (w->camera != nullptr) {
+        f = Capture(w, deadline_ns, &stale);
+      } else if (SteadyNs() >= w->next_reconnect_ns) {
+        // This set's slot stays missing: the trigger of the next set reaches this camera at the
+        // same time as the others', so that it joins their scene time (not one set late).
+        const std::string why = Connect(w);
+        std::lock_guard<std::mutex> lock(mu);
+        if (why.empty()) {
+          ++w->stats.reconnects;
+        } else {
+          w->next_reconnect_ns = SteadyNs() + int64_t{options.reconnect_interval_ms} * 1000000;
+          w->stats.last_error = why;
+        }
+      }
+      UpdateStreamStats(w);
+      std::lock_guard<std::mutex> lock(mu);
+      w->busy = false;
+      f.camera = w->name;
+      w->stats.stale += stale;
+      if (set == current_set) {
+        w->result = std::move(f);
+        w->result_set = set;
+        done_cv.notify_all();
+      } else if (f.status == FrameStatus::kOk || f.status == FrameStatus::kIncomplete) {
+        ++w->stats.stale;
+      }
+    }
+  }
+
+  int64_t set_deadline_ns = 0;  // guarded by mu
+};
+
+GigeFrameSource::GigeFrameSource(const GigeSourceOptions& options) : impl_(new Impl) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("", 0, error.substr(0, error.find(':')), error);
+  Impl& m = *impl_;
+  m.options = options;
+  for (size_t i = 0; i < options.cameras.size(); ++i) {
+    auto w = std::make_unique<Impl::Worker>();
+    w->src = &m;
+    w->index = static_cast<int>(i);
+    w->id = options.cameras[i];
+    w->stats.id = w->id;
+    m.workers.push_back(std::move(w));
+  }
+  for (auto& w : m.workers) {
+    const std::string why = m.Connect(w.get());
+    if (!why.empty()) {
+      for (auto& other : m.workers) m.Disconnect(other.get(), false, "");
+      throw InputError("", 0, "camera", "GigE camera " + w->id + ": " + why);
+    }
+  }
+  for (auto& w : m.workers) {
+    Impl::Worker* raw = w.get();
+    w->thread = std::thread([&m, raw] { m.WorkerLoop(raw); });
+  }
+}
+
+GigeFrameSource::~GigeFrameSource() {
+  Impl& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.mu);
+    m.stop = true;
+  }
+  m.work_cv.notify_all();
+  for (auto& w : m.workers) {
+    if (w->thread.joinable()) w->thread.join();
+  }
+  for (auto& w : m.workers) m.Disconnect(w.get(), false, "");
+}
+
+std::vector<std::string> GigeFrameSource::CameraNames() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<std::string> names;
+  for (const auto& w : impl_->workers) names.push_back(w->name);
+  return names;
+}
+
+void GigeFrameSource::RequestStop() { impl_->stop_requested = true; }
+
+bool GigeFrameSource::Next(FrameSet* set) {
+  Impl& m = *impl_;
+  if (m.stop_requested) return false;
+  if (m.options.max_sets > 0 && m.next_index >= m.options.max_sets) return false;
+  const int64_t index = m.next_index++;
+  if (m.options.fps > 0.0) {
+    const int64_t period_ns = static_cast<int64_t>(1e9 / m.options.fps);
+    const int64_t now = SteadyNs();
+    if (index == 0 || now - (m.schedule_start_ns + (index - 1) * period_ns) > 2 * period_ns) {
+      // First set, or fell behind by more than a period: restart the schedule from now.
+      m.schedule_start_ns = now - index * period_ns;
+    }
+    const int64_t due = m.schedule_start_ns + index * period_ns;
+    if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
+  }
+  set->index = index;
+  set->t_ns = g_get_real_time() * 1000;
+  set->frames.clear();
+  std::unique_lock<std::mutex> lock(m.mu);
+  m.current_set = index;
+  m.set_deadline_ns = SteadyNs() + int64_t{m.options.frame_timeout_ms} * 1000000;
+  // A worker still busy with an earlier set (blocked on a camera that stopped answering, or
+  // reconnecting) is not waited for: its slot is missing unless it answers in time anyway.
+  std::vector<const Impl::Worker*> wait_for;
+  for (auto& w : m.workers) {
+    w->requested = index;
+    w->in_time = !w->busy;
+    if (w->in_time) wait_for.push_back(w.get());
+  }
+  m.work_cv.notify_all();
+  const auto deadline =
+      std::chrono::steady_clock::time_point(std::chrono::nanoseconds(m.set_deadline_ns));
+  // A little grace after the deadline for workers already holding their frame.
+  m.done_cv.wait_until(lock, deadline + std::chrono::milliseconds(5), [&] {
+    for (const Impl::Worker* w : wait_for) {
+      if (w->result_set != index) return false;
+    }
+    return true;
+  });
+  for (auto& w : m.workers) {
+    Frame f;
+    if (w->result_set == index) {
+      f = std::move(w->result);
+    } else {
+      f.camera = w->name;
+      f.status = FrameStatus::kMissing;
+    }
+    switch (f.status) {
+      case FrameStatus::kOk:
+        ++w->stats.ok;
+        break;
+      case FrameStatus::kIncomplete:
+        ++w->stats.incomplete;
+        break;
+      case FrameStatus::kMissing:
+        ++w->stats.missing;
+        break;
+      case FrameStatus::kError:
+        ++w->stats.errors;
+        break;
+    }
+    set->frames.push_back(std::move(f));
+  }
+  m.current_set = -1;
+  return true;
+}
+
+std::vector<GigeCameraStats> GigeFrameSource::Stats() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<GigeCameraStats> out;
+  for (const auto& w : impl_->workers) out.push_back(w->stats);
+  return out;
+}
+
+}  // namespace collinear

@@ -1,0 +1,100 @@
+// GigE Vision frame source (Aravis): synchronized frame sets from several cameras, by software
+// trigger broadcast, the way the dissertation synchronised its cameras. Works the same on the
+// virtual rig (frontend/virtual_rig.h) and on real cameras.
+//
+// One worker thread per camera owns its ArvCamera and ArvStream (a pool of buffers, packet
+// resend on). Next() paces the sets (Options::fps), asks every worker for set k, and waits until
+// all have answered or the set's deadline passed: a late, silent or disconnected camera gets
+// FrameStatus::kMissing in its slot and never stalls the others. A worker whose camera stops
+// answering (GVCP error, heartbeat lost) tears it down and reconnects in its own thread every
+// Options::reconnect_interval_ms until it answers again, re-applying the configuration.
+#ifndef COLLINEAR_FRONTEND_GIGE_SOURCE_H_
+#define COLLINEAR_FRONTEND_GIGE_SOURCE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "frontend/frame.h"
+
+namespace collinear {
+
+enum class GigeTrigger {
+  kSoftware,  // TriggerMode On, TriggerSource Software; one TriggerSoftware per camera per set
+  kFreeRun,   // TriggerMode Off; each set takes each camera's first frame received after the
+              // set was requested (no synchronization beyond the cameras' own clocks)
+};
+const char* GigeTriggerName(GigeTrigger trigger);  // "software", "free"
+GigeTrigger GigeTriggerFromName(const std::string& name);  // throws InputError
+
+struct GigeSourceOptions {
+  // The cameras: IPv4 addresses ("127.0.0.10"), or serial numbers, which need GigE Vision
+  // discovery (a broadcast on every interface) and are refused unless allow_discovery is set.
+  std::vector<std::string> cameras;
+  // Names of the cameras in the frame sets; empty: each camera's DeviceSerialNumber.
+  std::vector<std::string> names;
+  bool allow_discovery = false;  // permit opening by serial (only inside a private netns!)
+  GigeTrigger trigger = GigeTrigger::kSoftware;
+  double fps = 10.0;            // set rate, Hz; 0 = the next set as soon as the previous is done
+  std::string pixel_format;     // "" keeps the camera's; else "Mono8", "BayerRG8", "RGB8"
+  int width = 0;                // 0 keeps the camera's, pixels
+  int height = 0;               // 0 keeps the camera's, pixels
+  double exposure_us = 0.0;     // <= 0 keeps the camera's, microseconds
+  int n_buffers = 8;            // stream buffer pool per camera
+  bool packet_resend = true;    // ask the camera to resend lost GVSP packets
+  int packet_timeout_ms = 20;   // wait for a missing packet before asking for a resend, ms
+  int frame_retention_ms = 200;  // give up on an incomplete frame after this, ms
+  int frame_timeout_ms = 500;   // a camera's frame must arrive this long after the trigger, ms
+  int reconnect_interval_ms = 1000;  // between reconnection attempts of a lost camera, ms
+  int64_t max_sets = 0;         // Next() returns false after this many sets; 0 = unlimited
+
+  bool Check(std::string* error) const;
+};
+
+// Per-camera counters of a GigeFrameSource.
+struct GigeCameraStats {
+  std::string name;
+  std::string id;              // address or serial as given
+  int64_t ok = 0;              // complete frames delivered
+  int64_t incomplete = 0;      // frames with lost packets that were not recovered
+  int64_t missing = 0;         // sets in which this camera's slot was kMissing
+  int64_t errors = 0;          // sets with kError (trigger or control failure)
+  int64_t stale = 0;           // frames that arrived after their set was closed (dropped)
+  int64_t reconnects = 0;      // successful reconnections after a loss
+  int64_t disconnects = 0;     // times the camera was declared lost
+  uint64_t resend_requests = 0;  // GVSP packet resend requests sent (this and earlier streams)
+  uint64_t resent_packets = 0;   // packets recovered by resend
+  uint64_t missing_packets = 0;  // packets never recovered
+  bool connected = false;
+  std::string last_error;      // why the camera was last declared lost
+};
+
+class GigeFrameSource : public FrameSource {
+ public:
+  // Opens and configures every camera and starts acquisition. Throws InputError naming the
+  // camera when one cannot be opened or configured (an unreachable address, a bad feature).
+  explicit GigeFrameSource(const GigeSourceOptions& options);
+  ~GigeFrameSource() override;
+  GigeFrameSource(const GigeFrameSource&) = delete;
+  GigeFrameSource& operator=(const GigeFrameSource&) = delete;
+
+  std::vector<std::string> CameraNames() const override;
+  // Blocks until the next set is due, triggers, and waits at most frame_timeout_ms for the
+  // frames. Frame::frame_id is the GigE block id, Frame::t_ns the camera timestamp (ns),
+  // FrameSet::t_ns the host time of the trigger (ns, system clock).
+  bool Next(FrameSet* set) override;
+  std::vector<GigeCameraStats> Stats() const;
+
+  // Stops after the current set: Next() then returns false (safe from another thread).
+  void RequestStop();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_GIGE_SOURCE_H_

@@ -1,0 +1,388 @@
+// The GigE path end to end: virtual rig (Aravis fake GigE cameras on loopback) -> GVCP/GVSP ->
+// Aravis stream -> GigeFrameSource. The test process runs in its own network namespace (when it
+// may, i.e. as root), so nothing leaves its private loopback.
+#include "frontend/gige_source.h"
+
+#include <arv.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <iterator>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <thread>
+
+#include "estimation/errors.h"
+#include "frontend/virtual_rig.h"
+#include "tests/gige_test_util.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+using testing::SameImage;
+using testing::SceneFrameOf;
+
+// Before any thread exists.
+const bool kIsolated = testing::EnterPrivateNetwork();
+
+constexpr int kWidth = 1292;
+constexpr int kHeight = 964;
+
+// Two cameras x 5 frames of 1292 x 964 colour noise, written once for all tests.
+const std::string& Dataset() {
+  static const std::string dir = [] {
+    const std::string d = testing::MakeTempDir("collinear_gige_");
+    testing::WriteDataset(d, 2, 5, kWidth, kHeight, /*colour=*/true);
+    return d;
+  }();
+  return dir;
+}
+
+VirtualRigOptions RigOptions(const std::string& first_address) {
+  VirtualRigOptions o;
+  o.dataset_dir = Dataset();
+  o.fps = 10.0;
+  o.first_address = first_address;
+  return o;
+}
+
+// Starts the rig, or skips when this process may neither use a private network namespace nor add
+// loopback addresses (not root).
+#define START_RIG_OR_SKIP(rig)                                                                 \
+  do {                                                                                         \
+    try {                                                                                      \
+      (rig).Start();                                                                           \
+    } catch (const InputError& e) {                                                            \
+      if (!kIsolated) GTEST_SKIP() << "no private network namespace and: " << e.what();        \
+      FAIL() << e.what();                                                                      \
+    }                                                                                          \
+  } while (0)
+
+GigeSourceOptions SourceOptions(const VirtualRig& rig) {
+  GigeSourceOptions o;
+  o.cameras = rig.Addresses();
+  o.fps = 10.0;
+  o.frame_timeout_ms = 1500;  // generous: a loaded 2-core machine
+  return o;
+}
+
+TEST(GigeFrameSource, DeliversEveryFrameBitForBitAt10HzForTwoCameras) {
+  VirtualRig rig(RigOptions("127.0.0.10"));
+  START_RIG_OR_SKIP(rig);
+  GigeFrameSource source(SourceOptions(rig));
+  EXPECT_EQ(source.CameraNames(), (std::vector<std::string>{"CAM0", "CAM1"}));  // serials
+
+  const int kSets = 12;  // loops the 5-frame dataset twice
+  const auto start = std::chrono::steady_clock::now();
+  int first = -1;
+  std::vector<int64_t> last_id(2, -1);
+  for (int k = 0; k < kSets; ++k) {
+    FrameSet set;
+    ASSERT_TRUE(source.Next(&set));
+    EXPECT_EQ(set.index, k);
+    ASSERT_EQ(set.frames.size(), 2u);
+    for (int c = 0; c < 2; ++c) {
+      const Frame& f = set.frames[c];
+      ASSERT_EQ(f.status, FrameStatus::kOk) << "set " << k << " camera " << c;
+      EXPECT_EQ(f.camera, "CAM" + std::to_string(c));
+      EXPECT_EQ(f.format, PixelFormat::kMono8);
+      ASSERT_EQ(f.image.cols, kWidth);
+      ASSERT_EQ(f.image.rows, kHeight);
+      const int frame = SceneFrameOf(rig, c, f.image);
+      ASSERT_GE(frame, 0) << "set " << k << " camera " << c << ": image is no dataset frame";
+      if (first < 0) first = frame;
+      // Same scene frame in both cameras, advancing by one per trigger, looping.
+      EXPECT_EQ(frame, (first + k) % rig.FrameCount()) << "set " << k << " camera " << c;
+      if (last_id[c] >= 0) {
+        EXPECT_EQ(f.frame_id, last_id[c] % 65535 + 1);  // consecutive GVSP block ids
+      }
+      last_id[c] = f.frame_id;
+      EXPECT_GT(f.t_ns, 0);
+    }
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(elapsed_s, (kSets - 1) / 10.0 - 0.02);  // paced at 10 Hz, not faster
+  for (const GigeCameraStats& s : source.Stats()) {
+    EXPECT_EQ(s.ok, kSets) << s.name;
+    EXPECT_EQ(s.incomplete, 0) << s.name;
+    EXPECT_EQ(s.missing, 0) << s.name;
+    EXPECT_EQ(s.missing_packets, 0u) << s.name;
+  }
+  // One frame per software trigger, no more.
+  for (const VirtualCameraStats& s : rig.Stats()) EXPECT_EQ(s.frames_served, kSets) << s.name;
+}
+
+TEST(GigeFrameSource, GenicamFeaturesAndBayerRg8) {
+  VirtualRig rig(RigOptions("127.0.0.14"));
+  START_RIG_OR_SKIP(rig);
+  {
+    GError* error = nullptr;
+    ArvCamera* camera = arv_camera_new(rig.Addresses()[1].c_str(), &error);
+    ASSERT_TRUE(camera != nullptr && error == nullptr) << (error ? error->message : "");
+    EXPECT_STREQ(arv_camera_get_device_serial_number(camera, nullptr), "CAM1");
+    EXPECT_EQ(arv_camera_get_integer(camera, "Width", nullptr), kWidth);
+    EXPECT_EQ(arv_camera_get_integer(camera, "Height", nullptr), kHeight);
+    EXPECT_STREQ(arv_camera_get_pixel_format_as_string(camera, nullptr), "Mono8");
+    EXPECT_NEAR(arv_camera_get_exposure_time(camera, nullptr), 5000.0, 1.0);
+    EXPECT_NEAR(arv_camera_get_frame_rate(camera, nullptr), 10.0, 1e-6);
+    EXPECT_TRUE(arv_camera_is_software_trigger_supported(camera, nullptr));
+    g_object_unref(camera);
+  }
+  GigeSourceOptions o = SourceOptions(rig);
+  o.pixel_format = "BayerRG8";
+  o.exposure_us = 2000.0;
+  GigeFrameSource source(o);
+  int first = -1;
+  for (int k = 0; k < 3; ++k) {
+    FrameSet set;
+    ASSERT_TRUE(source.Next(&set));
+    for (int c = 0; c < 2; ++c) {
+      const Frame& f = set.frames[c];
+      ASSERT_EQ(f.status, FrameStatus::kOk);
+      EXPECT_EQ(f.format, PixelFormat::kBayerRg8);
+      // Independent of the rig: the RGGB samples of the dataset's colour PNG.
+      int frame = -1;
+      for (int n = 0; n < rig.FrameCount() && frame < 0; ++n) {
+        const cv::Mat bgr =
+            cv::imread(DatasetFramePath(Dataset(), "CAM" + std::to_string(c), n));
+        bool same = true;
+        for (int r = 0; r < kHeight && same; r += 7) {
+          for (int col = 0; col < kWidth && same; col += 5) {
+            const cv::Vec3b px = bgr.at<cv::Vec3b>(r, col);
+            const uint8_t want = (r % 2 == 0 && col % 2 == 0)   ? px[2]
+                                 : (r % 2 == 1 && col % 2 == 1) ? px[0]
+                                                                : px[1];
+            same = f.image.at<uint8_t>(r, col) == want;
+          }
+        }
+        if (same && SameImage(f.image, ToSensorFormat(bgr, PixelFormat::kBayerRg8))) frame = n;
+      }
+      ASSERT_GE(frame, 0) << "set " << k << " camera " << c;
+      if (first < 0) first = frame;
+      EXPECT_EQ(frame, (first + k) % rig.FrameCount());
+    }
+  }
+}
+
+TEST(GigeFrameSource, AravisToolsOpenAndStreamAVirtualCamera) {
+  VirtualRig rig(RigOptions("127.0.0.20"));
+  START_RIG_OR_SKIP(rig);
+  std::string out;
+  const std::string address = rig.Addresses()[0];
+  ASSERT_EQ(testing::RunCommand("arv-camera-test-0.8 -n " + address + " --duration=3", &out), 0)
+      << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("n_completed_buffers\\s*=\\s*(\\d+)"))) << out;
+  const int completed = std::stoi(m[1]);
+  EXPECT_GE(completed, 15) << out;  // free running at the rig's 10 Hz for 3 s
+  EXPECT_LE(completed, 40) << out;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("n_failures\\s*=\\s*(\\d+)"))) << out;
+  EXPECT_EQ(std::stoi(m[1]), 0) << out;
+  EXPECT_NE(out.find("CAM0"), std::string::npos) << out;  // the serial number it printed
+
+  if (testing::RunCommand("command -v arv-tool-0.8") != 0) {
+    GTEST_SKIP() << "arv-tool-0.8 is not installed (Debian 12's aravis-tools does not ship it); "
+                    "arv-camera-test-0.8 part passed";
+  }
+  ASSERT_EQ(testing::RunCommand("arv-tool-0.8 -a " + address + " control Width Height", &out), 0)
+      << out;
+  EXPECT_NE(out.find("1292"), std::string::npos) << out;
+  EXPECT_NE(out.find("964"), std::string::npos) << out;
+}
+
+TEST(GigeFrameSource, LostPacketsAreCountedAndTheirFramesFlaggedIncomplete) {
+  VirtualRigOptions ro = RigOptions("127.0.0.24");
+  // ~930 packets per frame: about 40% of the frames arrive complete.
+  ro.lost_packet_ratio = 0.001;
+  VirtualRig rig(ro);
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  GigeFrameSource source(o);
+  const int kSets = 20;
+  int ok = 0, incomplete = 0;
+  for (int k = 0; k < kSets; ++k) {
+    FrameSet set;
+    ASSERT_TRUE(source.Next(&set));
+    for (int c = 0; c < 2; ++c) {
+      const Frame& f = set.frames[c];
+      ASSERT_TRUE(f.status == FrameStatus::kOk || f.status == FrameStatus::kIncomplete)
+          << FrameStatusName(f.status);
+      if (f.status == FrameStatus::kOk) {
+        ++ok;
+        EXPECT_GE(SceneFrameOf(rig, c, f.image), 0) << "a complete frame must be exact";
+      } else {
+        ++incomplete;
+        EXPECT_TRUE(f.image.empty());
+      }
+    }
+  }
+  EXPECT_GT(ok, 0);
+  EXPECT_GT(incomplete, 0);
+  int64_t counted_ok = 0, counted_incomplete = 0;
+  uint64_t requests = 0, missing_packets = 0;
+  for (const GigeCameraStats& s : source.Stats()) {
+    counted_ok += s.ok;
+    counted_incomplete += s.incomplete;
+    requests += s.resend_requests;
+    missing_packets += s.missing_packets;
+    EXPECT_EQ(s.missing, 0) << s.name;
+  }
+  EXPECT_EQ(counted_ok, ok);
+  EXPECT_EQ(counted_incomplete, incomplete);
+  // Every lost packet was asked for again; Aravis 0.8's fake camera does not answer resend
+  // requests, so none comes back and the frames stay incomplete.
+  EXPECT_GE(requests, static_cast<uint64_t>(incomplete));
+  EXPECT_GE(missing_packets, static_cast<uint64_t>(incomplete));
+}
+
+TEST(GigeFrameSource, LaggingCameraServesThePreviousSceneFrame) {
+  VirtualRigOptions ro = RigOptions("127.0.0.28");
+  ro.lags.push_back(ParseLagFault("CAM1:1"));
+  VirtualRig rig(ro);
+  START_RIG_OR_SKIP(rig);
+  GigeFrameSource source(SourceOptions(rig));
+  for (int k = 0; k < 6; ++k) {
+    FrameSet set;
+    ASSERT_TRUE(source.Next(&set));
+    ASSERT_EQ(set.frames[0].status, FrameStatus::kOk);
+    ASSERT_EQ(set.frames[1].status, FrameStatus::kOk);
+    const int f0 = SceneFrameOf(rig, 0, set.frames[0].image);
+    const int f1 = SceneFrameOf(rig, 1, set.frames[1].image);
+    ASSERT_GE(f0, 0);
+    ASSERT_GE(f1, 0);
+    EXPECT_EQ(f1, (f0 + rig.FrameCount() - 1) % rig.FrameCount()) << "set " << k;
+  }
+}
+
+TEST(GigeFrameSource, StalledCameraGivesMissingSlotsWhileTheOtherDeliversAndComesBack) {
+  VirtualRigOptions ro = RigOptions("127.0.0.32");
+  ro.stalls.push_back(ParseStallFault("CAM1:3s@1.5s"));
+  VirtualRig rig(ro);
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  o.frame_timeout_ms = 400;
+  o.reconnect_interval_ms = 300;
+  GigeFrameSource source(o);
+  int cam0_ok = 0, cam1_bad = 0, cam1_ok_after = 0, sets = 0;
+  double worst_next_s = 0.0;
+  const auto start = std::chrono::steady_clock::now();
+  // Until CAM1 has been silent and then delivered 10 sets again (at most 30 s).
+  while (cam1_ok_after < 10 &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    FrameSet set;
+    const auto t0 = std::chrono::steady_clock::now();
+    ASSERT_TRUE(source.Next(&set));
+    worst_next_s = std::max(
+        worst_next_s,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    ++sets;
+    const Frame& f0 = set.frames[0];
+    const Frame& f1 = set.frames[1];
+    ASSERT_EQ(f0.status, FrameStatus::kOk) << "set " << sets << ": the healthy camera stalled";
+    ++cam0_ok;
+    const int s0 = SceneFrameOf(rig, 0, f0.image);
+    ASSERT_GE(s0, 0);
+    if (getenv("GIGE_DEBUG")) {
+      const GigeCameraStats st = source.Stats()[1];
+      fprintf(stderr, "t=%.2f set %d CAM1 %s s0=%d s1=%d conn=%d rec=%ld stale=%ld (%s)\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+              sets, FrameStatusName(f1.status), s0,
+              f1.status == FrameStatus::kOk ? SceneFrameOf(rig, 1, f1.image) : -1,
+              st.connected, st.reconnects, st.stale, st.last_error.c_str());
+    }
+    if (f1.status == FrameStatus::kOk) {
+      // In step with CAM0, also after it came back.
+      EXPECT_EQ(SceneFrameOf(rig, 1, f1.image), s0) << "set " << sets;
+      if (cam1_bad > 0) ++cam1_ok_after;
+    } else {
+      EXPECT_TRUE(f1.status == FrameStatus::kMissing || f1.status == FrameStatus::kError)
+          << FrameStatusName(f1.status);
+      ++cam1_bad;
+      cam1_ok_after = 0;
+    }
+  }
+  EXPECT_GE(cam1_bad, 15) << "CAM1 was silent for 3 s at 10 Hz";
+  EXPECT_EQ(cam1_ok_after, 10) << "CAM1 did not come back";
+  // A set never waits for the silent camera longer than its deadline (plus scheduling).
+  EXPECT_LT(worst_next_s, 0.1 + o.frame_timeout_ms / 1000.0 + 0.5);
+  const std::vector<GigeCameraStats> stats = source.Stats();
+  EXPECT_EQ(stats[0].ok, sets);
+  EXPECT_EQ(stats[0].disconnects, 0);
+  EXPECT_GE(stats[1].disconnects, 1);
+  EXPECT_GE(stats[1].reconnects, 1);
+  EXPECT_EQ(stats[1].missing + stats[1].errors, cam1_bad);
+  EXPECT_EQ(rig.Stats()[1].stalls, 1);
+}
+
+TEST(GigeFrameSource, UnreachableAddressIsAnInputError) {
+  GigeSourceOptions o;
+  o.cameras = {"127.0.0.99"};  // nothing listens there
+  try {
+    GigeFrameSource source(o);
+    FAIL() << "opened a camera that does not exist";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("127.0.0.99"), std::string::npos) << e.what();
+  }
+  o.cameras = {"CAM0"};  // a serial: needs broadcast discovery, refused by default
+  EXPECT_THROW(GigeFrameSource source(o), InputError);
+}
+
+TEST(VirtualRigApp, ServesTheDatasetAsASubprocess) {
+  const std::string address = "127.0.0.40";
+  const int kSets = 4;
+  const std::string log = testing::MakeTempDir("collinear_gige_app_") + "/rig.log";
+  int status = -1;
+  std::thread app([&] {
+    status = testing::RunCommand(testing::CollinearBinary() + " virtual-rig --dataset=" +
+                                 Dataset() + " --fps=10 --address=" + address +
+                                 " --frames=" + std::to_string(kSets) +
+                                 " --duration_s=60 > " + log + " 2>&1");
+  });
+  auto read_log = [&] {
+    std::ifstream in(log);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const auto start = std::chrono::steady_clock::now();
+  while (read_log().find("virtual-rig: ready") == std::string::npos &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::string out = read_log();
+  if (out.find("virtual-rig: ready") == std::string::npos) {
+    app.join();
+    if (!kIsolated) GTEST_SKIP() << "no private network namespace: " << read_log();
+    FAIL() << "the virtual-rig subprocess did not come up: " << read_log();
+  }
+  GigeSourceOptions o;
+  o.cameras = {address, "127.0.0.41"};
+  o.fps = 10.0;
+  o.frame_timeout_ms = 1500;
+  auto source = std::make_unique<GigeFrameSource>(o);
+  // The expected images, from an in-process rig on the same dataset (no Start: no network).
+  VirtualRigOptions ro = RigOptions(address);
+  VirtualRig reference(ro);
+  int first = -1;
+  for (int k = 0; k < kSets; ++k) {
+    FrameSet set;
+    ASSERT_TRUE(source->Next(&set));
+    for (int c = 0; c < 2; ++c) {
+      ASSERT_EQ(set.frames[c].status, FrameStatus::kOk);
+      const int frame = SceneFrameOf(reference, c, set.frames[c].image);
+      ASSERT_GE(frame, 0);
+      if (first < 0) first = frame;
+      EXPECT_EQ(frame, (first + k) % reference.FrameCount());
+    }
+  }
+  source.reset();
+  app.join();  // the app stops by itself once each camera served kSets frames
+  out = read_log();
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_NE(out.find("virtual-rig: ready"), std::string::npos) << out;
+  EXPECT_NE(out.find("CAM1 at 127.0.0.41"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace collinear

@@ -1,0 +1,603 @@
+#include "frontend/virtual_rig.h"
+
+#include <arpa/inet.h>
+#include <arv.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "estimation/errors.h"
+#include "frontend/image_io.h"
+
+namespace collinear {
+namespace {
+
+namespace fs = std::filesystem;
+
+int64_t SteadyNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// Host-order IPv4 address of a dotted string; false when it is not one.
+bool ParseIpv4(const std::string& text, uint32_t* address) {
+  in_addr a;
+  if (inet_pton(AF_INET, text.c_str(), &a) != 1) return false;
+  *address = ntohl(a.s_addr);
+  return true;
+}
+
+std::string Ipv4ToString(uint32_t address) {
+  in_addr a;
+  a.s_addr = htonl(address);
+  char buf[INET_ADDRSTRLEN];
+  inet_ntop(AF_INET, &a, buf, sizeof(buf));
+  return buf;
+}
+
+// True when some interface carries exactly this IPv4 address (Aravis' fake camera looks its
+// listening address up among the interfaces, so it must be configured, not just routable).
+bool AddressConfigured(uint32_t address) {
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return false;
+  bool found = false;
+  for (ifaddrs* it = list; it != nullptr && !found; it = it->ifa_next) {
+    if (it->ifa_addr == nullptr || it->ifa_addr->sa_family != AF_INET) continue;
+    const auto* sin = reinterpret_cast<const sockaddr_in*>(it->ifa_addr);
+    found = ntohl(sin->sin_addr.s_addr) == address;
+  }
+  freeifaddrs(list);
+  return found;
+}
+
+// Parses a duration "5s", "5", "500ms" into seconds.
+bool ParseSeconds(std::string text, double* seconds) {
+  double scale = 1.0;
+  if (text.size() > 2 && text.compare(text.size() - 2, 2, "ms") == 0) {
+    scale = 1e-3;
+    text.resize(text.size() - 2);
+  } else if (!text.empty() && text.back() == 's') {
+    text.pop_back();
+  }
+  if (text.empty()) return false;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end == nullptr || *end != '\0' || !std::isfinite(v) || v < 0.0) return false;
+  *seconds = v * scale;
+  return true;
+}
+
+ArvPixelFormat ToArvPixelFormat(PixelFormat format) {
+  switch (format) {
+    case PixelFormat::kMono8:
+      return ARV_PIXEL_FORMAT_MONO_8;
+    case PixelFormat::kBayerRg8:
+      return ARV_PIXEL_FORMAT_BAYER_RG_8;
+    case PixelFormat::kRgb8:
+      return ARV_PIXEL_FORMAT_RGB_8_PACKED;
+  }
+  return ARV_PIXEL_FORMAT_MONO_8;
+}
+
+}  // namespace
+
+std::string DatasetFramePath(const std::string& dir, const std::string& camera, int frame) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06d.png", frame);
+  return (fs::path(dir) / camera / name).string();
+}
+
+std::vector<std::string> DatasetCameraNames(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, 0, "", "not a dataset folder");
+  std::vector<std::string> names;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    if (!e.is_directory()) continue;
+    const std::string name = e.path().filename().string();
+    if (fs::exists(DatasetFramePath(dir, name, 0))) names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  if (names.empty()) {
+    throw InputError(dir, 0, "", "no camera folder with a 000000.png in the dataset");
+  }
+  return names;
+}
+
+int DatasetFrameCount(const std::string& dir, const std::string& camera) {
+  int n = 0;
+  while (fs::exists(DatasetFramePath(dir, camera, n))) ++n;
+  if (n == 0) throw InputError(DatasetFramePath(dir, camera, 0), 0, "", "missing frame image");
+  return n;
+}
+
+StallFault ParseStallFault(const std::string& text) {
+  const size_t colon = text.find(':');
+  const size_t at = text.find('@');
+  StallFault f;
+  if (colon == std::string::npos || colon == 0 || at == std::string::npos || at < colon ||
+      !ParseSeconds(text.substr(colon + 1, at - colon - 1), &f.duration_s) ||
+      !ParseSeconds(text.substr(at + 1), &f.start_s) || f.duration_s <= 0.0) {
+    throw InputError("", 0, "stall",
+                     "'" + text + "' is not CAM:<duration>s@<start>s (e.g. CAM2:5s@10s)");
+  }
+  f.camera = text.substr(0, colon);
+  return f;
+}
+
+LagFault ParseLagFault(const std::string& text) {
+  const size_t colon = text.find(':');
+  LagFault f;
+  char* end = nullptr;
+  long frames = -1;
+  if (colon != std::string::npos && colon > 0 && colon + 1 < text.size()) {
+    frames = std::strtol(text.c_str() + colon + 1, &end, 10);
+  }
+  if (frames < 0 || end == nullptr || *end != '\0') {
+    throw InputError("", 0, "lag", "'" + text + "' is not CAM:<frames> (e.g. CAM1:1)");
+  }
+  f.camera = text.substr(0, colon);
+  f.frames = static_cast<int>(frames);
+  return f;
+}
+
+bool VirtualRigOptions::Check(std::string* error) const {
+  uint32_t a = 0;
+  if (dataset_dir.empty()) {
+    *error = "dataset_dir: empty";
+  } else if (!(fps > 0.0 && fps <= 1000.0)) {
+    *error = "fps: must be in (0, 1000] Hz";
+  } else if (!ParseIpv4(first_address, &a) || (a >> 24) != 127) {
+    *error = "first_address: '" + first_address + "' is not a loopback IPv4 address (127.x.x.x)";
+  } else if (pixel_format != PixelFormat::kMono8 && pixel_format != PixelFormat::kBayerRg8) {
+    *error = "pixel_format: only Mono8 and BayerRG8 are served";
+  } else if (!(exposure_us >= 10.0 && exposure_us <= 1e7)) {
+    *error = "exposure_us: must be in [10, 1e7] us";
+  } else if (!(lost_packet_ratio >= 0.0 && lost_packet_ratio <= 1.0)) {
+    *error = "lost_packet_ratio: must be in [0, 1]";
+  } else if (!(trigger_poll_hz >= 1.0 && trigger_poll_hz <= 10000.0)) {
+    *error = "trigger_poll_hz: must be in [1, 10000] Hz";
+  } else if (max_cache_bytes < 0) {
+    *error = "max_cache_bytes: negative";
+  } else {
+    return true;
+  }
+  return false;
+}
+
+cv::Mat ToSensorFormat(const cv::Mat& image, PixelFormat format) {
+  if (image.depth() != CV_8U) throw InputError("image is not 8 bit");
+  if (format == PixelFormat::kMono8) {
+    if (image.channels() == 1) return image;
+    cv::Mat grey;
+    cv::cvtColor(image, grey, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    return grey;
+  }
+  if (format == PixelFormat::kBayerRg8) {
+    if (image.channels() == 1) return image;  // already a mosaic
+    cv::Mat bayer(image.size(), CV_8UC1);
+    const int step = image.channels();
+    for (int r = 0; r < image.rows; ++r) {
+      const uint8_t* src = image.ptr<uint8_t>(r);
+      uint8_t* dst = bayer.ptr<uint8_t>(r);
+      for (int c = 0; c < image.cols; ++c) {
+        // RGGB: R at (even, even), B at (odd, odd), G elsewhere; the source is B, G, R.
+        const int channel = (r % 2 == 0) ? (c % 2 == 0 ? 2 : 1) : (c % 2 == 0 ? 1 : 0);
+        dst[c] = src[c * step + channel];
+      }
+    }
+    return bayer;
+  }
+  throw InputError(std::string("cannot serve pixel format ") + PixelFormatName(format));
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct VirtualRig::Impl {
+  struct Camera {
+    Impl* rig = nullptr;
+    int index = 0;
+    std::string name;
+    std::string address;
+    int lag = 0;
+    ArvGvFakeCamera* device = nullptr;  // null while stalled; owned
+    std::vector<cv::Mat> cache;         // decoded frames in the rig's format (empty: decode)
+    // Guarded by Impl::mu.
+    int64_t trigger_ns = 0;   // steady time of a pending software trigger, 0 when none
+    int64_t last_index = -1;  // scene index of the last frame served
+    int64_t served = 0;
+    int64_t stalls = 0;
+    bool warned_format = false;
+  };
+
+  VirtualRigOptions options;
+  std::vector<std::string> names;
+  std::vector<std::unique_ptr<Camera>> cameras;
+  int n_frames = 0;
+  int width = 0;
+  int height = 0;
+
+  mutable std::mutex mu;
+  // Recent epochs (scene index, steady time of the first trigger), oldest first; guarded by mu.
+  std::vector<std::pair<int64_t, int64_t>> epochs;
+  std::thread monitor_thread;
+  std::condition_variable monitor_cv;
+  bool stop_monitor = false;
+  bool running = false;
+  std::thread fault_thread;
+  std::condition_variable fault_cv;
+  bool stop_faults = false;
+
+  cv::Mat LoadImage(int camera, int frame, PixelFormat format) const {
+    const std::string path = DatasetFramePath(options.dataset_dir, names[camera], frame);
+    cv::Mat image = ToSensorFormat(ReadImage(path), format);
+    if (image.cols != width || image.rows != height) {
+      throw InputError(path, 0, "", "image is " + std::to_string(image.cols) + "x" +
+                                        std::to_string(image.rows) + ", the dataset's first is " +
+                                        std::to_string(width) + "x" + std::to_string(height));
+    }
+    return image;
+  }
+
+  cv::Mat Image(const Camera& cam, int64_t scene_index, PixelFormat format) const {
+    const int frame = static_cast<int>(((scene_index % n_frames) + n_frames) % n_frames);
+    if (format == options.pixel_format && !cam.cache.empty()) return cam.cache[frame];
+    return LoadImage(cam.index, frame, format);
+  }
+
+  // The scene index of the frame a camera is about to serve. The scene time of a frame is the
+  // time of its trigger (as seen by TriggerMonitor; the fill time in free run, or when the
+  // monitor missed it). Triggers of all cameras within half a nominal frame period of each other
+  // form one epoch and share its scene index (a software trigger broadcast reaches all cameras
+  // within a millisecond or so); a trigger outside the recent epochs, or a second one for the
+  // same camera, opens the next epoch. A camera that missed triggers (stalled, busy) therefore
+  // joins the others' scene time again by itself, and a frame served late (Aravis' fake camera
+  // serves the first triggered frame of an acquisition up to 100 ms late) keeps its trigger's.
+  int64_t NextSceneIndex(Camera* cam) {
+    const int64_t now = SteadyNs();
+    const int64_t window_ns = static_cast<int64_t>(0.5e9 / options.fps);
+    std::lock_guard<std::mutex> lock(mu);
+    int64_t t = now;
+    if (cam->trigger_ns != 0 && now - cam->trigger_ns < 1000000000) t = cam->trigger_ns;
+    cam->trigger_ns = 0;
+    int64_t index = -1;
+    for (auto it = epochs.rbegin(); it != epochs.rend() && index < 0; ++it) {
+      if (std::llabs(t - it->second) <= window_ns && cam->last_index != it->first) {
+        index = it->first;
+      }
+    }
+    if (index < 0) {
+      index = epochs.empty() ? 0 : epochs.back().first + 1;
+      epochs.emplace_back(index, t);
+      if (epochs.size() > 16) epochs.erase(epochs.begin());
+    }
+    cam->last_index = index;
+    ++cam->served;
+    return index;
+  }
+
+  // Records when each camera's TriggerSoftware register was set (by a GVCP write from the
+  // host), polling every 0.5 ms, so that a frame's scene time is its trigger's even when the
+  // fake camera's thread serves it late. Under `mu`, so that a reading races neither the
+  // device's destruction nor Fill's consumption of it (the device clears the register before
+  // calling Fill).
+  void TriggerMonitor() {
+    std::unique_lock<std::mutex> lock(mu);
+    while (!stop_monitor) {
+      const int64_t now = SteadyNs();
+      for (auto& cam : cameras) {
+        if (cam->device == nullptr || cam->trigger_ns != 0) continue;
+        guint32 value = 0;
+        ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(cam->device);
+        if (arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE,
+                                          &value) &&
+            value == 1) {
+          cam->trigger_ns = now;
+        }
+      }
+      monitor_cv.wait_for(lock, std::chrono::microseconds(500));
+    }
+  }
+
+  // ArvFakeCameraFillPattern: called by the fake camera's thread for every frame it sends, with
+  // the buffer's geometry already set from its registers (Width, Height, OffsetX/Y).
+  static void Fill(ArvBuffer* buffer,
+                   void* data,
+                   guint32 exposure_time_us,
+                   guint32 gain,
+                   ArvPixelFormat pixel_format) {
+    auto* cam = static_cast<Camera*>(data);
+    Impl* rig = cam->rig;
+    const int w = arv_buffer_get_image_width(buffer);
+    const int h = arv_buffer_get_image_height(buffer);
+    const int x0 = arv_buffer_get_image_x(buffer);
+    const int y0 = arv_buffer_get_image_y(buffer);
+    auto* dst = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+    if (dst == nullptr || w <= 0 || h <= 0) return;
+    const int64_t index = rig->NextSceneIndex(cam) - cam->lag;
+    PixelFormat format;
+    if (pixel_format == ARV_PIXEL_FORMAT_MONO_8) {
+      format = PixelFormat::kMono8;
+    } else if (pixel_format == ARV_PIXEL_FORMAT_BAYER_RG_8) {
+      format = PixelFormat::kBayerRg8;
+    } else {
+      // Only the 8-bit formats of the dataset are served; others get a black frame.
+      if (!cam->warned_format) {
+        std::cerr << "virtual-rig: " << cam->name << ": pixel format 0x" << std::hex
+                  << pixel_format << std::dec << " not served (Mono8, BayerRG8); sending zeros\n";
+        cam->warned_format = true;
+      }
+      std::memset(dst, 0, static_cast<size_t>(w) * h * ARV_PIXEL_FORMAT_BIT_PER_PIXEL(pixel_format) /
+                              8);
+      return;
+    }
+    cv::Mat image;
+    try {
+      image = rig->Image(*cam, index, format);
+    } catch (const std::exception& e) {
+      std::cerr << "virtual-rig: " << cam->name << ": " << e.what() << "\n";
+      std::memset(dst, 0, static_cast<size_t>(w) * h);
+      return;
+    }
+    for (int r = 0; r < h; ++r) {
+      uint8_t* row = dst + static_cast<size_t>(r) * w;
+      const int sr = y0 + r;
+      if (sr >= image.rows || x0 >= image.cols) {
+        std::memset(row, 0, w);
+        continue;
+      }
+      const int n = std::min(w, image.cols - x0);
+      std::memcpy(row, image.ptr<uint8_t>(sr) + x0, n);
+      if (n < w) std::memset(row + n, 0, w - n);
+    }
+  }
+
+  // Creates and configures one fake GigE device. Called without `mu` held.
+  ArvGvFakeCamera* CreateDevice(Camera* cam) {
+    ArvGvFakeCamera* device =
+        arv_gv_fake_camera_new_full(cam->address.c_str(), cam->name.c_str(), nullptr);
+    if (device == nullptr || !arv_gv_fake_camera_is_running(device)) {
+      if (device != nullptr) g_object_unref(device);
+      throw InputError("", 0, "address",
+                       "cannot serve camera " + cam->name + " at " + cam->address +
+                           " (address not on an interface, or port 3956 already in use)");
+    }
+    ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(device);
+    arv_fake_camera_set_fill_pattern(fake, &Impl::Fill, cam);
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, width);
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, height);
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, width);
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, height);
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT,
+                                   ToArvPixelFormat(options.pixel_format));
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                   static_cast<guint32>(std::lround(1e6 / options.fps)));
+    arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_EXPOSURE_TIME_US,
+                                   static_cast<guint32>(std::lround(options.exposure_us)));
+    arv_fake_camera_set_trigger_frequency(fake, options.trigger_poll_hz);
+    g_object_set(device, "gvsp-lost-ratio", options.lost_packet_ratio, nullptr);
+    return device;
+  }
+
+  void FaultLoop(int64_t start_ns) {
+    struct Event {
+      int64_t t_ns;
+      int camera;
+      bool down;
+    };
+    std::vector<Event> events;
+    for (const StallFault& s : options.stalls) {
+      const int c = static_cast<int>(std::find(names.begin(), names.end(), s.camera) -
+                                     names.begin());
+      events.push_back({start_ns + static_cast<int64_t>(s.start_s * 1e9), c, true});
+      events.push_back(
+          {start_ns + static_cast<int64_t>((s.start_s + s.duration_s) * 1e9), c, false});
+    }
+    std::stable_sort(events.begin(), events.end(),
+                     [](const Event& a, const Event& b) { return a.t_ns < b.t_ns; });
+    for (const Event& e : events) {
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        const auto deadline = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(e.t_ns));
+        if (fault_cv.wait_until(lock, deadline, [this] { return stop_faults; })) return;
+      }
+      Camera* cam = cameras[e.camera].get();
+      if (e.down) {
+        ArvGvFakeCamera* device = nullptr;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          std::swap(device, cam->device);
+          if (device != nullptr) ++cam->stalls;
+        }
+        // Unref joins the device's thread, which may be waiting for `mu` in Fill.
+        if (device != nullptr) g_object_unref(device);
+        std::cerr << "virtual-rig: " << cam->name << " stops answering\n";
+      } else {
+        ArvGvFakeCamera* device = nullptr;
+        try {
+          device = CreateDevice(cam);
+        } catch (const std::exception& ex) {
+          std::cerr << "virtual-rig: " << ex.what() << "\n";
+          continue;
+        }
+        bool keep = false;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (cam->device == nullptr && running) {
+            cam->device = device;
+            keep = true;
+          }
+        }
+        if (!keep) g_object_unref(device);
+        std::cerr << "virtual-rig: " << cam->name << " answers again\n";
+      }
+    }
+  }
+};
+
+VirtualRig::VirtualRig(const VirtualRigOptions& options) : impl_(new Impl) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("", 0, error.substr(0, error.find(':')), error);
+  Impl& m = *impl_;
+  m.options = options;
+  m.names = DatasetCameraNames(options.dataset_dir);
+  uint32_t first = 0;
+  ParseIpv4(options.first_address, &first);
+  m.n_frames = 0;
+  const cv::Mat first_image =
+      ToSensorFormat(ReadImage(DatasetFramePath(options.dataset_dir, m.names[0], 0)),
+                     options.pixel_format);
+  m.width = first_image.cols;
+  m.height = first_image.rows;
+  for (size_t i = 0; i < m.names.size(); ++i) {
+    auto cam = std::make_unique<Impl::Camera>();
+    cam->rig = &m;
+    cam->index = static_cast<int>(i);
+    cam->name = m.names[i];
+    if (cam->name.size() >= 16) {
+      throw InputError(options.dataset_dir, 0, "", "camera name '" + cam->name +
+                                                       "' is longer than a GigE Vision serial "
+                                                       "number (15 characters)");
+    }
+    const uint32_t a = first + static_cast<uint32_t>(i);
+    if ((a >> 24) != 127) throw InputError("", 0, "address", "addresses leave 127.0.0.0/8");
+    cam->address = Ipv4ToString(a);
+    const int n = DatasetFrameCount(options.dataset_dir, cam->name);
+    m.n_frames = i == 0 ? n : std::min(m.n_frames, n);
+    m.cameras.push_back(std::move(cam));
+  }
+  for (const StallFault& s : options.stalls) {
+    if (std::find(m.names.begin(), m.names.end(), s.camera) == m.names.end()) {
+      throw InputError("", 0, "stall", "no camera '" + s.camera + "' in the dataset");
+    }
+  }
+  for (const LagFault& l : options.lags) {
+    auto it = std::find(m.names.begin(), m.names.end(), l.camera);
+    if (it == m.names.end()) throw InputError("", 0, "lag", "no camera '" + l.camera + "' in the dataset");
+    m.cameras[it - m.names.begin()]->lag = l.frames;
+  }
+  const int64_t bytes = static_cast<int64_t>(m.width) * m.height * m.n_frames *
+                        static_cast<int64_t>(m.names.size());
+  if (bytes <= options.max_cache_bytes) {
+    for (auto& cam : m.cameras) {
+      for (int f = 0; f < m.n_frames; ++f) {
+        cam->cache.push_back(m.LoadImage(cam->index, f, options.pixel_format));
+      }
+    }
+  }
+}
+
+VirtualRig::~VirtualRig() { Stop(); }
+
+void VirtualRig::Start() {
+  Impl& m = *impl_;
+  if (m.running) return;
+  for (auto& cam : m.cameras) {
+    uint32_t a = 0;
+    ParseIpv4(cam->address, &a);
+    if (!AddressConfigured(a)) {
+      if (!m.options.add_loopback_addresses) {
+        throw InputError("", 0, "address",
+                         cam->address + " is not on an interface; add it with `ip addr add " +
+                             cam->address + "/32 dev lo` (root) or run in a network namespace");
+      }
+      const std::string cmd = "ip addr add " + cam->address + "/32 dev lo 2>/dev/null";
+      if (std::system(cmd.c_str()) != 0 || !AddressConfigured(a)) {
+        throw InputError("", 0, "address",
+                         "cannot add " + cam->address + " to lo (needs root: `ip addr add " +
+                             cam->address + "/32 dev lo`)");
+      }
+    }
+  }
+  try {
+    for (auto& cam : m.cameras) {
+      ArvGvFakeCamera* device = m.CreateDevice(cam.get());
+      std::lock_guard<std::mutex> lock(m.mu);
+      cam->device = device;
+    }
+  } catch (...) {
+    m.running = true;
+    Stop();
+    throw;
+  }
+  {
+    std::lock_guard<std::mutex> lock(m.mu);
+    m.running = true;
+    m.stop_faults = false;
+    m.stop_monitor = false;
+  }
+  m.monitor_thread = std::thread([&m] { m.TriggerMonitor(); });
+  const int64_t start_ns = SteadyNs();
+  if (!m.options.stalls.empty()) m.fault_thread = std::thread([&m, start_ns] { m.FaultLoop(start_ns); });
+}
+
+void VirtualRig::Stop() {
+  Impl& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.mu);
+    if (!m.running) return;
+    m.running = false;
+    m.stop_faults = true;
+    m.stop_monitor = true;
+  }
+  m.fault_cv.notify_all();
+  m.monitor_cv.notify_all();
+  if (m.fault_thread.joinable()) m.fault_thread.join();
+  if (m.monitor_thread.joinable()) m.monitor_thread.join();
+  for (auto& cam : m.cameras) {
+    ArvGvFakeCamera* device = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(m.mu);
+      std::swap(device, cam->device);
+    }
+    if (device != nullptr) g_object_unref(device);
+  }
+}
+
+const std::vector<std::string>& VirtualRig::CameraNames() const { return impl_->names; }
+
+std::vector<std::string> VirtualRig::Addresses() const {
+  std::vector<std::string> out;
+  for (const auto& cam : impl_->cameras) out.push_back(cam->address);
+  return out;
+}
+
+int VirtualRig::FrameCount() const { return impl_->n_frames; }
+int VirtualRig::Width() const { return impl_->width; }
+int VirtualRig::Height() const { return impl_->height; }
+
+std::vector<VirtualCameraStats> VirtualRig::Stats() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::vector<VirtualCameraStats> out;
+  for (const auto& cam : impl_->cameras) {
+    VirtualCameraStats s;
+    s.name = cam->name;
+    s.address = cam->address;
+    s.frames_served = cam->served;
+    s.last_scene_index = cam->last_index;
+    s.stalls = cam->stalls;
+    s.online = cam->device != nullptr;
+    out.push_back(s);
+  }
+  return out;
+}
+
+cv::Mat VirtualRig::ExpectedImage(int camera, int64_t scene_index) const {
+  return impl_->Image(*impl_->cameras.at(camera), scene_index, impl_->options.pixel_format);
+}
+
+}  // namespace collinear
