@@ -76,25 +76,31 @@ int VirtualRigMain() {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   const auto start = std::chrono::steady_clock::now();
+  auto print_status = [&](const std::vector<VirtualCameraStats>& stats) {
+    const double elapsed_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cout << "virtual-rig: t=" << static_cast<int>(elapsed_s) << "s frames served:";
+    for (const VirtualCameraStats& s : stats) {
+      std::cout << "  " << s.name << " " << s.frames_served << (s.online ? "" : " (silent)");
+    }
+    std::cout << std::endl;
+  };
   auto last_report = start;
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const auto now = std::chrono::steady_clock::now();
-    const double elapsed_s = std::chrono::duration<double>(now - start).count();
     const std::vector<VirtualCameraStats> stats = rig.Stats();
     bool all_done = FLAGS_frames > 0;
     for (const VirtualCameraStats& s : stats) all_done = all_done && s.frames_served >= FLAGS_frames;
-    const bool timed_out = FLAGS_duration_s > 0.0 && elapsed_s >= FLAGS_duration_s;
-    if (now - last_report >= std::chrono::seconds(5) || all_done || timed_out) {
-      last_report = now;
-      std::cout << "virtual-rig: t=" << static_cast<int>(elapsed_s) << "s";
-      for (const VirtualCameraStats& s : stats) {
-        std::cout << "  " << s.name << " " << s.frames_served << (s.online ? "" : " (silent)");
-      }
-      std::cout << std::endl;
-    }
+    const bool timed_out = FLAGS_duration_s > 0.0 &&
+                           std::chrono::duration<double>(now - start).count() >= FLAGS_duration_s;
     if (all_done || timed_out) break;
+    if (now - last_report >= std::chrono::seconds(5)) {
+      last_report = now;
+      print_status(stats);
+    }
   }
+  print_status(rig.Stats());
   rig.Stop();
   return 0;
 }

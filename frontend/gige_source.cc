@@ -101,6 +101,7 @@ struct GigeFrameSource::Impl {
     int64_t requested = -1;     // newest set asked for
     bool busy = false;          // working on a request (maybe one of a closed set)
     bool in_time = false;       // `requested` was issued while this worker was idle
+    bool answering = true;      // the last request got a frame (complete or not)
     int64_t result_set = -1;    // set of `result`
     Frame result;
     GigeCameraStats stats;
@@ -225,7 +226,7 @@ struct GigeFrameSource::Impl {
   }
 
   // Tears the camera down. `lost`: it stopped answering, so skip the polite AcquisitionStop.
-  void Disconnect(Worker* w, bool lost, const std::string& why) {
+  void Disconnect(Worker* w, bool lost, const std::string& why, bool polite = true) {
     if (w->camera == nullptr) return;
     UpdateStreamStats(w);
     {
@@ -242,7 +243,7 @@ struct GigeFrameSource::Impl {
     ArvDevice* device = arv_camera_get_device(w->camera);
     if (w->control_lost_handler != 0) g_signal_handler_disconnect(device, w->control_lost_handler);
     w->control_lost_handler = 0;
-    if (!lost) arv_camera_stop_acquisition(w->camera, nullptr);
+    if (!lost && polite) arv_camera_stop_acquisition(w->camera, nullptr);
     g_clear_object(&w->stream);
     g_clear_object(&w->camera);
     w->next_reconnect_ns = SteadyNs() + int64_t{options.reconnect_interval_ms} * 1000000;
@@ -366,7 +367,12 @@ struct GigeFrameSource::Impl {
       } else if (f.status == FrameStatus::kOk || f.status == FrameStatus::kIncomplete) {
         ++w->stats.stale;
       }
+      w->answering = f.status == FrameStatus::kOk || f.status == FrameStatus::kIncomplete;
     }
+    // Each worker closes its own camera, so that cameras that stopped answering (every GVCP
+    // command then waits for its timeouts) are closed in parallel. A camera whose last request
+    // got no frame is not asked to stop acquiring.
+    Disconnect(w, false, "", /*polite=*/w->answering);
   }
 
   int64_t set_deadline_ns = 0;  // guarded by mu
@@ -408,7 +414,6 @@ GigeFrameSource::~GigeFrameSource() {
   for (auto& w : m.workers) {
     if (w->thread.joinable()) w->thread.join();
   }
-  for (auto& w : m.workers) m.Disconnect(w.get(), false, "");
 }
 
 std::vector<std::string> GigeFrameSource::CameraNames() const {

@@ -6,6 +6,8 @@
 #include <arv.h>
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <chrono>
 #include <fstream>
 #include <iterator>
@@ -330,17 +332,39 @@ TEST(GigeFrameSource, UnreachableAddressIsAnInputError) {
   EXPECT_THROW(GigeFrameSource source(o), InputError);
 }
 
-TEST(VirtualRigApp, ServesTheDatasetAsASubprocess) {
+// Runs a shell command in a thread; the destructor stops the process it started (SIGTERM to the
+// pid the command wrote to pid_file) and joins.
+class BackgroundCommand {
+ public:
+  BackgroundCommand(const std::string& command, const std::string& pid_file)
+      : pid_file_(pid_file), thread_([this, command] { status_ = testing::RunCommand(command); }) {}
+  ~BackgroundCommand() { Stop(); }
+  int Stop() {
+    if (thread_.joinable()) {
+      std::ifstream in(pid_file_);
+      long pid = 0;
+      if (in >> pid && pid > 0) kill(static_cast<pid_t>(pid), SIGTERM);
+      thread_.join();
+    }
+    return status_;
+  }
+
+ private:
+  std::string pid_file_;
+  int status_ = -1;
+  std::thread thread_;
+};
+
+TEST(VirtualRigApp, ServesTheDatasetAsASubprocessAndStopsOnSigterm) {
   const std::string address = "127.0.0.40";
   const int kSets = 4;
   const std::string log = testing::MakeTempDir("collinear_gige_app_") + "/rig.log";
-  int status = -1;
-  std::thread app([&] {
-    status = testing::RunCommand(testing::CollinearBinary() + " virtual-rig --dataset=" +
-                                 Dataset() + " --fps=10 --address=" + address +
-                                 " --frames=" + std::to_string(kSets) +
-                                 " --duration_s=60 > " + log + " 2>&1");
-  });
+  const std::string pid_file = log + ".pid";
+  // Runs until SIGTERM (sent after the source closed, as a user stops it).
+  BackgroundCommand app(testing::CollinearBinary() + " virtual-rig --dataset=" + Dataset() +
+                            " --fps=10 --address=" + address + " --duration_s=120 > " + log +
+                            " 2>&1 & echo $! > " + pid_file + "; wait $!",
+                        pid_file);
   auto read_log = [&] {
     std::ifstream in(log);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -350,9 +374,8 @@ TEST(VirtualRigApp, ServesTheDatasetAsASubprocess) {
          std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  std::string out = read_log();
-  if (out.find("virtual-rig: ready") == std::string::npos) {
-    app.join();
+  if (read_log().find("virtual-rig: ready") == std::string::npos) {
+    app.Stop();
     if (!kIsolated) GTEST_SKIP() << "no private network namespace: " << read_log();
     FAIL() << "the virtual-rig subprocess did not come up: " << read_log();
   }
@@ -362,8 +385,7 @@ TEST(VirtualRigApp, ServesTheDatasetAsASubprocess) {
   o.frame_timeout_ms = 1500;
   auto source = std::make_unique<GigeFrameSource>(o);
   // The expected images, from an in-process rig on the same dataset (no Start: no network).
-  VirtualRigOptions ro = RigOptions(address);
-  VirtualRig reference(ro);
+  VirtualRig reference(RigOptions(address));
   int first = -1;
   for (int k = 0; k < kSets; ++k) {
     FrameSet set;
@@ -377,11 +399,13 @@ TEST(VirtualRigApp, ServesTheDatasetAsASubprocess) {
     }
   }
   source.reset();
-  app.join();  // the app stops by itself once each camera served kSets frames
-  out = read_log();
-  EXPECT_EQ(status, 0) << out;
-  EXPECT_NE(out.find("virtual-rig: ready"), std::string::npos) << out;
+  EXPECT_EQ(app.Stop(), 0) << read_log();
+  const std::string out = read_log();
   EXPECT_NE(out.find("CAM1 at 127.0.0.41"), std::string::npos) << out;
+  // The final status line: each camera served exactly the triggered frames.
+  EXPECT_NE(out.find("CAM0 " + std::to_string(kSets) + "  CAM1 " + std::to_string(kSets)),
+            std::string::npos)
+      << out;
 }
 
 }  // namespace
