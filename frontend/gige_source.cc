@@ -60,6 +60,8 @@ bool GigeSourceOptions::Check(std::string* error) const {
     *error = "pixel_format: '" + pixel_format + "' is not Mono8, BayerRG8 or RGB8";
   } else if (width < 0 || height < 0) {
     *error = "width/height: negative";
+  } else if (packet_size != 0 && (packet_size < 576 || packet_size > 65000)) {
+    *error = "packet_size: must be 0 (camera's) or in [576, 65000] bytes";
   } else if (n_buffers < 2) {
     *error = "n_buffers: at least 2";
   } else if (packet_timeout_ms <= 0 || frame_retention_ms <= 0) {
@@ -153,6 +155,10 @@ struct GigeFrameSource::Impl {
     if (options.exposure_us > 0.0) {
       arv_camera_set_exposure_time(camera, options.exposure_us, &error);
       if (error != nullptr) return fail("ExposureTime");
+    }
+    if (options.packet_size > 0 && arv_camera_is_gv_device(camera)) {
+      arv_camera_gv_set_packet_size(camera, options.packet_size, &error);
+      if (error != nullptr) return fail("GevSCPSPacketSize");
     }
     arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, &error);
     if (error != nullptr) return fail("AcquisitionMode");

@@ -41,6 +41,7 @@ struct GigeSourceOptions {
   int width = 0;                // 0 keeps the camera's, pixels
   int height = 0;               // 0 keeps the camera's, pixels
   double exposure_us = 0.0;     // <= 0 keeps the camera's, microseconds
+  int packet_size = 0;          // GVSP packet size, bytes (GevSCPSPacketSize); 0 keeps the camera's
   int n_buffers = 8;            // stream buffer pool per camera
   bool packet_resend = true;    // ask the camera to resend lost GVSP packets
   int packet_timeout_ms = 20;   // wait for a missing packet before asking for a resend, ms

@@ -1,0 +1,130 @@
+// The virtual GigE rig over loopback: 4 cameras of 1292 x 964 Mono8 served by Aravis' fake GigE
+// cameras (frontend/virtual_rig.h) and read back as software-triggered frame sets by
+// GigeFrameSource, both in this process (so they share this machine's cores, as the rig and the
+// tracker will). Each benchmark asks for sets at a fixed rate and reports the rate reached and
+// the incomplete and missing frames; the highest clean rate is the rig's capacity.
+//
+//   bench_gige [--benchmark_filter=...]      (as root: runs in a private network namespace)
+#include <benchmark/benchmark.h>
+#include <sched.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "frontend/gige_source.h"
+#include "frontend/virtual_rig.h"
+
+namespace collinear {
+namespace {
+
+constexpr int kCameras = 4;
+constexpr int kFrames = 8;
+constexpr int kWidth = 1292;
+constexpr int kHeight = 964;
+
+std::string g_dataset;
+
+// Textured noise so that every frame differs; the content does not change the network load.
+void WriteDataset(const std::string& dir) {
+  for (int c = 0; c < kCameras; ++c) {
+    const std::string cam = "CAM" + std::to_string(c);
+    std::filesystem::create_directories(dir + "/" + cam);
+    for (int f = 0; f < kFrames; ++f) {
+      cv::Mat image(kHeight, kWidth, CV_8UC1);
+      cv::RNG rng(100 * c + f);
+      rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+      cv::imwrite(DatasetFramePath(dir, cam, f), image);
+    }
+  }
+}
+
+// args: set rate (Hz), GVSP packet size (bytes), trigger (0 software, 1 free run).
+void BM_VirtualRig4Cameras(benchmark::State& state) {
+  const double rate_hz = static_cast<double>(state.range(0));
+  VirtualRigOptions ro;
+  ro.dataset_dir = g_dataset;
+  ro.fps = rate_hz;
+  ro.first_address = "127.0.0.10";
+  VirtualRig rig(ro);
+  rig.Start();
+  GigeSourceOptions so;
+  so.cameras = rig.Addresses();
+  so.fps = rate_hz;
+  so.packet_size = static_cast<int>(state.range(1));
+  so.trigger = state.range(2) == 0 ? GigeTrigger::kSoftware : GigeTrigger::kFreeRun;
+  so.frame_timeout_ms = std::max(200, static_cast<int>(3000.0 / rate_hz));
+  GigeFrameSource source(so);
+  FrameSet set;
+  for (int i = 0; i < 5; ++i) source.Next(&set);  // warm up (first frames of the acquisition)
+  const std::vector<GigeCameraStats> before = source.Stats();
+  int64_t sets = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const int64_t n_sets = static_cast<int64_t>(4.0 * rate_hz);  // about 4 s of sets
+  for (auto _ : state) {
+    for (int64_t i = 0; i < n_sets; ++i) {
+      source.Next(&set);
+      ++sets;
+    }
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::vector<GigeCameraStats> after = source.Stats();
+  int64_t ok = 0, incomplete = 0, missing = 0;
+  uint64_t lost_packets = 0;
+  for (size_t c = 0; c < after.size(); ++c) {
+    lost_packets += after[c].missing_packets - before[c].missing_packets;
+    ok += after[c].ok - before[c].ok;
+    incomplete += after[c].incomplete - before[c].incomplete;
+    missing += after[c].missing + after[c].errors - before[c].missing - before[c].errors;
+  }
+  state.counters["asked_hz"] = rate_hz;
+  state.counters["sets_hz"] = sets / elapsed_s;
+  state.counters["MB_s"] = ok * static_cast<double>(kWidth) * kHeight / elapsed_s / 1e6;
+  state.counters["incomplete"] = static_cast<double>(incomplete);
+  state.counters["missing"] = static_cast<double>(missing);
+  // Every packet the streams lost, also in frames no set took (free run).
+  state.counters["lost_packets"] = static_cast<double>(lost_packets);
+}
+
+void RateArgs(benchmark::internal::Benchmark* b) {
+  for (int packet : {1400, 9000, 60000}) {
+    for (int rate : {10, 20, 30, 40, 60, 80, 100}) b->Args({rate, packet, 0});
+  }
+  for (int packet : {1400, 9000, 60000}) {
+    for (int rate : {10, 20, 30, 40, 60}) b->Args({rate, packet, 1});
+  }
+  b->ArgNames({"rate_hz", "packet", "free_run"});
+}
+BENCHMARK(BM_VirtualRig4Cameras)
+    ->Apply(RateArgs)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace collinear
+
+int main(int argc, char** argv) {
+  // A private network namespace (root) keeps the GigE traffic on this process's own loopback.
+  if (unshare(CLONE_NEWNET) == 0) {
+    if (std::system("ip link set lo up") != 0) return 1;
+  } else {
+    std::cerr << "bench_gige: no private network namespace (not root?); using the host's lo\n";
+  }
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("collinear_bench_gige_" + std::to_string(getpid())))
+          .string();
+  std::filesystem::create_directories(dir);
+  collinear::g_dataset = dir;
+  collinear::WriteDataset(dir);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::filesystem::remove_all(dir);
+  return 0;
+}
