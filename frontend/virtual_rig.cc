@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "estimation/errors.h"
+#include "estimation/rig_io.h"
 #include "frontend/image_io.h"
 
 namespace collinear {
@@ -106,15 +107,28 @@ std::vector<std::string> DatasetCameraNames(const std::string& dir) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir, 0, "", "not a dataset folder");
   std::vector<std::string> names;
-  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-    if (!e.is_directory()) continue;
-    const std::string name = e.path().filename().string();
-    if (fs::exists(DatasetFramePath(dir, name, 0))) names.push_back(name);
+  const std::string rig_path = (fs::path(dir) / "rig.yaml").string();
+  if (fs::exists(rig_path)) {
+    // The rig file's cameras, in its order; each needs its image folder.
+    RigReadOptions read;
+    read.require_eop = false;
+    for (const Camera& camera : ReadRigFile(rig_path, read).rig.cameras) {
+      if (!fs::exists(DatasetFramePath(dir, camera.name(), 0))) {
+        throw InputError(DatasetFramePath(dir, camera.name(), 0), 0, "",
+                         "camera " + camera.name() + " of " + rig_path + " has no first frame");
+      }
+      names.push_back(camera.name());
+    }
+  } else {
+    // No rig file: the subfolders that hold a first frame, sorted.
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+      if (!e.is_directory()) continue;
+      const std::string name = e.path().filename().string();
+      if (fs::exists(DatasetFramePath(dir, name, 0))) names.push_back(name);
+    }
+    std::sort(names.begin(), names.end());
   }
-  std::sort(names.begin(), names.end());
-  if (names.empty()) {
-    throw InputError(dir, 0, "", "no camera folder with a 000000.png in the dataset");
-  }
+  if (names.empty()) throw InputError(dir, 0, "", "no camera with a 000000.png in the dataset");
   return names;
 }
 

@@ -25,9 +25,9 @@
 
 namespace collinear {
 
-// The cameras of a dataset folder, in rig order. Until the rig YAML reader is used here, the
-// names are the subfolders of `dir` that hold a 000000.png, sorted. Throws InputError naming the
-// folder when there is none.
+// The cameras of a dataset folder, in rig order: those of DIR/rig.yaml (each must have
+// DIR/<name>/000000.png), or without a rig file the subfolders that hold a 000000.png, sorted.
+// Throws InputError naming the file or folder.
 std::vector<std::string> DatasetCameraNames(const std::string& dir);
 
 // Number of frames of camera `camera` in the dataset: consecutive NNNNNN.png from 000000. Throws

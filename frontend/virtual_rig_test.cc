@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "estimation/errors.h"
@@ -60,9 +62,30 @@ TEST(VirtualRigOptions, CheckNamesTheField) {
   EXPECT_EQ(error.rfind("pixel_format", 0), 0u) << error;
 }
 
-TEST(Dataset, CameraNamesAreSortedSubfoldersWithFrames) {
+TEST(Dataset, CameraNamesComeFromTheRigFileInItsOrder) {
+  const std::string dir = testing::MakeTempDir("collinear_vrig_");
+  testing::WriteDataset(dir, 3, 2, 16, 8, false);
+  {
+    std::ofstream rig(dir + "/rig.yaml");
+    rig << "cameras:\n  - name: CAM2\n    iop: {f: 8.0}\n  - name: CAM0\n    iop: {f: 8.0}\n";
+  }
+  EXPECT_EQ(DatasetCameraNames(dir), (std::vector<std::string>{"CAM2", "CAM0"}));
+  {
+    std::ofstream rig(dir + "/rig.yaml");
+    rig << "cameras:\n  - name: CAM7\n    iop: {f: 8.0}\n";
+  }
+  try {
+    DatasetCameraNames(dir);
+    FAIL() << "a rig camera without images was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("CAM7"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Dataset, CameraNamesAreSortedSubfoldersWithFramesWithoutARigFile) {
   const std::string dir = testing::MakeTempDir("collinear_vrig_");
   testing::WriteDataset(dir, 3, 4, 16, 8, false);
+  std::remove((dir + "/rig.yaml").c_str());
   std::system(("mkdir -p " + dir + "/AAA_empty").c_str());  // no 000000.png: not a camera
   const std::vector<std::string> names = DatasetCameraNames(dir);
   EXPECT_EQ(names, (std::vector<std::string>{"CAM0", "CAM1", "CAM2"}));

@@ -39,7 +39,9 @@ inline void WriteDataset(const std::string& dir,
                          bool colour) {
   std::ofstream rig(dir + "/rig.yaml");
   rig << "cameras:\n";
-  for (int c = 0; c < n_cameras; ++c) rig << "  - name: CAM" << c << "\n";
+  for (int c = 0; c < n_cameras; ++c) {
+    rig << "  - name: CAM" << c << "\n    iop: {f: 8.0}\n";  // the rig reader needs an f
+  }
   std::ofstream frames(dir + "/frames.csv");
   frames << "frame,t_ns\n";
   for (int f = 0; f < n_frames; ++f) frames << f << "," << f * 100000000LL << "\n";
