@@ -92,11 +92,11 @@ void BM_VirtualRig4Cameras(benchmark::State& state) {
 }
 
 void RateArgs(benchmark::internal::Benchmark* b) {
-  for (int packet : {1400, 9000, 60000}) {
-    for (int rate : {10, 20, 30, 40, 60, 80, 100}) b->Args({rate, packet, 0});
-  }
-  for (int packet : {1400, 9000, 60000}) {
-    for (int rate : {10, 20, 30, 40, 60}) b->Args({rate, packet, 1});
+  for (int free_run : {0, 1}) {
+    for (int rate : {10, 20, 30, 40, 60}) b->Args({rate, 1400, free_run});
+    for (int packet : {9000, 60000}) {
+      for (int rate : {10, 20, 40, 60, 80, 100, 150}) b->Args({rate, packet, free_run});
+    }
   }
   b->ArgNames({"rate_hz", "packet", "free_run"});
 }

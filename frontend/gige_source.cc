@@ -35,6 +35,24 @@ std::string TakeError(GError** error) {
   return message;
 }
 
+// The address (or Aravis device id) of the camera with this DeviceSerialNumber, found by GigE
+// Vision discovery (a broadcast on every interface: callers allow it only inside a private
+// network namespace); "" when none answers. Aravis matches its own ids, not bare serials.
+std::string FindBySerial(const std::string& serial) {
+  static std::mutex discovery_mu;  // Aravis' device list is one global
+  std::lock_guard<std::mutex> lock(discovery_mu);
+  arv_update_device_list();
+  for (unsigned i = 0; i < arv_get_n_devices(); ++i) {
+    const char* s = arv_get_device_serial_nbr(i);
+    if (s == nullptr || serial != s) continue;
+    const char* address = arv_get_device_address(i);
+    if (address != nullptr && IsIpv4Address(address)) return address;
+    const char* id = arv_get_device_id(i);
+    return id != nullptr ? id : "";
+  }
+  return "";
+}
+
 }  // namespace
 
 const char* GigeTriggerName(GigeTrigger trigger) {
@@ -129,7 +147,12 @@ struct GigeFrameSource::Impl {
   // worker disconnected.
   std::string Connect(Worker* w) {
     GError* error = nullptr;
-    ArvCamera* camera = arv_camera_new(w->id.c_str(), &error);
+    std::string target = w->id;
+    if (!IsIpv4Address(target)) {
+      target = FindBySerial(w->id);
+      if (target.empty()) return "no camera with serial number " + w->id + " answers discovery";
+    }
+    ArvCamera* camera = arv_camera_new(target.c_str(), &error);
     if (camera == nullptr || error != nullptr) {
       std::string why = TakeError(&error);
       if (camera != nullptr) g_object_unref(camera);

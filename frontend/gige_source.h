@@ -29,8 +29,9 @@ const char* GigeTriggerName(GigeTrigger trigger);  // "software", "free"
 GigeTrigger GigeTriggerFromName(const std::string& name);  // throws InputError
 
 struct GigeSourceOptions {
-  // The cameras: IPv4 addresses ("127.0.0.10"), or serial numbers, which need GigE Vision
-  // discovery (a broadcast on every interface) and are refused unless allow_discovery is set.
+  // The cameras: IPv4 addresses ("127.0.0.10"; opened directly, no broadcast), or
+  // DeviceSerialNumbers ("CAM0"), found by GigE Vision discovery (arv_update_device_list, a
+  // broadcast on every interface) and refused unless allow_discovery is set.
   std::vector<std::string> cameras;
   // Names of the cameras in the frame sets; empty: each camera's DeviceSerialNumber.
   std::vector<std::string> names;

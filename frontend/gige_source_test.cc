@@ -332,6 +332,26 @@ TEST(GigeFrameSource, UnreachableAddressIsAnInputError) {
   EXPECT_THROW(GigeFrameSource source(o), InputError);
 }
 
+TEST(GigeFrameSource, OpensBySerialThroughDiscoveryInsideAPrivateNamespace) {
+  if (!kIsolated) {
+    GTEST_SKIP() << "discovery broadcasts on every interface: only inside a private namespace";
+  }
+  VirtualRig rig(RigOptions("127.0.0.36"));
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  o.cameras = {"CAM1", "CAM0"};  // serial numbers, in another order than the addresses
+  o.allow_discovery = true;
+  GigeFrameSource source(o);
+  EXPECT_EQ(source.CameraNames(), (std::vector<std::string>{"CAM1", "CAM0"}));
+  FrameSet set;
+  ASSERT_TRUE(source.Next(&set));
+  ASSERT_EQ(set.frames[0].status, FrameStatus::kOk);
+  ASSERT_EQ(set.frames[1].status, FrameStatus::kOk);
+  const int f1 = SceneFrameOf(rig, 1, set.frames[0].image);  // slot 0 is CAM1
+  EXPECT_GE(f1, 0);
+  EXPECT_EQ(SceneFrameOf(rig, 0, set.frames[1].image), f1);
+}
+
 // Runs a shell command in a thread; the destructor stops the process it started (SIGTERM to the
 // pid the command wrote to pid_file) and joins.
 class BackgroundCommand {
