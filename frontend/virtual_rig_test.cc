@@ -142,3 +142,30 @@ TEST(ToSensorFormat, BayerRg8IsAnRggbMosaicOfTheColourImage) {
 
 }  // namespace
 }  // namespace collinear
+
+namespace collinear {
+namespace {
+
+TEST(VirtualRigApp, BadInputExitsWithStatus2AndNamesTheProblem) {
+  const std::string dir = testing::MakeTempDir("collinear_vrig_");
+  testing::WriteDataset(dir, 2, 2, 16, 8, false);
+  const std::string bin = testing::CollinearBinary() + " virtual-rig";
+  std::string out;
+  EXPECT_EQ(testing::RunCommand(bin + " --dataset=" + dir + "/nonexistent", &out), 2) << out;
+  EXPECT_NE(out.find("nonexistent"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(bin, &out), 2) << out;
+  EXPECT_NE(out.find("--dataset"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(bin + " --dataset=" + dir + " --stall=CAM1:5s", &out), 2) << out;
+  EXPECT_NE(out.find("stall"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(bin + " --dataset=" + dir + " --lag=CAM5:1", &out), 2) << out;
+  EXPECT_NE(out.find("CAM5"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(bin + " --dataset=" + dir + " --pixel_format=Mono16", &out), 2)
+      << out;
+  EXPECT_NE(out.find("Mono16"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(bin + " --dataset=" + dir + " --address=10.1.2.3", &out), 2)
+      << out;
+  EXPECT_NE(out.find("loopback"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace collinear
