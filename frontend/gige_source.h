@@ -7,7 +7,9 @@
 // all have answered or the set's deadline passed: a late, silent or disconnected camera gets
 // FrameStatus::kMissing in its slot and never stalls the others. A worker whose camera stops
 // answering (GVCP error, heartbeat lost) tears it down and reconnects in its own thread every
-// Options::reconnect_interval_ms until it answers again, re-applying the configuration.
+// Options::reconnect_interval_ms until it answers again, re-applying the configuration. A worker
+// still busy when a set is requested is not waited for, and skips that set rather than trigger
+// its camera late (which would give a frame of another scene time).
 #ifndef COLLINEAR_FRONTEND_GIGE_SOURCE_H_
 #define COLLINEAR_FRONTEND_GIGE_SOURCE_H_
 

@@ -169,7 +169,7 @@ TEST(GigeFrameSource, GenicamFeaturesAndBayerRg8) {
   }
 }
 
-TEST(GigeFrameSource, AravisToolsOpenAndStreamAVirtualCamera) {
+TEST(GigeFrameSource, AravisCameraTestOpensAndStreamsAVirtualCamera) {
   VirtualRig rig(RigOptions("127.0.0.20"));
   START_RIG_OR_SKIP(rig);
   std::string out;
@@ -184,11 +184,16 @@ TEST(GigeFrameSource, AravisToolsOpenAndStreamAVirtualCamera) {
   ASSERT_TRUE(std::regex_search(out, m, std::regex("n_failures\\s*=\\s*(\\d+)"))) << out;
   EXPECT_EQ(std::stoi(m[1]), 0) << out;
   EXPECT_NE(out.find("CAM0"), std::string::npos) << out;  // the serial number it printed
+}
 
+TEST(GigeFrameSource, AravisToolReadsFeaturesOfAVirtualCamera) {
   if (testing::RunCommand("command -v arv-tool-0.8") != 0) {
-    GTEST_SKIP() << "arv-tool-0.8 is not installed (Debian 12's aravis-tools does not ship it); "
-                    "arv-camera-test-0.8 part passed";
+    GTEST_SKIP() << "arv-tool-0.8 is not installed (Debian 12's aravis-tools does not ship it)";
   }
+  VirtualRig rig(RigOptions("127.0.0.22"));
+  START_RIG_OR_SKIP(rig);
+  std::string out;
+  const std::string address = rig.Addresses()[0];
   ASSERT_EQ(testing::RunCommand("arv-tool-0.8 -a " + address + " control Width Height", &out), 0)
       << out;
   EXPECT_NE(out.find("1292"), std::string::npos) << out;

@@ -13,6 +13,18 @@
 // trigger sent to all cameras yields frames of the same scene index, and a camera that missed
 // triggers (a stall) joins the others again by itself. In free run the fill time stands for the
 // trigger time (the fake cameras fill on a shared wall-clock grid).
+//
+// Faults: a lost-packet ratio drops GVSP packets at random (Aravis 0.8's fake camera ignores
+// packet-resend requests, so every loss leaves its frame incomplete); a stall destroys the device
+// for a while and creates it anew, like a power cycle (the host loses control and must reconnect
+// and reconfigure; the registers come back with the rig's defaults); a lag makes a camera serve
+// the scene frame `frames` epochs older than the others'. ExposureTimeAbs and gain are features
+// only: the images are served as the dataset has them.
+//
+// Binding: each device's GVCP/GVSP sockets are bound to its 127.x address; Aravis also binds a
+// discovery socket to 255.255.255.255:3956, which on the host's namespace could answer broadcast
+// discovery arriving on other interfaces. Run the rig in a private network namespace (the tests
+// and bench_gige do) where that matters.
 #ifndef COLLINEAR_FRONTEND_VIRTUAL_RIG_H_
 #define COLLINEAR_FRONTEND_VIRTUAL_RIG_H_
 
