@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
@@ -136,6 +137,21 @@ int DatasetFrameCount(const std::string& dir, const std::string& camera) {
   int n = 0;
   while (fs::exists(DatasetFramePath(dir, camera, n))) ++n;
   if (n == 0) throw InputError(DatasetFramePath(dir, camera, 0), 0, "", "missing frame image");
+  return n;
+}
+
+int DatasetFramesCsvCount(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "frames.csv").string();
+  std::ifstream in(path);
+  if (!in) return -1;
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("frame", 0) != 0) {
+    throw InputError(path, 1, "", "expected the header frame,t_ns");
+  }
+  int n = 0;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line != "\r") ++n;
+  }
   return n;
 }
 
@@ -477,6 +493,11 @@ VirtualRig::VirtualRig(const VirtualRigOptions& options) : impl_(new Impl) {
                      options.pixel_format);
   m.width = first_image.cols;
   m.height = first_image.rows;
+  // Every camera must have every frame: those listed in frames.csv, or the first camera's.
+  int expected_frames = DatasetFramesCsvCount(options.dataset_dir);
+  const std::string frames_source =
+      expected_frames >= 0 ? (fs::path(options.dataset_dir) / "frames.csv").string()
+                           : "camera " + m.names[0];
   for (size_t i = 0; i < m.names.size(); ++i) {
     auto cam = std::make_unique<Impl::Camera>();
     cam->rig = &m;
@@ -491,7 +512,17 @@ VirtualRig::VirtualRig(const VirtualRigOptions& options) : impl_(new Impl) {
     if ((a >> 24) != 127) throw InputError("", 0, "address", "addresses leave 127.0.0.0/8");
     cam->address = Ipv4ToString(a);
     const int n = DatasetFrameCount(options.dataset_dir, cam->name);
-    m.n_frames = i == 0 ? n : std::min(m.n_frames, n);
+    if (expected_frames < 0) expected_frames = n;
+    if (n < expected_frames) {
+      throw InputError(DatasetFramePath(options.dataset_dir, cam->name, n), 0, "",
+                       "missing frame (" + frames_source + " has " +
+                           std::to_string(expected_frames) + " frames)");
+    }
+    if (n > expected_frames) {
+      throw InputError(DatasetFramePath(options.dataset_dir, m.names[0], expected_frames), 0, "",
+                       "missing frame (camera " + cam->name + " has " + std::to_string(n) + ")");
+    }
+    m.n_frames = n;
     m.cameras.push_back(std::move(cam));
   }
   for (const StallFault& s : options.stalls) {

@@ -46,6 +46,10 @@ std::vector<std::string> DatasetCameraNames(const std::string& dir);
 // InputError when there is none.
 int DatasetFrameCount(const std::string& dir, const std::string& camera);
 
+// Number of frames listed in DIR/frames.csv (rows after the header), -1 when there is no such
+// file. Throws InputError for a file without the frame,t_ns header.
+int DatasetFramesCsvCount(const std::string& dir);
+
 // Path of one frame image: DIR/CAM/NNNNNN.png.
 std::string DatasetFramePath(const std::string& dir, const std::string& camera, int frame);
 
@@ -95,7 +99,9 @@ struct VirtualCameraStats {
 
 class VirtualRig {
  public:
-  // Reads the dataset's camera list and frame counts and checks the options; throws InputError.
+  // Reads the dataset's camera list and frame counts and checks the options; throws InputError
+  // (naming the first missing image) when a camera lacks a frame of frames.csv (or, without it,
+  // of the first camera).
   explicit VirtualRig(const VirtualRigOptions& options);
   ~VirtualRig();
   VirtualRig(const VirtualRig&) = delete;
@@ -110,7 +116,7 @@ class VirtualRig {
   const std::vector<std::string>& CameraNames() const;
   // The loopback address of each camera, in CameraNames() order.
   std::vector<std::string> Addresses() const;
-  int FrameCount() const;  // frames in the loop (the shortest camera's count)
+  int FrameCount() const;  // frames in the loop
   int Width() const;
   int Height() const;
   std::vector<VirtualCameraStats> Stats() const;

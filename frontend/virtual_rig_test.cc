@@ -106,6 +106,15 @@ TEST(Dataset, RigRejectsUnknownFaultCameraAndSizeMismatch) {
   o.lags.push_back(ParseLagFault("CAM9:1"));
   EXPECT_THROW(VirtualRig rig(o), InputError);
   o.lags.clear();
+  // A camera missing a frame of frames.csv: the message names the missing image.
+  std::remove(DatasetFramePath(dir, "CAM1", 2).c_str());
+  try {
+    VirtualRig rig(o);
+    FAIL() << "a dataset with a missing frame was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("CAM1/000002.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frames.csv"), std::string::npos) << e.what();
+  }
   cv::imwrite(DatasetFramePath(dir, "CAM1", 2), cv::Mat(9, 16, CV_8UC1, cv::Scalar(1)));
   try {
     VirtualRig rig(o);
