@@ -14,6 +14,7 @@ int IntersectMain();
 int ResectMain();
 int DemoMain();
 int RenderMain();
+int VirtualRigMain();
 
 }  // namespace apps
 }  // namespace collinear
