@@ -1,0 +1,362 @@
+#include "frontend/lucas_kanade.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <opencv2/core/hal/intrin.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "estimation/errors.h"
+
+namespace collinear {
+
+const char* LkGradientName(LkGradient gradient) {
+  switch (gradient) {
+    case LkGradient::kScharr:
+      return "scharr";
+    case LkGradient::kCentralDifference:
+      return "central";
+  }
+  return "?";
+}
+
+LkGradient LkGradientFromName(const std::string& name) {
+  if (name == "scharr") return LkGradient::kScharr;
+  if (name == "central") return LkGradient::kCentralDifference;
+  throw InputError("", 0, "gradient", "unknown gradient '" + name + "' (scharr, central)");
+}
+
+bool LucasKanadeOptions::Check(std::string* error) const {
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (window_size < 3 || window_size % 2 == 0 || window_size > 255) {
+    return fail("window_size must be odd and in [3, 255], got " + std::to_string(window_size));
+  }
+  if (max_level < 0 || max_level > 10) {
+    return fail("max_level must be in [0, 10], got " + std::to_string(max_level));
+  }
+  if (max_iterations < 1) {
+    return fail("max_iterations must be >= 1, got " + std::to_string(max_iterations));
+  }
+  if (!(epsilon_px >= 0.0) || !std::isfinite(epsilon_px)) {
+    return fail("epsilon_px must be finite and >= 0");
+  }
+  if (!(min_eigenvalue >= 0.0) || !std::isfinite(min_eigenvalue)) {
+    return fail("min_eigenvalue must be finite and >= 0");
+  }
+  return true;
+}
+
+void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options, bool with_gradients) {
+  std::string error;
+  if (!options.Check(&error)) throw std::invalid_argument("LucasKanadeOptions: " + error);
+  if (image.empty()) throw InputError("", 0, "image", "empty image given to the LK pyramid");
+  if (image.type() != CV_8UC1 && image.type() != CV_8UC3) {
+    throw InputError("", 0, "image",
+                     "the LK pyramid needs an 8-bit grey or colour image, got OpenCV type " +
+                         std::to_string(image.type()));
+  }
+  border_px_ = options.BorderPx();
+  has_gradients_ = with_gradients;
+  gradient_ = options.gradient;
+  grey_.resize(options.max_level + 1);
+  if (image.channels() == 3) {
+    cv::cvtColor(image, grey_[0], cv::COLOR_BGR2GRAY);
+  } else {
+    grey_[0] = image;  // shares the caller's pixels; read only
+  }
+  int num = 1;
+  // Like cv::buildOpticalFlowPyramid: stop before a level smaller than the window.
+  for (int l = 1; l <= options.max_level; ++l) {
+    const cv::Size below = grey_[l - 1].size();
+    const cv::Size size((below.width + 1) / 2, (below.height + 1) / 2);
+    if (size.width <= options.window_size || size.height <= options.window_size) break;
+    cv::pyrDown(grey_[l - 1], grey_[l], size);
+    ++num;
+  }
+  levels_.resize(num);
+  const int b = border_px_;
+  for (int l = 0; l < num; ++l) {
+    Level& level = levels_[l];
+    level.cols = grey_[l].cols;
+    level.rows = grey_[l].rows;
+    cv::copyMakeBorder(grey_[l], padded_, b, b, b, b, cv::BORDER_REFLECT_101);
+    padded_.convertTo(level.image, CV_32F);
+    if (with_gradients) {
+      if (options.gradient == LkGradient::kScharr) {
+        cv::Scharr(padded_, level.grad_x, CV_32F, 1, 0, 1.0 / 32.0, 0.0, cv::BORDER_REFLECT_101);
+        cv::Scharr(padded_, level.grad_y, CV_32F, 0, 1, 1.0 / 32.0, 0.0, cv::BORDER_REFLECT_101);
+      } else {
+        // ksize 1: the kernel [-1 0 1] without smoothing across; / 2 gives Eq. 2.33.
+        cv::Sobel(padded_, level.grad_x, CV_32F, 1, 0, 1, 0.5, 0.0, cv::BORDER_REFLECT_101);
+        cv::Sobel(padded_, level.grad_y, CV_32F, 0, 1, 1, 0.5, 0.0, cv::BORDER_REFLECT_101);
+      }
+    } else {
+      level.grad_x.release();
+      level.grad_y.release();
+    }
+  }
+}
+
+namespace {
+
+// The row stride of the window buffers: the window width rounded up to whole SIMD vectors. The
+// extra columns of the gradient buffers are zero, so they add nothing to the sums.
+int WindowStride(int window) { return (window + 3) / 4 * 4; }
+
+// Whether a window of `rows` x `stride` samples (plus the one extra column and row that bilinear
+// interpolation reads) at integer top-left (x, y) of a level lies inside its padded image.
+bool InsidePadded(const LkPyramid::Level& level, int border, int x, int y, int stride, int rows) {
+  return x + border >= 0 && y + border >= 0 && x + border + stride + 1 <= level.image.cols &&
+         y + border + rows + 1 <= level.image.rows;
+}
+
+// Bilinear samples of src at (x + a + i, y + b + j), i < stride, j < rows, into dst (row stride
+// `stride`). (x, y) are level coordinates of an unpadded pixel; a, b in [0, 1).
+void SampleWindow(const cv::Mat& src,
+                  int border,
+                  int x,
+                  int y,
+                  float a,
+                  float b,
+                  int rows,
+                  int stride,
+                  float* dst) {
+  const cv::v_float32x4 w00 = cv::v_setall_f32((1.f - a) * (1.f - b));
+  const cv::v_float32x4 w01 = cv::v_setall_f32(a * (1.f - b));
+  const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - a) * b);
+  const cv::v_float32x4 w11 = cv::v_setall_f32(a * b);
+  for (int j = 0; j < rows; ++j) {
+    const float* s0 = src.ptr<float>(y + border + j) + x + border;
+    const float* s1 = s0 + src.step1();
+    float* d = dst + j * stride;
+    for (int i = 0; i < stride; i += 4) {
+      cv::v_float32x4 v = cv::v_load(s0 + i) * w00;
+      v = cv::v_muladd(cv::v_load(s0 + i + 1), w01, v);
+      v = cv::v_muladd(cv::v_load(s1 + i), w10, v);
+      v = cv::v_muladd(cv::v_load(s1 + i + 1), w11, v);
+      cv::v_store(d + i, v);
+    }
+  }
+}
+
+struct Workspace {
+  std::vector<float> i_win, ix_win, iy_win;
+};
+
+// One point through all levels (Table 2.3). Coordinates inside are window top-left corners in the
+// level's pixels, as in OpenCV's tracker.
+LkTrack TrackPoint(const LkPyramid& prev,
+                   const LkPyramid& next,
+                   int top_level,
+                   const PixelPoint& prev_point,
+                   const PixelPoint* guess,
+                   const LucasKanadeOptions& options,
+                   Workspace* ws) {
+  const int w = options.window_size;
+  const int stride = WindowStride(w);
+  const int border = prev.border_px();
+  const float half = static_cast<float>((w - 1) / 2);
+  const float eps2 = static_cast<float>(options.epsilon_px * options.epsilon_px);
+  const float min_eig = static_cast<float>(options.min_eigenvalue);
+  const float area = static_cast<float>(w * w);
+  ws->i_win.resize(static_cast<size_t>(w) * stride);
+  ws->ix_win.resize(static_cast<size_t>(w) * stride);
+  ws->iy_win.resize(static_cast<size_t>(w) * stride);
+  float* iw = ws->i_win.data();
+  float* ixw = ws->ix_win.data();
+  float* iyw = ws->iy_win.data();
+
+  LkTrack track;
+  track.tracked = true;
+  // Centre of the tracked window in the current level's pixels.
+  float cx = 0.f, cy = 0.f;
+  for (int l = top_level; l >= 0; --l) {
+    const LkPyramid::Level& A = prev.level(l);
+    const LkPyramid::Level& B = next.level(l);
+    const float scale = 1.0f / static_cast<float>(1 << l);
+    if (l == top_level) {
+      const PixelPoint& start = guess != nullptr ? *guess : prev_point;
+      cx = static_cast<float>(start.c) * scale;
+      cy = static_cast<float>(start.r) * scale;
+    } else {
+      cx *= 2.f;  // the motion doubles going down a level (Table 2.3)
+      cy *= 2.f;
+    }
+    const float px = static_cast<float>(prev_point.c) * scale - half;
+    const float py = static_cast<float>(prev_point.r) * scale - half;
+    const int ipx = static_cast<int>(std::floor(px));
+    const int ipy = static_cast<int>(std::floor(py));
+    if (!InsidePadded(A, border, ipx, ipy, stride, w)) {
+      if (l == 0) track.tracked = false;
+      continue;
+    }
+    // The previous image's window and its gradients, fixed through the iterations (Table 2.3).
+    const float pa = px - ipx, pb = py - ipy;
+    SampleWindow(A.image, border, ipx, ipy, pa, pb, w, stride, iw);
+    SampleWindow(A.grad_x, border, ipx, ipy, pa, pb, w, stride, ixw);
+    SampleWindow(A.grad_y, border, ipx, ipy, pa, pb, w, stride, iyw);
+    cv::v_float32x4 s_xx = cv::v_setzero_f32(), s_xy = s_xx, s_yy = s_xx;
+    for (int j = 0; j < w; ++j) {
+      float* gx = ixw + j * stride;
+      float* gy = iyw + j * stride;
+      for (int i = w; i < stride; ++i) gx[i] = gy[i] = 0.f;  // the padding adds nothing
+      for (int i = 0; i < stride; i += 4) {
+        const cv::v_float32x4 vx = cv::v_load(gx + i), vy = cv::v_load(gy + i);
+        s_xx = cv::v_muladd(vx, vx, s_xx);
+        s_xy = cv::v_muladd(vx, vy, s_xy);
+        s_yy = cv::v_muladd(vy, vy, s_yy);
+      }
+    }
+    // Eq. 2.35: the gradient matrix G.
+    const float a11 = cv::v_reduce_sum(s_xx), a12 = cv::v_reduce_sum(s_xy),
+                a22 = cv::v_reduce_sum(s_yy);
+    const float det = a11 * a22 - a12 * a12;
+    const float eig_min =
+        (a11 + a22 - std::sqrt((a11 - a22) * (a11 - a22) + 4.f * a12 * a12)) / (2.f * area);
+    if (eig_min < min_eig || det < std::numeric_limits<float>::epsilon()) {
+      if (l == 0) track.tracked = false;
+      continue;
+    }
+    const float inv_det = 1.f / det;
+    float qx = cx - half, qy = cy - half;
+    float prev_dx = 0.f, prev_dy = 0.f;
+    int it = 0;
+    for (; it < options.max_iterations; ++it) {
+      const int iqx = static_cast<int>(std::floor(qx));
+      const int iqy = static_cast<int>(std::floor(qy));
+      if (!InsidePadded(B, border, iqx, iqy, stride, w)) {
+        if (l == 0) track.tracked = false;
+        break;
+      }
+      const float qa = qx - iqx, qb = qy - iqy;
+      const cv::v_float32x4 w00 = cv::v_setall_f32((1.f - qa) * (1.f - qb));
+      const cv::v_float32x4 w01 = cv::v_setall_f32(qa * (1.f - qb));
+      const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - qa) * qb);
+      const cv::v_float32x4 w11 = cv::v_setall_f32(qa * qb);
+      cv::v_float32x4 b1 = cv::v_setzero_f32(), b2 = b1;
+      for (int j = 0; j < w; ++j) {
+        const float* s0 = B.image.ptr<float>(iqy + border + j) + iqx + border;
+        const float* s1 = s0 + B.image.step1();
+        const float* a_row = iw + j * stride;
+        const float* gx = ixw + j * stride;
+        const float* gy = iyw + j * stride;
+        for (int i = 0; i < stride; i += 4) {
+          cv::v_float32x4 v = cv::v_load(s0 + i) * w00;
+          v = cv::v_muladd(cv::v_load(s0 + i + 1), w01, v);
+          v = cv::v_muladd(cv::v_load(s1 + i), w10, v);
+          v = cv::v_muladd(cv::v_load(s1 + i + 1), w11, v);
+          const cv::v_float32x4 diff = cv::v_load(a_row + i) - v;  // A - B = -It
+          b1 = cv::v_muladd(diff, cv::v_load(gx + i), b1);
+          b2 = cv::v_muladd(diff, cv::v_load(gy + i), b2);
+        }
+      }
+      const float sb1 = cv::v_reduce_sum(b1), sb2 = cv::v_reduce_sum(b2);
+      // Eq. 2.36: [du dv] = G^-1 sum (A - B) [Ix Iy].
+      const float dx = (a22 * sb1 - a12 * sb2) * inv_det;
+      const float dy = (a11 * sb2 - a12 * sb1) * inv_det;
+      qx += dx;
+      qy += dy;
+      if (dx * dx + dy * dy <= eps2) {
+        ++it;
+        break;
+      }
+      // An oscillation between two positions (OpenCV's rule): settle in the middle.
+      if (it > 0 && std::abs(dx + prev_dx) < 0.01f && std::abs(dy + prev_dy) < 0.01f) {
+        qx -= dx * 0.5f;
+        qy -= dy * 0.5f;
+        ++it;
+        break;
+      }
+      prev_dx = dx;
+      prev_dy = dy;
+    }
+    cx = qx + half;
+    cy = qy + half;
+    if (l == 0) track.iterations = it;
+  }
+  track.point.c = cx;
+  track.point.r = cy;
+  const LkPyramid::Level& A0 = prev.level(0);
+  if (track.tracked && (cx < -0.5f || cy < -0.5f || cx > A0.cols - 0.5f || cy > A0.rows - 0.5f)) {
+    track.tracked = false;
+  }
+  if (!track.tracked) {
+    track.error = std::numeric_limits<float>::infinity();
+    return track;
+  }
+  // OpenCV's error: the mean absolute difference of the windows at the final position.
+  const float qx = cx - half, qy = cy - half;
+  const int iqx = static_cast<int>(std::floor(qx)), iqy = static_cast<int>(std::floor(qy));
+  float* bw = ws->ix_win.data();  // reuse: the gradients are no longer needed
+  SampleWindow(next.level(0).image, border, iqx, iqy, qx - iqx, qy - iqy, w, stride, bw);
+  double sum = 0.0;
+  for (int j = 0; j < w; ++j) {
+    for (int i = 0; i < w; ++i) sum += std::abs(iw[j * stride + i] - bw[j * stride + i]);
+  }
+  track.error = static_cast<float>(sum / area);
+  return track;
+}
+
+}  // namespace
+
+void TrackLucasKanade(const LkPyramid& prev,
+                      const LkPyramid& next,
+                      const std::vector<PixelPoint>& prev_points,
+                      const LucasKanadeOptions& options,
+                      std::vector<LkTrack>* tracks,
+                      const std::vector<PixelPoint>* initial_guess) {
+  std::string error;
+  if (!options.Check(&error)) throw std::invalid_argument("LucasKanadeOptions: " + error);
+  if (prev.num_levels() == 0 || next.num_levels() == 0) {
+    throw std::invalid_argument("TrackLucasKanade: pyramid not built");
+  }
+  if (!prev.has_gradients()) {
+    throw std::invalid_argument("TrackLucasKanade: the previous pyramid has no gradients");
+  }
+  if (prev.border_px() < options.BorderPx() || next.border_px() != prev.border_px()) {
+    throw std::invalid_argument("TrackLucasKanade: pyramids built for another window size");
+  }
+  if (prev.level(0).cols != next.level(0).cols || prev.level(0).rows != next.level(0).rows) {
+    throw std::invalid_argument("TrackLucasKanade: the two images differ in size");
+  }
+  if (initial_guess != nullptr && initial_guess->size() != prev_points.size()) {
+    throw std::invalid_argument("TrackLucasKanade: initial_guess differs in size from the points");
+  }
+  const int top_level =
+      std::min({options.max_level, prev.num_levels() - 1, next.num_levels() - 1});
+  const int n = static_cast<int>(prev_points.size());
+  tracks->resize(n);
+  auto body = [&](const cv::Range& range) {
+    Workspace ws;
+    for (int i = range.start; i < range.end; ++i) {
+      (*tracks)[i] = TrackPoint(prev, next, top_level, prev_points[i],
+                                initial_guess != nullptr ? &(*initial_guess)[i] : nullptr,
+                                options, &ws);
+    }
+  };
+  // Parallel only when there is enough work to pay for the threads' start.
+  if (n >= 16) {
+    cv::parallel_for_(cv::Range(0, n), body, std::max(1, n / 8));
+  } else {
+    body(cv::Range(0, n));
+  }
+}
+
+std::vector<LkTrack> TrackLucasKanade(const cv::Mat& prev,
+                                      const cv::Mat& next,
+                                      const std::vector<PixelPoint>& prev_points,
+                                      const LucasKanadeOptions& options) {
+  LkPyramid prev_pyramid, next_pyramid;
+  prev_pyramid.Build(prev, options, /*with_gradients=*/true);
+  next_pyramid.Build(next, options, /*with_gradients=*/false);
+  std::vector<LkTrack> tracks;
+  TrackLucasKanade(prev_pyramid, next_pyramid, prev_points, options, &tracks);
+  return tracks;
+}
+
+}  // namespace collinear

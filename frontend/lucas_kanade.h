@@ -1,0 +1,124 @@
+// Pyramidal Lucas-Kanade feature tracking (Table 2.3, Eq. 2.25-2.36), after Bouguet's
+// description that the dissertation follows and that cv::calcOpticalFlowPyrLK implements:
+// per pyramid level, from the coarsest down, the gradient matrix G = [sum Ix^2, sum IxIy;
+// sum IxIy, sum Iy^2] of the previous image's window is built once (Eq. 2.35) and the motion is
+// refined by Newton steps d = G^-1 sum (A - B) [Ix, Iy] until the step is below epsilon
+// (Eq. 2.36); the motion is doubled going down a level.
+//
+// Sign of It: with A the previous and B the next image, the optical flow constraint
+// Ix u + Iy v = -It (Eq. 2.31) holds with It = B(x + u) - A(x), so the step is G^-1 sum (A - B) grad A.
+// (The printed Eq. 2.33 and Table 2.3 write A - B in one place and B - A in another; the test
+// LucasKanadeTest.SignOfItAgainstKnownShift pins the sign with a known shift.)
+//
+// Shape of OpenCV's API (reusable pyramids, per-point status and error, termination criteria)
+// with typed inputs. Differences from OpenCV: float images and float arithmetic in the inner loops
+// (OpenCV uses 16-bit fixed point with 14-bit interpolation weights), gradients stored per level
+// in the pyramid (OpenCV stores them in the previous image's pyramid too, or recomputes them per
+// call), and a tracked point must end inside the image to get status 1.
+#ifndef COLLINEAR_FRONTEND_LUCAS_KANADE_H_
+#define COLLINEAR_FRONTEND_LUCAS_KANADE_H_
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "estimation/types.h"
+
+namespace collinear {
+
+// How the spatial gradients Ix, Iy are computed on each pyramid level.
+enum class LkGradient {
+  kScharr,           // 3x3 Scharr / 32, as cv::calcOpticalFlowPyrLK (better rotation behaviour)
+  kCentralDifference,  // (A(x+1) - A(x-1)) / 2, Eq. 2.33
+};
+const char* LkGradientName(LkGradient gradient);  // "scharr", "central"
+// Throws InputError for an unknown name.
+LkGradient LkGradientFromName(const std::string& name);
+
+struct LucasKanadeOptions {
+  // Side of the square integration window, pixels (odd, >= 3). OpenCV's default is 21.
+  int window_size = 21;
+  // Highest pyramid level (0 = full resolution only), like OpenCV's maxLevel: levels 0..max_level,
+  // each half the size of the one below. OpenCV's default is 3.
+  int max_level = 3;
+  // Newton iterations per level at most. OpenCV's default is 30.
+  int max_iterations = 30;
+  // Stop iterating at a level when the step is at most this long, pixels. OpenCV's default 0.01.
+  double epsilon_px = 0.01;
+  // A window whose gradient matrix has a smaller minimum eigenvalue per window pixel, in
+  // (grey levels / pixel)^2, is untrackable (status 0). OpenCV's default minEigThreshold 1e-4 is
+  // in its fixed-point units; 1e-4 * 32^2 = 0.1 here.
+  double min_eigenvalue = 0.1;
+  // Gradient operator on each level.
+  LkGradient gradient = LkGradient::kScharr;
+
+  // False with a message naming the bad field.
+  bool Check(std::string* error) const;
+  // Border, pixels, that pyramids used with these options carry on every side.
+  int BorderPx() const { return window_size + 1; }
+};
+
+// A Gaussian image pyramid (cv::pyrDown) of one grey image, each level stored as float with a
+// replicated border (BORDER_REFLECT_101) so that windows near the edge read defined values, and,
+// optionally, its gradients. Build() reuses the buffers of an earlier build of the same size, so
+// keep one pyramid per camera and swap previous/next between frames.
+class LkPyramid {
+ public:
+  struct Level {
+    cv::Mat image;   // CV_32F, (rows + 2 border) x (cols + 2 border), grey levels 0..255
+    cv::Mat grad_x;  // CV_32F like image, d image / d c, grey levels per pixel (empty without)
+    cv::Mat grad_y;  // CV_32F like image, d image / d r
+    int cols = 0;    // size of the level without the border, pixels
+    int rows = 0;
+  };
+
+  // image: CV_8UC1, CV_8UC3 (B, G, R order, converted to grey) or CV_32FC1. Throws InputError for
+  // any other type or an empty image.
+  void Build(const cv::Mat& image, const LucasKanadeOptions& options, bool with_gradients);
+
+  int num_levels() const { return static_cast<int>(levels_.size()); }
+  int border_px() const { return border_px_; }
+  bool has_gradients() const { return has_gradients_; }
+  LkGradient gradient() const { return gradient_; }
+  const Level& level(int i) const { return levels_[i]; }
+
+ private:
+  std::vector<Level> levels_;
+  std::vector<cv::Mat> grey_;  // the unpadded 8-bit levels, kept for reuse
+  cv::Mat padded_;             // scratch
+  int border_px_ = 0;
+  bool has_gradients_ = false;
+  LkGradient gradient_ = LkGradient::kScharr;
+};
+
+// Per-point outcome, like OpenCV's status and err outputs.
+struct LkTrack {
+  PixelPoint point;     // the tracked position in the next image (pixel centres at integers)
+  bool tracked = false;  // status: true when tracked
+  // Mean absolute grey-level difference between the two windows at the final position, grey
+  // levels (OpenCV's default error measure); +inf when not tracked.
+  float error = 0.0f;
+  int iterations = 0;  // Newton iterations on level 0
+};
+
+// Tracks prev_points from prev to next. prev needs gradients; both need at least max_level + 1
+// levels and the options' border (std::invalid_argument otherwise: a broken invariant of the
+// caller, not user input). initial_guess, when given (same size as prev_points), is the starting
+// position in next (OpenCV's OPTFLOW_USE_INITIAL_FLOW). Points run in parallel (cv::parallel_for_).
+void TrackLucasKanade(const LkPyramid& prev,
+                      const LkPyramid& next,
+                      const std::vector<PixelPoint>& prev_points,
+                      const LucasKanadeOptions& options,
+                      std::vector<LkTrack>* tracks,
+                      const std::vector<PixelPoint>* initial_guess = nullptr);
+
+// Convenience for one image pair: builds both pyramids, then tracks.
+std::vector<LkTrack> TrackLucasKanade(const cv::Mat& prev,
+                                      const cv::Mat& next,
+                                      const std::vector<PixelPoint>& prev_points,
+                                      const LucasKanadeOptions& options);
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_LUCAS_KANADE_H_

@@ -1,0 +1,254 @@
+#include "frontend/lucas_kanade.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+#include <opencv2/video/tracking.hpp>
+
+#include "estimation/errors.h"
+#include "tests/synthetic_images.h"
+
+namespace collinear {
+namespace {
+
+using testing::GridPoints;
+using testing::SineTexture;
+using testing::WarpPoint;
+
+constexpr int kCols = 640;
+constexpr int kRows = 480;
+
+struct Accuracy {
+  double rms_px = 0.0;
+  double max_px = 0.0;
+  int tracked = 0;
+};
+
+Accuracy Measure(const std::vector<PixelPoint>& truth,
+                 const std::vector<PixelPoint>& found,
+                 const std::vector<bool>& ok) {
+  Accuracy a;
+  double sum = 0.0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (!ok[i]) continue;
+    const double e = std::hypot(found[i].c - truth[i].c, found[i].r - truth[i].r);
+    sum += e * e;
+    a.max_px = std::max(a.max_px, e);
+    ++a.tracked;
+  }
+  a.rms_px = a.tracked > 0 ? std::sqrt(sum / a.tracked) : 1e9;
+  return a;
+}
+
+Accuracy Ours(const cv::Mat& a,
+              const cv::Mat& b,
+              const std::vector<PixelPoint>& points,
+              const std::vector<PixelPoint>& truth,
+              const LucasKanadeOptions& options) {
+  const std::vector<LkTrack> tracks = TrackLucasKanade(a, b, points, options);
+  std::vector<PixelPoint> found;
+  std::vector<bool> ok;
+  for (const LkTrack& t : tracks) {
+    found.push_back(t.point);
+    ok.push_back(t.tracked);
+  }
+  return Measure(truth, found, ok);
+}
+
+Accuracy OpenCv(const cv::Mat& a,
+                const cv::Mat& b,
+                const std::vector<PixelPoint>& points,
+                const std::vector<PixelPoint>& truth,
+                const LucasKanadeOptions& options) {
+  std::vector<cv::Point2f> in, out;
+  for (const PixelPoint& p : points) in.emplace_back(p.c, p.r);
+  std::vector<uchar> status;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(
+      a, b, in, out, status, err, cv::Size(options.window_size, options.window_size),
+      options.max_level,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options.max_iterations,
+                       options.epsilon_px));
+  std::vector<PixelPoint> found;
+  std::vector<bool> ok;
+  for (size_t i = 0; i < out.size(); ++i) {
+    found.push_back({out[i].x, out[i].y});
+    ok.push_back(status[i] != 0);
+  }
+  return Measure(truth, found, ok);
+}
+
+TEST(LucasKanadeTest, SignOfItAgainstKnownShift) {
+  // The content moves right by 2.3 px and up by 1.7 px; with It of the wrong sign the tracker
+  // would move the other way (or diverge), so this pins A - B versus B - A.
+  const SineTexture texture(7);
+  const cv::Vec2d t(2.3, -1.7);
+  const cv::Mat a = texture.Render(kCols, kRows);
+  const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), t, 0.0, 1);
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 40, 6, 5);
+  LucasKanadeOptions options;
+  options.max_level = 0;  // no pyramid: the Newton steps alone must go the right way
+  const std::vector<LkTrack> tracks = TrackLucasKanade(a, b, points, options);
+  ASSERT_EQ(tracks.size(), points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    ASSERT_TRUE(tracks[i].tracked) << i;
+    EXPECT_NEAR(tracks[i].point.c, points[i].c + 2.3, 0.05) << i;
+    EXPECT_NEAR(tracks[i].point.r, points[i].r - 1.7, 0.05) << i;
+    EXPECT_LT(tracks[i].error, 1.0f) << i;  // grey levels, 8-bit rounding only
+  }
+}
+
+TEST(LucasKanadeTest, IdenticalImagesStayPutWithZeroError) {
+  const SineTexture texture(3);
+  const cv::Mat a = texture.Render(kCols, kRows);
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 30, 4, 4);
+  const std::vector<LkTrack> tracks = TrackLucasKanade(a, a, points, LucasKanadeOptions());
+  for (size_t i = 0; i < points.size(); ++i) {
+    ASSERT_TRUE(tracks[i].tracked);
+    EXPECT_NEAR(tracks[i].point.c, points[i].c, 1e-3);
+    EXPECT_NEAR(tracks[i].point.r, points[i].r, 1e-3);
+    EXPECT_LT(tracks[i].error, 1e-3f);
+  }
+}
+
+// Known subpixel and large shifts, with noise: at least as accurate as OpenCV on the same points
+// with the same window, levels and criteria.
+TEST(LucasKanadeTest, ShiftsAtLeastAsAccurateAsOpenCv) {
+  const SineTexture texture(11);
+  const std::vector<cv::Vec2d> shifts = {{0.25, 0.0}, {0.5, -0.5}, {-1.37, 0.81}, {3.71, 2.29},
+                                         {-9.6, 6.2}, {14.3, -11.8}};
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 50, 12, 9);
+  const LucasKanadeOptions options;
+  const cv::Mat a = texture.Render(kCols, kRows, cv::Matx22d::eye(), {0, 0}, 2.0, 100);
+  for (size_t s = 0; s < shifts.size(); ++s) {
+    const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), shifts[s], 2.0, 200 + s);
+    std::vector<PixelPoint> truth;
+    for (const PixelPoint& p : points) truth.push_back(WarpPoint(p, kCols, kRows,
+                                                                 cv::Matx22d::eye(), shifts[s]));
+    const Accuracy ours = Ours(a, b, points, truth, options);
+    const Accuracy cv_lk = OpenCv(a, b, points, truth, options);
+    std::printf("shift (%6.2f, %6.2f): ours rms %.4f max %.4f tracked %d | OpenCV rms %.4f max "
+                "%.4f tracked %d\n",
+                shifts[s][0], shifts[s][1], ours.rms_px, ours.max_px, ours.tracked, cv_lk.rms_px,
+                cv_lk.max_px, cv_lk.tracked);
+    EXPECT_EQ(ours.tracked, static_cast<int>(points.size()));
+    EXPECT_GE(ours.tracked, cv_lk.tracked);
+    EXPECT_LT(ours.rms_px, 0.05);
+    EXPECT_LE(ours.rms_px, cv_lk.rms_px * 1.02 + 1e-4) << "shift " << s;
+  }
+}
+
+// Small rotations and scale changes (the window model is a pure shift, so both trackers carry a
+// model error; ours must not be worse).
+TEST(LucasKanadeTest, WarpsAtLeastAsAccurateAsOpenCv) {
+  const SineTexture texture(5);
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 60, 10, 8);
+  const LucasKanadeOptions options;
+  const cv::Mat a = texture.Render(kCols, kRows, cv::Matx22d::eye(), {0, 0}, 2.0, 300);
+  const double angles_deg[] = {1.0, -3.0, 2.0};
+  const double scales[] = {1.01, 0.98, 1.03};
+  const cv::Vec2d shifts[] = {{1.3, 0.4}, {-4.2, 2.7}, {6.5, -3.3}};
+  for (int k = 0; k < 3; ++k) {
+    const double th = angles_deg[k] * CV_PI / 180.0;
+    const cv::Matx22d m = scales[k] * cv::Matx22d(std::cos(th), -std::sin(th), std::sin(th),
+                                                  std::cos(th));
+    const cv::Mat b = texture.Render(kCols, kRows, m, shifts[k], 2.0, 400 + k);
+    std::vector<PixelPoint> truth;
+    for (const PixelPoint& p : points) truth.push_back(WarpPoint(p, kCols, kRows, m, shifts[k]));
+    const Accuracy ours = Ours(a, b, points, truth, options);
+    const Accuracy cv_lk = OpenCv(a, b, points, truth, options);
+    std::printf("warp %d (%.0f deg, x%.2f): ours rms %.4f max %.4f tracked %d | OpenCV rms %.4f "
+                "max %.4f tracked %d\n",
+                k, angles_deg[k], scales[k], ours.rms_px, ours.max_px, ours.tracked,
+                cv_lk.rms_px, cv_lk.max_px, cv_lk.tracked);
+    EXPECT_GE(ours.tracked, cv_lk.tracked);
+    EXPECT_LT(ours.rms_px, 0.25);
+    EXPECT_LE(ours.rms_px, cv_lk.rms_px * 1.02 + 1e-4) << "warp " << k;
+  }
+}
+
+TEST(LucasKanadeTest, CentralDifferenceGradientTracks) {
+  const SineTexture texture(13);
+  const cv::Vec2d t(-2.6, 4.1);
+  const cv::Mat a = texture.Render(kCols, kRows, cv::Matx22d::eye(), {0, 0}, 1.0, 1);
+  const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), t, 1.0, 2);
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 40, 6, 5);
+  std::vector<PixelPoint> truth;
+  for (const PixelPoint& p : points) truth.push_back({p.c + t[0], p.r + t[1]});
+  LucasKanadeOptions options;
+  options.gradient = LkGradient::kCentralDifference;
+  const Accuracy ours = Ours(a, b, points, truth, options);
+  EXPECT_EQ(ours.tracked, static_cast<int>(points.size()));
+  EXPECT_LT(ours.rms_px, 0.05);
+}
+
+TEST(LucasKanadeTest, ReusedPyramidsAndInitialGuess) {
+  const SineTexture texture(17);
+  const cv::Vec2d t(25.0, -18.0);  // too far for a single level without a guess
+  const cv::Mat a = texture.Render(kCols, kRows);
+  const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), t, 0.0, 1);
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 80, 4, 3);
+  LucasKanadeOptions options;
+  options.max_level = 0;
+  LkPyramid pa, pb;
+  pa.Build(b, options, true);  // built once for another image, then rebuilt: buffers reused
+  pa.Build(a, options, true);
+  pb.Build(b, options, false);
+  std::vector<PixelPoint> guess;
+  for (const PixelPoint& p : points) guess.push_back({p.c + t[0] + 1.5, p.r + t[1] - 1.2});
+  std::vector<LkTrack> tracks;
+  TrackLucasKanade(pa, pb, points, options, &tracks, &guess);
+  for (size_t i = 0; i < points.size(); ++i) {
+    ASSERT_TRUE(tracks[i].tracked) << i;
+    EXPECT_NEAR(tracks[i].point.c, points[i].c + t[0], 0.02);
+    EXPECT_NEAR(tracks[i].point.r, points[i].r + t[1], 0.02);
+  }
+}
+
+TEST(LucasKanadeTest, StatusZeroForFlatWindowsAndPointsLeavingTheImage) {
+  const SineTexture texture(19);
+  cv::Mat a = texture.Render(kCols, kRows);
+  a(cv::Rect(200, 200, 100, 100)).setTo(90);  // a flat square: no gradient
+  const cv::Vec2d t(8.0, 0.0);
+  cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), t, 0.0, 1);
+  b(cv::Rect(208, 200, 100, 100)).setTo(90);
+  const std::vector<PixelPoint> points = {{250, 250}, {300, 100}, {-200, 100}, {100, 100}};
+  // The second point starts from a guess beyond the padded border of the next image.
+  const std::vector<PixelPoint> guess = {{250, 250}, {kCols + 40.0, 100}, {-200, 100}, {100, 100}};
+  LucasKanadeOptions options;
+  LkPyramid pa, pb;
+  pa.Build(a, options, true);
+  pb.Build(b, options, false);
+  std::vector<LkTrack> tracks;
+  TrackLucasKanade(pa, pb, points, options, &tracks, &guess);
+  EXPECT_FALSE(tracks[0].tracked);  // flat: the gradient matrix is singular
+  EXPECT_FALSE(tracks[1].tracked);  // leaves the padded image
+  EXPECT_FALSE(tracks[2].tracked);  // far outside from the start
+  EXPECT_TRUE(tracks[3].tracked);
+  EXPECT_NEAR(tracks[3].point.c, 108.0, 0.03);
+  EXPECT_NEAR(tracks[3].point.r, 100.0, 0.03);
+  EXPECT_TRUE(std::isinf(tracks[0].error));
+}
+
+TEST(LucasKanadeTest, OptionsCheckAndBadInput) {
+  std::string error;
+  LucasKanadeOptions options;
+  EXPECT_TRUE(options.Check(&error));
+  options.window_size = 20;
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_NE(error.find("window_size"), std::string::npos);
+  options = LucasKanadeOptions();
+  options.max_iterations = 0;
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_NE(error.find("max_iterations"), std::string::npos);
+  EXPECT_EQ(LkGradientFromName("central"), LkGradient::kCentralDifference);
+  EXPECT_STREQ(LkGradientName(LkGradient::kScharr), "scharr");
+  EXPECT_THROW(LkGradientFromName("sobel"), InputError);
+  LkPyramid pyramid;
+  EXPECT_THROW(pyramid.Build(cv::Mat(10, 10, CV_16UC1), LucasKanadeOptions(), true), InputError);
+  EXPECT_THROW(pyramid.Build(cv::Mat(), LucasKanadeOptions(), true), InputError);
+}
+
+}  // namespace
+}  // namespace collinear
