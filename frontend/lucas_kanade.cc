@@ -51,7 +51,7 @@ bool LucasKanadeOptions::Check(std::string* error) const {
   return true;
 }
 
-void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options, bool with_gradients) {
+void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw std::invalid_argument("LucasKanadeOptions: " + error);
   if (image.empty()) throw InputError("", 0, "image", "empty image given to the LK pyramid");
@@ -61,8 +61,6 @@ void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options, b
                          std::to_string(image.type()));
   }
   border_px_ = options.BorderPx();
-  has_gradients_ = with_gradients;
-  gradient_ = options.gradient;
   grey_.resize(options.max_level + 1);
   if (image.channels() == 3) {
     cv::cvtColor(image, grey_[0], cv::COLOR_BGR2GRAY);
@@ -84,39 +82,30 @@ void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options, b
     Level& level = levels_[l];
     level.cols = grey_[l].cols;
     level.rows = grey_[l].rows;
-    cv::copyMakeBorder(grey_[l], padded_, b, b, b, b, cv::BORDER_REFLECT_101);
-    padded_.convertTo(level.image, CV_32F);
-    if (with_gradients) {
-      if (options.gradient == LkGradient::kScharr) {
-        cv::Scharr(padded_, level.grad_x, CV_32F, 1, 0, 1.0 / 32.0, 0.0, cv::BORDER_REFLECT_101);
-        cv::Scharr(padded_, level.grad_y, CV_32F, 0, 1, 1.0 / 32.0, 0.0, cv::BORDER_REFLECT_101);
-      } else {
-        // ksize 1: the kernel [-1 0 1] without smoothing across; / 2 gives Eq. 2.33.
-        cv::Sobel(padded_, level.grad_x, CV_32F, 1, 0, 1, 0.5, 0.0, cv::BORDER_REFLECT_101);
-        cv::Sobel(padded_, level.grad_y, CV_32F, 0, 1, 1, 0.5, 0.0, cv::BORDER_REFLECT_101);
-      }
-    } else {
-      level.grad_x.release();
-      level.grad_y.release();
-    }
+    cv::copyMakeBorder(grey_[l], level.image, b, b, b, b, cv::BORDER_REFLECT_101);
   }
+  if (image.channels() == 1) grey_[0] = cv::Mat();  // do not keep the caller's image alive
 }
 
 namespace {
 
-// The row stride of the window buffers: the window width rounded up to whole SIMD vectors. The
-// extra columns of the gradient buffers are zero, so they add nothing to the sums.
-int WindowStride(int window) { return (window + 3) / 4 * 4; }
+// The row stride of the window buffers: the width rounded up to whole SIMD vectors. The extra
+// columns of the gradient buffers are zero, so they add nothing to the sums.
+int WindowStride(int width) { return (width + 3) / 4 * 4; }
 
-// Whether a window of `rows` x `stride` samples (plus the one extra column and row that bilinear
-// interpolation reads) at integer top-left (x, y) of a level lies inside its padded image.
+// Whether `rows` x `stride` samples (plus the one extra column and row that bilinear
+// interpolation reads) at integer top-left (x, y) of a level lie inside its padded image.
 bool InsidePadded(const LkPyramid::Level& level, int border, int x, int y, int stride, int rows) {
   return x + border >= 0 && y + border >= 0 && x + border + stride + 1 <= level.image.cols &&
          y + border + rows + 1 <= level.image.rows;
 }
 
+inline cv::v_float32x4 LoadU8(const uchar* p) {
+  return cv::v_cvt_f32(cv::v_reinterpret_as_s32(cv::v_load_expand_q(p)));
+}
+
 // Bilinear samples of src at (x + a + i, y + b + j), i < stride, j < rows, into dst (row stride
-// `stride`). (x, y) are level coordinates of an unpadded pixel; a, b in [0, 1).
+// `stride`). (x, y) are level coordinates (the border is added here); a, b in [0, 1).
 void SampleWindow(const cv::Mat& src,
                   int border,
                   int x,
@@ -131,22 +120,76 @@ void SampleWindow(const cv::Mat& src,
   const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - a) * b);
   const cv::v_float32x4 w11 = cv::v_setall_f32(a * b);
   for (int j = 0; j < rows; ++j) {
-    const float* s0 = src.ptr<float>(y + border + j) + x + border;
-    const float* s1 = s0 + src.step1();
+    const uchar* s0 = src.ptr<uchar>(y + border + j) + x + border;
+    const uchar* s1 = s0 + src.step;
     float* d = dst + j * stride;
     for (int i = 0; i < stride; i += 4) {
-      cv::v_float32x4 v = cv::v_load(s0 + i) * w00;
-      v = cv::v_muladd(cv::v_load(s0 + i + 1), w01, v);
-      v = cv::v_muladd(cv::v_load(s1 + i), w10, v);
-      v = cv::v_muladd(cv::v_load(s1 + i + 1), w11, v);
+      cv::v_float32x4 v = LoadU8(s0 + i) * w00;
+      v = cv::v_muladd(LoadU8(s0 + i + 1), w01, v);
+      v = cv::v_muladd(LoadU8(s1 + i), w10, v);
+      v = cv::v_muladd(LoadU8(s1 + i + 1), w11, v);
       cv::v_store(d + i, v);
     }
   }
 }
 
-struct Workspace {
-  std::vector<float> i_win, ix_win, iy_win;
-};
+}  // namespace
+
+bool SampleLkWindow(const LkPyramid::Level& level,
+                    int border,
+                    const PixelPoint& centre,
+                    const LucasKanadeOptions& options,
+                    LkWindow* window) {
+  const int w = options.window_size;
+  const int stride = WindowStride(w);
+  const int pstride = WindowStride(w + 2);
+  const float half = static_cast<float>((w - 1) / 2);
+  const float px = static_cast<float>(centre.c) - half;
+  const float py = static_cast<float>(centre.r) - half;
+  const int x = static_cast<int>(std::floor(px));
+  const int y = static_cast<int>(std::floor(py));
+  if (!InsidePadded(level, border, x - 1, y - 1, pstride, w + 2)) return false;
+  window->size = w;
+  window->stride = stride;
+  window->patch.resize(static_cast<size_t>(w + 2) * pstride);
+  window->vs.resize(pstride);
+  window->vd.resize(pstride);
+  window->image.assign(static_cast<size_t>(w) * stride, 0.f);
+  window->grad_x.assign(static_cast<size_t>(w) * stride, 0.f);
+  window->grad_y.assign(static_cast<size_t>(w) * stride, 0.f);
+  SampleWindow(level.image, border, x - 1, y - 1, px - x, py - y, w + 2, pstride,
+               window->patch.data());
+  const float* p = window->patch.data();
+  float* vs = window->vs.data();
+  float* vd = window->vd.data();
+  for (int j = 0; j < w; ++j) {
+    const float* p0 = p + j * pstride;
+    const float* p1 = p0 + pstride;
+    const float* p2 = p1 + pstride;
+    float* iw = window->image.data() + j * stride;
+    float* gx = window->grad_x.data() + j * stride;
+    float* gy = window->grad_y.data() + j * stride;
+    for (int i = 0; i < w; ++i) iw[i] = p1[i + 1];
+    if (options.gradient == LkGradient::kScharr) {
+      for (int i = 0; i < w + 2; ++i) {
+        vs[i] = 3.f * (p0[i] + p2[i]) + 10.f * p1[i];
+        vd[i] = p2[i] - p0[i];
+      }
+      for (int i = 0; i < w; ++i) {
+        gx[i] = (vs[i + 2] - vs[i]) * (1.f / 32.f);
+        gy[i] = (3.f * (vd[i] + vd[i + 2]) + 10.f * vd[i + 1]) * (1.f / 32.f);
+      }
+    } else {
+      for (int i = 0; i < w; ++i) {  // Eq. 2.33
+        gx[i] = 0.5f * (p1[i + 2] - p1[i]);
+        gy[i] = 0.5f * (p2[i + 1] - p0[i + 1]);
+      }
+    }
+  }
+  return true;
+}
+
+namespace {
 
 // One point through all levels (Table 2.3). Coordinates inside are window top-left corners in the
 // level's pixels, as in OpenCV's tracker.
@@ -156,7 +199,8 @@ LkTrack TrackPoint(const LkPyramid& prev,
                    const PixelPoint& prev_point,
                    const PixelPoint* guess,
                    const LucasKanadeOptions& options,
-                   Workspace* ws) {
+                   LkWindow* win,
+                   std::vector<float>* scratch) {
   const int w = options.window_size;
   const int stride = WindowStride(w);
   const int border = prev.border_px();
@@ -164,19 +208,12 @@ LkTrack TrackPoint(const LkPyramid& prev,
   const float eps2 = static_cast<float>(options.epsilon_px * options.epsilon_px);
   const float min_eig = static_cast<float>(options.min_eigenvalue);
   const float area = static_cast<float>(w * w);
-  ws->i_win.resize(static_cast<size_t>(w) * stride);
-  ws->ix_win.resize(static_cast<size_t>(w) * stride);
-  ws->iy_win.resize(static_cast<size_t>(w) * stride);
-  float* iw = ws->i_win.data();
-  float* ixw = ws->ix_win.data();
-  float* iyw = ws->iy_win.data();
 
   LkTrack track;
   track.tracked = true;
   // Centre of the tracked window in the current level's pixels.
   float cx = 0.f, cy = 0.f;
   for (int l = top_level; l >= 0; --l) {
-    const LkPyramid::Level& A = prev.level(l);
     const LkPyramid::Level& B = next.level(l);
     const float scale = 1.0f / static_cast<float>(1 << l);
     if (l == top_level) {
@@ -187,30 +224,21 @@ LkTrack TrackPoint(const LkPyramid& prev,
       cx *= 2.f;  // the motion doubles going down a level (Table 2.3)
       cy *= 2.f;
     }
-    const float px = static_cast<float>(prev_point.c) * scale - half;
-    const float py = static_cast<float>(prev_point.r) * scale - half;
-    const int ipx = static_cast<int>(std::floor(px));
-    const int ipy = static_cast<int>(std::floor(py));
-    if (!InsidePadded(A, border, ipx, ipy, stride, w)) {
+    // The previous image's window and its gradients, fixed through the iterations (Table 2.3).
+    const PixelPoint centre{prev_point.c * scale, prev_point.r * scale};
+    if (!SampleLkWindow(prev.level(l), border, centre, options, win)) {
       if (l == 0) track.tracked = false;
       continue;
     }
-    // The previous image's window and its gradients, fixed through the iterations (Table 2.3).
-    const float pa = px - ipx, pb = py - ipy;
-    SampleWindow(A.image, border, ipx, ipy, pa, pb, w, stride, iw);
-    SampleWindow(A.grad_x, border, ipx, ipy, pa, pb, w, stride, ixw);
-    SampleWindow(A.grad_y, border, ipx, ipy, pa, pb, w, stride, iyw);
+    const float* iw = win->image.data();
+    const float* ixw = win->grad_x.data();
+    const float* iyw = win->grad_y.data();
     cv::v_float32x4 s_xx = cv::v_setzero_f32(), s_xy = s_xx, s_yy = s_xx;
-    for (int j = 0; j < w; ++j) {
-      float* gx = ixw + j * stride;
-      float* gy = iyw + j * stride;
-      for (int i = w; i < stride; ++i) gx[i] = gy[i] = 0.f;  // the padding adds nothing
-      for (int i = 0; i < stride; i += 4) {
-        const cv::v_float32x4 vx = cv::v_load(gx + i), vy = cv::v_load(gy + i);
-        s_xx = cv::v_muladd(vx, vx, s_xx);
-        s_xy = cv::v_muladd(vx, vy, s_xy);
-        s_yy = cv::v_muladd(vy, vy, s_yy);
-      }
+    for (int k = 0; k < w * stride; k += 4) {
+      const cv::v_float32x4 vx = cv::v_load(ixw + k), vy = cv::v_load(iyw + k);
+      s_xx = cv::v_muladd(vx, vx, s_xx);
+      s_xy = cv::v_muladd(vx, vy, s_xy);
+      s_yy = cv::v_muladd(vy, vy, s_yy);
     }
     // Eq. 2.35: the gradient matrix G.
     const float a11 = cv::v_reduce_sum(s_xx), a12 = cv::v_reduce_sum(s_xy),
@@ -240,16 +268,16 @@ LkTrack TrackPoint(const LkPyramid& prev,
       const cv::v_float32x4 w11 = cv::v_setall_f32(qa * qb);
       cv::v_float32x4 b1 = cv::v_setzero_f32(), b2 = b1;
       for (int j = 0; j < w; ++j) {
-        const float* s0 = B.image.ptr<float>(iqy + border + j) + iqx + border;
-        const float* s1 = s0 + B.image.step1();
+        const uchar* s0 = B.image.ptr<uchar>(iqy + border + j) + iqx + border;
+        const uchar* s1 = s0 + B.image.step;
         const float* a_row = iw + j * stride;
         const float* gx = ixw + j * stride;
         const float* gy = iyw + j * stride;
         for (int i = 0; i < stride; i += 4) {
-          cv::v_float32x4 v = cv::v_load(s0 + i) * w00;
-          v = cv::v_muladd(cv::v_load(s0 + i + 1), w01, v);
-          v = cv::v_muladd(cv::v_load(s1 + i), w10, v);
-          v = cv::v_muladd(cv::v_load(s1 + i + 1), w11, v);
+          cv::v_float32x4 v = LoadU8(s0 + i) * w00;
+          v = cv::v_muladd(LoadU8(s0 + i + 1), w01, v);
+          v = cv::v_muladd(LoadU8(s1 + i), w10, v);
+          v = cv::v_muladd(LoadU8(s1 + i + 1), w11, v);
           const cv::v_float32x4 diff = cv::v_load(a_row + i) - v;  // A - B = -It
           b1 = cv::v_muladd(diff, cv::v_load(gx + i), b1);
           b2 = cv::v_muladd(diff, cv::v_load(gy + i), b2);
@@ -292,8 +320,10 @@ LkTrack TrackPoint(const LkPyramid& prev,
   // OpenCV's error: the mean absolute difference of the windows at the final position.
   const float qx = cx - half, qy = cy - half;
   const int iqx = static_cast<int>(std::floor(qx)), iqy = static_cast<int>(std::floor(qy));
-  float* bw = ws->ix_win.data();  // reuse: the gradients are no longer needed
+  scratch->resize(static_cast<size_t>(w) * stride);
+  float* bw = scratch->data();
   SampleWindow(next.level(0).image, border, iqx, iqy, qx - iqx, qy - iqy, w, stride, bw);
+  const float* iw = win->image.data();
   double sum = 0.0;
   for (int j = 0; j < w; ++j) {
     for (int i = 0; i < w; ++i) sum += std::abs(iw[j * stride + i] - bw[j * stride + i]);
@@ -315,9 +345,6 @@ void TrackLucasKanade(const LkPyramid& prev,
   if (prev.num_levels() == 0 || next.num_levels() == 0) {
     throw std::invalid_argument("TrackLucasKanade: pyramid not built");
   }
-  if (!prev.has_gradients()) {
-    throw std::invalid_argument("TrackLucasKanade: the previous pyramid has no gradients");
-  }
   if (prev.border_px() < options.BorderPx() || next.border_px() != prev.border_px()) {
     throw std::invalid_argument("TrackLucasKanade: pyramids built for another window size");
   }
@@ -332,11 +359,12 @@ void TrackLucasKanade(const LkPyramid& prev,
   const int n = static_cast<int>(prev_points.size());
   tracks->resize(n);
   auto body = [&](const cv::Range& range) {
-    Workspace ws;
+    LkWindow window;
+    std::vector<float> scratch;
     for (int i = range.start; i < range.end; ++i) {
       (*tracks)[i] = TrackPoint(prev, next, top_level, prev_points[i],
                                 initial_guess != nullptr ? &(*initial_guess)[i] : nullptr,
-                                options, &ws);
+                                options, &window, &scratch);
     }
   };
   // Parallel only when there is enough work to pay for the threads' start.
@@ -352,8 +380,8 @@ std::vector<LkTrack> TrackLucasKanade(const cv::Mat& prev,
                                       const std::vector<PixelPoint>& prev_points,
                                       const LucasKanadeOptions& options) {
   LkPyramid prev_pyramid, next_pyramid;
-  prev_pyramid.Build(prev, options, /*with_gradients=*/true);
-  next_pyramid.Build(next, options, /*with_gradients=*/false);
+  prev_pyramid.Build(prev, options);
+  next_pyramid.Build(next, options);
   std::vector<LkTrack> tracks;
   TrackLucasKanade(prev_pyramid, next_pyramid, prev_points, options, &tracks);
   return tracks;

@@ -11,10 +11,17 @@
 // LucasKanadeTest.SignOfItAgainstKnownShift pins the sign with a known shift.)
 //
 // Shape of OpenCV's API (reusable pyramids, per-point status and error, termination criteria)
-// with typed inputs. Differences from OpenCV: float images and float arithmetic in the inner loops
-// (OpenCV uses 16-bit fixed point with 14-bit interpolation weights), gradients stored per level
-// in the pyramid (OpenCV stores them in the previous image's pyramid too, or recomputes them per
-// call), and a tracked point must end inside the image to get status 1.
+// with typed inputs. Differences from OpenCV:
+// - float arithmetic in the inner loops (SIMD through OpenCV's universal intrinsics), where
+//   OpenCV uses 16-bit fixed point with 14-bit interpolation weights;
+// - the gradients Ix, Iy are computed per window, from a bilinearly sampled (window + 2)^2 patch
+//   of the previous image, instead of over the whole image on every level. Bilinear sampling at a
+//   fixed sub-pixel offset and the gradient kernel are both shift-invariant linear filters, so
+//   they commute: the window gradients equal those of gradient images sampled at the same
+//   offset (LucasKanadeTest.WindowGradientsEqualSampledGradientImages), and the two full-image
+//   derivative passes per level and frame (most of OpenCV's cost for a few points) disappear.
+//   Tracking thousands of points would favour gradient images again; the tracker follows one.
+// - a tracked point must end inside the image to get status 1.
 #ifndef COLLINEAR_FRONTEND_LUCAS_KANADE_H_
 #define COLLINEAR_FRONTEND_LUCAS_KANADE_H_
 
@@ -59,37 +66,30 @@ struct LucasKanadeOptions {
   int BorderPx() const { return window_size + 1; }
 };
 
-// A Gaussian image pyramid (cv::pyrDown) of one grey image, each level stored as float with a
-// replicated border (BORDER_REFLECT_101) so that windows near the edge read defined values, and,
-// optionally, its gradients. Build() reuses the buffers of an earlier build of the same size, so
-// keep one pyramid per camera and swap previous/next between frames.
+// A Gaussian image pyramid (cv::pyrDown, as cv::buildOpticalFlowPyramid) of one grey image, each
+// level stored with a border (BORDER_REFLECT_101) so that windows near the edge read defined
+// values. Build() reuses the buffers of an earlier build of the same size: keep one pyramid per
+// camera and swap previous/next between frames.
 class LkPyramid {
  public:
   struct Level {
-    cv::Mat image;   // CV_32F, (rows + 2 border) x (cols + 2 border), grey levels 0..255
-    cv::Mat grad_x;  // CV_32F like image, d image / d c, grey levels per pixel (empty without)
-    cv::Mat grad_y;  // CV_32F like image, d image / d r
-    int cols = 0;    // size of the level without the border, pixels
+    cv::Mat image;  // CV_8UC1, (rows + 2 border) x (cols + 2 border)
+    int cols = 0;   // size of the level without the border, pixels
     int rows = 0;
   };
 
-  // image: CV_8UC1, CV_8UC3 (B, G, R order, converted to grey) or CV_32FC1. Throws InputError for
-  // any other type or an empty image.
-  void Build(const cv::Mat& image, const LucasKanadeOptions& options, bool with_gradients);
+  // image: CV_8UC1, or CV_8UC3 in B, G, R order (converted to grey). Throws InputError for any
+  // other type or an empty image.
+  void Build(const cv::Mat& image, const LucasKanadeOptions& options);
 
   int num_levels() const { return static_cast<int>(levels_.size()); }
   int border_px() const { return border_px_; }
-  bool has_gradients() const { return has_gradients_; }
-  LkGradient gradient() const { return gradient_; }
   const Level& level(int i) const { return levels_[i]; }
 
  private:
   std::vector<Level> levels_;
-  std::vector<cv::Mat> grey_;  // the unpadded 8-bit levels, kept for reuse
-  cv::Mat padded_;             // scratch
+  std::vector<cv::Mat> grey_;  // the unpadded levels, kept for reuse
   int border_px_ = 0;
-  bool has_gradients_ = false;
-  LkGradient gradient_ = LkGradient::kScharr;
 };
 
 // Per-point outcome, like OpenCV's status and err outputs.
@@ -102,8 +102,7 @@ struct LkTrack {
   int iterations = 0;  // Newton iterations on level 0
 };
 
-// Tracks prev_points from prev to next. prev needs gradients; both need at least max_level + 1
-// levels and the options' border (std::invalid_argument otherwise: a broken invariant of the
+// Tracks prev_points from prev to next. Both pyramids need the options' border (std::invalid_argument otherwise: a broken invariant of the
 // caller, not user input). initial_guess, when given (same size as prev_points), is the starting
 // position in next (OpenCV's OPTFLOW_USE_INITIAL_FLOW). Points run in parallel (cv::parallel_for_).
 void TrackLucasKanade(const LkPyramid& prev,
@@ -112,6 +111,22 @@ void TrackLucasKanade(const LkPyramid& prev,
                       const LucasKanadeOptions& options,
                       std::vector<LkTrack>* tracks,
                       const std::vector<PixelPoint>* initial_guess = nullptr);
+
+// The previous image's window around `centre` (level pixels) with its gradients, as the tracker
+// uses it: row-major, row stride `stride`, the columns from `size` to `stride` zero in the
+// gradients. Exposed for tests and diagnostics.
+struct LkWindow {
+  int size = 0;
+  int stride = 0;
+  std::vector<float> image, grad_x, grad_y;  // grey levels; grey levels per pixel
+  std::vector<float> patch, vs, vd;          // scratch
+};
+// False when the window (plus one pixel) leaves the padded level.
+bool SampleLkWindow(const LkPyramid::Level& level,
+                    int border,
+                    const PixelPoint& centre,
+                    const LucasKanadeOptions& options,
+                    LkWindow* window);
 
 // Convenience for one image pair: builds both pyramids, then tracks.
 std::vector<LkTrack> TrackLucasKanade(const cv::Mat& prev,
