@@ -6,6 +6,7 @@ namespace collinear {
 namespace apps {
 
 int VersionMain();
+int LkMain();
 
 }  // namespace apps
 }  // namespace collinear
