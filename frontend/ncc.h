@@ -1,0 +1,48 @@
+// Normalised cross-correlation (Eq. 2.37-2.41) and top-K peak extraction for template matching.
+// rho = sigma_AB / (sigma_A sigma_B) with the patch means g_A, g_B (Eq. 2.37), the standard
+// deviations (2.38) and the covariance (2.39); -1 <= rho <= 1 (2.41). Over a search image this is
+// cv::matchTemplate with TM_CCOEFF_NORMED (the n m - 1 of Eq. 2.38-2.39 cancels in the ratio);
+// NccTest.MatchTemplateEqualsEq240 checks that against CorrelationCoefficient below.
+#ifndef COLLINEAR_FRONTEND_NCC_H_
+#define COLLINEAR_FRONTEND_NCC_H_
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "estimation/types.h"
+
+namespace collinear {
+
+// Eq. 2.40 computed directly (double sums) for two patches of the same size and one channel
+// (CV_8U or CV_32F). A patch without variance has no defined rho: returns 0 then (no match), never
+// NaN. Throws std::invalid_argument when sizes or types differ (a caller's bug).
+double CorrelationCoefficient(const cv::Mat& a, const cv::Mat& b);
+
+// The map of rho for every placement of templ inside image: scores(r, c) is rho for the template's
+// top-left corner at (c, r); size (image - templ + 1), CV_32F. Windows of the image with a
+// standard deviation below min_stddev_grey get 0 (nearly flat areas otherwise score at random).
+void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, cv::Mat* scores);
+
+struct NccPeak {
+  PixelPoint point;    // peak position in map coordinates, sub-pixel when refined
+  double score = 0.0;  // rho at the peak's integer position
+};
+
+struct PeakOptions {
+  int max_peaks = 5;        // the top five candidates (chapter 3)
+  double min_score = 0.3;   // peaks below this rho are not reported
+  // Non-maximum suppression: no two peaks closer than this in either axis, map pixels.
+  int suppression_radius_px = 5;
+  bool subpixel = true;     // refine each peak by a parabola through its neighbours per axis
+
+  bool Check(std::string* error) const;
+};
+
+// The highest local maxima of a CV_32F score map, best first, with non-maximum suppression.
+std::vector<NccPeak> FindPeaks(const cv::Mat& scores, const PeakOptions& options);
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_NCC_H_
