@@ -40,19 +40,26 @@ double CorrelationCoefficient(const cv::Mat& a, const cv::Mat& b) {
   return sigma_ab / (sigma_a * sigma_b);                 // Eq. 2.40
 }
 
-void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, cv::Mat* scores) {
+cv::Mat FlatWindows(const cv::Mat& image, cv::Size size, double min_stddev_grey) {
+  // Local variance of every window: E[x^2] - E[x]^2 over the template's footprint.
+  cv::Mat f, mean, mean_sq;
+  image.convertTo(f, CV_32F);
+  cv::boxFilter(f, mean, CV_32F, size, cv::Point(0, 0), true, cv::BORDER_CONSTANT);
+  cv::boxFilter(f.mul(f), mean_sq, CV_32F, size, cv::Point(0, 0), true, cv::BORDER_CONSTANT);
+  const cv::Rect valid(0, 0, image.cols - size.width + 1, image.rows - size.height + 1);
+  const cv::Mat var = mean_sq(valid) - mean(valid).mul(mean(valid));
+  return var < static_cast<float>(min_stddev_grey * min_stddev_grey);
+}
+
+void NccMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& flat, cv::Mat* scores) {
   cv::matchTemplate(image, templ, *scores, cv::TM_CCOEFF_NORMED);
-  if (min_stddev_grey > 0.0) {
-    // Local variance of every window: E[x^2] - E[x]^2 over the template's footprint.
-    cv::Mat f, mean, mean_sq;
-    image.convertTo(f, CV_32F);
-    const cv::Size k = templ.size();
-    cv::boxFilter(f, mean, CV_32F, k, cv::Point(0, 0), true, cv::BORDER_CONSTANT);
-    cv::boxFilter(f.mul(f), mean_sq, CV_32F, k, cv::Point(0, 0), true, cv::BORDER_CONSTANT);
-    const cv::Rect valid(0, 0, scores->cols, scores->rows);
-    const cv::Mat var = mean_sq(valid) - mean(valid).mul(mean(valid));
-    scores->setTo(0.0f, var < static_cast<float>(min_stddev_grey * min_stddev_grey));
-  }
+  if (!flat.empty()) scores->setTo(0.0f, flat);
+}
+
+void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, cv::Mat* scores) {
+  NccMap(image, templ,
+         min_stddev_grey > 0.0 ? FlatWindows(image, templ.size(), min_stddev_grey) : cv::Mat(),
+         scores);
 }
 
 bool PeakOptions::Check(std::string* error) const {

@@ -25,6 +25,12 @@ double CorrelationCoefficient(const cv::Mat& a, const cv::Mat& b);
 // standard deviation below min_stddev_grey get 0 (nearly flat areas otherwise score at random).
 void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, cv::Mat* scores);
 
+// The same with the flat windows given: flat = FlatWindows(image, templ.size(), min_stddev_grey),
+// computed once for all templates of one size.
+void NccMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& flat, cv::Mat* scores);
+// CV_8U mask (image - size + 1) of the windows whose standard deviation is below min_stddev_grey.
+cv::Mat FlatWindows(const cv::Mat& image, cv::Size size, double min_stddev_grey);
+
 struct NccPeak {
   PixelPoint point;    // peak position in map coordinates, sub-pixel when refined
   double score = 0.0;  // rho at the peak's integer position

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "estimation/types.h"
 
@@ -105,6 +106,47 @@ inline std::vector<PixelPoint> GridPoints(int cols, int rows, int margin, int n_
     }
   }
   return points;
+}
+
+// Draws the drill as the cameras see it, independently of the template bank: the body (a box of
+// body_rgb, 2.6 r wide, 8 stripes long) behind the chuck, the black-white-black stripes (3 stripe
+// widths along the axis, 2 r across) and a grey chuck nose, with sub-pixel, anti-aliased
+// polygons. centre is the middle of the white stripe; angle_deg the axis from +c toward +r.
+inline void DrawDrill(cv::Mat* rgb,
+                      const PixelPoint& centre,
+                      double angle_deg,
+                      double px_per_mm,
+                      double stripe_mm,
+                      double radius_mm,
+                      const cv::Scalar& body_rgb = cv::Scalar(235, 195, 25)) {
+  const double th = angle_deg * CV_PI / 180.0;
+  const cv::Point2d u(std::cos(th), std::sin(th)), v(-std::sin(th), std::cos(th));
+  const cv::Point2d o(centre.c, centre.r);
+  const double w = stripe_mm * px_per_mm, r = radius_mm * px_per_mm;
+  auto box = [&](double a0, double a1, double half_width, const cv::Scalar& colour) {
+    constexpr int kShift = 8;
+    std::vector<cv::Point> pts;
+    for (const cv::Point2d& p : {o + u * a0 - v * half_width, o + u * a1 - v * half_width,
+                                 o + u * a1 + v * half_width, o + u * a0 + v * half_width}) {
+      // fillConvexPoly's sub-pixel points address pixel centres at integers, as we do.
+      pts.emplace_back(cvRound(p.x * (1 << kShift)), cvRound(p.y * (1 << kShift)));
+    }
+    cv::fillConvexPoly(*rgb, pts, colour, cv::LINE_AA, kShift);
+  };
+  box(-1.5 * w - 8 * w, -1.5 * w, 1.3 * r, body_rgb);          // body
+  box(1.5 * w, 1.5 * w + 1.5 * w, 0.7 * r, cv::Scalar(150, 150, 155));  // chuck nose
+  box(-1.5 * w, -0.5 * w, r, cv::Scalar(15, 15, 15));           // black
+  box(-0.5 * w, 0.5 * w, r, cv::Scalar(240, 240, 240));         // white
+  box(0.5 * w, 1.5 * w, r, cv::Scalar(15, 15, 15));             // black
+}
+
+// A room-like RGB background: a low-contrast grey texture.
+inline cv::Mat Background(int cols, int rows, uint64_t seed) {
+  const cv::Mat grey = SineTexture(seed, 12).Render(cols, rows);
+  cv::Mat soft, rgb;
+  grey.convertTo(soft, CV_8U, 0.4, 60);
+  cv::cvtColor(soft, rgb, cv::COLOR_GRAY2RGB);
+  return rgb;
 }
 
 }  // namespace testing

@@ -1,0 +1,207 @@
+#include "frontend/detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "estimation/errors.h"
+
+namespace collinear {
+
+bool DetectorOptions::Check(std::string* error) const {
+  if (!templates.Check(error)) return false;
+  auto fail = [error](const std::string& what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  for (int i = 0; i < 3; ++i) {
+    const double hi = i == 0 ? 180.0 : 255.0;
+    if (!(hsv_low[i] >= 0 && hsv_high[i] <= hi && hsv_low[i] <= hsv_high[i])) {
+      return fail("hsv_low/hsv_high must satisfy 0 <= low <= high <= (180, 255, 255)");
+    }
+  }
+  if (min_blob_px < 0) return fail("min_blob_px must be >= 0");
+  if (!(min_stddev_grey >= 0.0)) return fail("min_stddev_grey must be >= 0");
+  PeakOptions p = peaks;
+  if (p.suppression_radius_px < 0) p.suppression_radius_px = 0;  // < 0 means automatic
+  return p.Check(error);
+}
+
+namespace {
+DetectorOptions Checked(const DetectorOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) {
+    throw InputError("", 0, error.substr(0, error.find(' ')), "detector: " + error);
+  }
+  return options;
+}
+}  // namespace
+
+Detector::Detector(const DetectorOptions& options)
+    : options_(Checked(options)), bank_(options.templates) {}
+
+cv::Mat Detector::ColourMask(const cv::Mat& rgb) const {
+  if (rgb.type() != CV_8UC3) throw std::invalid_argument("ColourMask: CV_8UC3 RGB image");
+  cv::Mat hsv, mask;
+  cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
+  cv::inRange(hsv, options_.hsv_low, options_.hsv_high, mask);
+  return mask;
+}
+
+std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
+                                        const cv::Mat& body_mask,
+                                        std::optional<double> distance_m,
+                                        const cv::Rect& search) const {
+  if (grey.type() != CV_8UC1) throw std::invalid_argument("Detect: CV_8UC1 grey image");
+  if (!body_mask.empty() && (body_mask.size() != grey.size() || body_mask.type() != CV_8UC1)) {
+    throw std::invalid_argument("Detect: the body mask differs from the image");
+  }
+  std::vector<int> scales;
+  if (distance_m.has_value()) {
+    scales.push_back(bank_.ScaleForDistance(*distance_m));
+  } else {
+    for (int s = 0; s < bank_.num_scales(); ++s) scales.push_back(s);
+  }
+  int max_side = 0;
+  double max_ppm = 0.0;
+  for (int s : scales) {
+    max_side = std::max(max_side, bank_.side_px(s));
+    max_ppm = std::max(max_ppm, bank_.px_per_mm(s));
+  }
+  const cv::Rect full(0, 0, grey.cols, grey.rows);
+  const cv::Rect region = search.empty() ? full : (search & full);
+
+  // Colour segmentation (chapter 3.2.2): the regions to search, and where a centre may lie.
+  std::vector<cv::Rect> rois;
+  cv::Mat allowed;  // in region coordinates; empty: everywhere
+  if (body_mask.empty()) {
+    rois.push_back(region);
+  } else {
+    cv::Mat labels, stats, centroids;
+    const cv::Mat mask = body_mask(region);
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    cv::Mat kept = cv::Mat::zeros(mask.size(), CV_8UC1);
+    for (int i = 1; i < n; ++i) {
+      if (stats.at<int>(i, cv::CC_STAT_AREA) >= options_.min_blob_px) kept.setTo(255, labels == i);
+    }
+    const int d = options_.dilate_px >= 0 ? options_.dilate_px : max_side;
+    cv::dilate(kept, allowed,
+               cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * d + 1, 2 * d + 1)));
+    const int m = cv::connectedComponentsWithStats(allowed, labels, stats, centroids, 8, CV_32S);
+    const int h = max_side / 2;
+    for (int i = 1; i < m; ++i) {
+      cv::Rect r(stats.at<int>(i, cv::CC_STAT_LEFT) - h, stats.at<int>(i, cv::CC_STAT_TOP) - h,
+                 stats.at<int>(i, cv::CC_STAT_WIDTH) + 2 * h,
+                 stats.at<int>(i, cv::CC_STAT_HEIGHT) + 2 * h);
+      r = (r + region.tl()) & region;
+      rois.push_back(r);
+    }
+  }
+
+  PeakOptions peak_options = options_.peaks;
+  if (peak_options.suppression_radius_px < 0) {
+    peak_options.suppression_radius_px = std::max(
+        2, static_cast<int>(std::lround(1.5 * options_.templates.bwb.stripe_width_mm * max_ppm)));
+  }
+  std::vector<Candidate> all;
+  cv::Mat scores, better;
+  for (const cv::Rect& roi : rois) {
+    const cv::Mat image = grey(roi);
+    // Best rho per centre over all templates, with the scale and angle that gave it.
+    cv::Mat best(roi.size(), CV_32F, cv::Scalar(-1.0f));
+    cv::Mat best_scale(roi.size(), CV_32S, cv::Scalar(0));
+    cv::Mat best_angle(roi.size(), CV_32S, cv::Scalar(0));
+    for (int s : scales) {
+      const int side = bank_.side_px(s);
+      if (roi.width < side || roi.height < side) continue;
+      const int h = side / 2;
+      const cv::Mat flat = options_.min_stddev_grey > 0.0
+                               ? FlatWindows(image, cv::Size(side, side), options_.min_stddev_grey)
+                               : cv::Mat();
+      for (int a = 0; a < bank_.num_angles(); ++a) {
+        NccMap(image, bank_.at(s, a).image, flat, &scores);
+        const cv::Rect centres(h, h, scores.cols, scores.rows);
+        cv::Mat b = best(centres);
+        cv::compare(scores, b, better, cv::CMP_GT);
+        scores.copyTo(b, better);
+        best_scale(centres).setTo(s, better);
+        best_angle(centres).setTo(a, better);
+      }
+    }
+    if (!allowed.empty()) {
+      const cv::Rect in_region(roi.tl() - region.tl(), roi.size());
+      best.setTo(-1.0f, allowed(in_region) == 0);
+    }
+    for (const NccPeak& peak : FindPeaks(best, peak_options)) {
+      const int pc = static_cast<int>(std::lround(peak.point.c));
+      const int pr = static_cast<int>(std::lround(peak.point.r));
+      Candidate c;
+      c.point = {roi.x + peak.point.c, roi.y + peak.point.r};
+      c.score = peak.score;
+      c.scale_index = best_scale.at<int>(pr, pc);
+      c.angle_index = best_angle.at<int>(pr, pc);
+      c.px_per_mm = bank_.px_per_mm(c.scale_index);
+      c.angle_deg = bank_.at(c.scale_index, c.angle_index).angle_deg;
+      all.push_back(c);
+    }
+  }
+  // Regions may overlap: suppress again across them, then keep the best K.
+  std::sort(all.begin(), all.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::vector<Candidate> out;
+  const double rad = peak_options.suppression_radius_px;
+  for (const Candidate& c : all) {
+    bool near = false;
+    for (const Candidate& o : out) {
+      near = near || (std::abs(o.point.c - c.point.c) <= rad && std::abs(o.point.r - c.point.r) <= rad);
+    }
+    if (!near) out.push_back(c);
+    if (static_cast<int>(out.size()) == peak_options.max_peaks) break;
+  }
+  return out;
+}
+
+Candidate Detector::Verify(const cv::Mat& grey,
+                           const PixelPoint& point,
+                           int scale_index,
+                           int angle_index,
+                           int search_radius_px,
+                           int angle_neighbours) const {
+  if (grey.type() != CV_8UC1) throw std::invalid_argument("Verify: CV_8UC1 grey image");
+  Candidate best;
+  best.point = point;
+  best.scale_index = scale_index;
+  best.angle_index = angle_index;
+  best.px_per_mm = bank_.px_per_mm(scale_index);
+  best.angle_deg = bank_.at(scale_index, angle_index).angle_deg;
+  best.score = 0.0;
+  const int side = bank_.side_px(scale_index);
+  const int h = side / 2;
+  const int rad = std::max(0, search_radius_px);
+  const cv::Rect window(static_cast<int>(std::lround(point.c)) - h - rad,
+                        static_cast<int>(std::lround(point.r)) - h - rad, side + 2 * rad,
+                        side + 2 * rad);
+  if ((window & cv::Rect(0, 0, grey.cols, grey.rows)) != window) return best;
+  const PeakOptions one{1, -1.0, 0, true};
+  cv::Mat scores;
+  const int n = bank_.num_angles();
+  const cv::Mat flat = options_.min_stddev_grey > 0.0
+                           ? FlatWindows(grey(window), cv::Size(side, side), options_.min_stddev_grey)
+                           : cv::Mat();
+  for (int k = -angle_neighbours; k <= angle_neighbours; ++k) {
+    const int a = ((angle_index + k) % n + n) % n;
+    NccMap(grey(window), bank_.at(scale_index, a).image, flat, &scores);
+    const std::vector<NccPeak> peaks = FindPeaks(scores, one);
+    if (!peaks.empty() && peaks[0].score > best.score) {
+      best.score = peaks[0].score;
+      best.point = {window.x + h + peaks[0].point.c, window.y + h + peaks[0].point.r};
+      best.angle_index = a;
+      best.angle_deg = bank_.at(scale_index, a).angle_deg;
+    }
+  }
+  return best;
+}
+
+}  // namespace collinear
