@@ -192,7 +192,8 @@ Candidate Detector::Verify(const cv::Mat& grey,
                            : cv::Mat();
   for (int k = -angle_neighbours; k <= angle_neighbours; ++k) {
     const int a = ((angle_index + k) % n + n) % n;
-    NccMap(grey(window), bank_.at(scale_index, a).image, flat, &scores);
+    const BwbTemplate& t = bank_.at(scale_index, a);
+    NccMapMasked(grey(window), t.image, t.mask, flat, &scores);
     const std::vector<NccPeak> peaks = FindPeaks(scores, one);
     if (!peaks.empty() && peaks[0].score > best.score) {
       best.score = peaks[0].score;

@@ -70,8 +70,9 @@ class Detector {
                                 const cv::Rect& search = cv::Rect()) const;
 
   // The tracking mode's verification: the best rho of the templates of scale_index with angles
-  // within angle_neighbours steps of angle_index, centred within search_radius_px of point.
-  // Score 0 when the window leaves the image.
+  // within angle_neighbours steps of angle_index, centred within search_radius_px of point, over
+  // the pattern's pixels only (NccMapMasked: the surroundings do not pull the peak), with the
+  // peak refined to sub-pixel. Score 0 when the window leaves the image.
   Candidate Verify(const cv::Mat& grey,
                    const PixelPoint& point,
                    int scale_index,

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
 #include "estimation/errors.h"
@@ -192,9 +193,9 @@ TEST(LucasKanadeTest, ReusedPyramidsAndInitialGuess) {
   LucasKanadeOptions options;
   options.max_level = 0;
   LkPyramid pa, pb;
-  pa.Build(b, options, true);  // built once for another image, then rebuilt: buffers reused
-  pa.Build(a, options, true);
-  pb.Build(b, options, false);
+  pa.Build(b, options);  // built once for another image, then rebuilt: buffers reused
+  pa.Build(a, options);
+  pb.Build(b, options);
   std::vector<PixelPoint> guess;
   for (const PixelPoint& p : points) guess.push_back({p.c + t[0] + 1.5, p.r + t[1] - 1.2});
   std::vector<LkTrack> tracks;
@@ -218,8 +219,8 @@ TEST(LucasKanadeTest, StatusZeroForFlatWindowsAndPointsLeavingTheImage) {
   const std::vector<PixelPoint> guess = {{250, 250}, {kCols + 40.0, 100}, {-200, 100}, {100, 100}};
   LucasKanadeOptions options;
   LkPyramid pa, pb;
-  pa.Build(a, options, true);
-  pb.Build(b, options, false);
+  pa.Build(a, options);
+  pb.Build(b, options);
   std::vector<LkTrack> tracks;
   TrackLucasKanade(pa, pb, points, options, &tracks, &guess);
   EXPECT_FALSE(tracks[0].tracked);  // flat: the gradient matrix is singular
@@ -246,8 +247,65 @@ TEST(LucasKanadeTest, OptionsCheckAndBadInput) {
   EXPECT_STREQ(LkGradientName(LkGradient::kScharr), "scharr");
   EXPECT_THROW(LkGradientFromName("sobel"), InputError);
   LkPyramid pyramid;
-  EXPECT_THROW(pyramid.Build(cv::Mat(10, 10, CV_16UC1), LucasKanadeOptions(), true), InputError);
-  EXPECT_THROW(pyramid.Build(cv::Mat(), LucasKanadeOptions(), true), InputError);
+  EXPECT_THROW(pyramid.Build(cv::Mat(10, 10, CV_16UC1), LucasKanadeOptions()), InputError);
+  EXPECT_THROW(pyramid.Build(cv::Mat(), LucasKanadeOptions()), InputError);
+}
+
+}  // namespace
+}  // namespace collinear
+
+namespace collinear {
+namespace {
+
+// Window gradients (sampled patch, then the kernel) against the independent order: OpenCV's
+// filter over the whole padded level, then bilinear sampling at the window's positions.
+double Bilinear(const cv::Mat& m, double x, double y) {
+  const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
+  const double a = x - ix, b = y - iy;
+  return (1 - a) * (1 - b) * m.at<float>(iy, ix) + a * (1 - b) * m.at<float>(iy, ix + 1) +
+         (1 - a) * b * m.at<float>(iy + 1, ix) + a * b * m.at<float>(iy + 1, ix + 1);
+}
+
+TEST(LucasKanadeTest, WindowGradientsEqualSampledGradientImages) {
+  const cv::Mat a = testing::SineTexture(23).Render(200, 150);
+  for (LkGradient kind : {LkGradient::kScharr, LkGradient::kCentralDifference}) {
+    LucasKanadeOptions options;
+    options.gradient = kind;
+    LkPyramid pyramid;
+    pyramid.Build(a, options);
+    ASSERT_EQ(pyramid.num_levels(), 3);  // level 3 (25 x 19) would be smaller than the window
+    for (int l = 0; l < pyramid.num_levels(); ++l) {
+      const LkPyramid::Level& level = pyramid.level(l);
+      EXPECT_EQ(level.image.cols, level.cols + 2 * options.BorderPx());
+      cv::Mat image, gx, gy;
+      level.image.convertTo(image, CV_32F);
+      if (kind == LkGradient::kScharr) {
+        cv::Scharr(image, gx, CV_32F, 1, 0, 1.0 / 32.0);
+        cv::Scharr(image, gy, CV_32F, 0, 1, 1.0 / 32.0);
+      } else {
+        cv::Sobel(image, gx, CV_32F, 1, 0, 1, 0.5);
+        cv::Sobel(image, gy, CV_32F, 0, 1, 1, 0.5);
+      }
+      const int b = pyramid.border_px();
+      for (const PixelPoint centre : {PixelPoint{20.3, 17.8}, PixelPoint{level.cols * 0.5 + 0.71,
+                                                                       level.rows * 0.4 + 0.05}}) {
+        LkWindow window;
+        ASSERT_TRUE(SampleLkWindow(level, b, centre, options, &window));
+        const int half = (options.window_size - 1) / 2;
+        double worst = 0.0;
+        for (int j = 0; j < window.size; ++j) {
+          for (int i = 0; i < window.size; ++i) {
+            const double x = centre.c - half + i + b, y = centre.r - half + j + b;
+            const int k = j * window.stride + i;
+            worst = std::max(worst, std::abs(window.image[k] - Bilinear(image, x, y)));
+            worst = std::max(worst, std::abs(window.grad_x[k] - Bilinear(gx, x, y)));
+            worst = std::max(worst, std::abs(window.grad_y[k] - Bilinear(gy, x, y)));
+          }
+        }
+        EXPECT_LT(worst, 1e-3) << "level " << l << " " << LkGradientName(kind);
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -56,6 +56,19 @@ void NccMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& flat, cv:
   if (!flat.empty()) scores->setTo(0.0f, flat);
 }
 
+void NccMapMasked(const cv::Mat& image,
+                  const cv::Mat& templ,
+                  const cv::Mat& mask,
+                  const cv::Mat& flat,
+                  cv::Mat* scores) {
+  cv::matchTemplate(image, templ, *scores, cv::TM_CCOEFF_NORMED, mask);
+  // A window flat on the mask divides 0 by 0: no match, not NaN.
+  cv::patchNaNs(*scores, 0.0);
+  scores->setTo(0.0f, *scores > 1.0f + 1e-4f);
+  scores->setTo(0.0f, *scores < -1.0f - 1e-4f);
+  if (!flat.empty()) scores->setTo(0.0f, flat);
+}
+
 void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, cv::Mat* scores) {
   NccMap(image, templ,
          min_stddev_grey > 0.0 ? FlatWindows(image, templ.size(), min_stddev_grey) : cv::Mat(),

@@ -28,6 +28,11 @@ void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, 
 // The same with the flat windows given: flat = FlatWindows(image, templ.size(), min_stddev_grey),
 // computed once for all templates of one size.
 void NccMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& flat, cv::Mat* scores);
+// rho over the template's mask only (Eq. 2.40 on the pixels where mask != 0; matchTemplate with
+// a mask): unbiased by whatever surrounds the pattern, slower than the unmasked map. Windows
+// without variance on the mask score 0.
+void NccMapMasked(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& mask,
+                  const cv::Mat& flat, cv::Mat* scores);
 // CV_8U mask (image - size + 1) of the windows whose standard deviation is below min_stddev_grey.
 cv::Mat FlatWindows(const cv::Mat& image, cv::Size size, double min_stddev_grey);
 

@@ -41,7 +41,8 @@ bool TemplateBankOptions::Check(std::string* error) const {
 cv::Mat RenderBwbTemplate(const BwbGeometry& bwb,
                           double px_per_mm,
                           double angle_deg,
-                          int supersampling) {
+                          int supersampling,
+                          cv::Mat* mask) {
   const double half_len = 1.5 * bwb.stripe_width_mm * px_per_mm;  // along the axis, px
   const double half_wid = bwb.chuck_radius_mm * px_per_mm;       // across, px
   const double half_stripe = 0.5 * bwb.stripe_width_mm * px_per_mm;
@@ -82,6 +83,7 @@ cv::Mat RenderBwbTemplate(const BwbGeometry& bwb,
       out.at<uchar>(r, c) = cv::saturate_cast<uchar>(v);
     }
   }
+  if (mask != nullptr) *mask = inside >= 0.5;
   return out;
 }
 
@@ -104,7 +106,8 @@ TemplateBank::TemplateBank(const TemplateBankOptions& options) : options_(option
       t.angle_index = a;
       t.angle_deg = a * options.angle_step_deg;
       t.px_per_mm = px_per_mm_.back();
-      t.image = RenderBwbTemplate(options.bwb, t.px_per_mm, t.angle_deg, options.supersampling);
+      t.image = RenderBwbTemplate(options.bwb, t.px_per_mm, t.angle_deg, options.supersampling,
+                                  &t.mask);
       templates_.push_back(std::move(t));
     }
   }

@@ -38,6 +38,7 @@ struct TemplateBankOptions {
 
 struct BwbTemplate {
   cv::Mat image;          // CV_8UC1, square, odd side; the pattern's centre at the middle pixel
+  cv::Mat mask;           // CV_8UC1, 255 on the pattern (pixels at least half covered), else 0
   int scale_index = 0;
   int angle_index = 0;
   double angle_deg = 0.0;  // direction of the chuck axis from the +c axis toward +r
@@ -46,10 +47,12 @@ struct BwbTemplate {
 
 // Draws the BWB pattern centred in a square of odd side (CV_8UC1; black 0, white 255): the side
 // is the smallest that holds the pattern at every angle, so all angles of a scale share it.
+// mask, when given, receives BwbTemplate::mask.
 cv::Mat RenderBwbTemplate(const BwbGeometry& bwb,
                           double px_per_mm,
                           double angle_deg,
-                          int supersampling = 8);
+                          int supersampling = 8,
+                          cv::Mat* mask = nullptr);
 
 class TemplateBank {
  public:

@@ -110,8 +110,9 @@ inline std::vector<PixelPoint> GridPoints(int cols, int rows, int margin, int n_
 
 // Draws the drill as the cameras see it, independently of the template bank: the body (a box of
 // body_rgb, 2.6 r wide, 8 stripes long) behind the chuck, the black-white-black stripes (3 stripe
-// widths along the axis, 2 r across) and a grey chuck nose, with sub-pixel, anti-aliased
-// polygons. centre is the middle of the white stripe; angle_deg the axis from +c toward +r.
+// widths along the axis, 2 r across) and a grey chuck nose; each pixel the exact area average
+// (8 x 8 samples) of the boxes, pixel centres at integers. centre is the middle of the white
+// stripe; angle_deg the axis from +c toward +r.
 inline void DrawDrill(cv::Mat* rgb,
                       const PixelPoint& centre,
                       double angle_deg,
@@ -120,24 +121,43 @@ inline void DrawDrill(cv::Mat* rgb,
                       double radius_mm,
                       const cv::Scalar& body_rgb = cv::Scalar(235, 195, 25)) {
   const double th = angle_deg * CV_PI / 180.0;
-  const cv::Point2d u(std::cos(th), std::sin(th)), v(-std::sin(th), std::cos(th));
-  const cv::Point2d o(centre.c, centre.r);
+  const double ux = std::cos(th), uy = std::sin(th);
   const double w = stripe_mm * px_per_mm, r = radius_mm * px_per_mm;
-  auto box = [&](double a0, double a1, double half_width, const cv::Scalar& colour) {
-    constexpr int kShift = 8;
-    std::vector<cv::Point> pts;
-    for (const cv::Point2d& p : {o + u * a0 - v * half_width, o + u * a1 - v * half_width,
-                                 o + u * a1 + v * half_width, o + u * a0 + v * half_width}) {
-      // fillConvexPoly's sub-pixel points address pixel centres at integers, as we do.
-      pts.emplace_back(cvRound(p.x * (1 << kShift)), cvRound(p.y * (1 << kShift)));
-    }
-    cv::fillConvexPoly(*rgb, pts, colour, cv::LINE_AA, kShift);
+  struct Box {
+    double a0, a1, half_width;
+    cv::Scalar colour;
   };
-  box(-1.5 * w - 8 * w, -1.5 * w, 1.3 * r, body_rgb);          // body
-  box(1.5 * w, 1.5 * w + 1.5 * w, 0.7 * r, cv::Scalar(150, 150, 155));  // chuck nose
-  box(-1.5 * w, -0.5 * w, r, cv::Scalar(15, 15, 15));           // black
-  box(-0.5 * w, 0.5 * w, r, cv::Scalar(240, 240, 240));         // white
-  box(0.5 * w, 1.5 * w, r, cv::Scalar(15, 15, 15));             // black
+  // Later boxes cover earlier ones.
+  const Box boxes[] = {{-1.5 * w - 8 * w, -1.5 * w, 1.3 * r, body_rgb},
+                       {1.5 * w, 3.0 * w, 0.7 * r, cv::Scalar(150, 150, 155)},
+                       {-1.5 * w, -0.5 * w, r, cv::Scalar(15, 15, 15)},
+                       {-0.5 * w, 0.5 * w, r, cv::Scalar(240, 240, 240)},
+                       {0.5 * w, 1.5 * w, r, cv::Scalar(15, 15, 15)}};
+  const int reach = static_cast<int>(std::ceil(std::hypot(9.5 * w, 1.3 * r))) + 2;
+  const int c0 = std::max(0, static_cast<int>(centre.c) - reach);
+  const int c1 = std::min(rgb->cols - 1, static_cast<int>(centre.c) + reach);
+  const int r0 = std::max(0, static_cast<int>(centre.r) - reach);
+  const int r1 = std::min(rgb->rows - 1, static_cast<int>(centre.r) + reach);
+  constexpr int kN = 8;
+  for (int pr = r0; pr <= r1; ++pr) {
+    for (int pc = c0; pc <= c1; ++pc) {
+      cv::Vec3b& px = rgb->at<cv::Vec3b>(pr, pc);
+      double sum[3] = {0, 0, 0};
+      for (int j = 0; j < kN; ++j) {
+        for (int i = 0; i < kN; ++i) {
+          const double x = pc - 0.5 + (i + 0.5) / kN - centre.c;
+          const double y = pr - 0.5 + (j + 0.5) / kN - centre.r;
+          const double a = x * ux + y * uy, b = -x * uy + y * ux;
+          cv::Scalar colour(px[0], px[1], px[2]);
+          for (const Box& box : boxes) {
+            if (a >= box.a0 && a < box.a1 && std::abs(b) <= box.half_width) colour = box.colour;
+          }
+          for (int k = 0; k < 3; ++k) sum[k] += colour[k];
+        }
+      }
+      for (int k = 0; k < 3; ++k) px[k] = cv::saturate_cast<uchar>(sum[k] / (kN * kN));
+    }
+  }
 }
 
 // A room-like RGB background: a low-contrast grey texture.

@@ -1,0 +1,127 @@
+// The per-camera Detection <-> Tracking state machine of Figure 3.9, driven frame by frame by
+// the real-time pipeline (one CameraFrontend per camera, on that camera's worker).
+//
+//   Detection: colour segmentation + BWB templates + NCC -> the top five candidates. A predicted
+//     position (the refinement's projection of the 3D result into this camera, chapter 3.2.4)
+//     restricts the search to a small window around it. The camera stays in detection until the
+//     refinement picks its match (SetRefined): from the next frame on it tracks that point.
+//   Tracking: pyramidal Lucas-Kanade from the previous frame, then NCC verification with the
+//     template of the tracked scale and angle in a small window around the LK point (chapter
+//     3.2.3). The tracked point is LK's, moved along the chuck axis onto the NCC peak: inside
+//     the pattern LK sees parallel stripe edges only (the aperture problem), while across the
+//     axis the template of the nearest scale set slides on a plateau of equal scores. A lost LK track or a verification
+//     score below track_min_score sends the camera back to detection in the following frame, as
+//     does SetLost() (the refinement rejected the observation).
+//   A frame that did not arrive (Frame::status != kOk) changes nothing: tracking resumes from the
+//   last good frame with the next good one.
+#ifndef COLLINEAR_FRONTEND_CAMERA_STATE_H_
+#define COLLINEAR_FRONTEND_CAMERA_STATE_H_
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "estimation/types.h"
+#include "frontend/detector.h"
+#include "frontend/frame.h"
+#include "frontend/lucas_kanade.h"
+
+namespace collinear {
+
+enum class CameraMode { kDetection, kTracking };
+const char* CameraModeName(CameraMode mode);  // "detection", "tracking"
+// Throws InputError for an unknown name.
+CameraMode CameraModeFromName(const std::string& name);
+
+// What happened to a camera's frame.
+enum class CameraStatus {
+  kDetected,  // detection found candidates
+  kNotFound,  // detection found no candidate
+  kTracked,   // tracking followed the point and the verification score was good
+  kLost,      // tracking failed (LK lost the point or the score was low): detection next frame
+  kNoImage,   // the frame did not arrive or is unusable
+};
+const char* CameraStatusName(CameraStatus status);
+
+struct CameraFrontendOptions {
+  LucasKanadeOptions lk;
+  DetectorOptions detector;
+  // Tracking fails below this verification rho (Eq. 2.40).
+  double track_min_score = 0.6;
+  // Verification search: positions within this radius of the LK point, pixels, and angles within
+  // this many template steps of the tracked one. The tracked point takes its component along the
+  // chuck axis from the verified NCC peak and the rest from LK (see Process).
+  int verify_radius_px = 3;
+  int verify_angle_neighbours = 1;
+  // Half side of the detection window around a predicted position, pixels.
+  int predicted_search_radius_px = 40;
+  // SetRefined adopts the scale and angle of a candidate within this distance, pixels; farther
+  // from every candidate, they are searched at the refined point.
+  double refined_match_radius_px = 3.0;
+
+  bool Check(std::string* error) const;
+};
+
+struct CameraResult {
+  std::string camera;
+  int64_t frame_id = -1;
+  int64_t t_ns = 0;
+  CameraMode mode = CameraMode::kDetection;       // the mode this frame was processed in
+  CameraStatus status = CameraStatus::kNoImage;
+  std::vector<Candidate> candidates;              // detection: best first, at most five
+  std::optional<PixelPoint> point;                // tracking: the tracked point when kTracked
+  double score = 0.0;  // tracking: verification rho; detection: the best candidate's rho
+  CameraMode next_mode = CameraMode::kDetection;  // the mode the next frame will be processed in
+};
+
+class CameraFrontend {
+ public:
+  // The detector (with its template bank) can be shared by the cameras: it is immutable.
+  CameraFrontend(std::string camera,
+                 const CameraFrontendOptions& options,
+                 std::shared_ptr<const Detector> detector = nullptr);
+
+  // One frame. predicted: the refinement's projection of the current 3D estimate into this camera
+  // (detection searches around it; tracking starts LK from it). distance_m: the pattern's
+  // distance from this camera when known, which selects the template scale.
+  CameraResult Process(const Frame& frame,
+                       const std::optional<PixelPoint>& predicted = std::nullopt,
+                       std::optional<double> distance_m = std::nullopt);
+
+  // The refinement's feedback for the last processed frame: the target is at `point` in it (a
+  // chosen candidate, a match found around a projection, or a corrected tracked point). The next
+  // frame is tracked from there.
+  void SetRefined(const PixelPoint& point);
+  // The refinement rejected this camera's observation of the last frame: detect next frame.
+  void SetLost();
+
+  CameraMode mode() const { return mode_; }
+  const std::string& camera() const { return camera_; }
+  const Detector& detector() const { return *detector_; }
+
+ private:
+  // Grey image (and body mask for colour frames) of a frame; false when unusable.
+  bool Prepare(const Frame& frame, cv::Mat* grey, cv::Mat* mask) const;
+
+  std::string camera_;
+  CameraFrontendOptions options_;
+  std::shared_ptr<const Detector> detector_;
+  CameraMode mode_ = CameraMode::kDetection;
+  // The last good frame: its grey image, its pyramid when built, and its detection candidates.
+  cv::Mat last_grey_;
+  LkPyramid prev_pyramid_, next_pyramid_;
+  bool prev_pyramid_valid_ = false;
+  std::vector<Candidate> last_candidates_;
+  std::optional<double> last_distance_m_;
+  // The tracked target: position in the last good frame and its template.
+  PixelPoint point_;
+  int scale_index_ = 0;
+  int angle_index_ = 0;
+};
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_CAMERA_STATE_H_

@@ -1,0 +1,172 @@
+#include "frontend/camera_state.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "estimation/errors.h"
+#include "tests/synthetic_images.h"
+
+namespace collinear {
+namespace {
+
+using testing::Background;
+using testing::DrawDrill;
+
+constexpr double kDistanceM = 2.0;
+const double kPxPerMm = 5.0 / (kDistanceM * 1000.0 * 0.0035);
+
+// One RGB8 frame: the static room with distractors, and the drill at `at` (none when nullopt).
+Frame MakeFrame(int64_t id, const std::optional<PixelPoint>& at, double angle_deg) {
+  static const cv::Mat background = [] {
+    cv::Mat bg = Background(480, 360, 7);
+    // Distractors: a yellow box with one black bar, and a BWB on a blue object.
+    cv::rectangle(bg, cv::Rect(40, 280, 70, 40), cv::Scalar(235, 195, 25), cv::FILLED);
+    cv::rectangle(bg, cv::Rect(70, 285, 7, 30), cv::Scalar(15, 15, 15), cv::FILLED);
+    DrawDrill(&bg, {400.3, 80.6}, 20.0, kPxPerMm, 10.0, 20.0, cv::Scalar(30, 60, 200));
+    return bg;
+  }();
+  Frame f;
+  f.camera = "CAM0";
+  f.frame_id = id;
+  f.t_ns = id * 100000000;
+  f.format = PixelFormat::kRgb8;
+  f.image = background.clone();
+  if (at.has_value()) DrawDrill(&f.image, *at, angle_deg, kPxPerMm, 10.0, 20.0);
+  return f;
+}
+
+PixelPoint Truth(int k) { return {150.4 + 3.3 * k, 170.2 - 1.7 * k}; }
+double Angle(int k) { return 30.0 + 2.0 * k; }
+
+TEST(CameraFrontendTest, DetectTrackLoseAndDetectAgain) {
+  CameraFrontend frontend("CAM0", CameraFrontendOptions());
+  EXPECT_EQ(frontend.mode(), CameraMode::kDetection);
+
+  // Frame 0: detection finds the drill as the best candidate; the mode stays detection until
+  // the refinement picks it.
+  CameraResult r = frontend.Process(MakeFrame(0, Truth(0), Angle(0)), std::nullopt, kDistanceM);
+  EXPECT_EQ(r.mode, CameraMode::kDetection);
+  ASSERT_EQ(r.status, CameraStatus::kDetected);
+  ASSERT_FALSE(r.candidates.empty());
+  EXPECT_NEAR(r.candidates[0].point.c, Truth(0).c, 1.0);
+  EXPECT_NEAR(r.candidates[0].point.r, Truth(0).r, 1.0);
+  EXPECT_EQ(r.next_mode, CameraMode::kDetection);
+  EXPECT_EQ(frontend.mode(), CameraMode::kDetection);
+  frontend.SetRefined(r.candidates[0].point);
+  EXPECT_EQ(frontend.mode(), CameraMode::kTracking);
+
+  // Frames 1..8: tracking follows the drill moving (3.3, -1.7) px and turning 2 degrees a frame.
+  for (int k = 1; k <= 8; ++k) {
+    r = frontend.Process(MakeFrame(k, Truth(k), Angle(k)));
+    EXPECT_EQ(r.mode, CameraMode::kTracking) << k;
+    ASSERT_EQ(r.status, CameraStatus::kTracked) << k << " score " << r.score;
+    ASSERT_TRUE(r.point.has_value());
+    EXPECT_NEAR(r.point->c, Truth(k).c, 1.0) << k;
+    EXPECT_NEAR(r.point->r, Truth(k).r, 1.0) << k;
+    // Along the chuck axis the pattern pins the point; across it the stripes are uniform.
+    const double th = Angle(k) * CV_PI / 180.0;
+    const double dc = r.point->c - Truth(k).c, dr = r.point->r - Truth(k).r;
+    const double along = dc * std::cos(th) + dr * std::sin(th);
+    const double across = -dc * std::sin(th) + dr * std::cos(th);
+    std::printf("frame %d: error along %+.3f across %+.3f px, score %.3f\n", k, along, across,
+                r.score);
+    EXPECT_LT(std::abs(along), 0.5) << k;
+    EXPECT_GT(r.score, 0.6) << k;
+    EXPECT_EQ(r.next_mode, CameraMode::kTracking);
+    EXPECT_EQ(r.frame_id, k);
+  }
+
+  // A missing frame changes nothing.
+  Frame missing;
+  missing.status = FrameStatus::kMissing;
+  r = frontend.Process(missing);
+  EXPECT_EQ(r.status, CameraStatus::kNoImage);
+  EXPECT_EQ(frontend.mode(), CameraMode::kTracking);
+
+  // Frame 9: the drill is occluded (gone): the verification score is low, back to detection.
+  r = frontend.Process(MakeFrame(9, std::nullopt, 0.0));
+  EXPECT_EQ(r.mode, CameraMode::kTracking);
+  EXPECT_EQ(r.status, CameraStatus::kLost);
+  EXPECT_LT(r.score, 0.6);
+  EXPECT_EQ(r.next_mode, CameraMode::kDetection);
+  EXPECT_EQ(frontend.mode(), CameraMode::kDetection);
+
+  // Frame 10: it is back elsewhere; detection finds it again.
+  const PixelPoint back{300.7, 250.1};
+  r = frontend.Process(MakeFrame(10, back, 75.0));
+  EXPECT_EQ(r.mode, CameraMode::kDetection);
+  ASSERT_EQ(r.status, CameraStatus::kDetected);
+  EXPECT_NEAR(r.candidates[0].point.c, back.c, 1.0);
+  EXPECT_NEAR(r.candidates[0].point.r, back.r, 1.0);
+}
+
+TEST(CameraFrontendTest, PredictionRestrictsDetectionAndRefinedPointWithoutCandidate) {
+  CameraFrontendOptions options;
+  options.predicted_search_radius_px = 30;
+  CameraFrontend frontend("CAM0", options);
+  // Grey frame (no colour segmentation): around the prediction only the drill is found, not the
+  // blue object's BWB.
+  Frame f = MakeFrame(0, Truth(0), Angle(0));
+  cv::Mat grey;
+  cv::cvtColor(f.image, grey, cv::COLOR_RGB2GRAY);
+  f.image = grey;
+  f.format = PixelFormat::kMono8;
+  CameraResult r = frontend.Process(f, PixelPoint{160.0, 160.0}, kDistanceM);
+  ASSERT_EQ(r.status, CameraStatus::kDetected);
+  for (const Candidate& c : r.candidates) {
+    EXPECT_LE(std::abs(c.point.c - 160.0), 30.0);
+    EXPECT_LE(std::abs(c.point.r - 160.0), 30.0);
+  }
+  EXPECT_NEAR(r.candidates[0].point.c, Truth(0).c, 1.0);
+  // A refined point given by the refinement (not one of the candidates' positions exactly):
+  // tracking starts from it with the best template found there.
+  frontend.SetRefined({Truth(0).c + 0.2, Truth(0).r - 0.3});
+  Frame g = MakeFrame(1, Truth(1), Angle(1));
+  r = frontend.Process(g);
+  ASSERT_EQ(r.status, CameraStatus::kTracked) << r.score;
+  EXPECT_NEAR(r.point->c, Truth(1).c + 0.2, 1.0);
+  // The refinement rejects this camera's observation: detection next frame.
+  frontend.SetLost();
+  r = frontend.Process(MakeFrame(2, Truth(2), Angle(2)));
+  EXPECT_EQ(r.mode, CameraMode::kDetection);
+}
+
+TEST(CameraFrontendTest, BayerRg8IsDemosaicedWithRedFirst) {
+  // A solid red scene in GenICam BayerRG8: R at even rows and columns.
+  cv::Mat bayer(8, 8, CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < 8; r += 2) {
+    for (int c = 0; c < 8; c += 2) bayer.at<uchar>(r, c) = 200;
+  }
+  DetectorOptions options;
+  options.hsv_low = cv::Scalar(0, 100, 100);  // red
+  options.hsv_high = cv::Scalar(8, 255, 255);
+  CameraFrontendOptions fo;
+  fo.detector = options;
+  fo.detector.templates.max_distance_m = 2.0;  // a small bank: this test is about colour
+  CameraFrontend frontend("CAM0", fo);
+  cv::Mat rgb;
+  cv::cvtColor(bayer, rgb, cv::COLOR_BayerBG2RGB);
+  EXPECT_GT(rgb.at<cv::Vec3b>(4, 4)[0], 150);  // red channel
+  EXPECT_LT(rgb.at<cv::Vec3b>(4, 4)[2], 50);   // blue channel
+  const cv::Mat mask = frontend.detector().ColourMask(rgb);
+  EXPECT_EQ(mask.at<uchar>(4, 4), 255);
+}
+
+TEST(CameraFrontendTest, NamesAndOptions) {
+  EXPECT_STREQ(CameraModeName(CameraMode::kTracking), "tracking");
+  EXPECT_EQ(CameraModeFromName("detection"), CameraMode::kDetection);
+  EXPECT_THROW(CameraModeFromName("tracked"), InputError);
+  EXPECT_STREQ(CameraStatusName(CameraStatus::kLost), "lost");
+  CameraFrontendOptions options;
+  options.track_min_score = 2.0;
+  std::string error;
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_NE(error.find("track_min_score"), std::string::npos);
+  EXPECT_THROW(CameraFrontend("CAM0", options), InputError);
+}
+
+}  // namespace
+}  // namespace collinear

@@ -1,0 +1,110 @@
+#include "frontend/ncc.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/synthetic_images.h"
+
+namespace collinear {
+namespace {
+
+cv::Mat RandomPatch(int rows, int cols, uint64_t seed) {
+  cv::Mat m(rows, cols, CV_8UC1);
+  cv::RNG rng(seed);
+  rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+  return m;
+}
+
+TEST(NccTest, CorrelationCoefficientProperties) {
+  const cv::Mat a = RandomPatch(15, 11, 1);
+  EXPECT_NEAR(CorrelationCoefficient(a, a), 1.0, 1e-12);
+  cv::Mat inverted = 255 - a;
+  EXPECT_NEAR(CorrelationCoefficient(a, inverted), -1.0, 1e-12);
+  // Invariant to gain and offset of either patch (the reason to normalise).
+  cv::Mat f;
+  a.convertTo(f, CV_32F, 0.37, 12.5);
+  EXPECT_NEAR(CorrelationCoefficient(a, f), 1.0, 1e-6);
+  // A hand-computed case: A = [1 2 3 4], B = [2 4 5 9]: g_A 2.5, g_B 5; sum eAeB = 1.5*3 + .5*1 +
+  // .5*0 + 1.5*4 = 11; sum eA^2 = 5; sum eB^2 = 9 + 1 + 0 + 16 = 26; rho = 11 / sqrt(130).
+  const cv::Mat pa = (cv::Mat_<float>(1, 4) << 1, 2, 3, 4);
+  const cv::Mat pb = (cv::Mat_<float>(1, 4) << 2, 4, 5, 9);
+  EXPECT_NEAR(CorrelationCoefficient(pa, pb), 11.0 / std::sqrt(130.0), 1e-12);
+  // Independent noise: near 0, always within [-1, 1] (Eq. 2.41).
+  const double rho = CorrelationCoefficient(RandomPatch(40, 40, 0x9e3779b97f4a7c15ull),
+                                            RandomPatch(40, 40, 12345678901ull));
+  EXPECT_LT(std::abs(rho), 0.1);
+  EXPECT_EQ(CorrelationCoefficient(a, cv::Mat(15, 11, CV_8UC1, cv::Scalar(7))), 0.0);
+  EXPECT_THROW(CorrelationCoefficient(a, RandomPatch(15, 12, 4)), std::invalid_argument);
+}
+
+TEST(NccTest, MatchTemplateEqualsEq240) {
+  const cv::Mat image = testing::SineTexture(9).Render(90, 70);
+  const cv::Mat templ = image(cv::Rect(31, 22, 17, 13)).clone();
+  cv::Mat scores;
+  NccMap(image, templ, 0.0, &scores);
+  ASSERT_EQ(scores.cols, 90 - 17 + 1);
+  ASSERT_EQ(scores.rows, 70 - 13 + 1);
+  double worst = 0.0;
+  for (int r = 0; r < scores.rows; r += 3) {
+    for (int c = 0; c < scores.cols; c += 3) {
+      const double direct = CorrelationCoefficient(image(cv::Rect(c, r, 17, 13)), templ);
+      worst = std::max(worst, std::abs(direct - scores.at<float>(r, c)));
+    }
+  }
+  EXPECT_LT(worst, 2e-4);
+  EXPECT_NEAR(scores.at<float>(22, 31), 1.0, 1e-4);
+}
+
+TEST(NccTest, FlatWindowsScoreZeroWithMinStddev) {
+  cv::Mat image = testing::SineTexture(9).Render(80, 60);
+  cv::RNG rng(5);
+  cv::Mat flat(30, 30, CV_8UC1);
+  rng.fill(flat, cv::RNG::UNIFORM, 100, 102);  // grey 100 or 101: stddev 0.5
+  flat.copyTo(image(cv::Rect(40, 20, 30, 30)));
+  const cv::Mat templ = RandomPatch(9, 9, 8);
+  cv::Mat with, without;
+  NccMap(image, templ, 2.0, &with);
+  NccMap(image, templ, 0.0, &without);
+  EXPECT_EQ(with.at<float>(25, 45), 0.0f);     // inside the flat square
+  EXPECT_NE(without.at<float>(25, 45), 0.0f);
+  EXPECT_EQ(with.at<float>(5, 5), without.at<float>(5, 5));  // textured: untouched
+}
+
+TEST(NccTest, PeaksBestFirstWithSuppressionAndSubpixel) {
+  cv::Mat scores(60, 80, CV_32F, cv::Scalar(0.0f));
+  // A parabolic peak at (20.3, 30.0) with value 0.9 and a smaller one near it, plus others.
+  auto add_peak = [&](double pc, double pr, double height) {
+    for (int r = 0; r < scores.rows; ++r) {
+      for (int c = 0; c < scores.cols; ++c) {
+        const double v = height - 0.05 * ((c - pc) * (c - pc) + (r - pr) * (r - pr));
+        scores.at<float>(r, c) = std::max(scores.at<float>(r, c), static_cast<float>(v));
+      }
+    }
+  };
+  add_peak(20.3, 30.0, 0.9);
+  add_peak(23.0, 30.0, 0.85);  // within the suppression radius of the first
+  add_peak(60.0, 10.0, 0.7);
+  add_peak(60.0, 50.0, 0.6);
+  add_peak(5.0, 5.0, 0.2);  // below min_score
+  PeakOptions options;
+  const std::vector<NccPeak> peaks = FindPeaks(scores, options);
+  ASSERT_EQ(peaks.size(), 3u);
+  EXPECT_NEAR(peaks[0].point.c, 20.3, 0.02);
+  EXPECT_NEAR(peaks[0].point.r, 30.0, 0.02);
+  EXPECT_NEAR(peaks[1].point.c, 60.0, 1e-6);
+  EXPECT_NEAR(peaks[1].point.r, 10.0, 1e-6);
+  EXPECT_NEAR(peaks[1].score, 0.7, 1e-6);
+  EXPECT_NEAR(peaks[2].point.r, 50.0, 1e-6);
+  options.suppression_radius_px = 1;
+  options.max_peaks = 2;
+  const std::vector<NccPeak> close = FindPeaks(scores, options);
+  ASSERT_EQ(close.size(), 2u);
+  EXPECT_NEAR(close[1].point.c, 23.0, 0.05);  // no longer suppressed
+  options.max_peaks = 0;
+  std::string error;
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_NE(error.find("max_peaks"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace collinear
