@@ -70,7 +70,10 @@ CameraFrontend::CameraFrontend(std::string camera,
       detector_(detector != nullptr ? std::move(detector)
                                     : std::make_shared<const Detector>(options.detector)) {}
 
-bool CameraFrontend::Prepare(const Frame& frame, cv::Mat* grey, cv::Mat* mask) const {
+bool CameraFrontend::Prepare(const Frame& frame,
+                             bool want_mask,
+                             cv::Mat* grey,
+                             cv::Mat* mask) const {
   if (frame.status != FrameStatus::kOk || frame.image.empty()) return false;
   mask->release();
   switch (frame.format) {
@@ -81,7 +84,7 @@ bool CameraFrontend::Prepare(const Frame& frame, cv::Mat* grey, cv::Mat* mask) c
     case PixelFormat::kRgb8:
       if (frame.image.type() != CV_8UC3) return false;
       cv::cvtColor(frame.image, *grey, cv::COLOR_RGB2GRAY);
-      *mask = detector_->ColourMask(frame.image);
+      if (want_mask) *mask = detector_->ColourMask(frame.image);
       return true;
     case PixelFormat::kBayerRg8: {
       if (frame.image.type() != CV_8UC1) return false;
@@ -89,7 +92,7 @@ bool CameraFrontend::Prepare(const Frame& frame, cv::Mat* grey, cv::Mat* mask) c
       cv::Mat rgb;
       cv::cvtColor(frame.image, rgb, cv::COLOR_BayerBG2RGB);
       cv::cvtColor(rgb, *grey, cv::COLOR_RGB2GRAY);
-      *mask = detector_->ColourMask(rgb);
+      if (want_mask) *mask = detector_->ColourMask(rgb);
       return true;
     }
   }
@@ -105,7 +108,7 @@ CameraResult CameraFrontend::Process(const Frame& frame,
   result.t_ns = frame.t_ns;
   result.mode = mode_;
   cv::Mat grey, mask;
-  if (!Prepare(frame, &grey, &mask)) {
+  if (!Prepare(frame, mode_ == CameraMode::kDetection, &grey, &mask)) {
     result.status = CameraStatus::kNoImage;
     result.next_mode = mode_;
     return result;
@@ -124,7 +127,8 @@ CameraResult CameraFrontend::Process(const Frame& frame,
                      predicted.has_value() ? &guess : nullptr);
     std::swap(prev_pyramid_, next_pyramid_);
     prev_pyramid_valid_ = true;
-    last_grey_ = grey.clone();
+    // Kept for SetRefined after a loss; a Mono8 frame's pixels belong to the source.
+    last_grey_ = grey.data == frame.image.data ? grey.clone() : grey;
     if (distance_m.has_value()) scale_index_ = detector_->bank().ScaleForDistance(*distance_m);
     const LkTrack& track = tracks[0];
     if (track.tracked) {
@@ -165,7 +169,7 @@ CameraResult CameraFrontend::Process(const Frame& frame,
                           ? std::vector<Candidate>()
                           : detector_->Detect(grey, mask, last_distance_m_, search);
   last_candidates_ = result.candidates;
-  last_grey_ = grey.clone();
+  last_grey_ = grey.data == frame.image.data ? grey.clone() : grey;
   prev_pyramid_valid_ = false;
   result.status = result.candidates.empty() ? CameraStatus::kNotFound : CameraStatus::kDetected;
   result.score = result.candidates.empty() ? 0.0 : result.candidates[0].score;

@@ -103,8 +103,9 @@ class CameraFrontend {
   const Detector& detector() const { return *detector_; }
 
  private:
-  // Grey image (and body mask for colour frames) of a frame; false when unusable.
-  bool Prepare(const Frame& frame, cv::Mat* grey, cv::Mat* mask) const;
+  // Grey image of a frame, and with want_mask the body mask for colour frames (detection only:
+  // tracking needs no colour); false when the frame is unusable.
+  bool Prepare(const Frame& frame, bool want_mask, cv::Mat* grey, cv::Mat* mask) const;
 
   std::string camera_;
   CameraFrontendOptions options_;

@@ -86,9 +86,9 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
     for (int i = 1; i < n; ++i) {
       if (stats.at<int>(i, cv::CC_STAT_AREA) >= options_.min_blob_px) kept.setTo(255, labels == i);
     }
-    const int d = options_.dilate_px >= 0 ? options_.dilate_px : max_side;
+    const int d = options_.dilate_px >= 0 ? options_.dilate_px : (max_side + 1) / 2;
     cv::dilate(kept, allowed,
-               cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * d + 1, 2 * d + 1)));
+               cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * d + 1, 2 * d + 1)));
     const int m = cv::connectedComponentsWithStats(allowed, labels, stats, centroids, 8, CV_32S);
     const int h = max_side / 2;
     for (int i = 1; i < m; ++i) {

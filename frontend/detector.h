@@ -25,8 +25,9 @@ struct DetectorOptions {
   // S and V 0..255). The default is a saturated yellow.
   cv::Scalar hsv_low{18, 90, 70};
   cv::Scalar hsv_high{38, 255, 255};
-  // The body mask is dilated by this many pixels so that the stripes next to the body are
-  // searched; < 0: the diagonal of the largest template searched.
+  // The body mask is dilated by this many pixels (a square) so that the stripes next to the body
+  // are searched; < 0: half the side of the largest template searched (the stripes' centre lies
+  // 1.5 stripe widths from the body).
   int dilate_px = -1;
   // Colour blobs with fewer pixels (before dilation) are ignored as specks.
   int min_blob_px = 30;
