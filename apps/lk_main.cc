@@ -7,10 +7,9 @@
 
 #include <cstdio>
 #include <iostream>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/imgproc.hpp>
 
 #include "apps/mains.h"
 #include "estimation/atomic_file.h"
@@ -29,7 +28,8 @@ DEFINE_int32(window, 21, "lk: side of the square integration window, pixels (odd
 DEFINE_int32(levels, 3, "lk: highest pyramid level, as OpenCV's maxLevel (0: no pyramid)");
 DEFINE_int32(iterations, 30, "lk: Newton iterations per pyramid level at most");
 DEFINE_double(epsilon_px, 0.01, "lk: stop iterating when the step is at most this, pixels");
-DEFINE_double(min_eigenvalue, 0.1,
+DEFINE_double(min_eigenvalue,
+              0.1,
               "lk: smallest minimum eigenvalue of the gradient matrix per window pixel, "
               "(grey levels/pixel)^2; below it a point is untrackable");
 DEFINE_string(gradient, "scharr", "lk: gradient operator, scharr or central (Eq. 2.33)");
@@ -80,8 +80,8 @@ int LkMain() {
   if (prev.size() != next.size()) {
     throw InputError(FLAGS_next, 0, "",
                      "size " + std::to_string(next.cols) + " x " + std::to_string(next.rows) +
-                         " differs from " + FLAGS_prev + " (" + std::to_string(prev.cols) +
-                         " x " + std::to_string(prev.rows) + ")");
+                         " differs from " + FLAGS_prev + " (" + std::to_string(prev.cols) + " x " +
+                         std::to_string(prev.rows) + ")");
   }
   CsvReader reader(FLAGS_points);
   reader.RequireColumns({"id", "c", "r"});

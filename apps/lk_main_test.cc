@@ -1,11 +1,11 @@
 // `collinear lk` run as a program on images written here.
+#include <gtest/gtest.h>
+
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include "estimation/csv.h"
 #include "tests/synthetic_images.h"
@@ -23,8 +23,8 @@ class LkMainTest : public ::testing::Test {
     dir_ = testing::MakeTempDir("lk_main");
     const testing::SineTexture texture(31);
     ASSERT_TRUE(cv::imwrite(dir_ + "/a.png", texture.Render(320, 240)));
-    ASSERT_TRUE(cv::imwrite(dir_ + "/b.png", texture.Render(320, 240, cv::Matx22d::eye(),
-                                                            {3.2, -1.4}, 0.0, 1)));
+    ASSERT_TRUE(cv::imwrite(dir_ + "/b.png",
+                            texture.Render(320, 240, cv::Matx22d::eye(), {3.2, -1.4}, 0.0, 1)));
     ASSERT_TRUE(cv::imwrite(dir_ + "/small.png", texture.Render(100, 80)));
   }
   void Write(const std::string& name, const std::string& text) {
@@ -41,8 +41,8 @@ class LkMainTest : public ::testing::Test {
 TEST_F(LkMainTest, TracksKnownShiftAndWritesStatus) {
   Write("p.csv", "id,c,r\n# a comment\nA,100.5,80.25\nB,200,150\nedge,-50,10\n");
   int status = 0;
-  const std::string out = Run("--prev=" + dir_ + "/a.png --next=" + dir_ + "/b.png --points=" +
-                                  dir_ + "/p.csv --output=" + dir_ + "/f.csv",
+  const std::string out = Run("--prev=" + dir_ + "/a.png --next=" + dir_ +
+                                  "/b.png --points=" + dir_ + "/p.csv --output=" + dir_ + "/f.csv",
                               &status);
   ASSERT_EQ(status, 0) << out;
   CsvReader reader(dir_ + "/f.csv");
@@ -66,8 +66,8 @@ TEST_F(LkMainTest, TracksKnownShiftAndWritesStatus) {
 TEST_F(LkMainTest, WindowAndLevelsFlagsAreUsed) {
   Write("p.csv", "id,c,r\n1,160,120\n");
   int status = 0;
-  const std::string base = "--prev=" + dir_ + "/a.png --next=" + dir_ + "/b.png --points=" +
-                           dir_ + "/p.csv --output=" + dir_ + "/f.csv";
+  const std::string base = "--prev=" + dir_ + "/a.png --next=" + dir_ + "/b.png --points=" + dir_ +
+                           "/p.csv --output=" + dir_ + "/f.csv";
   std::string out = Run(base + " --window=20", &status);
   EXPECT_EQ(status, 2) << out;
   EXPECT_NE(out.find("--window"), std::string::npos) << out;

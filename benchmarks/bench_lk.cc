@@ -16,9 +16,8 @@
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core.hpp>
-#include <opencv2/video/tracking.hpp>
-
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "frontend/camera_state.h"
 #include "frontend/lucas_kanade.h"
@@ -53,9 +52,10 @@ std::vector<PixelPoint> Points(int n) {
   return testing::GridPoints(kCols, kRows, 40, side, (n + side - 1) / side);
 }
 
-
-double RmsPx(const std::vector<PixelPoint>& from, const std::vector<PixelPoint>& to,
-             const std::vector<bool>& ok, int* tracked) {
+double RmsPx(const std::vector<PixelPoint>& from,
+             const std::vector<PixelPoint>& to,
+             const std::vector<bool>& ok,
+             int* tracked) {
   double sum = 0.0;
   *tracked = 0;
   for (size_t i = 0; i < from.size(); ++i) {
@@ -110,8 +110,8 @@ void BM_OpenCvLK(benchmark::State& state) {
   std::vector<uchar> status;
   std::vector<float> err;
   for (auto _ : state) {
-    cv::calcOpticalFlowPyrLK(pair.a, pair.b, points, out, status, err, kWindow,
-                             kOptions.max_level, kCriteria);
+    cv::calcOpticalFlowPyrLK(pair.a, pair.b, points, out, status, err, kWindow, kOptions.max_level,
+                             kCriteria);
     benchmark::DoNotOptimize(out.data());
   }
   std::vector<PixelPoint> from, to;
@@ -223,14 +223,13 @@ void BM_CameraFrontendDetection(benchmark::State& state) {
   cv::setNumThreads(1);
   const Frame a = DrillFrame(0, {640.4, 480.2});
   CameraFrontend frontend("CAM0", CameraFrontendOptions());
-  const std::optional<double> distance =
-      state.range(0) ? std::optional<double>(3.0) : std::nullopt;
+  const std::optional<double> distance = state.range(0) ? std::optional<double>(3.0) : std::nullopt;
   double err = 0.0;
   for (auto _ : state) {
     const CameraResult r = frontend.Process(a, std::nullopt, distance);
-    err = r.candidates.empty() ? 1e9
-                               : std::hypot(r.candidates[0].point.c - 640.4,
-                                            r.candidates[0].point.r - 480.2);
+    err = r.candidates.empty()
+              ? 1e9
+              : std::hypot(r.candidates[0].point.c - 640.4, r.candidates[0].point.r - 480.2);
   }
   state.counters["top1_error_px"] = err;
 }
@@ -246,13 +245,25 @@ BENCHMARK(BM_OurLK)->Apply(PointArgs);
 BENCHMARK(BM_OpenCvLK)->Apply(PointArgs);
 BENCHMARK(BM_OurLKTrackOnly)->Apply(PointArgs);
 BENCHMARK(BM_OpenCvLKTrackOnly)->Apply(PointArgs);
-BENCHMARK(BM_OurPyramid)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMicrosecond)
+BENCHMARK(BM_OurPyramid)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMicrosecond)
     ->MeasureProcessCPUTime();
-BENCHMARK(BM_OpenCvPyramid)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMicrosecond)
+BENCHMARK(BM_OpenCvPyramid)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMicrosecond)
     ->MeasureProcessCPUTime();
 BENCHMARK(BM_CameraFrontendTracking)->Unit(benchmark::kMicrosecond)->MeasureProcessCPUTime();
-BENCHMARK(BM_CameraFrontendDetection)->Arg(1)->Arg(0)->ArgName("known_distance")
-    ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK(BM_CameraFrontendDetection)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgName("known_distance")
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace collinear

@@ -9,20 +9,19 @@
 //     template of the tracked scale and angle in a small window around the LK point (chapter
 //     3.2.3). The tracked point is LK's, moved along the chuck axis onto the NCC peak: inside
 //     the pattern LK sees parallel stripe edges only (the aperture problem), while across the
-//     axis the template of the nearest scale set slides on a plateau of equal scores. A lost LK track or a verification
-//     score below track_min_score sends the camera back to detection in the following frame, as
-//     does SetLost() (the refinement rejected the observation).
+//     axis the template of the nearest scale set slides on a plateau of equal scores. A lost LK
+//     track or a verification score below track_min_score sends the camera back to detection in the
+//     following frame, as does SetLost() (the refinement rejected the observation).
 //   A frame that did not arrive (Frame::status != kOk) changes nothing: tracking resumes from the
 //   last good frame with the next good one.
 #ifndef COLLINEAR_FRONTEND_CAMERA_STATE_H_
 #define COLLINEAR_FRONTEND_CAMERA_STATE_H_
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "estimation/types.h"
 #include "frontend/detector.h"
@@ -69,10 +68,10 @@ struct CameraResult {
   std::string camera;
   int64_t frame_id = -1;
   int64_t t_ns = 0;
-  CameraMode mode = CameraMode::kDetection;       // the mode this frame was processed in
+  CameraMode mode = CameraMode::kDetection;  // the mode this frame was processed in
   CameraStatus status = CameraStatus::kNoImage;
-  std::vector<Candidate> candidates;              // detection: best first, at most five
-  std::optional<PixelPoint> point;                // tracking: the tracked point when kTracked
+  std::vector<Candidate> candidates;  // detection: best first, at most five
+  std::optional<PixelPoint> point;    // tracking: the tracked point when kTracked
   double score = 0.0;  // tracking: verification rho; detection: the best candidate's rho
   CameraMode next_mode = CameraMode::kDetection;  // the mode the next frame will be processed in
 };

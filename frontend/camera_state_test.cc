@@ -1,9 +1,9 @@
 #include "frontend/camera_state.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include "estimation/errors.h"

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "estimation/errors.h"
 
@@ -155,7 +154,8 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
   for (const Candidate& c : all) {
     bool near = false;
     for (const Candidate& o : out) {
-      near = near || (std::abs(o.point.c - c.point.c) <= rad && std::abs(o.point.r - c.point.r) <= rad);
+      near = near ||
+             (std::abs(o.point.c - c.point.c) <= rad && std::abs(o.point.r - c.point.r) <= rad);
     }
     if (!near) out.push_back(c);
     if (static_cast<int>(out.size()) == peak_options.max_peaks) break;
@@ -187,9 +187,10 @@ Candidate Detector::Verify(const cv::Mat& grey,
   const PeakOptions one{1, -1.0, 0, true};
   cv::Mat scores;
   const int n = bank_.num_angles();
-  const cv::Mat flat = options_.min_stddev_grey > 0.0
-                           ? FlatWindows(grey(window), cv::Size(side, side), options_.min_stddev_grey)
-                           : cv::Mat();
+  const cv::Mat flat =
+      options_.min_stddev_grey > 0.0
+          ? FlatWindows(grey(window), cv::Size(side, side), options_.min_stddev_grey)
+          : cv::Mat();
   for (int k = -angle_neighbours; k <= angle_neighbours; ++k) {
     const int a = ((angle_index + k) % n + n) % n;
     const BwbTemplate& t = bank_.at(scale_index, a);

@@ -7,11 +7,10 @@
 #ifndef COLLINEAR_FRONTEND_DETECTOR_H_
 #define COLLINEAR_FRONTEND_DETECTOR_H_
 
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "estimation/types.h"
 #include "frontend/ncc.h"
@@ -41,7 +40,7 @@ struct DetectorOptions {
 };
 
 struct Candidate {
-  PixelPoint point;  // the pattern's centre, pixels
+  PixelPoint point;    // the pattern's centre, pixels
   double score = 0.0;  // rho (Eq. 2.40)
   int scale_index = 0;
   double px_per_mm = 0.0;

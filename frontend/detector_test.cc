@@ -1,8 +1,8 @@
 #include "frontend/detector.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "estimation/errors.h"
@@ -45,8 +45,8 @@ TEST(TemplateBankTest, TemplateShowsBlackWhiteBlackAlongTheAxis) {
   ASSERT_EQ(t0.cols % 2, 1);
   EXPECT_EQ(t0.cols, 2 * static_cast<int>(std::ceil(std::hypot(15.0, 20.0))) + 1);
   const int m = t0.cols / 2;
-  EXPECT_EQ(t0.at<uchar>(m, m), 255);       // white stripe in the middle
-  EXPECT_EQ(t0.at<uchar>(m, m + 10), 0);    // black, one stripe along the axis (+c)
+  EXPECT_EQ(t0.at<uchar>(m, m), 255);     // white stripe in the middle
+  EXPECT_EQ(t0.at<uchar>(m, m + 10), 0);  // black, one stripe along the axis (+c)
   EXPECT_EQ(t0.at<uchar>(m, m - 10), 0);
   EXPECT_EQ(t0.at<uchar>(m + 15, m), 255);  // across the axis: still white, within the radius
   // Rotated 90 degrees: the axis runs along +r.

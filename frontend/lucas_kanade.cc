@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
-
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "estimation/errors.h"
 
@@ -354,8 +353,7 @@ void TrackLucasKanade(const LkPyramid& prev,
   if (initial_guess != nullptr && initial_guess->size() != prev_points.size()) {
     throw std::invalid_argument("TrackLucasKanade: initial_guess differs in size from the points");
   }
-  const int top_level =
-      std::min({options.max_level, prev.num_levels() - 1, next.num_levels() - 1});
+  const int top_level = std::min({options.max_level, prev.num_levels() - 1, next.num_levels() - 1});
   const int n = static_cast<int>(prev_points.size());
   tracks->resize(n);
   auto body = [&](const cv::Range& range) {
@@ -363,8 +361,8 @@ void TrackLucasKanade(const LkPyramid& prev,
     std::vector<float> scratch;
     for (int i = range.start; i < range.end; ++i) {
       (*tracks)[i] = TrackPoint(prev, next, top_level, prev_points[i],
-                                initial_guess != nullptr ? &(*initial_guess)[i] : nullptr,
-                                options, &window, &scratch);
+                                initial_guess != nullptr ? &(*initial_guess)[i] : nullptr, options,
+                                &window, &scratch);
     }
   };
   // Parallel only when there is enough work to pay for the threads' start.

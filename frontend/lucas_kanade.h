@@ -6,7 +6,8 @@
 // (Eq. 2.36); the motion is doubled going down a level.
 //
 // Sign of It: with A the previous and B the next image, the optical flow constraint
-// Ix u + Iy v = -It (Eq. 2.31) holds with It = B(x + u) - A(x), so the step is G^-1 sum (A - B) grad A.
+// Ix u + Iy v = -It (Eq. 2.31) holds with It = B(x + u) - A(x), so the step is
+// G^-1 sum (A - B) grad A.
 // (The printed Eq. 2.33 and Table 2.3 write A - B in one place and B - A in another; the test
 // LucasKanadeTest.SignOfItAgainstKnownShift pins the sign with a known shift.)
 //
@@ -25,10 +26,9 @@
 #ifndef COLLINEAR_FRONTEND_LUCAS_KANADE_H_
 #define COLLINEAR_FRONTEND_LUCAS_KANADE_H_
 
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "estimation/types.h"
 
@@ -36,7 +36,7 @@ namespace collinear {
 
 // How the spatial gradients Ix, Iy are computed on each pyramid level.
 enum class LkGradient {
-  kScharr,           // 3x3 Scharr / 32, as cv::calcOpticalFlowPyrLK (better rotation behaviour)
+  kScharr,             // 3x3 Scharr / 32, as cv::calcOpticalFlowPyrLK (better rotation behaviour)
   kCentralDifference,  // (A(x+1) - A(x-1)) / 2, Eq. 2.33
 };
 const char* LkGradientName(LkGradient gradient);  // "scharr", "central"
@@ -94,7 +94,7 @@ class LkPyramid {
 
 // Per-point outcome, like OpenCV's status and err outputs.
 struct LkTrack {
-  PixelPoint point;     // the tracked position in the next image (pixel centres at integers)
+  PixelPoint point;      // the tracked position in the next image (pixel centres at integers)
   bool tracked = false;  // status: true when tracked
   // Mean absolute grey-level difference between the two windows at the final position, grey
   // levels (OpenCV's default error measure); +inf when not tracked.
@@ -102,9 +102,10 @@ struct LkTrack {
   int iterations = 0;  // Newton iterations on level 0
 };
 
-// Tracks prev_points from prev to next. Both pyramids need the options' border (std::invalid_argument otherwise: a broken invariant of the
-// caller, not user input). initial_guess, when given (same size as prev_points), is the starting
-// position in next (OpenCV's OPTFLOW_USE_INITIAL_FLOW). Points run in parallel (cv::parallel_for_).
+// Tracks prev_points from prev to next. Both pyramids need the options' border
+// (std::invalid_argument otherwise: a broken invariant of the caller, not user input).
+// initial_guess, when given (same size as prev_points), is the starting position in next (OpenCV's
+// OPTFLOW_USE_INITIAL_FLOW). Points run in parallel (cv::parallel_for_).
 void TrackLucasKanade(const LkPyramid& prev,
                       const LkPyramid& next,
                       const std::vector<PixelPoint>& prev_points,

@@ -1,9 +1,9 @@
 #include "frontend/lucas_kanade.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -66,11 +66,10 @@ Accuracy OpenCv(const cv::Mat& a,
   for (const PixelPoint& p : points) in.emplace_back(p.c, p.r);
   std::vector<uchar> status;
   std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(
-      a, b, in, out, status, err, cv::Size(options.window_size, options.window_size),
-      options.max_level,
-      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options.max_iterations,
-                       options.epsilon_px));
+  cv::calcOpticalFlowPyrLK(a, b, in, out, status, err,
+                           cv::Size(options.window_size, options.window_size), options.max_level,
+                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                            options.max_iterations, options.epsilon_px));
   std::vector<PixelPoint> found;
   std::vector<bool> ok;
   for (size_t i = 0; i < out.size(); ++i) {
@@ -117,26 +116,32 @@ TEST(LucasKanadeTest, IdenticalImagesStayPutWithZeroError) {
 // with the same window, levels and criteria.
 TEST(LucasKanadeTest, ShiftsAtLeastAsAccurateAsOpenCv) {
   const SineTexture texture(11);
-  const std::vector<cv::Vec2d> shifts = {{0.25, 0.0}, {0.5, -0.5}, {-1.37, 0.81}, {3.71, 2.29},
-                                         {-9.6, 6.2}, {14.3, -11.8}};
+  const std::vector<cv::Vec2d> shifts = {{0.25, 0.0},  {0.5, -0.5}, {-1.37, 0.81},
+                                         {3.71, 2.29}, {-9.6, 6.2}, {14.3, -11.8}};
   const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 50, 12, 9);
   const LucasKanadeOptions options;
-  const cv::Mat a = texture.Render(kCols, kRows, cv::Matx22d::eye(), {0, 0}, 2.0, 100);
-  for (size_t s = 0; s < shifts.size(); ++s) {
-    const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), shifts[s], 2.0, 200 + s);
-    std::vector<PixelPoint> truth;
-    for (const PixelPoint& p : points) truth.push_back(WarpPoint(p, kCols, kRows,
-                                                                 cv::Matx22d::eye(), shifts[s]));
-    const Accuracy ours = Ours(a, b, points, truth, options);
-    const Accuracy cv_lk = OpenCv(a, b, points, truth, options);
-    std::printf("shift (%6.2f, %6.2f): ours rms %.4f max %.4f tracked %d | OpenCV rms %.4f max "
-                "%.4f tracked %d\n",
-                shifts[s][0], shifts[s][1], ours.rms_px, ours.max_px, ours.tracked, cv_lk.rms_px,
-                cv_lk.max_px, cv_lk.tracked);
-    EXPECT_EQ(ours.tracked, static_cast<int>(points.size()));
-    EXPECT_GE(ours.tracked, cv_lk.tracked);
-    EXPECT_LT(ours.rms_px, 0.05);
-    EXPECT_LE(ours.rms_px, cv_lk.rms_px * 1.02 + 1e-4) << "shift " << s;
+  // With noise of 2 grey levels, and without (8-bit rounding only).
+  for (const double sigma : {2.0, 0.0}) {
+    const cv::Mat a = texture.Render(kCols, kRows, cv::Matx22d::eye(), {0, 0}, sigma, 100);
+    for (size_t s = 0; s < shifts.size(); ++s) {
+      const cv::Mat b =
+          texture.Render(kCols, kRows, cv::Matx22d::eye(), shifts[s], sigma, 200 + s);
+      std::vector<PixelPoint> truth;
+      for (const PixelPoint& p : points) {
+        truth.push_back(WarpPoint(p, kCols, kRows, cv::Matx22d::eye(), shifts[s]));
+      }
+      const Accuracy ours = Ours(a, b, points, truth, options);
+      const Accuracy cv_lk = OpenCv(a, b, points, truth, options);
+      std::printf(
+          "noise %.0f shift (%6.2f, %6.2f): ours rms %.4f max %.4f tracked %d | OpenCV rms "
+          "%.4f max %.4f tracked %d\n",
+          sigma, shifts[s][0], shifts[s][1], ours.rms_px, ours.max_px, ours.tracked,
+          cv_lk.rms_px, cv_lk.max_px, cv_lk.tracked);
+      EXPECT_EQ(ours.tracked, static_cast<int>(points.size()));
+      EXPECT_GE(ours.tracked, cv_lk.tracked);
+      EXPECT_LT(ours.rms_px, 0.05);
+      EXPECT_LE(ours.rms_px, cv_lk.rms_px * 1.02 + 1e-4) << "shift " << s;
+    }
   }
 }
 
@@ -152,17 +157,18 @@ TEST(LucasKanadeTest, WarpsAtLeastAsAccurateAsOpenCv) {
   const cv::Vec2d shifts[] = {{1.3, 0.4}, {-4.2, 2.7}, {6.5, -3.3}};
   for (int k = 0; k < 3; ++k) {
     const double th = angles_deg[k] * CV_PI / 180.0;
-    const cv::Matx22d m = scales[k] * cv::Matx22d(std::cos(th), -std::sin(th), std::sin(th),
-                                                  std::cos(th));
+    const cv::Matx22d m =
+        scales[k] * cv::Matx22d(std::cos(th), -std::sin(th), std::sin(th), std::cos(th));
     const cv::Mat b = texture.Render(kCols, kRows, m, shifts[k], 2.0, 400 + k);
     std::vector<PixelPoint> truth;
     for (const PixelPoint& p : points) truth.push_back(WarpPoint(p, kCols, kRows, m, shifts[k]));
     const Accuracy ours = Ours(a, b, points, truth, options);
     const Accuracy cv_lk = OpenCv(a, b, points, truth, options);
-    std::printf("warp %d (%.0f deg, x%.2f): ours rms %.4f max %.4f tracked %d | OpenCV rms %.4f "
-                "max %.4f tracked %d\n",
-                k, angles_deg[k], scales[k], ours.rms_px, ours.max_px, ours.tracked,
-                cv_lk.rms_px, cv_lk.max_px, cv_lk.tracked);
+    std::printf(
+        "warp %d (%.0f deg, x%.2f): ours rms %.4f max %.4f tracked %d | OpenCV rms %.4f "
+        "max %.4f tracked %d\n",
+        k, angles_deg[k], scales[k], ours.rms_px, ours.max_px, ours.tracked, cv_lk.rms_px,
+        cv_lk.max_px, cv_lk.tracked);
     EXPECT_GE(ours.tracked, cv_lk.tracked);
     EXPECT_LT(ours.rms_px, 0.25);
     EXPECT_LE(ours.rms_px, cv_lk.rms_px * 1.02 + 1e-4) << "warp " << k;
@@ -287,8 +293,8 @@ TEST(LucasKanadeTest, WindowGradientsEqualSampledGradientImages) {
         cv::Sobel(image, gy, CV_32F, 0, 1, 1, 0.5);
       }
       const int b = pyramid.border_px();
-      for (const PixelPoint centre : {PixelPoint{20.3, 17.8}, PixelPoint{level.cols * 0.5 + 0.71,
-                                                                       level.rows * 0.4 + 0.05}}) {
+      for (const PixelPoint centre :
+           {PixelPoint{20.3, 17.8}, PixelPoint{level.cols * 0.5 + 0.71, level.rows * 0.4 + 0.05}}) {
         LkWindow window;
         ASSERT_TRUE(SampleLkWindow(level, b, centre, options, &window));
         const int half = (options.window_size - 1) / 2;

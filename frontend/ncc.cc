@@ -1,9 +1,8 @@
 #include "frontend/ncc.h"
 
 #include <cmath>
-#include <stdexcept>
-
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace collinear {
 
@@ -35,9 +34,9 @@ double CorrelationCoefficient(const cv::Mat& a, const cv::Mat& b) {
   if (nm < 2.0) return 0.0;
   const double sigma_a = std::sqrt(saa / (nm - 1.0));  // Eq. 2.38
   const double sigma_b = std::sqrt(sbb / (nm - 1.0));
-  const double sigma_ab = sab / (nm - 1.0);              // Eq. 2.39
+  const double sigma_ab = sab / (nm - 1.0);  // Eq. 2.39
   if (sigma_a <= 1e-12 || sigma_b <= 1e-12) return 0.0;
-  return sigma_ab / (sigma_a * sigma_b);                 // Eq. 2.40
+  return sigma_ab / (sigma_a * sigma_b);  // Eq. 2.40
 }
 
 cv::Mat FlatWindows(const cv::Mat& image, cv::Size size, double min_stddev_grey) {

@@ -6,10 +6,9 @@
 #ifndef COLLINEAR_FRONTEND_NCC_H_
 #define COLLINEAR_FRONTEND_NCC_H_
 
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "estimation/types.h"
 
@@ -31,8 +30,11 @@ void NccMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& flat, cv:
 // rho over the template's mask only (Eq. 2.40 on the pixels where mask != 0; matchTemplate with
 // a mask): unbiased by whatever surrounds the pattern, slower than the unmasked map. Windows
 // without variance on the mask score 0.
-void NccMapMasked(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& mask,
-                  const cv::Mat& flat, cv::Mat* scores);
+void NccMapMasked(const cv::Mat& image,
+                  const cv::Mat& templ,
+                  const cv::Mat& mask,
+                  const cv::Mat& flat,
+                  cv::Mat* scores);
 // CV_8U mask (image - size + 1) of the windows whose standard deviation is below min_stddev_grey.
 cv::Mat FlatWindows(const cv::Mat& image, cv::Size size, double min_stddev_grey);
 
@@ -42,11 +44,11 @@ struct NccPeak {
 };
 
 struct PeakOptions {
-  int max_peaks = 5;        // the top five candidates (chapter 3)
-  double min_score = 0.3;   // peaks below this rho are not reported
+  int max_peaks = 5;       // the top five candidates (chapter 3)
+  double min_score = 0.3;  // peaks below this rho are not reported
   // Non-maximum suppression: no two peaks closer than this in either axis, map pixels.
   int suppression_radius_px = 5;
-  bool subpixel = true;     // refine each peak by a parabola through its neighbours per axis
+  bool subpixel = true;  // refine each peak by a parabola through its neighbours per axis
 
   bool Check(std::string* error) const;
 };

@@ -1,6 +1,7 @@
 #include "frontend/ncc.h"
 
 #include <gtest/gtest.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include "tests/synthetic_images.h"
@@ -65,7 +66,7 @@ TEST(NccTest, FlatWindowsScoreZeroWithMinStddev) {
   cv::Mat with, without;
   NccMap(image, templ, 2.0, &with);
   NccMap(image, templ, 0.0, &without);
-  EXPECT_EQ(with.at<float>(25, 45), 0.0f);     // inside the flat square
+  EXPECT_EQ(with.at<float>(25, 45), 0.0f);  // inside the flat square
   EXPECT_NE(without.at<float>(25, 45), 0.0f);
   EXPECT_EQ(with.at<float>(5, 5), without.at<float>(5, 5));  // textured: untouched
 }

@@ -38,13 +38,10 @@ bool TemplateBankOptions::Check(std::string* error) const {
   return true;
 }
 
-cv::Mat RenderBwbTemplate(const BwbGeometry& bwb,
-                          double px_per_mm,
-                          double angle_deg,
-                          int supersampling,
-                          cv::Mat* mask) {
+cv::Mat RenderBwbTemplate(
+    const BwbGeometry& bwb, double px_per_mm, double angle_deg, int supersampling, cv::Mat* mask) {
   const double half_len = 1.5 * bwb.stripe_width_mm * px_per_mm;  // along the axis, px
-  const double half_wid = bwb.chuck_radius_mm * px_per_mm;       // across, px
+  const double half_wid = bwb.chuck_radius_mm * px_per_mm;        // across, px
   const double half_stripe = 0.5 * bwb.stripe_width_mm * px_per_mm;
   const int half_side = static_cast<int>(std::ceil(std::hypot(half_len, half_wid)));
   const int side = 2 * half_side + 1;
@@ -96,8 +93,8 @@ TemplateBank::TemplateBank(const TemplateBankOptions& options) : options_(option
   const double k = options.focal_length_mm / options.pixel_size_mm / 1000.0;  // px/mm at 1 m
   const double largest = k / options.min_distance_m, smallest = k / options.max_distance_m;
   const int num_scales =
-      1 + static_cast<int>(std::ceil(std::log(largest / smallest) / std::log(options.scale_step) -
-                                     1e-9));
+      1 + static_cast<int>(
+              std::ceil(std::log(largest / smallest) / std::log(options.scale_step) - 1e-9));
   for (int s = 0; s < num_scales; ++s) {
     px_per_mm_.push_back(largest / std::pow(options.scale_step, s));
     for (int a = 0; a < num_angles_; ++a) {
@@ -106,8 +103,8 @@ TemplateBank::TemplateBank(const TemplateBankOptions& options) : options_(option
       t.angle_index = a;
       t.angle_deg = a * options.angle_step_deg;
       t.px_per_mm = px_per_mm_.back();
-      t.image = RenderBwbTemplate(options.bwb, t.px_per_mm, t.angle_deg, options.supersampling,
-                                  &t.mask);
+      t.image =
+          RenderBwbTemplate(options.bwb, t.px_per_mm, t.angle_deg, options.supersampling, &t.mask);
       templates_.push_back(std::move(t));
     }
   }

@@ -8,10 +8,9 @@
 #ifndef COLLINEAR_FRONTEND_TEMPLATES_H_
 #define COLLINEAR_FRONTEND_TEMPLATES_H_
 
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 namespace collinear {
 
@@ -25,20 +24,20 @@ struct BwbGeometry {
 
 struct TemplateBankOptions {
   BwbGeometry bwb;
-  double focal_length_mm = 5.0;  // f of the cameras (Table 3.1: about 5 mm)
+  double focal_length_mm = 5.0;   // f of the cameras (Table 3.1: about 5 mm)
   double pixel_size_mm = 0.0035;  // sensor pixel pitch (the room cameras)
-  double min_distance_m = 1.5;   // nearest working distance: the largest scale
-  double max_distance_m = 6.0;   // farthest working distance: the smallest scale
-  double scale_step = 1.2;       // ratio of consecutive scales (> 1)
-  double angle_step_deg = 10.0;  // rotation step (chapter 3: ten degrees); divides 180
-  int supersampling = 8;         // samples per pixel and axis when drawing a template
+  double min_distance_m = 1.5;    // nearest working distance: the largest scale
+  double max_distance_m = 6.0;    // farthest working distance: the smallest scale
+  double scale_step = 1.2;        // ratio of consecutive scales (> 1)
+  double angle_step_deg = 10.0;   // rotation step (chapter 3: ten degrees); divides 180
+  int supersampling = 8;          // samples per pixel and axis when drawing a template
 
   bool Check(std::string* error) const;
 };
 
 struct BwbTemplate {
-  cv::Mat image;          // CV_8UC1, square, odd side; the pattern's centre at the middle pixel
-  cv::Mat mask;           // CV_8UC1, 255 on the pattern (pixels at least half covered), else 0
+  cv::Mat image;  // CV_8UC1, square, odd side; the pattern's centre at the middle pixel
+  cv::Mat mask;   // CV_8UC1, 255 on the pattern (pixels at least half covered), else 0
   int scale_index = 0;
   int angle_index = 0;
   double angle_deg = 0.0;  // direction of the chuck axis from the +c axis toward +r

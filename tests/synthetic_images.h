@@ -5,10 +5,9 @@
 #define COLLINEAR_TESTS_SYNTHETIC_IMAGES_H_
 
 #include <cmath>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "estimation/types.h"
 
@@ -86,11 +85,8 @@ class SineTexture {
 };
 
 // Where Render's warp sends the texture position p.
-inline PixelPoint WarpPoint(const PixelPoint& p,
-                            int cols,
-                            int rows,
-                            const cv::Matx22d& m,
-                            const cv::Vec2d& t) {
+inline PixelPoint WarpPoint(
+    const PixelPoint& p, int cols, int rows, const cv::Matx22d& m, const cv::Vec2d& t) {
   const cv::Vec2d centre(0.5 * (cols - 1), 0.5 * (rows - 1));
   const cv::Vec2d q = m * (cv::Vec2d(p.c, p.r) - centre) + centre + t;
   return {q[0], q[1]};
