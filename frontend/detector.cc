@@ -22,6 +22,7 @@ bool DetectorOptions::Check(std::string* error) const {
     }
   }
   if (min_blob_px < 0) return fail("min_blob_px must be >= 0");
+  if (!(coarse_min_stripe_px >= 0.0)) return fail("coarse_min_stripe_px must be >= 0");
   if (!(min_stddev_grey >= 0.0)) return fail("min_stddev_grey must be >= 0");
   PeakOptions p = peaks;
   if (p.suppression_radius_px < 0) p.suppression_radius_px = 0;  // < 0 means automatic
@@ -38,8 +39,18 @@ DetectorOptions Checked(const DetectorOptions& options) {
 }
 }  // namespace
 
+namespace {
+// The bank at half the image scale: twice the pixel size, the same scale sets and angles.
+TemplateBankOptions HalfScale(TemplateBankOptions options) {
+  options.pixel_size_mm *= 2.0;
+  return options;
+}
+}  // namespace
+
 Detector::Detector(const DetectorOptions& options)
-    : options_(Checked(options)), bank_(options.templates) {}
+    : options_(Checked(options)),
+      bank_(options.templates),
+      coarse_bank_(HalfScale(options.templates)) {}
 
 cv::Mat Detector::ColourMask(const cv::Mat& rgb) const {
   if (rgb.type() != CV_8UC3) throw std::invalid_argument("ColourMask: CV_8UC3 RGB image");
@@ -112,7 +123,59 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
     cv::Mat best(roi.size(), CV_32F, cv::Scalar(-1.0f));
     cv::Mat best_scale(roi.size(), CV_32S, cv::Scalar(0));
     cv::Mat best_angle(roi.size(), CV_32S, cv::Scalar(0));
+    // Scale sets with wide stripes: matched at half resolution, each coarse peak then refined
+    // at full resolution around twice its position (the coarse-to-fine search).
+    std::vector<int> fine;
+    std::vector<Candidate> coarse_found;
+    cv::Mat half;
     for (int s : scales) {
+      const bool coarse = options_.coarse_min_stripe_px > 0.0 &&
+                          options_.templates.bwb.stripe_width_mm * bank_.px_per_mm(s) >=
+                              options_.coarse_min_stripe_px;
+      if (!coarse) {
+        fine.push_back(s);
+        continue;
+      }
+      const int side = coarse_bank_.side_px(s);
+      if (half.empty()) cv::pyrDown(image, half);
+      if (half.cols < side || half.rows < side) continue;
+      const int h = side / 2;
+      const cv::Mat flat = options_.min_stddev_grey > 0.0
+                               ? FlatWindows(half, cv::Size(side, side), options_.min_stddev_grey)
+                               : cv::Mat();
+      cv::Mat cbest(half.size(), CV_32F, cv::Scalar(-1.0f));
+      cv::Mat cangle(half.size(), CV_32S, cv::Scalar(0));
+      for (int a = 0; a < coarse_bank_.num_angles(); ++a) {
+        NccMap(half, coarse_bank_.at(s, a).image, flat, &scores);
+        const cv::Rect centres(h, h, scores.cols, scores.rows);
+        cv::Mat b = cbest(centres);
+        cv::compare(scores, b, better, cv::CMP_GT);
+        scores.copyTo(b, better);
+        cangle(centres).setTo(a, better);
+      }
+      PeakOptions coarse_peaks = peak_options;
+      coarse_peaks.max_peaks = 2 * peak_options.max_peaks;
+      coarse_peaks.min_score = 0.5 * peak_options.min_score;
+      coarse_peaks.suppression_radius_px = std::max(1, peak_options.suppression_radius_px / 2);
+      for (const NccPeak& p : FindPeaks(cbest, coarse_peaks)) {
+        const int a = cangle.at<int>(static_cast<int>(std::lround(p.point.r)),
+                                     static_cast<int>(std::lround(p.point.c)));
+        const PixelPoint at{roi.x + 2.0 * p.point.c, roi.y + 2.0 * p.point.r};
+        const Candidate c = BestAround(grey, at, s, a, 3, 1, /*masked=*/false);
+        if (c.score < peak_options.min_score) continue;
+        if (!allowed.empty()) {
+          const cv::Point q(static_cast<int>(std::lround(c.point.c)) - region.x,
+                            static_cast<int>(std::lround(c.point.r)) - region.y);
+          if (!cv::Rect(0, 0, allowed.cols, allowed.rows).contains(q) ||
+              allowed.at<uchar>(q) == 0) {
+            continue;
+          }
+        }
+        coarse_found.push_back(c);
+      }
+    }
+    all.insert(all.end(), coarse_found.begin(), coarse_found.end());
+    for (int s : fine) {
       const int side = bank_.side_px(s);
       if (roi.width < side || roi.height < side) continue;
       const int h = side / 2;
@@ -170,6 +233,17 @@ Candidate Detector::Verify(const cv::Mat& grey,
                            int search_radius_px,
                            int angle_neighbours) const {
   if (grey.type() != CV_8UC1) throw std::invalid_argument("Verify: CV_8UC1 grey image");
+  return BestAround(grey, point, scale_index, angle_index, search_radius_px, angle_neighbours,
+                    /*masked=*/true);
+}
+
+Candidate Detector::BestAround(const cv::Mat& grey,
+                               const PixelPoint& point,
+                               int scale_index,
+                               int angle_index,
+                               int search_radius_px,
+                               int angle_neighbours,
+                               bool masked) const {
   Candidate best;
   best.point = point;
   best.scale_index = scale_index;
@@ -194,7 +268,11 @@ Candidate Detector::Verify(const cv::Mat& grey,
   for (int k = -angle_neighbours; k <= angle_neighbours; ++k) {
     const int a = ((angle_index + k) % n + n) % n;
     const BwbTemplate& t = bank_.at(scale_index, a);
-    NccMapMasked(grey(window), t.image, t.mask, flat, &scores);
+    if (masked) {
+      NccMapMasked(grey(window), t.image, t.mask, flat, &scores);
+    } else {
+      NccMap(grey(window), t.image, flat, &scores);
+    }
     const std::vector<NccPeak> peaks = FindPeaks(scores, one);
     if (!peaks.empty() && peaks[0].score > best.score) {
       best.score = peaks[0].score;

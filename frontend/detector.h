@@ -30,6 +30,10 @@ struct DetectorOptions {
   int dilate_px = -1;
   // Colour blobs with fewer pixels (before dilation) are ignored as specks.
   int min_blob_px = 30;
+  // Scale sets whose stripes are at least this wide, pixels, are searched at half resolution
+  // first and refined at full resolution around each coarse peak (4x fewer pixels, 4x smaller
+  // templates); 0 disables the coarse-to-fine search.
+  double coarse_min_stripe_px = 4.5;
   // Image windows flatter than this standard deviation score 0, grey levels.
   double min_stddev_grey = 8.0;
   // Top-K peaks; max_peaks = 5 as the dissertation. suppression_radius_px < 0: half the pattern's
@@ -81,8 +85,18 @@ class Detector {
                    int angle_neighbours = 1) const;
 
  private:
+  // The best rho around point (see Verify); masked: over the pattern's pixels only.
+  Candidate BestAround(const cv::Mat& grey,
+                       const PixelPoint& point,
+                       int scale_index,
+                       int angle_index,
+                       int search_radius_px,
+                       int angle_neighbours,
+                       bool masked) const;
+
   DetectorOptions options_;
   TemplateBank bank_;
+  TemplateBank coarse_bank_;  // the same templates at half the image scale
 };
 
 }  // namespace collinear

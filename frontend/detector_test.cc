@@ -123,6 +123,26 @@ TEST(DetectorTest, FindsTheBwbAmongDistractors) {
   }
 }
 
+// The coarse-to-fine search (half resolution first) finds what the full-resolution one finds.
+TEST(DetectorTest, CoarseToFineAgreesWithFullResolution) {
+  DetectorOptions options;
+  const Detector coarse{options};
+  options.coarse_min_stripe_px = 0.0;
+  const Detector full{options};
+  const Scene s = MakeScene(122.0, {333.6, 222.3}, 2.4);  // stripes 6 px: the coarse path
+  const cv::Mat mask = coarse.ColourMask(s.rgb);
+  const std::vector<Candidate> a = coarse.Detect(s.grey, mask, 2.4);
+  const std::vector<Candidate> b = full.Detect(s.grey, mask, 2.4);
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  EXPECT_NEAR(a[0].point.c, b[0].point.c, 0.3);
+  EXPECT_NEAR(a[0].point.r, b[0].point.r, 0.3);
+  EXPECT_NEAR(a[0].score, b[0].score, 0.02);
+  EXPECT_EQ(a[0].angle_index, b[0].angle_index);
+  EXPECT_NEAR(a[0].point.c, 333.6, 1.0);
+  EXPECT_NEAR(a[0].point.r, 222.3, 1.0);
+}
+
 TEST(DetectorTest, WithoutColourBothPatternsAreCandidates) {
   const Detector detector{DetectorOptions()};
   const Scene s = MakeScene(35.0, {300.4, 210.7}, 3.0);
