@@ -40,6 +40,34 @@ DetectorOptions Checked(const DetectorOptions& options) {
 }  // namespace
 
 namespace {
+// Matches every angle of scale set s over image and keeps, per template centre, the best rho and
+// the scale and angle that gave it (best_scale may be null). False when the image is smaller
+// than the templates.
+bool MatchAllAngles(const cv::Mat& image,
+                    const TemplateBank& bank,
+                    int s,
+                    double min_stddev_grey,
+                    cv::Mat* best,
+                    cv::Mat* best_scale,
+                    cv::Mat* best_angle) {
+  const int side = bank.side_px(s);
+  if (image.cols < side || image.rows < side) return false;
+  const int h = side / 2;
+  const cv::Mat flat =
+      min_stddev_grey > 0.0 ? FlatWindows(image, cv::Size(side, side), min_stddev_grey) : cv::Mat();
+  cv::Mat scores, better;
+  for (int a = 0; a < bank.num_angles(); ++a) {
+    NccMap(image, bank.at(s, a).image, flat, &scores);
+    const cv::Rect centres(h, h, scores.cols, scores.rows);
+    cv::Mat b = (*best)(centres);
+    cv::compare(scores, b, better, cv::CMP_GT);
+    scores.copyTo(b, better);
+    if (best_scale != nullptr) (*best_scale)(centres).setTo(s, better);
+    (*best_angle)(centres).setTo(a, better);
+  }
+  return true;
+}
+
 // The bank at half the image scale: twice the pixel size, the same scale sets and angles.
 TemplateBankOptions HalfScale(TemplateBankOptions options) {
   options.pixel_size_mm *= 2.0;
@@ -116,7 +144,6 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
         2, static_cast<int>(std::lround(1.5 * options_.templates.bwb.stripe_width_mm * max_ppm)));
   }
   std::vector<Candidate> all;
-  cv::Mat scores, better;
   for (const cv::Rect& roi : rois) {
     const cv::Mat image = grey(roi);
     // Best rho per centre over all templates, with the scale and angle that gave it.
@@ -136,22 +163,12 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
         fine.push_back(s);
         continue;
       }
-      const int side = coarse_bank_.side_px(s);
       if (half.empty()) cv::pyrDown(image, half);
-      if (half.cols < side || half.rows < side) continue;
-      const int h = side / 2;
-      const cv::Mat flat = options_.min_stddev_grey > 0.0
-                               ? FlatWindows(half, cv::Size(side, side), options_.min_stddev_grey)
-                               : cv::Mat();
       cv::Mat cbest(half.size(), CV_32F, cv::Scalar(-1.0f));
       cv::Mat cangle(half.size(), CV_32S, cv::Scalar(0));
-      for (int a = 0; a < coarse_bank_.num_angles(); ++a) {
-        NccMap(half, coarse_bank_.at(s, a).image, flat, &scores);
-        const cv::Rect centres(h, h, scores.cols, scores.rows);
-        cv::Mat b = cbest(centres);
-        cv::compare(scores, b, better, cv::CMP_GT);
-        scores.copyTo(b, better);
-        cangle(centres).setTo(a, better);
+      if (!MatchAllAngles(half, coarse_bank_, s, options_.min_stddev_grey, &cbest, nullptr,
+                          &cangle)) {
+        continue;
       }
       PeakOptions coarse_peaks = peak_options;
       coarse_peaks.max_peaks = 2 * peak_options.max_peaks;
@@ -176,21 +193,7 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
     }
     all.insert(all.end(), coarse_found.begin(), coarse_found.end());
     for (int s : fine) {
-      const int side = bank_.side_px(s);
-      if (roi.width < side || roi.height < side) continue;
-      const int h = side / 2;
-      const cv::Mat flat = options_.min_stddev_grey > 0.0
-                               ? FlatWindows(image, cv::Size(side, side), options_.min_stddev_grey)
-                               : cv::Mat();
-      for (int a = 0; a < bank_.num_angles(); ++a) {
-        NccMap(image, bank_.at(s, a).image, flat, &scores);
-        const cv::Rect centres(h, h, scores.cols, scores.rows);
-        cv::Mat b = best(centres);
-        cv::compare(scores, b, better, cv::CMP_GT);
-        scores.copyTo(b, better);
-        best_scale(centres).setTo(s, better);
-        best_angle(centres).setTo(a, better);
-      }
+      MatchAllAngles(image, bank_, s, options_.min_stddev_grey, &best, &best_scale, &best_angle);
     }
     if (!allowed.empty()) {
       const cv::Rect in_region(roi.tl() - region.tl(), roi.size());
