@@ -15,6 +15,7 @@ int ResectMain();
 int DemoMain();
 int RenderMain();
 int VirtualRigMain();
+int LkMain();
 
 }  // namespace apps
 }  // namespace collinear
