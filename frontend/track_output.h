@@ -1,0 +1,80 @@
+// Per-frame results of the real-time tracker and their streamed outputs: the CSV of issue 5
+// (header frame,t_ns,X,Y,Z,sX,sY,sZ,tip_X,tip_Y,tip_Z,n_cameras,latency_ms; empty position fields
+// in a frame without a fix), JSON lines (stdout or a UDP port) with everything per camera. Each
+// record is written and flushed as it is produced, so that an interrupted run leaves a complete
+// file up to the last frame processed.
+#ifndef COLLINEAR_FRONTEND_TRACK_OUTPUT_H_
+#define COLLINEAR_FRONTEND_TRACK_OUTPUT_H_
+
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace collinear {
+
+struct CameraTrackState {
+  std::string camera;
+  std::string mode;        // "detection", "tracking", "lost", "missing" ...
+  std::string match_class; // Table 3.3 class name
+  int class_index = -1;    // Table 3.3 index, -1 none
+  double score = 0.0;      // matching score (NCC)
+  double residual_px = 0.0;
+  bool used = false;       // in the 3D adjustment
+  std::optional<double> c, r;  // the match, px
+  std::string status;      // frame status / degradation reason, "" when ok
+};
+
+struct TrackRecord {
+  int64_t frame = -1;
+  int64_t t_ns = 0;
+  bool has_fix = false;
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();     // BWB centre, m
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // m^2
+  std::optional<Eigen::Vector3d> tip;                // m
+  int n_cameras = 0;                                 // cameras in the adjustment
+  double sigma0_px = 0.0;
+  std::string geometry;                              // "current", "previous", "none"
+  double latency_ms = 0.0;                           // frame set complete -> result, ms
+  std::vector<CameraTrackState> cameras;
+};
+
+// The CSV header of issue 5, exactly.
+extern const char kTrackCsvHeader[];
+
+// One CSV line (no newline) and one JSON object (no newline).
+std::string TrackCsvLine(const TrackRecord& r);
+std::string TrackJsonLine(const TrackRecord& r);
+
+// Streams records to a CSV file, stdout (JSON lines) and/or a UDP destination (JSON lines, one
+// datagram per record), each flushed per record.
+class TrackWriter {
+ public:
+  struct Options {
+    std::string csv_path;         // "" = none
+    bool json_stdout = false;
+    std::string udp_destination;  // "host:port", "" = none (e.g. 127.0.0.1:5005)
+  };
+  // Throws InputError naming the path or destination when it cannot be opened.
+  explicit TrackWriter(const Options& options);
+  ~TrackWriter();
+  TrackWriter(const TrackWriter&) = delete;
+  TrackWriter& operator=(const TrackWriter&) = delete;
+
+  void Write(const TrackRecord& record);
+  void Close();
+
+ private:
+  FILE* csv_ = nullptr;
+  bool json_stdout_ = false;
+  int udp_fd_ = -1;
+  std::vector<unsigned char> udp_addr_;  // sockaddr_in storage
+};
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_TRACK_OUTPUT_H_

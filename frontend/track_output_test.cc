@@ -1,0 +1,155 @@
+// Streamed tracker outputs, the accuracy report against truth, and the bounded queue.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "frontend/bounded_queue.h"
+#include "frontend/track_output.h"
+#include "frontend/track_report.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+TrackRecord Fix(int64_t frame, const Eigen::Vector3d& x, double sigma) {
+  TrackRecord r;
+  r.frame = frame;
+  r.t_ns = frame * 100000000;
+  r.has_fix = true;
+  r.xyz = x;
+  r.covariance = Eigen::Matrix3d::Identity() * sigma * sigma;
+  r.tip = x + Eigen::Vector3d(0, 0, -0.15);
+  r.n_cameras = 4;
+  r.latency_ms = 1.5;
+  return r;
+}
+
+TEST(TrackOutput, CsvLinesFollowTheHeaderWithEmptyFieldsWithoutAFix) {
+  EXPECT_STREQ(kTrackCsvHeader, "frame,t_ns,X,Y,Z,sX,sY,sZ,tip_X,tip_Y,tip_Z,n_cameras,latency_ms");
+  const std::string fix = TrackCsvLine(Fix(3, {149.5, 246.25, 351.125}, 0.002));
+  EXPECT_EQ(fix, "3,300000000,149.500000,246.250000,351.125000,0.002000,0.002000,0.002000,"
+                 "149.500000,246.250000,350.975000,4,1.500");
+  TrackRecord none;
+  none.frame = 4;
+  none.t_ns = 400;
+  none.n_cameras = 1;
+  EXPECT_EQ(TrackCsvLine(none), "4,400,,,,,,,,,,1,0.000");
+  const std::string json = TrackJsonLine(Fix(3, {1, 2, 3}, 0.001));
+  EXPECT_NE(json.find("\"xyz\":[1.000000,2.000000,3.000000]"), std::string::npos) << json;
+  EXPECT_EQ(json.front(), '{');
+  EXPECT_EQ(json.back(), '}');
+}
+
+TEST(TrackOutput, EveryRecordIsOnDiskAsSoonAsItIsWritten) {
+  const std::string dir = testing::MakeTempDir("track");
+  TrackWriter::Options opt;
+  opt.csv_path = dir + "/track.csv";
+  TrackWriter w(opt);
+  for (int i = 0; i < 3; ++i) {
+    w.Write(Fix(i, {1, 2, 3}, 0.001));
+    // Read back while the writer is still open: the line is there (flushed), as after a SIGINT.
+    std::ifstream in(opt.csv_path);
+    int lines = 0;
+    std::string l;
+    while (std::getline(in, l)) ++lines;
+    EXPECT_EQ(lines, i + 2);
+  }
+}
+
+TEST(TrackOutput, JsonLinesReachAUdpListenerOnLoopback) {
+  const int rx = socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(rx, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  ASSERT_EQ(bind(rx, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  socklen_t len = sizeof(addr);
+  getsockname(rx, reinterpret_cast<sockaddr*>(&addr), &len);
+  timeval tv{2, 0};
+  setsockopt(rx, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  TrackWriter::Options opt;
+  opt.udp_destination = "127.0.0.1:" + std::to_string(ntohs(addr.sin_port));
+  TrackWriter w(opt);
+  const TrackRecord r = Fix(7, {149.5, 246.0, 351.0}, 0.001);
+  w.Write(r);
+  char buf[65536];
+  const ssize_t n = recv(rx, buf, sizeof(buf), 0);
+  ASSERT_GT(n, 0);
+  EXPECT_EQ(std::string(buf, n), TrackJsonLine(r));
+  close(rx);
+  TrackWriter::Options bad;
+  bad.udp_destination = "localhost";
+  EXPECT_THROW(TrackWriter{bad}, std::exception);
+}
+
+TEST(TrackReport, AccuracyAgainstTruthEqualsAnIndependentComputation) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  std::map<int64_t, TruthRecord> truth;
+  std::vector<TrackRecord> records;
+  double sum2 = 0.0, max_norm = 0.0;
+  int fixes = 0;
+  for (int i = 0; i < 500; ++i) {
+    TruthRecord t;
+    t.frame = i;
+    t.bwb = {149.0 + 0.001 * i, 246.0, 351.0};
+    t.tip = t.bwb + Eigen::Vector3d(0, 0, -0.15);
+    truth[i] = t;
+    if (i % 10 == 9) {
+      TrackRecord none;
+      none.frame = i;
+      records.push_back(none);
+      continue;
+    }
+    const Eigen::Vector3d e(noise(rng), noise(rng), noise(rng));
+    records.push_back(Fix(i, t.bwb + e, 0.001));
+    sum2 += e.squaredNorm();
+    max_norm = std::max(max_norm, e.norm());
+    ++fixes;
+  }
+  const Accuracy a = CompareWithTruth(records, truth, false);
+  EXPECT_EQ(a.num_frames, 500);
+  EXPECT_EQ(a.num_fixes, fixes);
+  EXPECT_NEAR(a.rmse_3d_m, std::sqrt(sum2 / fixes), 1e-12);
+  EXPECT_NEAR(a.max_3d_m, max_norm, 1e-12);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.axis[k].normalized_rms, 1.0, 0.1);
+  const std::string report = FormatTrackReport(records, &truth, StageTimer(), 5.0);
+  EXPECT_NE(report.find("3D fix in 450 (90.0%)"), std::string::npos) << report;
+  const std::string dir = testing::MakeTempDir("plot");
+  PlotTrajectory(dir + "/trajectory.png", records, &truth);
+  EXPECT_TRUE(std::ifstream(dir + "/trajectory.png").good());
+}
+
+TEST(BoundedQueue, DeliversInOrderBlocksWhenFullAndDrainsAfterClose) {
+  BoundedQueue<int> q(4);
+  std::thread producer([&] {
+    for (int i = 0; i < 1000; ++i) ASSERT_TRUE(q.Push(i));
+    q.Close();
+  });
+  int expected = 0;
+  while (auto v = q.Pop()) {
+    EXPECT_EQ(*v, expected++);
+    EXPECT_LE(q.size(), 4u);
+  }
+  producer.join();
+  EXPECT_EQ(expected, 1000);
+  EXPECT_FALSE(q.Push(1));
+  BoundedQueue<int> d(2);
+  for (int i = 0; i < 5; ++i) d.PushDropOldest(i);
+  EXPECT_EQ(d.dropped(), 3u);
+  EXPECT_EQ(*d.Pop(), 3);
+  EXPECT_EQ(*d.Pop(), 4);
+  EXPECT_FALSE(d.PopFor(std::chrono::milliseconds(10)).has_value());
+}
+
+}  // namespace
+}  // namespace collinear

@@ -1,0 +1,80 @@
+// The end-of-run report of the tracker: fix rate, per-stage timing, and, against the synthetic
+// truth, 3D RMSE, maximum error and a per-axis table (the dissertation's Figures 3.18/3.23), with
+// each reported sigma checked against the scatter it predicts; and the trajectory plot (Figure
+// 3.15).
+#ifndef COLLINEAR_FRONTEND_TRACK_REPORT_H_
+#define COLLINEAR_FRONTEND_TRACK_REPORT_H_
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "frontend/track_output.h"
+
+namespace collinear {
+
+struct TruthRecord {
+  int64_t frame = -1;
+  Eigen::Vector3d bwb = Eigen::Vector3d::Zero();        // m
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();        // m
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // unit
+};
+
+// Reads DIR/truth.csv (header frame,X,Y,Z,tip_X,tip_Y,tip_Z,dir_X,dir_Y,dir_Z); InputError with
+// file:line:field on bad input.
+std::map<int64_t, TruthRecord> ReadTruth(const std::string& path);
+
+struct AxisAccuracy {
+  double mean_m = 0.0;     // mean error (bias), m
+  double rms_m = 0.0;      // root mean square error, m
+  double max_abs_m = 0.0;  // largest |error|, m
+  // sqrt(mean((error / reported sigma)^2)): 1 when the sigma is honest.
+  double normalized_rms = 0.0;
+};
+
+struct Accuracy {
+  int num_frames = 0;        // frames with truth
+  int num_fixes = 0;         // of those, frames with a fix (and a tip, for the tip)
+  double rmse_3d_m = 0.0;
+  double max_3d_m = 0.0;
+  double median_3d_m = 0.0;
+  AxisAccuracy axis[3];
+};
+
+// Accuracy of the BWB centre (tip == false) or of the tip (tip == true; normalized_rms uses the
+// BWB covariance, reported as is).
+Accuracy CompareWithTruth(const std::vector<TrackRecord>& records,
+                          const std::map<int64_t, TruthRecord>& truth,
+                          bool tip);
+
+// Running per-stage timing, ms.
+class StageTimer {
+ public:
+  void Add(const std::string& stage, double ms) { samples_[stage].push_back(ms); }
+  // "stage  median  p99  max" lines.
+  std::string Table() const;
+  double Percentile(const std::string& stage, double p) const;
+  const std::map<std::string, std::vector<double>>& samples() const { return samples_; }
+
+ private:
+  std::map<std::string, std::vector<double>> samples_;
+};
+
+// The text report.
+std::string FormatTrackReport(const std::vector<TrackRecord>& records,
+                              const std::map<int64_t, TruthRecord>* truth,
+                              const StageTimer& timer,
+                              double wall_s);
+
+// The trajectory in plan (X-Y) and two elevations (X-Z, Y-Z), colour running with time like
+// Figure 3.15, the truth in grey when given; written atomically as PNG.
+void PlotTrajectory(const std::string& path,
+                    const std::vector<TrackRecord>& records,
+                    const std::map<int64_t, TruthRecord>* truth);
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_TRACK_REPORT_H_
