@@ -1,0 +1,130 @@
+// The tracker's orchestration with stand-in camera stages that see a known trajectory: the
+// workers, the timeout for a late camera, missing frames, correspondence among detection
+// candidates, refinement and the tip. (The image stages are tested on rendered images in their
+// own suites.)
+#include <gtest/gtest.h>
+
+#include <random>
+#include <thread>
+
+#include "estimation/rig_io.h"
+#include "frontend/tracker.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+Eigen::Vector3d TruthAt(int64_t frame) {
+  return {149.5 + 0.5 * std::sin(0.05 * frame), 246.7 + 0.4 * std::cos(0.03 * frame),
+          351.3 + 0.2 * std::sin(0.07 * frame)};
+}
+const Eigen::Vector3d kBitDir = Eigen::Vector3d(0.2, 0.1, -0.97).normalized();
+
+// Detects the target at its true projection (plus noise) among four decoys in detection mode,
+// and tracks it in tracking mode; optionally sleeps to be late.
+class StandIn : public CameraProcessor {
+ public:
+  StandIn(const Camera& cam, int seed, int late_every = 0)
+      : cam_(cam), rng_(seed), late_every_(late_every) {}
+  CameraOutput Process(const Frame& frame, const CameraHint&) override {
+    if (late_every_ > 0 && frame.frame_id % late_every_ == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(120));
+    }
+    frame_ = frame.frame_id;
+    CameraOutput out;
+    out.mode = tracking_ ? "tracking" : "detection";
+    const PixelPoint truth = Truth();
+    CameraMatch m;
+    m.pixel = {truth.c + noise_(rng_), truth.r + noise_(rng_)};
+    m.score = 0.9;
+    m.sigma_px = 0.3;
+    m.from_tracking = tracking_;
+    out.candidates.push_back(m);
+    if (!tracking_) {
+      std::uniform_real_distribution<double> uc(0, 1291), ur(0, 963);
+      for (int i = 0; i < 4; ++i) {
+        CameraMatch d = m;
+        d.pixel = {uc(rng_), ur(rng_)};
+        d.score = 0.95;  // decoys score better: only geometry finds the target
+        out.candidates.insert(out.candidates.begin(), d);
+      }
+    }
+    PixelPoint along;
+    cam_.ProjectToPixel(TruthAt(frame_) + 0.1 * kBitDir, &along);
+    out.bit_along = PixelPoint{along.c + m.pixel.c - truth.c, along.r + m.pixel.r - truth.r};
+    // bit_along belongs to the best (first) candidate.
+    if (!tracking_) out.bit_along.reset();
+    return out;
+  }
+  bool Research(const PixelPoint&, CameraMatch* found) override {
+    const PixelPoint t = Truth();
+    found->pixel = t;
+    found->score = 0.9;
+    found->sigma_px = 0.3;
+    return true;
+  }
+  void Feedback(const CameraRefinement& r) override { tracking_ = r.used; }
+
+ private:
+  PixelPoint Truth() const {
+    PixelPoint p;
+    cam_.ProjectToPixel(TruthAt(frame_), &p);
+    return p;
+  }
+  Camera cam_;
+  std::mt19937 rng_;
+  std::normal_distribution<double> noise_{0.0, 0.3};
+  int late_every_;
+  int64_t frame_ = 0;
+  bool tracking_ = false;
+};
+
+FrameSet MakeSet(const Rig& rig, int64_t i, int missing_camera = -1) {
+  FrameSet set;
+  set.index = i;
+  set.t_ns = i * 100000000;
+  for (int k = 0; k < static_cast<int>(rig.cameras.size()); ++k) {
+    Frame f;
+    f.camera = rig.cameras[k].name();
+    f.frame_id = i;
+    f.status = k == missing_camera ? FrameStatus::kMissing : FrameStatus::kOk;
+    set.frames.push_back(f);
+  }
+  return set;
+}
+
+TEST(Tracker, FollowsTheTrajectoryWithTipAndRecoversFromMissingAndLateCameras) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  std::vector<std::unique_ptr<CameraProcessor>> stages;
+  for (int k = 0; k < 4; ++k) {
+    stages.push_back(std::make_unique<StandIn>(rig.cameras[k], 10 + k, k == 2 ? 7 : 0));
+  }
+  TrackerOptions opt;
+  opt.tip.bit_length_m = 0.1;
+  opt.camera_timeout_ms = 60.0;
+  Tracker tracker(rig, std::move(stages), opt);
+  int fixes = 0, late_seen = 0, with_tip = 0;
+  double max_err = 0.0;
+  for (int64_t i = 1; i <= 60; ++i) {
+    const TrackRecord r = tracker.Process(MakeSet(rig, i, i % 10 == 5 ? 1 : -1));
+    if (i % 10 == 5) {
+      EXPECT_EQ(r.cameras[1].mode, "missing");
+    }
+    late_seen += r.cameras[2].mode == "late";
+    if (!r.has_fix) continue;
+    ++fixes;
+    max_err = std::max(max_err, (r.xyz - TruthAt(i)).norm());
+    if (r.tip) {
+      ++with_tip;
+      EXPECT_LT((*r.tip - (TruthAt(i) + 0.1 * kBitDir)).norm(), 0.01) << i;
+    }
+  }
+  EXPECT_EQ(fixes, 60);
+  EXPECT_LT(max_err, 0.005);
+  EXPECT_GT(late_seen, 3);
+  EXPECT_GT(with_tip, 40);
+  EXPECT_GT(tracker.timer().samples().at("total").size(), 0u);
+}
+
+}  // namespace
+}  // namespace collinear
