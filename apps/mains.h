@@ -7,6 +7,7 @@ namespace apps {
 
 int VersionMain();
 int RenderMain();
+int VirtualRigMain();
 
 }  // namespace apps
 }  // namespace collinear
