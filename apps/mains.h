@@ -8,6 +8,9 @@ namespace apps {
 int VersionMain();
 int RenderMain();
 int VirtualRigMain();
+int IntersectMain();
+int ResectMain();
+int DemoMain();
 
 }  // namespace apps
 }  // namespace collinear

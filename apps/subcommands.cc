@@ -11,6 +11,24 @@ const std::vector<Subcommand>& Subcommands() {
        "collinear version", {}, &VersionMain},
       {"render", "render a synthetic dataset (scene, trajectory, truth) or calibration imagery", "collinear render --scene=configs/scenes/room.yaml --trajectory=random_walk --frames=N --seed=K --output=DIR [--format=Mono8|RGB8|BayerRG8]\ncollinear render --scene=calib --rig=configs/room_rig.yaml --camera=CAM0 --frames=20 --output=DIR", {"scene", "trajectory", "frames", "seed", "output", "format", "noise_dn", "shot_noise", "exposure", "supersampling", "motion_blur", "shutter_s", "render_threads", "control_noise_px", "calib_pattern", "calib_board", "calib_square", "rig", "camera", "quiet"}, &RenderMain},
       {"virtual-rig", "serve a dataset's cameras as GigE Vision devices on loopback (Aravis)", "collinear virtual-rig --dataset=DIR [--fps=F] [--address=127.0.0.10] [--pixel_format=Mono8|BayerRG8] [--lost_packet_ratio=R] [--stall=CAM:5s@10s] [--lag=CAM:1] [--frames=N | --duration_s=S]", {"dataset", "fps", "address", "pixel_format", "exposure_us", "lost_packet_ratio", "stall", "lag", "frames", "duration_s", "add_loopback"}, &VirtualRigMain},
+      {"intersect", "space intersection of every point of every frame (LESS)",
+       "collinear intersect --rig=R --observations=O --output=P.csv [--solver=less]\n"
+       "writes frame,point,X,Y,Z,sX,sY,sZ,sigma0,n_cameras (m; sigmas with the a priori "
+       "sigma0 = 1)",
+       {"rig", "observations", "output", "solver", "sigma_px", "weight_model", "quiet"},
+       &IntersectMain},
+      {"resect", "EOP of one camera from control points, no initial EOP needed (LESS)",
+       "collinear resect --rig=R --camera=NAME --control=C --observations=O --output=E.yaml\n"
+       "writes camera, eop, eop_sigma, sigma0, redundancy, iterations, n_observations, residuals",
+       {"rig", "camera", "control", "observations", "output", "solver", "sigma_px",
+        "weight_model", "quiet"},
+       &ResectMain},
+      {"demo", "survey of the dissertation's room: resection and intersection on synthetic data",
+       "collinear demo [--seed=1] [--sigma_px=0.5] [--output_dir=D] [--rig=R]\n"
+       "simulates 82 control targets in the 8 x 5 x 2.5 m room seen by CAM0..CAM3 of "
+       "configs/room_rig.yaml,\nresects every camera, intersects check points, prints a Table "
+       "3.2-shaped report",
+       {"seed", "sigma_px", "output_dir", "rig", "weight_model", "quiet"}, &DemoMain},
   };
   return kSubcommands;
 }
