@@ -11,6 +11,7 @@ int VirtualRigMain();
 int IntersectMain();
 int ResectMain();
 int DemoMain();
+int LkMain();
 
 }  // namespace apps
 }  // namespace collinear

@@ -29,6 +29,7 @@ const std::vector<Subcommand>& Subcommands() {
        "configs/room_rig.yaml,\nresects every camera, intersects check points, prints a Table "
        "3.2-shaped report",
        {"seed", "sigma_px", "output_dir", "rig", "weight_model", "quiet"}, &DemoMain},
+      {"lk", "pyramidal Lucas-Kanade on two images: points in, tracked points with status out", "collinear lk --prev=A.png --next=B.png --points=P.csv --output=F.csv [--window=21 --levels=3 --iterations=30 --epsilon_px=0.01 --min_eigenvalue=0.1 --gradient=scharr]", {"prev", "next", "points", "output", "window", "levels", "iterations", "epsilon_px", "min_eigenvalue", "gradient"}, &LkMain},
   };
   return kSubcommands;
 }
