@@ -22,9 +22,8 @@
 DEFINE_string(prev, "", "lk: the first image (8-bit grey or colour)");
 DEFINE_string(next, "", "lk: the second image, same size");
 DEFINE_string(points, "", "lk: CSV of points in --prev, header id,c,r (pixels)");
-// The shared output flag. When apps/common_flags.cc (which defines `output` for every
-// subcommand) is on the branch, this line becomes DECLARE_string(output).
-DEFINE_string(output, "", "output file (written atomically: complete or not at all)");
+// The shared output flag is defined once, in apps/common_flags.cc.
+DECLARE_string(output);
 DEFINE_int32(window, 21, "lk: side of the square integration window, pixels (odd)");
 DEFINE_int32(levels, 3, "lk: highest pyramid level, as OpenCV's maxLevel (0: no pyramid)");
 DEFINE_int32(iterations, 30, "lk: Newton iterations per pyramid level at most");
