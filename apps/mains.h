@@ -6,6 +6,7 @@ namespace collinear {
 namespace apps {
 
 int VersionMain();
+int TrackMain();
 int RenderMain();
 int VirtualRigMain();
 int IntersectMain();

@@ -30,6 +30,14 @@ const std::vector<Subcommand>& Subcommands() {
        "3.2-shaped report",
        {"seed", "sigma_px", "output_dir", "rig", "weight_model", "quiet"}, &DemoMain},
       {"lk", "pyramidal Lucas-Kanade on two images: points in, tracked points with status out", "collinear lk --prev=A.png --next=B.png --points=P.csv --output=F.csv [--window=21 --levels=3 --iterations=30 --epsilon_px=0.01 --min_eigenvalue=0.1 --gradient=scharr]", {"prev", "next", "points", "output", "window", "levels", "iterations", "epsilon_px", "min_eigenvalue", "gradient"}, &LkMain},
+      {"track", "the real-time multi-camera tracker: detection, tracking, refinement, 3D",
+       "collinear track --source=gige:ADDR,ADDR,...|virtual:DATASET|dataset:DIR [--rig=R]\n"
+       "  [--truth=DIR] [--display=window|video:FILE|png:DIR|none] [--frames=N] [--output=track.csv]\n"
+       "stops after N frame sets, at the end of a dataset, or on SIGINT/SIGTERM",
+       {"source", "rig", "truth", "display", "frames", "output", "json", "udp", "report", "plot",
+        "tracker", "bwb_stripe_mm", "bwb_radius_mm", "bit_length_m", "camera_timeout_ms",
+        "max_sigma0_px", "match_sigma_px", "track_fps", "first_address", "quiet"},
+       &TrackMain},
   };
   return kSubcommands;
 }

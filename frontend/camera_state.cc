@@ -143,6 +143,8 @@ CameraResult CameraFrontend::Process(const Frame& frame,
         angle_index_ = v.angle_index;  // the drill turns: follow the best angle
         result.status = CameraStatus::kTracked;
         result.point = point_;
+        result.angle_deg = v.angle_deg;
+        result.px_per_mm = v.px_per_mm;
         result.next_mode = mode_;
         return result;
       }

@@ -75,6 +75,9 @@ struct CameraResult {
   std::optional<PixelPoint> point;                // tracking: the tracked point when kTracked
   double score = 0.0;  // tracking: verification rho; detection: the best candidate's rho
   CameraMode next_mode = CameraMode::kDetection;  // the mode the next frame will be processed in
+  // tracking: the verified template's chuck-axis angle, deg in [0, 180), and scale, px per mm.
+  double angle_deg = 0.0;
+  double px_per_mm = 0.0;
 };
 
 class CameraFrontend {

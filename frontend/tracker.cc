@@ -15,8 +15,8 @@ double MsSince(Clock::time_point t0) {
 
 bool TrackerOptions::Check(std::string* error) const {
   if (!refinement.Check(error) || !correspondence.Check(error) || !tip.Check(error)) return false;
-  if (!(camera_timeout_ms > 0.0)) {
-    *error = "camera_timeout_ms must be > 0";
+  if (!(camera_timeout_ms >= 0.0)) {
+    *error = "camera_timeout_ms must be >= 0 (0: wait for every camera)";
     return false;
   }
   if (queue_capacity < 1) {
@@ -117,7 +117,8 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       t0 + std::chrono::microseconds(static_cast<int64_t>(options_.camera_timeout_ms * 1e3));
   for (int k = 0; k < n; ++k) {
     if (!dispatched[k]) continue;
-    if (futures[k].wait_until(deadline) != std::future_status::ready) {
+    if (options_.camera_timeout_ms > 0.0 &&
+        futures[k].wait_until(deadline) != std::future_status::ready) {
       rec.cameras[k].mode = "late";
       rec.cameras[k].status = "no result within the camera timeout";
       continue;
@@ -180,8 +181,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
             outputs[k].candidates.empty()) {
           continue;
         }
-        // The bit was measured from the stage's best candidate; follow the refined pixel.
+        // The bit was measured for the stage's best candidate: use it only when the final pixel
+        // is that candidate (refined by a few pixels at most), shifted with it.
         const PixelPoint& best = outputs[k].candidates.front().pixel;
+        if (std::hypot(cr.pixel->c - best.c, cr.pixel->r - best.r) > 3.0) continue;
         BitObservation b;
         b.camera = k;
         b.bwb = *cr.pixel;

@@ -66,7 +66,8 @@ struct TrackerOptions {
   CorrespondenceOptions correspondence;
   TipOptions tip;
   bool estimate_tip = true;
-  // A camera's result later than this after the frame set is dispatched is missing, ms.
+  // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
+  // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
   // Frames waiting per camera worker.
   int queue_capacity = 2;

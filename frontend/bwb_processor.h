@@ -1,0 +1,38 @@
+// One camera's stage of the real-time tracker: the tracker's CameraProcessor on the frontend's
+// Detection <-> Tracking state machine (frontend/camera_state.h, Figure 3.9), plus what the
+// tracker needs around it: re-search near a projection (refinement steps 3-4) and the bit's 2D
+// direction for the tip. The bit points along the matched template's chuck axis, away from the
+// drill body (the side with less body colour).
+#ifndef COLLINEAR_FRONTEND_BWB_PROCESSOR_H_
+#define COLLINEAR_FRONTEND_BWB_PROCESSOR_H_
+
+#include <memory>
+#include <string>
+
+#include "estimation/camera.h"
+#include "frontend/camera_state.h"
+#include "frontend/tracker.h"
+
+namespace collinear {
+
+struct BwbProcessorOptions {
+  CameraFrontendOptions frontend;
+  // Re-search window half side around a projection (refinement), px, beyond the template.
+  int research_half_px = 24;
+  // A priori sigma of a measured BWB centre, px (the position sigma given to the adjustment).
+  double sigma_px = 0.3;
+  // Distance from the BWB centre to the point given as `bit_along`, in stripe widths (it only
+  // fixes a direction).
+  double bit_along_stripes = 3.0;
+
+  bool Check(std::string* error) const;
+};
+
+// One per camera; `detector` may be shared by all cameras (it is immutable).
+std::unique_ptr<CameraProcessor> MakeBwbProcessor(const Camera& camera,
+                                                  const BwbProcessorOptions& options,
+                                                  std::shared_ptr<const Detector> detector);
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_FRONTEND_BWB_PROCESSOR_H_
