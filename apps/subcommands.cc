@@ -36,7 +36,7 @@ const std::vector<Subcommand>& Subcommands() {
        "stops after N frame sets, at the end of a dataset, or on SIGINT/SIGTERM",
        {"source", "rig", "truth", "display", "frames", "output", "json", "udp", "report", "plot",
         "tracker", "bwb_stripe_mm", "bwb_radius_mm", "bit_length_m", "camera_timeout_ms",
-        "max_sigma0_px", "match_sigma_px", "track_fps", "first_address", "quiet"},
+        "max_sigma0_px", "good_score", "match_sigma_px", "track_fps", "first_address", "quiet"},
        &TrackMain},
   };
   return kSubcommands;

@@ -44,6 +44,7 @@ DEFINE_double(camera_timeout_ms, -1.0,
               "a camera result later than this is missing, ms (0: wait for every camera; "
               "default: 200 for live sources, 0 for a recorded dataset)");
 DEFINE_double(max_sigma0_px, 5.0, "refinement threshold on sqrt(reference variance), px");
+DEFINE_double(good_score, 0.6, "NCC at or above this is a good matching score (refinement)");
 DEFINE_double(match_sigma_px, 0.3, "a priori sigma of a measured BWB centre, px");
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
@@ -187,6 +188,8 @@ int TrackMain() {
                           : source.rfind("dataset:", 0) == 0 ? 0.0
                                                              : 200.0;
   topt.refinement.max_sigma0_px = FLAGS_max_sigma0_px;
+  topt.refinement.good_score = FLAGS_good_score;
+  topt.refinement.min_research_score = std::min(topt.refinement.min_research_score, FLAGS_good_score);
   // The refinement's sigma0 test is in pixels with unit weights (refinement.h); the matches
   // carry their a priori sigma for the covariance.
   Tracker tracker(rig, std::move(stages), topt);

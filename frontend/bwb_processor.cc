@@ -1,5 +1,6 @@
 #include "frontend/bwb_processor.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -53,7 +54,12 @@ class BwbProcessor : public CameraProcessor {
         break;
       }
       case CameraStatus::kDetected:
-        for (const Candidate& c : r.candidates) out.candidates.push_back(Match(c.point, c.score, false));
+        for (const Candidate& c : r.candidates) {
+          CameraMatch m = Match(c.point, c.score, false);
+          m.sigma_px = std::max(options_.sigma_px, options_.detection_sigma_per_side *
+                                                       detector_->bank().side_px(c.scale_index));
+          out.candidates.push_back(m);
+        }
         out.bit_along = BitAlong(r.candidates.front().point, r.candidates.front().angle_deg,
                                  r.candidates.front().px_per_mm);
         break;

@@ -19,8 +19,13 @@ struct BwbProcessorOptions {
   CameraFrontendOptions frontend;
   // Re-search window half side around a projection (refinement), px, beyond the template.
   int research_half_px = 24;
-  // A priori sigma of a measured BWB centre, px (the position sigma given to the adjustment).
+  // A priori sigma of a tracked BWB centre, px (the position sigma given to the adjustment).
   double sigma_px = 0.3;
+  // A priori sigma of a detected candidate, as a fraction of its template's side, px/px, and at
+  // least sigma_px: the template bank's discrete scales and angles leave the peak a few pixels
+  // off, more so for a near (large) pattern. This widens the epipolar buffer with the scale,
+  // as the dissertation widened it with distance.
+  double detection_sigma_per_side = 0.08;
   // Distance from the BWB centre to the point given as `bit_along`, in stripe widths (it only
   // fixes a direction).
   double bit_along_stripes = 3.0;
