@@ -56,6 +56,14 @@ const std::vector<Subcommand>& Subcommands() {
       {"render", "render a synthetic dataset (scene, trajectory, truth) or calibration imagery", "collinear render --scene=configs/scenes/room.yaml --trajectory=random_walk --frames=N --seed=K --output=DIR [--format=Mono8|RGB8|BayerRG8]\ncollinear render --scene=calib --rig=configs/room_rig.yaml --camera=CAM0 --frames=20 --output=DIR", {"scene", "trajectory", "frames", "seed", "output", "format", "noise_dn", "shot_noise", "exposure", "supersampling", "motion_blur", "shutter_s", "render_threads", "control_noise_px", "calib_pattern", "calib_board", "calib_square", "rig", "camera", "quiet"}, &RenderMain},
       {"virtual-rig", "serve a dataset's cameras as GigE Vision devices on loopback (Aravis)", "collinear virtual-rig --dataset=DIR [--fps=F] [--address=127.0.0.10] [--pixel_format=Mono8|BayerRG8] [--lost_packet_ratio=R] [--stall=CAM:5s@10s] [--lag=CAM:1] [--frames=N | --duration_s=S]", {"dataset", "fps", "address", "pixel_format", "exposure_us", "lost_packet_ratio", "stall", "lag", "frames", "duration_s", "add_loopback"}, &VirtualRigMain},
       {"lk", "pyramidal Lucas-Kanade on two images: points in, tracked points with status out", "collinear lk --prev=A.png --next=B.png --points=P.csv --output=F.csv [--window=21 --levels=3 --iterations=30 --epsilon_px=0.01 --min_eigenvalue=0.1 --gradient=scharr]", {"prev", "next", "points", "output", "window", "levels", "iterations", "epsilon_px", "min_eigenvalue", "gradient"}, &LkMain},
+      {"track", "the real-time multi-camera tracker: detection, tracking, refinement, 3D",
+       "collinear track --source=gige:ADDR,ADDR,...|virtual:DATASET|dataset:DIR [--rig=R]\n"
+       "  [--truth=DIR] [--display=window|video:FILE|png:DIR|none] [--frames=N] [--output=track.csv]\n"
+       "stops after N frame sets, at the end of a dataset, or on SIGINT/SIGTERM",
+       {"source", "rig", "truth", "display", "frames", "output", "json", "udp", "report", "plot",
+        "tracker", "bwb_stripe_mm", "bwb_radius_mm", "bit_length_m", "camera_timeout_ms",
+        "max_sigma0_px", "good_score", "match_sigma_px", "track_fps", "first_address", "quiet"},
+       &TrackMain},
   };
   return kSubcommands;
 }
