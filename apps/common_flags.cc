@@ -30,6 +30,12 @@ DEFINE_string(weight_model,
               "the lens correction's Jacobian) or isotropic (PhotoModeler's convention)");
 DEFINE_bool(quiet, false, "print nothing but errors");
 DEFINE_int32(seed, 1, "seed of every random choice (reproducible runs)");
+DEFINE_int64(frames,
+             0,
+             "number of frames or frame sets (render: to render; track, virtual-rig: stop after; "
+             "motion-sim: positions); 0: the job's default");
+DEFINE_string(report, "", "text report file (written atomically)");
+DEFINE_string(plot, "", "plot PNG (written atomically)");
 
 namespace collinear {
 namespace apps {

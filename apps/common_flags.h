@@ -27,6 +27,9 @@ DECLARE_double(sigma_px);      // a priori / simulated sigma of an image coordin
 DECLARE_string(weight_model);  // propagated | isotropic
 DECLARE_bool(quiet);           // no progress or summary on stdout
 DECLARE_int32(seed);           // seed of every random choice
+DECLARE_int64(frames);         // frames / frame sets, 0: the job's default
+DECLARE_string(report);        // text report file
+DECLARE_string(plot);          // plot PNG
 
 namespace collinear {
 namespace apps {

@@ -13,22 +13,16 @@
 #include <string>
 #include <vector>
 
+#include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/atomic_file.h"
 #include "estimation/errors.h"
 #include "estimation/motion.h"
 #include "estimation/rig_io.h"
 
-DEFINE_string(rig, "", "rig file (YAML), e.g. configs/stereo_rig.yaml");
 DEFINE_string(from, "140,249,352", "start position X,Y,Z of frame 0, m");
 DEFINE_string(to, "144,245.5,350.5", "position X,Y,Z of the last frame, m");
-DEFINE_int32(frames, 553, "number of positions (frames 0 .. frames-1), at least 2");
-DEFINE_string(output,
-              "",
-              "output CSV: frame,X,Y,Z,X_est,Y_est,Z_est,motion_error_m,position_error_m");
 DEFINE_double(noise_px, 0.0, "standard deviation of each image-motion component, pixels");
-DEFINE_uint32(seed, 1, "seed of the image-motion noise");
-DEFINE_string(plot, "", "optional PNG of the motion and position error curves (log scale)");
 
 namespace collinear {
 namespace apps {
@@ -107,9 +101,13 @@ MotionSimOptions OptionsFromFlags() {
   MotionSimOptions options;
   options.from_m = ParsePoint("from", FLAGS_from);
   options.to_m = ParsePoint("to", FLAGS_to);
-  options.frames = FLAGS_frames;
+  // --frames is shared with other subcommands (0: the job's default, Table 4.3's 553).
+  if (FLAGS_frames < 0 || FLAGS_frames > 100000000) {
+    throw InputError("", 0, "frames", "--frames must be in 0..1e8");
+  }
+  options.frames = FLAGS_frames == 0 ? 553 : static_cast<int>(FLAGS_frames);
   options.noise_px = FLAGS_noise_px;
-  options.seed = FLAGS_seed;
+  options.seed = static_cast<uint32_t>(FLAGS_seed);
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "", error);
   return options;

@@ -3,6 +3,7 @@
 
 #include <iostream>
 
+#include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/errors.h"
 #include "frontend/dataset.h"

@@ -24,13 +24,11 @@
 
 DECLARE_int32(threads);         // bal_main.cc
 DECLARE_int32(max_iterations);  // bal_main.cc
-DEFINE_string(report, "", "text report (Table 3.2 shape, sigma0, largest residuals, rejections)");
 DEFINE_string(robust, "none", "robust loss during the solve: none, huber, cauchy or tukey");
 DEFINE_bool(snooping, false,
             "Baarda's data snooping after the solve: reject the worst observation above the "
             "critical value, re-solve, repeat");
 DEFINE_double(critical_value, 3.29, "data snooping's critical value, in sigmas");
-DEFINE_string(plot, "", "residual plot PNG: residual vectors per photo, exaggerated");
 
 namespace collinear {
 namespace apps {

@@ -31,11 +31,8 @@ DEFINE_string(source, "",
               "as GigE cameras on loopback in-process, then track them live), or dataset:DIR");
 DEFINE_string(truth, "", "dataset folder or truth.csv to report accuracy against");
 DEFINE_string(display, "none", "window, video:FILE, png:DIR or none");
-DECLARE_int64(frames);  // stop after this many frame sets (0: until the end / SIGINT)
 DEFINE_bool(json, false, "JSON lines per frame set on stdout");
 DEFINE_string(udp, "", "also send JSON lines to this host:port (e.g. 127.0.0.1:5005)");
-DEFINE_string(report, "", "write the end-of-run report here too (text)");
-DEFINE_string(plot, "", "trajectory plot PNG (Figure 3.15)");
 DEFINE_string(tracker, "lk", "tracking stage: lk (Lucas-Kanade then intersection)");
 DEFINE_double(bwb_stripe_mm, 20.0, "width of each BWB stripe, mm (from the dataset when given)");
 DEFINE_double(bwb_radius_mm, 25.0, "radius of the striped chuck, mm (from the dataset)");

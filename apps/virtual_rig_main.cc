@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "apps/common_flags.h"
 #include "apps/mains.h"
 #include "estimation/errors.h"
 #include "frontend/virtual_rig.h"
@@ -22,7 +23,6 @@ DEFINE_double(lost_packet_ratio, 0.0, "fraction of GVSP packets dropped on every
 DEFINE_string(stall, "",
               "cameras that stop answering and come back: CAM:<duration>s@<start>s[,...]");
 DEFINE_string(lag, "", "cameras serving an older scene frame: CAM:<frames>[,...]");
-DEFINE_int64(frames, 0, "stop once every camera has served this many frames (0: no limit)");
 DEFINE_double(duration_s, 0.0, "stop after this many seconds (0: until SIGINT/SIGTERM)");
 DEFINE_bool(add_loopback, true, "add missing addresses to lo with `ip addr add` (needs root)");
 
