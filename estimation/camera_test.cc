@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -268,6 +269,8 @@ TEST(CameraTest, PixelRayPixelRoundTripWithinOneMicropixelOverTheWholeFrame) {
     }
     EXPECT_LT(worst_px, 1e-6) << cam.name();
     EXPECT_GT(n, 3 * 160 * 120);
+    std::printf("%s pixel -> ray -> pixel: %d round trips, worst %.2e px\n", cam.name().c_str(), n,
+                worst_px);
   }
 }
 
