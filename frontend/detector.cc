@@ -68,9 +68,12 @@ bool MatchAllAngles(const cv::Mat& image,
   return true;
 }
 
-// The bank at half the image scale: twice the pixel size, the same scale sets and angles.
+// The bank at half the image scale: twice the pixel size, the same scale sets, and every other
+// angle (the full-resolution refinement tries the angles either side).
 TemplateBankOptions HalfScale(TemplateBankOptions options) {
   options.pixel_size_mm *= 2.0;
+  const double n = 180.0 / (2.0 * options.angle_step_deg);
+  if (std::abs(n - std::round(n)) < 1e-9) options.angle_step_deg *= 2.0;
   return options;
 }
 }  // namespace
@@ -175,8 +178,11 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
       coarse_peaks.min_score = 0.5 * peak_options.min_score;
       coarse_peaks.suppression_radius_px = std::max(1, peak_options.suppression_radius_px / 2);
       for (const NccPeak& p : FindPeaks(cbest, coarse_peaks)) {
-        const int a = cangle.at<int>(static_cast<int>(std::lround(p.point.r)),
-                                     static_cast<int>(std::lround(p.point.c)));
+        const int coarse_angle = cangle.at<int>(static_cast<int>(std::lround(p.point.r)),
+                                                static_cast<int>(std::lround(p.point.c)));
+        const double angle_deg = coarse_bank_.at(s, coarse_angle).angle_deg;
+        const int a = static_cast<int>(std::lround(angle_deg / options_.templates.angle_step_deg)) %
+                      bank_.num_angles();
         const PixelPoint at{roi.x + 2.0 * p.point.c, roi.y + 2.0 * p.point.r};
         const Candidate c = BestAround(grey, at, s, a, 3, 1, /*masked=*/false);
         if (c.score < peak_options.min_score) continue;

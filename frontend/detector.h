@@ -31,8 +31,8 @@ struct DetectorOptions {
   // Colour blobs with fewer pixels (before dilation) are ignored as specks.
   int min_blob_px = 30;
   // Scale sets whose stripes are at least this wide, pixels, are searched at half resolution
-  // first and refined at full resolution around each coarse peak (4x fewer pixels, 4x smaller
-  // templates); 0 disables the coarse-to-fine search.
+  // with every other angle first, then refined at full resolution (the angles either side,
+  // positions within 3 px) around each coarse peak; 0 disables the coarse-to-fine search.
   double coarse_min_stripe_px = 4.5;
   // Image windows flatter than this standard deviation score 0, grey levels.
   double min_stddev_grey = 8.0;
