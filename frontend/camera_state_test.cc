@@ -149,10 +149,11 @@ TEST(CameraFrontendTest, BayerRg8IsDemosaicedWithRedFirst) {
   CameraFrontend frontend("CAM0", fo);
   cv::Mat rgb;
   cv::cvtColor(bayer, rgb, cv::COLOR_BayerBG2RGB);
-  EXPECT_GT(rgb.at<cv::Vec3b>(4, 4)[0], 150);  // red channel
-  EXPECT_LT(rgb.at<cv::Vec3b>(4, 4)[2], 50);   // blue channel
-  const cv::Mat mask = frontend.detector().ColourMask(rgb);
-  EXPECT_EQ(mask.at<uchar>(4, 4), 255);
+  EXPECT_GT(rgb.at<cv::Vec3b>(4, 4)[0], 150);                // red channel
+  EXPECT_LT(rgb.at<cv::Vec3b>(4, 4)[2], 50);                 // blue channel
+  const cv::Mat mask = frontend.detector().ColourMask(rgb);  // 2 x 2 cells of 4 px
+  ASSERT_EQ(mask.size(), cv::Size(2, 2));
+  EXPECT_EQ(mask.at<uchar>(1, 1), 255);
 }
 
 TEST(CameraFrontendTest, NamesAndOptions) {

@@ -22,6 +22,9 @@ bool DetectorOptions::Check(std::string* error) const {
     }
   }
   if (min_blob_px < 0) return fail("min_blob_px must be >= 0");
+  if (segmentation_cell_px < 1 || segmentation_cell_px > 16) {
+    return fail("segmentation_cell_px must be in [1, 16]");
+  }
   if (!(coarse_min_stripe_px >= 0.0)) return fail("coarse_min_stripe_px must be >= 0");
   if (!(min_stddev_grey >= 0.0)) return fail("min_stddev_grey must be >= 0");
   PeakOptions p = peaks;
@@ -85,8 +88,15 @@ Detector::Detector(const DetectorOptions& options)
 
 cv::Mat Detector::ColourMask(const cv::Mat& rgb) const {
   if (rgb.type() != CV_8UC3) throw std::invalid_argument("ColourMask: CV_8UC3 RGB image");
-  cv::Mat hsv, mask;
-  cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
+  const int k = options_.segmentation_cell_px;
+  cv::Mat small, hsv, mask;
+  if (k > 1) {
+    cv::resize(rgb, small, cv::Size((rgb.cols + k - 1) / k, (rgb.rows + k - 1) / k), 0, 0,
+               cv::INTER_AREA);
+  } else {
+    small = rgb;
+  }
+  cv::cvtColor(small, hsv, cv::COLOR_RGB2HSV);
   cv::inRange(hsv, options_.hsv_low, options_.hsv_high, mask);
   return mask;
 }
@@ -96,8 +106,10 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
                                         std::optional<double> distance_m,
                                         const cv::Rect& search) const {
   if (grey.type() != CV_8UC1) throw std::invalid_argument("Detect: CV_8UC1 grey image");
-  if (!body_mask.empty() && (body_mask.size() != grey.size() || body_mask.type() != CV_8UC1)) {
-    throw std::invalid_argument("Detect: the body mask differs from the image");
+  const int k = options_.segmentation_cell_px;
+  const cv::Size mask_size((grey.cols + k - 1) / k, (grey.rows + k - 1) / k);
+  if (!body_mask.empty() && (body_mask.size() != mask_size || body_mask.type() != CV_8UC1)) {
+    throw std::invalid_argument("Detect: the body mask is not ColourMask() of this image");
   }
   std::vector<int> scales;
   if (distance_m.has_value()) {
@@ -120,23 +132,36 @@ std::vector<Candidate> Detector::Detect(const cv::Mat& grey,
   if (body_mask.empty()) {
     rois.push_back(region);
   } else {
+    // On the mask's cells (segmentation_cell_px pixels a side), then back to pixels.
     cv::Mat labels, stats, centroids;
-    const cv::Mat mask = body_mask(region);
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-    cv::Mat kept = cv::Mat::zeros(mask.size(), CV_8UC1);
+    const int n = cv::connectedComponentsWithStats(body_mask, labels, stats, centroids, 8, CV_32S);
+    std::vector<uchar> keep(n, 0);
     for (int i = 1; i < n; ++i) {
-      if (stats.at<int>(i, cv::CC_STAT_AREA) >= options_.min_blob_px) kept.setTo(255, labels == i);
+      keep[i] = stats.at<int>(i, cv::CC_STAT_AREA) * k * k >= options_.min_blob_px ? 255 : 0;
+    }
+    cv::Mat kept(body_mask.size(), CV_8UC1);
+    for (int r = 0; r < kept.rows; ++r) {
+      const int* l = labels.ptr<int>(r);
+      uchar* o = kept.ptr<uchar>(r);
+      for (int c = 0; c < kept.cols; ++c) o[c] = keep[l[c]];
     }
     const int d = options_.dilate_px >= 0 ? options_.dilate_px : (max_side + 1) / 2;
-    cv::dilate(kept, allowed,
-               cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * d + 1, 2 * d + 1)));
-    const int m = cv::connectedComponentsWithStats(allowed, labels, stats, centroids, 8, CV_32S);
+    const int dc = (d + k - 1) / k;
+    cv::Mat dilated, up;
+    cv::dilate(kept, dilated,
+               cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * dc + 1, 2 * dc + 1)));
+    cv::resize(dilated, up, cv::Size(mask_size.width * k, mask_size.height * k), 0, 0,
+               cv::INTER_NEAREST);
+    allowed = up(region);
+    const int m = cv::connectedComponentsWithStats(dilated, labels, stats, centroids, 8, CV_32S);
     const int h = max_side / 2;
     for (int i = 1; i < m; ++i) {
-      cv::Rect r(stats.at<int>(i, cv::CC_STAT_LEFT) - h, stats.at<int>(i, cv::CC_STAT_TOP) - h,
-                 stats.at<int>(i, cv::CC_STAT_WIDTH) + 2 * h,
-                 stats.at<int>(i, cv::CC_STAT_HEIGHT) + 2 * h);
-      r = (r + region.tl()) & region;
+      cv::Rect r(stats.at<int>(i, cv::CC_STAT_LEFT) * k - h,
+                 stats.at<int>(i, cv::CC_STAT_TOP) * k - h,
+                 stats.at<int>(i, cv::CC_STAT_WIDTH) * k + 2 * h,
+                 stats.at<int>(i, cv::CC_STAT_HEIGHT) * k + 2 * h);
+      r &= region;
+      if (r.empty()) continue;
       rois.push_back(r);
     }
   }

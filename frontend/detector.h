@@ -28,6 +28,9 @@ struct DetectorOptions {
   // are searched; < 0: half the side of the largest template searched (the stripes' centre lies
   // 1.5 stripe widths from the body).
   int dilate_px = -1;
+  // The colour mask is computed on cells of this many pixels a side (the image area-averaged
+  // down first): the body is large, and the search space is dilated anyway.
+  int segmentation_cell_px = 4;
   // Colour blobs with fewer pixels (before dilation) are ignored as specks.
   int min_blob_px = 30;
   // Scale sets whose stripes are at least this wide, pixels, are searched at half resolution
@@ -60,7 +63,8 @@ class Detector {
   const DetectorOptions& options() const { return options_; }
   const TemplateBank& bank() const { return bank_; }
 
-  // The body-colour mask (CV_8U 0/255) of an RGB image (R, G, B order, as Frame's RGB8).
+  // The body-colour mask (CV_8U 0/255) of an RGB image (R, G, B order, as Frame's RGB8), one
+  // value per cell of segmentation_cell_px pixels: ceil(cols / k) x ceil(rows / k).
   cv::Mat ColourMask(const cv::Mat& rgb) const;
 
   // The top candidates in a grey image, best first, at most options().peaks.max_peaks.
