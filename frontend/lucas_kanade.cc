@@ -210,6 +210,13 @@ LkTrack TrackPoint(const LkPyramid& prev,
 
   LkTrack track;
   track.tracked = true;
+  if (!std::isfinite(prev_point.c) || !std::isfinite(prev_point.r) ||
+      (guess != nullptr && (!std::isfinite(guess->c) || !std::isfinite(guess->r)))) {
+    track.point = prev_point;  // a point that is not a number cannot be tracked
+    track.tracked = false;
+    track.error = std::numeric_limits<float>::infinity();
+    return track;
+  }
   // Centre of the tracked window in the current level's pixels.
   float cx = 0.f, cy = 0.f;
   for (int l = top_level; l >= 0; --l) {

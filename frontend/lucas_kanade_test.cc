@@ -236,6 +236,10 @@ TEST(LucasKanadeTest, StatusZeroForFlatWindowsAndPointsLeavingTheImage) {
   EXPECT_NEAR(tracks[3].point.c, 108.0, 0.03);
   EXPECT_NEAR(tracks[3].point.r, 100.0, 0.03);
   EXPECT_TRUE(std::isinf(tracks[0].error));
+  // Not a number in: status 0, not undefined behaviour.
+  const std::vector<LkTrack> nan_track =
+      TrackLucasKanade(a, b, {{std::nan(""), 100.0}}, LucasKanadeOptions());
+  EXPECT_FALSE(nan_track[0].tracked);
 }
 
 TEST(LucasKanadeTest, OptionsCheckAndBadInput) {
