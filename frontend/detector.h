@@ -28,11 +28,14 @@ struct DetectorOptions {
   // are searched; < 0: half the side of the largest template searched (the stripes' centre lies
   // 1.5 stripe widths from the body).
   int dilate_px = -1;
+  // The colour mask is computed on cells of this many pixels a side (the image area-averaged
+  // down first): the body is large, and the search space is dilated anyway.
+  int segmentation_cell_px = 4;
   // Colour blobs with fewer pixels (before dilation) are ignored as specks.
   int min_blob_px = 30;
   // Scale sets whose stripes are at least this wide, pixels, are searched at half resolution
-  // first and refined at full resolution around each coarse peak (4x fewer pixels, 4x smaller
-  // templates); 0 disables the coarse-to-fine search.
+  // with every other angle first, then refined at full resolution (the angles either side,
+  // positions within 3 px) around each coarse peak; 0 disables the coarse-to-fine search.
   double coarse_min_stripe_px = 4.5;
   // Image windows flatter than this standard deviation score 0, grey levels.
   double min_stddev_grey = 8.0;
@@ -60,7 +63,8 @@ class Detector {
   const DetectorOptions& options() const { return options_; }
   const TemplateBank& bank() const { return bank_; }
 
-  // The body-colour mask (CV_8U 0/255) of an RGB image (R, G, B order, as Frame's RGB8).
+  // The body-colour mask (CV_8U 0/255) of an RGB image (R, G, B order, as Frame's RGB8), one
+  // value per cell of segmentation_cell_px pixels: ceil(cols / k) x ceil(rows / k).
   cv::Mat ColourMask(const cv::Mat& rgb) const;
 
   // The top candidates in a grey image, best first, at most options().peaks.max_peaks.
