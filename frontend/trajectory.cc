@@ -84,6 +84,22 @@ Eigen::Vector3d Direction(double yaw, double pitch) {
   return {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), std::sin(pitch)};
 }
 
+// Cameras that see a point inside their image (margin_px) with the bit direction at least 68
+// degrees from the line of sight: the striped chuck from its side, clear of the wider body
+// behind it (radius 0.045 m against 0.025 m), which hides it at shallower angles.
+int SideOn(const Rig& rig, const Eigen::Vector3d& p, const Eigen::Vector3d& u, double margin_px) {
+  int n = 0;
+  for (const Camera& c : rig.cameras) {
+    Rig one;
+    one.cameras = {c};
+    if (CamerasSeeing(one, p, margin_px) == 1 &&
+        std::abs(u.dot((p - c.center()).normalized())) < std::cos(68.0 * M_PI / 180.0)) {
+      ++n;
+    }
+  }
+  return n;
+}
+
 std::vector<TargetPose> RandomWalk(const Scene& scene, const Rig& rig,
                                    const TrajectoryOptions& o, int frames) {
   std::mt19937_64 rng(o.seed);
@@ -133,10 +149,39 @@ std::vector<TargetPose> RandomWalk(const Scene& scene, const Rig& rig,
       }
       v = -v;  // turn back into the seen volume and draw again
     }
-    yaw_rate += -yaw_rate * dt / 2.0 + 0.5 * std::sqrt(dt) * normal(rng);
-    yaw += yaw_rate * dt;
-    pitch += -(pitch + 0.15) * dt / 2.0 + 0.25 * std::sqrt(dt) * normal(rng);
-    pitch = std::clamp(pitch, -0.6, 0.2);
+    // The orientation turns smoothly; a turn that would show the stripes end-on to all but one
+    // camera is reversed, so the BWB stays visible from the side in min_cameras cameras where
+    // the position allows.
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      double rate = yaw_rate + (-yaw_rate * dt / 2.0 + 0.5 * std::sqrt(dt) * normal(rng));
+      double pn = pitch + (-(pitch + 0.15) * dt / 2.0 + 0.25 * std::sqrt(dt) * normal(rng));
+      pn = std::clamp(pn, -0.6, 0.2);
+      const double yn = yaw + rate * dt;
+      if (SideOn(rig, p, Direction(yn, pn), o.margin_px) >= o.min_cameras || attempt == 19) {
+        yaw_rate = rate;
+        yaw = yn;
+        pitch = pn;
+        break;
+      }
+      yaw_rate = -yaw_rate;
+    }
+    if (SideOn(rig, p, Direction(yaw, pitch), o.margin_px) < o.min_cameras) {
+      // Still end-on to too many cameras (the position moved on): turn towards the nearest
+      // heading that shows the stripes from the side, at most 0.15 rad per frame.
+      for (int step = 1; step <= 36; ++step) {
+        bool found = false;
+        for (int sign : {1, -1}) {
+          const double delta = sign * step * 5.0 * M_PI / 180.0;
+          if (SideOn(rig, p, Direction(yaw + delta, pitch), o.margin_px) >= o.min_cameras) {
+            yaw += std::clamp(delta, -0.15, 0.15);
+            yaw_rate = 0.0;
+            found = true;
+            break;
+          }
+        }
+        if (found) break;
+      }
+    }
     roll += -roll * dt / 3.0 + 0.2 * std::sqrt(dt) * normal(rng);
     roll = std::clamp(roll, -0.5, 0.5);
   }

@@ -39,6 +39,16 @@ TEST(TrajectoryTest, RandomWalkStaysSeenByTwoCamerasAndIsSmooth) {
   for (size_t i = 0; i < t.size(); ++i) {
     const Eigen::Vector3d& p = t[i].pose.position;
     EXPECT_GE(CamerasSeeing(w.rig, p, 40.0), 2) << "frame " << i;
+    // ... and at least two of them see the stripes from the side (bit >= 68 degrees from the
+    // line of sight), so that the BWB is not hidden behind the drill's own body.
+    int side_on = 0;
+    for (const Camera& c : w.rig.cameras) {
+      PixelPoint px;
+      if (c.ProjectToPixel(p, &px) != ProjectionStatus::kOk || !c.InImage(px)) continue;
+      side_on += std::abs(t[i].pose.direction.dot((p - c.center()).normalized())) <
+                 std::cos(68.0 * M_PI / 180.0);
+    }
+    EXPECT_GE(side_on, 2) << "frame " << i;
     EXPECT_TRUE((p - w.scene.volume_min).minCoeff() >= 0 &&
                 (w.scene.volume_max - p).minCoeff() >= 0)
         << "frame " << i;
