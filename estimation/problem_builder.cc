@@ -14,6 +14,7 @@
 #include <glog/logging.h>
 
 #include "estimation/errors.h"
+#include "estimation/residuals.h"
 
 namespace collinear {
 
@@ -285,7 +286,7 @@ Eigen::Matrix<double, kNumIop + kNumEop, kNumIop + kNumEop> AdjustmentResult::Ph
 
 namespace {
 
-using PriorComponents = std::vector<ParameterPriorCost::Component>;
+using PriorComponents = std::vector<PriorComponent>;
 
 struct Plan {
   std::vector<int> active_observations;
@@ -309,7 +310,7 @@ std::string PointLabel(const Network& network, int point) {
   return name.empty() ? "point " + std::to_string(point) : name;
 }
 
-void AddPrior(PriorComponents* out, const ParameterPriorCost::Component& c) {
+void AddPrior(PriorComponents* out, const PriorComponent& c) {
   // A later prior on the same component replaces an earlier one.
   for (auto& existing : *out) {
     if (existing.index == c.index) {
@@ -489,7 +490,7 @@ Plan MakePlan(const Network& network, const AdjustmentConfig& config) {
   // Drop priors on held components: they would be constant rows.
   auto keep_free = [](PriorComponents* comps, auto is_free) {
     comps->erase(std::remove_if(comps->begin(), comps->end(),
-                                [&](const ParameterPriorCost::Component& c) {
+                                [&](const PriorComponent& c) {
                                   return !is_free(c.index);
                                 }),
                  comps->end());

@@ -27,7 +27,7 @@
 #include <Eigen/Core>
 
 #include "estimation/network.h"
-#include "estimation/residuals.h"
+#include "estimation/parameter_prior.h"
 
 namespace collinear {
 
@@ -117,7 +117,7 @@ struct ParameterPrior {
   enum class Block { kIop, kEop, kPoint };
   Block block = Block::kEop;
   int index = 0;  // camera group (kIop; the photo when IOP are not shared), photo, or point
-  std::vector<ParameterPriorCost::Component> components;
+  std::vector<PriorComponent> components;
 };
 
 // What is estimated and how the datum is defined.

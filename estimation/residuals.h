@@ -22,6 +22,7 @@
 #include <ceres/sized_cost_function.h>
 
 #include "estimation/camera_model.h"
+#include "estimation/parameter_prior.h"
 #include "estimation/types.h"
 
 namespace collinear {
@@ -193,11 +194,7 @@ class ControlPointPrior {
 // Linear, so the Jacobian is analytic and exact.
 class ParameterPriorCost final : public ceres::CostFunction {
  public:
-  struct Component {
-    int index = 0;       // index into the block
-    double value = 0.0;  // prior value, in the block's unit
-    double sigma = 1.0;  // prior sigma, same unit, > 0
-  };
+  using Component = PriorComponent;
 
   ParameterPriorCost(int block_size, std::vector<Component> components)
       : block_size_(block_size), components_(std::move(components)) {
