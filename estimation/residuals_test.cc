@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "estimation/network.h"
+#include "estimation/rig_io.h"
 #include "tests/builder_fixtures.h"
 #include "tests/test_support.h"
 
@@ -52,6 +53,22 @@ Eigen::VectorXd EvaluateCost(const ceres::CostFunction& cost,
   }
   EXPECT_TRUE(cost.Evaluate(blocks.data(), r.data(), jacobians ? ptr.data() : nullptr));
   return r;
+}
+
+// The fixtures' hard-coded room rig (shared with the benchmarks, which have no config path) is
+// configs/room_rig.yaml.
+TEST(BuilderFixtures, RoomCamerasAreTheRigFile) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  const std::vector<Camera> cams = testing::RoomCameras();
+  ASSERT_EQ(rig.cameras.size(), cams.size());
+  for (size_t c = 0; c < cams.size(); ++c) {
+    EXPECT_EQ(rig.cameras[c].name(), cams[c].name());
+    for (int i = 0; i < kNumIop; ++i) EXPECT_EQ(rig.cameras[c].iop()[i], cams[c].iop()[i]);
+    for (int i = 0; i < kNumEop; ++i) EXPECT_EQ(rig.cameras[c].eop()[i], cams[c].eop()[i]);
+    EXPECT_EQ(rig.cameras[c].pixel_size_mm(), cams[c].pixel_size_mm());
+    EXPECT_EQ(rig.cameras[c].image_size().cols, cams[c].image_size().cols);
+    EXPECT_EQ(rig.cameras[c].image_size().rows, cams[c].image_size().rows);
+  }
 }
 
 TEST(CollinearityResidual, DoubleValueEqualsTheConventionOfNetworkH) {
