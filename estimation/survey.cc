@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "estimation/atomic_file.h"
+#include "estimation/bundle_less.h"
 #include "estimation/errors.h"
 #include "estimation/intersection.h"
 #include "estimation/resection.h"
@@ -161,6 +162,63 @@ Network BuildSurveyNetwork(const SurveyInput& input,
   return network;
 }
 
+namespace {
+
+// The observation residuals of the result, from the adjusted network's residual e (mm) of each
+// network observation.
+void AddResidual(const Network& network, int observation, const Eigen::Vector2d& e_mm,
+                 const Eigen::Vector2d& whitened, SurveyResult* result) {
+  const NetworkObservation& o = network.observations[observation];
+  const Camera& cam = network.photos[o.photo];
+  SurveyResidual s;
+  s.camera = cam.name();
+  s.point = network.points[o.point].name;
+  const double ps = cam.has_image_geometry() ? cam.pixel_size_mm() : 1.0;
+  s.e_px = e_mm / ps;
+  if (cam.has_image_geometry()) {
+    const PixelPoint px = cam.PhotoToPixel(o.measured);
+    s.measured_px = {px.c, px.r};
+  }
+  s.normalized = whitened.norm();
+  result->residuals.push_back(s);
+}
+
+// The LESS bundle adjustment (bundle_less.h) of the same network: IOP held, every photo free,
+// control fixed or weighted as the network says.
+void FillFromLess(const Network& network, SurveyResult* result) {
+  BundleLessOptions less;
+  less.compute_covariance = true;
+  const BundleLessResult r = BundleAdjustLess(network, less);
+  const double s0 = std::isfinite(r.sigma0_hat) ? r.sigma0_hat : 0.0;
+  result->rig.cameras = network.photos;
+  for (size_t c = 0; c < network.photos.size(); ++c) {
+    Camera& cam = result->rig.cameras[c];
+    cam.set_eop(r.eops[c]);
+    Eop sigma;
+    for (int k = 0; k < kNumEop; ++k) sigma[k] = s0 * std::sqrt(std::max(0.0, r.photo_covariance[c](k, k)));
+    cam.set_eop_sigma(sigma);
+  }
+  result->sigma0 = s0;
+  result->redundancy = r.redundancy;
+  result->num_observations = static_cast<int>(network.observations.size());
+  result->num_parameters = r.num_unknowns;
+  result->iterations = r.iterations;
+  result->solver = "less (Gauss-Markov, points eliminated)";
+  for (size_t p = 0; p < network.points.size(); ++p) {
+    result->point_names.push_back(network.points[p].name);
+    result->points.push_back(r.points[p]);
+    result->point_sigma.push_back(s0 * r.point_covariance[p].diagonal().cwiseMax(0.0).cwiseSqrt());
+  }
+  for (size_t i = 0; i < network.observations.size(); ++i) {
+    const NetworkObservation& o = network.observations[i];
+    const Eigen::Matrix2d w = ObservationSqrtInformation(network.photos[o.photo], o.measured,
+                                                         o.sigma_mm, network.weight_model);
+    AddResidual(network, static_cast<int>(i), r.residuals_mm[i], w * r.residuals_mm[i], result);
+  }
+}
+
+}  // namespace
+
 SurveyResult RunSurvey(const SurveyInput& input, const SurveyOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "survey options", error);
@@ -180,9 +238,8 @@ SurveyResult RunSurvey(const SurveyInput& input, const SurveyOptions& options) {
                               " observations of tie points seen by one camera only were left out");
   }
   if (options.solver == SurveySolver::kLess) {
-    throw InputError("", 0, "--solver",
-                     "the LESS bundle adjustment (bundle_less.h) is not available in this build; "
-                     "use --solver=ceres");
+    FillFromLess(network, &result);
+    return result;
   }
 
   AdjustmentConfig config;  // IOP held, every EOP component and tie point free, control datum
@@ -193,6 +250,11 @@ SurveyResult RunSurvey(const SurveyInput& input, const SurveyOptions& options) {
   solve.loss_scale_sigma = options.loss_scale_sigma;
   solve.compute_covariance = true;
   solve.progress = options.progress;
+  // A weakly held datum (weighted control) leaves directions with sigmas of mm in which a cost
+  // change of 1e-12 relative still hides a displacement of ~1e-4 sigma: converge on the step and
+  // the cost change to near round-off instead, as LESS's sigma-scaled test does.
+  solve.function_tolerance = 1e-16;
+  solve.parameter_tolerance = 1e-14;
 
   AdjustmentResult adjustment;
   if (options.snooping) {
@@ -231,19 +293,7 @@ SurveyResult RunSurvey(const SurveyInput& input, const SurveyOptions& options) {
     result.point_sigma.push_back(adjustment.PointSigma(static_cast<int>(p), true));
   }
   for (const ObservationResidual& r : adjustment.residuals) {
-    const NetworkObservation& o = network.observations[r.observation];
-    const Camera& cam = network.photos[o.photo];
-    SurveyResidual s;
-    s.camera = cam.name();
-    s.point = network.points[o.point].name;
-    const double ps = cam.has_image_geometry() ? cam.pixel_size_mm() : 1.0;
-    s.e_px = r.e_mm / ps;
-    if (cam.has_image_geometry()) {
-      const PixelPoint px = cam.PhotoToPixel(o.measured);
-      s.measured_px = {px.c, px.r};
-    }
-    s.normalized = r.whitened.norm();
-    result.residuals.push_back(s);
+    AddResidual(network, r.observation, r.e_mm, r.whitened, &result);
   }
   return result;
 }

@@ -33,7 +33,7 @@ const char* SurveySolverName(SurveySolver solver);  // "ceres", "less"
 SurveySolver SurveySolverFromName(const std::string& name);  // throws InputError
 
 struct SurveyOptions {
-  // The adjustment's engine. kLess needs the LESS bundle adjustment (bundle_less.h).
+  // The adjustment engine: the Ceres problem builder or the LESS bundle adjustment (bundle_less.h).
   SurveySolver solver = SurveySolver::kCeres;
   // Robust loss on each observation during the solve (Ceres only); the statistics are always
   // those of the final least-squares solve.

@@ -58,7 +58,8 @@ Comparison CompareWithReport(const SurveyResult& s, const PmReport& report) {
 
 // The survey on PhotoModeler's Prague projects reproduces its camera positions to 5e-5 m, its
 // angles to 0.001 degree and its sigma0 (Last Error) to 1%.
-void RunPrague(const std::string& kind, const std::string& control_file) {
+SurveyResult RunPrague(const std::string& kind, const std::string& control_file,
+                       SurveySolver solver = SurveySolver::kCeres) {
   const PhotoModelerExport pm = ReadPhotoModelerExport(PragueDir() + "/" + kind + "-no-orient-pmexport.txt");
   PhotoModelerImportOptions io;
   if (!control_file.empty()) io.control_path = PragueDir() + "/" + control_file;
@@ -66,9 +67,10 @@ void RunPrague(const std::string& kind, const std::string& control_file) {
   const PmReport report = ReadPhotoModelerReport(PragueDir() + "/" + kind + "-no-orient-pmreport.txt");
   SurveyOptions options;
   options.weight_model = WeightModel::kIsotropic;  // PhotoModeler's and DBAT's weights
+  options.solver = solver;
   const SurveyResult s = RunSurvey(InputFromImport(im), options);
   const Comparison c = CompareWithReport(s, report);
-  std::cout << kind << ": max |dXYZ| " << c.max_position_m << " m, max |dangle| " << c.max_angle_deg
+  std::cout << kind << " (" << SurveySolverName(solver) << "): max |dXYZ| " << c.max_position_m << " m, max |dangle| " << c.max_angle_deg
             << " deg, sigma0 " << s.sigma0 << " vs " << report.last_error << " ("
             << 100.0 * (s.sigma0 / report.last_error - 1.0) << " %), redundancy " << s.redundancy
             << ", " << s.iterations << " iterations\n";
@@ -77,6 +79,7 @@ void RunPrague(const std::string& kind, const std::string& control_file) {
   EXPECT_NEAR(s.sigma0, report.last_error, 0.01 * report.last_error);
   EXPECT_EQ(s.redundancy, 3734);  // DBAT's: 4148 coordinates (+12 prior rows) - 414 (426) unknowns
   EXPECT_EQ(s.rejected.size(), 0u);
+  return s;
 }
 
 TEST(SurveyPrague, FixedControlReproducesPhotoModeler) {
@@ -87,6 +90,30 @@ TEST(SurveyPrague, FixedControlReproducesPhotoModeler) {
 TEST(SurveyPrague, WeightedControlReproducesPhotoModeler) {
   if (PragueDir().empty()) GTEST_SKIP() << "external data folder absent (COLLINEAR_SHARED_DATA_DIR)";
   RunPrague("weighted", "ctrlpts-weighted.txt");
+}
+
+// The LESS bundle adjustment reaches the same solution as the Ceres builder.
+TEST(SurveyPrague, LessAndCeresAgree) {
+  if (PragueDir().empty()) GTEST_SKIP() << "external data folder absent (COLLINEAR_SHARED_DATA_DIR)";
+  for (const char* kind : {"fixed", "weighted"}) {
+    const std::string control = std::string(kind) == "weighted" ? "ctrlpts-weighted.txt" : "";
+    const SurveyResult ceres = RunPrague(kind, control, SurveySolver::kCeres);
+    const SurveyResult less = RunPrague(kind, control, SurveySolver::kLess);
+    double max_pos = 0.0, max_sigma_rel = 0.0;
+    for (size_t i = 0; i < ceres.rig.cameras.size(); ++i) {
+      max_pos = std::max(max_pos, (ceres.rig.cameras[i].center() - less.rig.cameras[i].center()).norm());
+      for (int k = 0; k < kNumEop; ++k) {
+        const double a = (*ceres.rig.cameras[i].eop_sigma())[k], b = (*less.rig.cameras[i].eop_sigma())[k];
+        max_sigma_rel = std::max(max_sigma_rel, std::abs(a - b) / a);
+      }
+    }
+    std::cout << kind << ": LESS vs Ceres max |dXYZ| " << max_pos << " m, max relative sigma difference "
+              << max_sigma_rel << "\n";
+    EXPECT_LT(max_pos, 1e-9);
+    EXPECT_LT(max_sigma_rel, 1e-6);
+    EXPECT_NEAR(less.sigma0, ceres.sigma0, 1e-8 * ceres.sigma0);
+    EXPECT_EQ(less.redundancy, ceres.redundancy);
+  }
 }
 
 // Without initial EOP every camera is resected from the four control points first; the
