@@ -35,8 +35,9 @@ SurveySolver SurveySolverFromName(const std::string& name);  // throws InputErro
 struct SurveyOptions {
   // The adjustment engine: the Ceres problem builder or the LESS bundle adjustment (bundle_less.h).
   SurveySolver solver = SurveySolver::kCeres;
-  // Robust loss on each observation during the solve (Ceres only); the statistics are always
-  // those of the final least-squares solve.
+  // Robust loss on each observation during the solve (Ceres only). sigma0 and the sigmas are then
+  // those of the non-robustified residuals at the robust solution; with snooping, of the final
+  // least-squares solve without the rejected observations.
   LossKind loss = LossKind::kNone;
   // Loss scale, in sigmas of the whitened residual.
   double loss_scale_sigma = 3.0;
