@@ -33,10 +33,11 @@ const char* SurveySolverName(SurveySolver solver);  // "ceres", "less"
 SurveySolver SurveySolverFromName(const std::string& name);  // throws InputError
 
 struct SurveyOptions {
-  // The adjustment's engine. kLess needs the LESS bundle adjustment (bundle_less.h).
+  // The adjustment engine: the Ceres problem builder or the LESS bundle adjustment (bundle_less.h).
   SurveySolver solver = SurveySolver::kCeres;
-  // Robust loss on each observation during the solve (Ceres only); the statistics are always
-  // those of the final least-squares solve.
+  // Robust loss on each observation during the solve (Ceres only). sigma0 and the sigmas are then
+  // those of the non-robustified residuals at the robust solution; with snooping, of the final
+  // least-squares solve without the rejected observations.
   LossKind loss = LossKind::kNone;
   // Loss scale, in sigmas of the whitened residual.
   double loss_scale_sigma = 3.0;
