@@ -1,6 +1,7 @@
 #include "estimation/network.h"
 
-#include <cmath>
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "estimation/errors.h"
 
@@ -31,22 +32,13 @@ Eigen::Matrix2d ObservationSqrtInformation(const Camera& camera,
                      " mm (camera " + camera.name() + ")");
   }
   if (model == WeightModel::kIsotropic) return Eigen::Matrix2d::Identity() / sigma_mm;
-  // The corrected coordinates have covariance C = sigma^2 J J^T (J = d(ideal)/d(measured)), so
-  // W = J^-1 / sigma satisfies W^T W = C^-1: whitening with it is whitening the measured
-  // coordinates. Any square root of C^-1 gives the same objective, estimates and sigmas; this one
-  // costs a closed-form 2x2 inverse (it is on the hot path of every intersection).
-  double j[4];
-  collinear::CorrectPhotoJacobian(camera.iop().data(), measured.x, measured.y, j);
-  const double det = j[0] * j[3] - j[1] * j[2];
-  if (!(std::abs(det) > 1e-12)) {
-    throw GeometryError("the lens correction of camera " + camera.name() +
-                        " is singular at the observation (" + std::to_string(measured.x) + ", " +
-                        std::to_string(measured.y) + ") mm: outside its distortion domain");
-  }
-  const double s = 1.0 / (det * sigma_mm);
-  Eigen::Matrix2d w;
-  w << j[3] * s, -j[1] * s, -j[2] * s, j[0] * s;
-  return w;
+  // Covariance of the corrected coordinates C = sigma^2 J J^T; W = chol(C^-1)^T so that
+  // W^T W = C^-1. With J invertible, C^-1 = J^-T J^-1 / sigma^2 and W = J^-1 / sigma works too,
+  // but the upper-triangular Cholesky factor keeps W unique and well conditioned.
+  const Eigen::Matrix2d j = camera.CorrectPhotoJacobian(measured);
+  const Eigen::Matrix2d info = (j * j.transpose()).inverse() / (sigma_mm * sigma_mm);
+  const Eigen::LLT<Eigen::Matrix2d> llt(info);
+  return llt.matrixU();
 }
 
 }  // namespace collinear
