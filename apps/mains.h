@@ -16,8 +16,6 @@ int VirtualRigMain();
 int IntersectMain();
 int ResectMain();
 int DemoMain();
-int RenderMain();
-int VirtualRigMain();
 int LkMain();
 
 }  // namespace apps

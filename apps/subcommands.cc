@@ -25,12 +25,6 @@ const std::vector<Subcommand>& Subcommands() {
         "critical_value", "plot", "weight_model", "sigma_px", "threads", "max_iterations",
         "quiet"},
        &SurveyMain},
-      {"intersect", "space intersection of every point of every frame (LESS)",
-      {"version",
-       "print the version and the libraries it was built with",
-       "collinear version",
-       {},
-       &VersionMain},
       {"intersect",
        "space intersection of every point of every frame (LESS)",
        "collinear intersect --rig=R --observations=O --output=P.csv [--solver=less]\n"
