@@ -19,6 +19,7 @@ int DemoMain();
 int RenderMain();
 int VirtualRigMain();
 int LkMain();
+int BenchMain();
 
 }  // namespace apps
 }  // namespace collinear

@@ -1,0 +1,104 @@
+// The LESS vs Ceres suite (apps/less_vs_ceres.h): the two paths agree on a small network of tie
+// points (issue 3, section 6: 1e-8 relative in estimates, 1e-6 in sigmas) and on the suite's
+// tiny problems; the comparison itself finds a planted difference. The room survey and the
+// self-calibration ring are compared in estimation/less_agreement_test.cc.
+#include "apps/less_vs_ceres.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace collinear {
+namespace apps {
+namespace {
+
+SolveOptions Tight() {
+  SolveOptions o;
+  o.function_tolerance = 1e-16;
+  o.gradient_tolerance = 1e-20;
+  o.parameter_tolerance = 1e-16;
+  o.max_iterations = 200;
+  o.num_threads = 1;
+  return o;
+}
+
+PathOutcome Outcome(std::vector<double> estimates, std::vector<double> sigmas) {
+  PathOutcome o;
+  o.estimates = estimates;
+  o.floors.assign(estimates.size(), 1.0);
+  o.angles.assign(estimates.size(), false);
+  o.sigmas = sigmas;
+  return o;
+}
+
+TEST(ComparePaths, FindsThePlantedDifferences) {
+  PathOutcome a = Outcome({100.0, 0.5, 3.0}, {0.01, 0.0, 2e-3});
+  PathOutcome b = Outcome({100.0 + 2e-5, 0.5, 3.0}, {0.01, 0.0, 2e-3 * (1 + 4e-6)});
+  PathDifference d = ComparePaths(a, b);
+  EXPECT_NEAR(d.max_estimate_rel, 2e-5 / (100.0 + 2e-5), 1e-15);
+  EXPECT_EQ(d.worst_estimate, 0);
+  EXPECT_NEAR(d.max_sigma_rel, 4e-6 / (1 + 4e-6), 1e-15);
+  EXPECT_EQ(d.worst_sigma, 2);
+  // Below the floor the difference is absolute: 0.5 vs 0.5 + 1e-7 with floor 1 -> 1e-7.
+  b.estimates[1] += 1e-7;
+  d = ComparePaths(a, b);
+  EXPECT_EQ(d.worst_estimate, 0);
+  b.estimates[0] = 100.0;
+  d = ComparePaths(a, b);
+  EXPECT_EQ(d.worst_estimate, 1);
+  EXPECT_NEAR(d.max_estimate_rel, 1e-7, 1e-15);
+  // Angles: pi - 1e-6 and -pi + 1e-6 differ by 2e-6 rad, not 2 pi.
+  PathOutcome c = Outcome({M_PI - 1e-6}, {1.0});
+  PathOutcome e = Outcome({-M_PI + 1e-6}, {1.0});
+  c.angles[0] = e.angles[0] = true;
+  EXPECT_NEAR(ComparePaths(c, e).max_estimate_rel, 2e-6 / M_PI, 1e-12);
+  // NaN is the worst difference, never hidden.
+  e.estimates[0] = std::nan("");
+  EXPECT_TRUE(std::isnan(ComparePaths(c, e).max_estimate_rel));
+  EXPECT_THROW(ComparePaths(a, c), std::invalid_argument);
+}
+
+// A 3 x 3 aerial block: 9 photos (Ceres picks Schur), about a hundred tie points, 10 % control.
+TEST(LessVsCeres, SmallNetworkAgreesTo1e8InEstimatesAnd1e6InSigmas) {
+  const Network net = AerialBlock(3, 3, 0.5, 42);
+  ASSERT_EQ(net.photos.size(), 9u);
+  int tie = 0;
+  for (const NetworkPoint& p : net.points) tie += p.kind == NetworkPoint::Kind::kUnknown;
+  ASSERT_GT(tie, 50);
+  BundleLessOptions lo;
+  lo.less.tolerance_sigma = 1e-10;
+  lo.less.max_iterations = 50;
+  const PathOutcome less = LessNetworkOutcome(net, lo);
+  const PathOutcome ceres = CeresNetworkOutcome(net, {}, Tight());
+  ASSERT_EQ(less.estimates.size(), 6 * 9 + 3 * net.points.size());
+  // The solves moved the start (perturbed by 3 mrad / 3 cm) and the sigmas are real.
+  int free_sigmas = 0;
+  for (double s : ceres.sigmas) free_sigmas += s > 0.0;
+  EXPECT_EQ(free_sigmas, 6 * 9 + 3 * tie);
+  EXPECT_GE(less.iterations, 2);
+  EXPECT_GE(ceres.iterations, 2);
+  const PathDifference d = ComparePaths(less, ceres);
+  EXPECT_LE(d.max_estimate_rel, 1e-8) << "estimate " << d.worst_estimate;
+  EXPECT_LE(d.max_sigma_rel, 1e-6) << "sigma " << d.worst_sigma;
+  std::cout << "3x3 block: max relative difference, estimates " << d.max_estimate_rel
+            << ", sigmas " << d.max_sigma_rel << "\n";
+}
+
+// The suite's own tiny problems at its own (default) tolerances: intersection and resection.
+TEST(LessVsCeres, SuiteIntersectionAndResectionAgree) {
+  BenchSuiteOptions options;
+  for (int n : {2, 8}) {
+    const BenchCase c = IntersectionCase(n, options);
+    const PathDifference d = ComparePaths(c.less(), c.ceres());
+    EXPECT_LE(d.max_estimate_rel, 1e-8) << n << " cameras";
+    EXPECT_LE(d.max_sigma_rel, 1e-6) << n << " cameras";
+  }
+  const BenchCase r = ResectionCase(options);
+  const PathDifference d = ComparePaths(r.less(), r.ceres());
+  EXPECT_LE(d.max_estimate_rel, 1e-8);
+  EXPECT_LE(d.max_sigma_rel, 1e-6);
+}
+
+}  // namespace
+}  // namespace apps
+}  // namespace collinear
