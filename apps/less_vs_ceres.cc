@@ -8,6 +8,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "apps/report.h"
 #include "apps/room_survey.h"
 #include "estimation/bal.h"
 #include "estimation/intersection.h"
@@ -20,6 +21,7 @@ namespace {
 
 constexpr double kEstimateFloor = 1.0;  // rad, m
 constexpr double kIopFloor = 1e-3;      // mm, mm^-k
+constexpr double kLongSolveS = 2.0;     // a solve this long is timed once, s
 
 void AddEop(const Eop& eop, const Eop& sigma, PathOutcome* out) {
   for (int i = 0; i < kNumEop; ++i) {
@@ -43,12 +45,6 @@ Eigen::Vector3d SqrtDiagonal(const Eigen::Matrix3d& c) {
   return c.diagonal().cwiseMax(0.0).cwiseSqrt();
 }
 
-Eop SqrtDiagonal(const Eigen::Matrix<double, 6, 6>& c) {
-  Eop s;
-  for (int i = 0; i < kNumEop; ++i) s[i] = std::sqrt(std::max(0.0, c(i, i)));
-  return s;
-}
-
 double WrapAngle(double a) {
   a = std::remainder(a, 2.0 * M_PI);  // [-pi, pi]
   return a;
@@ -57,6 +53,9 @@ double WrapAngle(double a) {
 SolveOptions CeresOptions(const BenchSuiteOptions& options) {
   SolveOptions s;
   s.num_threads = options.ceres_threads;
+  // Nadir blocks correlate phi with XL and omega with YL above 0.95 by their geometry; the
+  // warnings would only flood the benchmark's output.
+  s.correlation_warning_threshold = 1.0;
   return s;
 }
 
@@ -182,7 +181,7 @@ PathOutcome LessNetworkOutcome(const Network& net, const BundleLessOptions& opti
   PathOutcome out;
   out.iterations = r.iterations;
   for (size_t p = 0; p < net.photos.size(); ++p) {
-    AddEop(r.eops[p], SqrtDiagonal(r.photo_covariance[p]), &out);
+    AddEop(r.eops[p], EopSigmas(r.photo_covariance[p]), &out);
   }
   for (size_t j = 0; j < net.points.size(); ++j) {
     AddPoint(r.points[j], SqrtDiagonal(r.point_covariance[j]), &out);
@@ -300,7 +299,10 @@ BenchCase ResectionCase(const BenchSuiteOptions& options) {
     const ResectionResult r = ResectCamera(camera, obs);
     PathOutcome out;
     out.iterations = r.iterations;
-    AddEop(r.eop, SqrtDiagonal(r.covariance), &out);
+    // The resection's angles are on OpkFromRotation's branch (phi in [-pi/2, pi/2]); the room's
+    // CAM0 has phi = -2.14 rad: the same rotation as (omega + pi, pi - phi, kappa + pi), with
+    // the same sigmas.
+    AddEop(NearestAngleBranch(r.eop, camera.eop()), EopSigmas(r.covariance), &out);
     return out;
   };
   const SolveOptions so = CeresOptions(options);
@@ -461,34 +463,43 @@ std::vector<BenchCase> LessVsCeresCases(const BenchSuiteOptions& options) {
 
 double MedianSecondsPerCall(const std::function<void()>& fn, double min_time_s) {
   using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  fn();  // warm-up, and the size of a batch
-  const double once = std::chrono::duration<double>(Clock::now() - t0).count();
-  const int batches = 5;
-  const int per_batch =
-      std::max(1, static_cast<int>(std::ceil(min_time_s / batches / std::max(once, 1e-9))));
   std::vector<double> t;
-  for (int b = 0; b < batches; ++b) {
+  double total_s = 0.0;
+  while (t.size() < 3 || total_s < min_time_s) {
     const auto s = Clock::now();
-    for (int i = 0; i < per_batch; ++i) fn();
-    t.push_back(std::chrono::duration<double>(Clock::now() - s).count() / per_batch);
+    fn();
+    t.push_back(std::chrono::duration<double>(Clock::now() - s).count());
+    total_s += t.back();
+    if (t.back() > kLongSolveS) break;  // one sample of a long solve is enough
   }
-  std::sort(t.begin(), t.end());
-  return t[batches / 2];
+  return Median(t);
 }
+
+namespace {
+
+// Runs solve once for its outcome; that run is the only timing sample when it is long, else the
+// warm-up of MedianSecondsPerCall.
+PathOutcome OutcomeAndTime(const std::function<PathOutcome()>& solve, double min_time_s,
+                           double* seconds) {
+  const auto s = std::chrono::steady_clock::now();
+  PathOutcome outcome = solve();
+  const double once = std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count();
+  *seconds = once > kLongSolveS ? once : MedianSecondsPerCall([&] { solve(); }, min_time_s);
+  return outcome;
+}
+
+}  // namespace
 
 BenchRow RunBenchCase(const BenchCase& c, double min_time_s) {
   BenchRow row;
   row.problem = c.problem;
   row.size = c.size;
   row.note = c.note;
-  const PathOutcome ceres = c.ceres();
+  const PathOutcome ceres = OutcomeAndTime(c.ceres, min_time_s, &row.ceres_s);
   row.ceres_iterations = ceres.iterations;
-  row.ceres_s = MedianSecondsPerCall([&] { c.ceres(); }, min_time_s);
   if (c.less) {
-    const PathOutcome less = c.less();
+    const PathOutcome less = OutcomeAndTime(c.less, min_time_s, &row.less_s);
     row.less_iterations = less.iterations;
-    row.less_s = MedianSecondsPerCall([&] { c.less(); }, min_time_s);
     const PathDifference d = ComparePaths(less, ceres);
     row.max_estimate_rel = d.max_estimate_rel;
     row.max_sigma_rel = d.max_sigma_rel;

@@ -100,7 +100,9 @@ PathOutcome CeresNetworkOutcome(const Network& net,
 
 struct BenchRow {
   std::string problem, size, note;
-  double less_s = -1.0;   // median wall time per solve (covariance included), s; < 0: none
+  // Median wall time per solve (covariance included), s; < 0: none. A solve longer than 2 s is
+  // timed once.
+  double less_s = -1.0;
   double ceres_s = -1.0;
   int less_iterations = -1;
   int ceres_iterations = -1;
@@ -108,7 +110,8 @@ struct BenchRow {
   double max_sigma_rel = -1.0;
 };
 
-// Median wall time per call of fn over 5 batches, each at least min_time_s / 5 long, s.
+// Median wall time of single calls of fn, s: at least 3 calls and min_time_s in all, or one call
+// when it takes longer than 2 s.
 double MedianSecondsPerCall(const std::function<void()>& fn, double min_time_s);
 
 BenchRow RunBenchCase(const BenchCase& c, double min_time_s);
