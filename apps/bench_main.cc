@@ -21,6 +21,8 @@ DECLARE_string(input);     // bal_main.cc: here the BAL problem
 DEFINE_string(bench_problems, "all",
               "comma list of intersection,resection,room,calibration,network,bal (or all)");
 DEFINE_double(bench_min_time_s, 0.2, "time each path of each problem at least this long, s");
+DEFINE_bool(bench_tight, false,
+            "solve both paths at tolerances far below their defaults (agreement, not speed)");
 DEFINE_int32(bench_max_photos, 300, "leave out synthetic networks with more photos than this");
 
 namespace collinear {
@@ -69,6 +71,7 @@ int BenchMain() {
   options.ceres_threads = FLAGS_threads;
   options.max_network_photos = FLAGS_bench_max_photos;
   options.min_time_s = FLAGS_bench_min_time_s;
+  options.tight = FLAGS_bench_tight;
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "bench", error);
 
@@ -82,7 +85,12 @@ int BenchMain() {
   if (wanted("network")) {
     for (const auto& g : options.network_grids) {
       if (g.first * g.second <= options.max_network_photos) {
-        cases.push_back(NetworkCase(g.first, g.second, options));
+        cases.push_back(NetworkCase(g.first, g.second, options, true));
+      }
+    }
+    for (const auto& g : options.network_grids) {
+      if (g.first * g.second <= options.max_network_photos) {
+        cases.push_back(NetworkCase(g.first, g.second, options, false));
       }
     }
   }
@@ -104,7 +112,9 @@ int BenchMain() {
   std::ostringstream table;
   PrintBenchTable(table, rows);
   if (!bal_note.empty()) table << bal_note << "\n";
-  table << "Ceres: " << options.ceres_threads << " thread(s) (--threads); LESS: one thread.\n";
+  table << "Ceres: " << options.ceres_threads << " thread(s) (--threads); LESS: one thread. "
+        << (options.tight ? "Tight tolerances (--bench_tight).\n"
+                          : "Each path at its default tolerances.\n");
   if (!FLAGS_output.empty()) WriteFileAtomic(FLAGS_output, table.str());
   if (!FLAGS_quiet || FLAGS_output.empty()) std::cout << table.str();
   return 0;

@@ -50,13 +50,38 @@ double WrapAngle(double a) {
   return a;
 }
 
-SolveOptions CeresOptions(const BenchSuiteOptions& options) {
+}  // namespace
+
+SolveOptions SuiteSolveOptions(const BenchSuiteOptions& options) {
   SolveOptions s;
   s.num_threads = options.ceres_threads;
+  if (options.tight) {
+    s.function_tolerance = 1e-16;
+    s.gradient_tolerance = 1e-20;
+    s.parameter_tolerance = 1e-16;
+    s.max_iterations = 200;
+  }
   // Nadir blocks correlate phi with XL and omega with YL above 0.95 by their geometry; the
   // warnings would only flood the benchmark's output.
   s.correlation_warning_threshold = 1.0;
   return s;
+}
+
+LessOptions SuiteLessOptions(const BenchSuiteOptions& options) {
+  LessOptions l;
+  if (options.tight) {
+    l.tolerance_sigma = 1e-10;
+    l.max_iterations = 50;
+  }
+  return l;
+}
+
+namespace {
+
+BundleLessOptions SuiteBundleOptions(const BenchSuiteOptions& options) {
+  BundleLessOptions b;
+  b.less = SuiteLessOptions(options);
+  return b;
 }
 
 std::string Sizes(int photos, int points, int observations) {
@@ -178,19 +203,21 @@ PathDifference ComparePaths(const PathOutcome& less, const PathOutcome& ceres) {
 
 PathOutcome LessNetworkOutcome(const Network& net, const BundleLessOptions& options) {
   const BundleLessResult r = BundleAdjustLess(net, options);
+  const bool cov = options.compute_covariance;
   PathOutcome out;
   out.iterations = r.iterations;
   for (size_t p = 0; p < net.photos.size(); ++p) {
-    AddEop(r.eops[p], EopSigmas(r.photo_covariance[p]), &out);
+    AddEop(r.eops[p], cov ? EopSigmas(r.photo_covariance[p]) : Eop(), &out);
   }
   for (size_t j = 0; j < net.points.size(); ++j) {
-    AddPoint(r.points[j], SqrtDiagonal(r.point_covariance[j]), &out);
+    AddPoint(r.points[j], cov ? SqrtDiagonal(r.point_covariance[j]) : Eigen::Vector3d::Zero(),
+             &out);
   }
   for (size_t k = 0; k < options.estimate_iop.size(); ++k) {
     out.estimates.push_back(r.iops[0][options.estimate_iop[k]]);
     out.floors.push_back(kIopFloor);
     out.angles.push_back(false);
-    out.sigmas.push_back(std::sqrt(std::max(0.0, r.iop_covariance[0](k, k))));
+    out.sigmas.push_back(cov ? std::sqrt(std::max(0.0, r.iop_covariance[0](k, k))) : 0.0);
   }
   return out;
 }
@@ -250,14 +277,17 @@ BenchCase IntersectionCase(int num_cameras, const BenchSuiteOptions& options) {
   BenchCase c;
   c.problem = "intersection";
   c.size = std::to_string(num_cameras) + " cameras";
-  c.less = [rig, obs]() {
-    const IntersectionResult r = IntersectPoint(rig, obs);
+  IntersectionOptions io;
+  if (options.tight) io.tolerance_m = 1e-12;
+  io.max_iterations = std::max(io.max_iterations, SuiteLessOptions(options).max_iterations);
+  c.less = [rig, obs, io]() {
+    const IntersectionResult r = IntersectPoint(rig, obs, io);
     PathOutcome out;
     out.iterations = r.iterations;
     AddPoint(r.point, SqrtDiagonal(r.covariance), &out);
     return out;
   };
-  SolveOptions so = CeresOptions(options);
+  SolveOptions so = SuiteSolveOptions(options);
   c.ceres = [net, so]() {
     AdjustmentConfig config;
     config.free_eop = EopMask();  // cameras held: the point only
@@ -295,8 +325,10 @@ BenchCase ResectionCase(const BenchSuiteOptions& options) {
   c.problem = "resection";
   c.size = std::to_string(obs.size()) + " control points";
   const Camera camera = room.photos[0];
-  c.less = [camera, obs]() {
-    const ResectionResult r = ResectCamera(camera, obs);
+  ResectionOptions ro;
+  ro.less = SuiteLessOptions(options);
+  c.less = [camera, obs, ro]() {
+    const ResectionResult r = ResectCamera(camera, obs, ro);
     PathOutcome out;
     out.iterations = r.iterations;
     // The resection's angles are on OpkFromRotation's branch (phi in [-pi/2, pi/2]); the room's
@@ -305,7 +337,7 @@ BenchCase ResectionCase(const BenchSuiteOptions& options) {
     AddEop(NearestAngleBranch(r.eop, camera.eop()), EopSigmas(r.covariance), &out);
     return out;
   };
-  const SolveOptions so = CeresOptions(options);
+  const SolveOptions so = SuiteSolveOptions(options);
   c.ceres = [net, so]() {
     const AdjustmentResult r = Adjust(net, AdjustmentConfig(), so);
     PathOutcome out;
@@ -325,8 +357,9 @@ BenchCase RoomSurveyCase(const BenchSuiteOptions& options) {
   c.problem = "room survey";
   c.size = Sizes(static_cast<int>(net.photos.size()), static_cast<int>(net.points.size()),
                  static_cast<int>(net.observations.size()));
-  c.less = [net]() { return LessNetworkOutcome(net, BundleLessOptions()); };
-  const SolveOptions so = CeresOptions(options);
+  const BundleLessOptions lo = SuiteBundleOptions(options);
+  c.less = [net, lo]() { return LessNetworkOutcome(net, lo); };
+  const SolveOptions so = SuiteSolveOptions(options);
   c.ceres = [net, so]() { return CeresNetworkOutcome(net, {}, so); };
   c.note = "fixed control, EOP estimated (bundle, IOP held)";
   return c;
@@ -347,10 +380,10 @@ BenchCase SelfCalibrationCase(const BenchSuiteOptions& options) {
   c.problem = "self-calibration";
   c.size = Sizes(static_cast<int>(net.photos.size()), static_cast<int>(net.points.size()),
                  static_cast<int>(net.observations.size()));
-  BundleLessOptions lo;
+  BundleLessOptions lo = SuiteBundleOptions(options);
   lo.estimate_iop = estimate;
   c.less = [net, lo]() { return LessNetworkOutcome(net, lo); };
-  const SolveOptions so = CeresOptions(options);
+  const SolveOptions so = SuiteSolveOptions(options);
   c.ceres = [net, estimate, so]() { return CeresNetworkOutcome(net, estimate, so); };
   c.note = "one camera, 3D target field, f xo yo k1 k2 p1 p2 + EOP";
   return c;
@@ -410,14 +443,17 @@ Network AerialBlock(int rows, int cols, double sigma_px, unsigned seed) {
   return net;
 }
 
-BenchCase NetworkCase(int rows, int cols, const BenchSuiteOptions& options) {
+BenchCase NetworkCase(int rows, int cols, const BenchSuiteOptions& options, bool covariance) {
   const Network net = AerialBlock(rows, cols, options.sigma_px, options.seed + rows * 1000 + cols);
   BenchCase c;
-  c.problem = "network";
+  c.problem = covariance ? "network" : "network, no cov";
   c.size = Sizes(static_cast<int>(net.photos.size()), static_cast<int>(net.points.size()),
                  static_cast<int>(net.observations.size()));
-  c.less = [net]() { return LessNetworkOutcome(net, BundleLessOptions()); };
-  const SolveOptions so = CeresOptions(options);
+  BundleLessOptions lo = SuiteBundleOptions(options);
+  lo.compute_covariance = covariance;
+  c.less = [net, lo]() { return LessNetworkOutcome(net, lo); };
+  SolveOptions so = SuiteSolveOptions(options);
+  so.compute_covariance = covariance;
   c.ceres = [net, so]() { return CeresNetworkOutcome(net, {}, so); };
   char note[96];
   std::snprintf(note, sizeof(note), "aerial block %d x %d, 10%% fixed control", rows, cols);
@@ -455,7 +491,11 @@ std::vector<BenchCase> LessVsCeresCases(const BenchSuiteOptions& options) {
   cases.push_back(SelfCalibrationCase(options));
   for (const auto& g : options.network_grids) {
     if (g.first * g.second > options.max_network_photos) continue;
-    cases.push_back(NetworkCase(g.first, g.second, options));
+    cases.push_back(NetworkCase(g.first, g.second, options, true));
+  }
+  for (const auto& g : options.network_grids) {
+    if (g.first * g.second > options.max_network_photos) continue;
+    cases.push_back(NetworkCase(g.first, g.second, options, false));
   }
   if (!options.bal_problem.empty()) cases.push_back(BalCase(options.bal_problem, options));
   return cases;
@@ -502,7 +542,10 @@ BenchRow RunBenchCase(const BenchCase& c, double min_time_s) {
     row.less_iterations = less.iterations;
     const PathDifference d = ComparePaths(less, ceres);
     row.max_estimate_rel = d.max_estimate_rel;
-    row.max_sigma_rel = d.max_sigma_rel;
+    // Without covariance both report zero sigmas: nothing compared.
+    const bool sigmas = std::any_of(ceres.sigmas.begin(), ceres.sigmas.end(),
+                                    [](double v) { return v != 0.0; });
+    row.max_sigma_rel = sigmas ? d.max_sigma_rel : -1.0;
   }
   return row;
 }
@@ -545,7 +588,8 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
                   sci(r.max_sigma_rel).c_str());
     out << line;
   }
-  out << "Ceres/LESS > 1: LESS faster. Times: median wall time per solve, covariance included.\n";
+  out << "Ceres/LESS > 1: LESS faster. Times: median wall time per solve, covariance included "
+         "(but in the \"no cov\" rows).\n";
   for (const BenchRow& r : rows) {
     if (!r.note.empty()) out << "  " << r.problem << " (" << r.size << "): " << r.note << "\n";
   }

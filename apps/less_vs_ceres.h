@@ -65,6 +65,10 @@ struct BenchSuiteOptions {
   std::vector<std::pair<int, int>> network_grids = {{3, 3}, {4, 6}, {6, 10}, {10, 15}, {15, 20}};
   double min_time_s = 0.2;               // RunBenchCase: time each path at least this long
   std::string bal_problem;               // BAL file; empty: no BAL row
+  // Both paths at tolerances far below their defaults (Ceres: function and parameter 1e-16,
+  // gradient 1e-20; LESS: update below 1e-10 sigma, intersection 1e-12 m): for the agreement of
+  // the estimates, not for speed. False: each path at its defaults.
+  bool tight = false;
 
   bool Check(std::string* error) const;
 };
@@ -84,9 +88,14 @@ BenchCase SelfCalibrationCase(const BenchSuiteOptions& options);
 // An aerial block: rows x cols nadir photos (60 % / 50 % overlap) over a field of tie points
 // (about 12 new points per photo) with every 10th point fixed control.
 Network AerialBlock(int rows, int cols, double sigma_px, unsigned seed);
-BenchCase NetworkCase(int rows, int cols, const BenchSuiteOptions& options);
+// covariance false: both paths solve only (no sigmas compared), the rows "network, no cov".
+BenchCase NetworkCase(int rows, int cols, const BenchSuiteOptions& options, bool covariance);
 // The BAL problem, Ceres only (LESS has no Snavely camera model).
 BenchCase BalCase(const std::string& path, const BenchSuiteOptions& options);
+
+// The options each path solves with under `options` (tight or default tolerances).
+SolveOptions SuiteSolveOptions(const BenchSuiteOptions& options);
+LessOptions SuiteLessOptions(const BenchSuiteOptions& options);
 
 // Every case of the suite, in table order.
 std::vector<BenchCase> LessVsCeresCases(const BenchSuiteOptions& options);

@@ -12,16 +12,6 @@ namespace collinear {
 namespace apps {
 namespace {
 
-SolveOptions Tight() {
-  SolveOptions o;
-  o.function_tolerance = 1e-16;
-  o.gradient_tolerance = 1e-20;
-  o.parameter_tolerance = 1e-16;
-  o.max_iterations = 200;
-  o.num_threads = 1;
-  return o;
-}
-
 PathOutcome Outcome(std::vector<double> estimates, std::vector<double> sigmas) {
   PathOutcome o;
   o.estimates = estimates;
@@ -65,11 +55,13 @@ TEST(LessVsCeres, SmallNetworkAgreesTo1e8InEstimatesAnd1e6InSigmas) {
   int tie = 0;
   for (const NetworkPoint& p : net.points) tie += p.kind == NetworkPoint::Kind::kUnknown;
   ASSERT_GT(tie, 50);
+  BenchSuiteOptions tight;
+  tight.tight = true;
+  tight.ceres_threads = 1;
   BundleLessOptions lo;
-  lo.less.tolerance_sigma = 1e-10;
-  lo.less.max_iterations = 50;
+  lo.less = SuiteLessOptions(tight);
   const PathOutcome less = LessNetworkOutcome(net, lo);
-  const PathOutcome ceres = CeresNetworkOutcome(net, {}, Tight());
+  const PathOutcome ceres = CeresNetworkOutcome(net, {}, SuiteSolveOptions(tight));
   ASSERT_EQ(less.estimates.size(), 6 * 9 + 3 * net.points.size());
   // The solves moved the start (perturbed by 3 mrad / 3 cm) and the sigmas are real.
   int free_sigmas = 0;
@@ -84,9 +76,10 @@ TEST(LessVsCeres, SmallNetworkAgreesTo1e8InEstimatesAnd1e6InSigmas) {
             << ", sigmas " << d.max_sigma_rel << "\n";
 }
 
-// The suite's own tiny problems at its own (default) tolerances: intersection and resection.
+// The suite's tiny problems, at each path's default tolerances: intersection and resection.
 TEST(LessVsCeres, SuiteIntersectionAndResectionAgree) {
   BenchSuiteOptions options;
+  options.ceres_threads = 1;
   for (int n : {2, 8}) {
     const BenchCase c = IntersectionCase(n, options);
     const PathDifference d = ComparePaths(c.less(), c.ceres());

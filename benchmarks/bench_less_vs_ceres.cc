@@ -94,15 +94,19 @@ void BM_SelfCalibration_Ceres(benchmark::State& s) { Run(s, Calibration(), false
 BENCHMARK(BM_SelfCalibration_Less)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SelfCalibration_Ceres)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Aerial blocks rows x cols (Options().network_grids).
-const Prepared& Block(int rows, int cols) {
-  return Get("network" + std::to_string(rows) + "x" + std::to_string(cols),
-             [rows, cols] { return NetworkCase(rows, cols, Options()); });
+// Aerial blocks rows x cols (Options().network_grids); range(2): 1 with covariance, 0 solve only.
+const Prepared& Block(benchmark::State& s) {
+  const int rows = s.range(0), cols = s.range(1);
+  const bool cov = s.range(2) != 0;
+  return Get("network" + std::to_string(rows) + "x" + std::to_string(cols) + (cov ? "c" : ""),
+             [rows, cols, cov] { return NetworkCase(rows, cols, Options(), cov); });
 }
-void BM_Network_Less(benchmark::State& s) { Run(s, Block(s.range(0), s.range(1)), true); }
-void BM_Network_Ceres(benchmark::State& s) { Run(s, Block(s.range(0), s.range(1)), false); }
+void BM_Network_Less(benchmark::State& s) { Run(s, Block(s), true); }
+void BM_Network_Ceres(benchmark::State& s) { Run(s, Block(s), false); }
 void NetworkArgs(benchmark::internal::Benchmark* b) {
-  for (const auto& g : BenchSuiteOptions().network_grids) b->Args({g.first, g.second});
+  for (int cov : {1, 0}) {
+    for (const auto& g : BenchSuiteOptions().network_grids) b->Args({g.first, g.second, cov});
+  }
 }
 BENCHMARK(BM_Network_Less)->Apply(NetworkArgs)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Network_Ceres)->Apply(NetworkArgs)->Unit(benchmark::kMillisecond)->UseRealTime();
