@@ -34,17 +34,22 @@ bool FileExists(const std::string& path) {
   return stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
-// <source>/../shared/data/bal/problem-49-7776-pre.txt, the source tree found as FindConfig does.
+// <source>/../shared/data/bal/problem-49-7776-pre.txt (the project's default data folder), or
+// <source>/../../shared/data for a worktree under <checkouts>/wt/, the source tree found as
+// FindConfig does.
 std::string DefaultBalProblem() {
+  std::string src = ".";
   try {
-    std::string config = FindConfig("room_rig.yaml");   // <src>/configs/room_rig.yaml
-    const std::string src = config.substr(0, config.rfind("/configs/"));
-    const std::string path = (src == config ? std::string(".") : src) +
-                             "/../shared/data/bal/problem-49-7776-pre.txt";
-    return FileExists(path) ? path : "";
+    const std::string config = FindConfig("room_rig.yaml");  // <src>/configs/room_rig.yaml
+    const size_t at = config.rfind("/configs/");
+    if (at != std::string::npos && at > 0) src = config.substr(0, at);
   } catch (const InputError&) {
-    return "";
   }
+  for (const char* up : {"/..", "/../.."}) {
+    const std::string path = src + up + "/shared/data/bal/problem-49-7776-pre.txt";
+    if (FileExists(path)) return path;
+  }
+  return "";
 }
 
 }  // namespace
