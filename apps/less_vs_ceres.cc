@@ -70,7 +70,7 @@ SolveOptions SuiteSolveOptions(const BenchSuiteOptions& options) {
 LessOptions SuiteLessOptions(const BenchSuiteOptions& options) {
   LessOptions l;
   if (options.tight) {
-    l.tolerance_sigma = 1e-10;
+    l.tolerance_sigma = 1e-8;  // 1e-10 is below the noise floor of a 300-photo block
     l.max_iterations = 50;
   }
   return l;

@@ -66,7 +66,7 @@ struct BenchSuiteOptions {
   double min_time_s = 0.2;               // RunBenchCase: time each path at least this long
   std::string bal_problem;               // BAL file; empty: no BAL row
   // Both paths at tolerances far below their defaults (Ceres: function and parameter 1e-16,
-  // gradient 1e-20; LESS: update below 1e-10 sigma, intersection 1e-12 m): for the agreement of
+  // gradient 1e-20; LESS: update below 1e-8 sigma, intersection 1e-12 m): for the agreement of
   // the estimates, not for speed. False: each path at its defaults.
   bool tight = false;
 
