@@ -5,8 +5,12 @@
 #include "apps/less_vs_ceres.h"
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
+
+#include "tests/test_support.h"
 
 namespace collinear {
 namespace apps {
@@ -90,6 +94,39 @@ TEST(LessVsCeres, SuiteIntersectionAndResectionAgree) {
   const PathDifference d = ComparePaths(r.less(), r.ceres());
   EXPECT_LE(d.max_estimate_rel, 1e-8);
   EXPECT_LE(d.max_sigma_rel, 1e-6);
+}
+
+// `collinear bench` prints one row per problem with both times and the differences; a bad
+// problem name is bad input (exit status 2).
+TEST(BenchSubcommand, WritesTheTableAndRefusesUnknownProblems) {
+  const std::string dir = testing::MakeTempDir("bench");
+  const std::string table = dir + "/table.txt";
+  std::string output;
+  ASSERT_EQ(testing::RunCommand(testing::CollinearBinary() +
+                                    " bench --bench_problems=intersection,resection "
+                                    "--bench_min_time_s=0 --threads=1 --quiet --output=" + table,
+                                &output),
+            0)
+      << output;
+  std::ifstream in(table);
+  ASSERT_TRUE(in.good());
+  int intersections = 0, resections = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == ' ') continue;  // the notes under the table
+    std::istringstream fields(line);
+    std::string problem;
+    fields >> problem;
+    if (problem != "intersection" && problem != "resection") continue;
+    (problem == "intersection" ? intersections : resections)++;
+    EXPECT_NE(line.find(" us "), std::string::npos) << line;  // both times, microseconds
+    EXPECT_EQ(line.find(" - "), std::string::npos) << line;   // nothing missing
+  }
+  EXPECT_EQ(intersections, 5);
+  EXPECT_EQ(resections, 1);
+  EXPECT_EQ(testing::RunCommand(testing::CollinearBinary() + " bench --bench_problems=nope",
+                                &output),
+            2);
+  EXPECT_NE(output.find("bench_problems"), std::string::npos) << output;
 }
 
 }  // namespace
