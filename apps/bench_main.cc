@@ -2,13 +2,12 @@
 // time per solve of each path, their ratio, iterations of each, and the largest relative
 // difference in estimates and in sigmas.
 #include <gflags/gflags.h>
+#include <sys/stat.h>
 
 #include <iostream>
 #include <set>
 #include <sstream>
 #include <string>
-
-#include <sys/stat.h>
 
 #include "apps/common_flags.h"
 #include "apps/less_vs_ceres.h"
@@ -16,12 +15,14 @@
 #include "estimation/atomic_file.h"
 #include "estimation/errors.h"
 
-DECLARE_int32(threads);    // bal_main.cc
-DECLARE_string(input);     // bal_main.cc: here the BAL problem
-DEFINE_string(bench_problems, "all",
+DECLARE_int32(threads);  // bal_main.cc
+DECLARE_string(input);   // bal_main.cc: here the BAL problem
+DEFINE_string(bench_problems,
+              "all",
               "comma list of intersection,resection,room,calibration,network,bal (or all)");
 DEFINE_double(bench_min_time_s, 0.2, "time each path of each problem at least this long, s");
-DEFINE_bool(bench_tight, false,
+DEFINE_bool(bench_tight,
+            false,
             "solve both paths at tolerances far below their defaults (agreement, not speed)");
 DEFINE_int32(bench_max_photos, 300, "leave out synthetic networks with more photos than this");
 

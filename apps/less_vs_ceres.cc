@@ -94,8 +94,8 @@ std::string Sizes(int photos, int points, int observations) {
 std::vector<Camera> EightCameras() {
   std::vector<Camera> cams = testing::RoomCameras();
   const Eigen::Vector3d target(149.85, 246.75, 351.4);
-  const Eigen::Vector3d wall[4] = {{145.5, 246.7, 351.8}, {154.2, 246.8, 351.6},
-                                   {149.9, 242.5, 352.0}, {149.8, 251.0, 351.2}};
+  const Eigen::Vector3d wall[4] = {
+      {145.5, 246.7, 351.8}, {154.2, 246.8, 351.6}, {149.9, 242.5, 352.0}, {149.8, 251.0, 351.2}};
   for (int i = 0; i < 4; ++i) {
     const Camera& like = cams[i];
     cams.emplace_back("WALL" + std::to_string(i + 4), like.iop(),
@@ -465,8 +465,8 @@ BenchCase BalCase(const std::string& path, const BenchSuiteOptions& options) {
   const BalProblem problem = ReadBalProblem(path);
   BenchCase c;
   c.problem = "BAL";
-  c.size = Sizes(problem.num_cameras, problem.num_points,
-                 static_cast<int>(problem.observations.size()));
+  c.size =
+      Sizes(problem.num_cameras, problem.num_points, static_cast<int>(problem.observations.size()));
   const int threads = options.ceres_threads;
   c.ceres = [problem, threads]() {
     BalProblem p = problem;
@@ -519,7 +519,8 @@ namespace {
 
 // Runs solve once for its outcome; that run is the only timing sample when it is long, else the
 // warm-up of MedianSecondsPerCall.
-PathOutcome OutcomeAndTime(const std::function<PathOutcome()>& solve, double min_time_s,
+PathOutcome OutcomeAndTime(const std::function<PathOutcome()>& solve,
+                           double min_time_s,
                            double* seconds) {
   const auto s = std::chrono::steady_clock::now();
   PathOutcome outcome = solve();
@@ -543,8 +544,8 @@ BenchRow RunBenchCase(const BenchCase& c, double min_time_s) {
     const PathDifference d = ComparePaths(less, ceres);
     row.max_estimate_rel = d.max_estimate_rel;
     // Without covariance both report zero sigmas: nothing compared.
-    const bool sigmas = std::any_of(ceres.sigmas.begin(), ceres.sigmas.end(),
-                                    [](double v) { return v != 0.0; });
+    const bool sigmas =
+        std::any_of(ceres.sigmas.begin(), ceres.sigmas.end(), [](double v) { return v != 0.0; });
     row.max_sigma_rel = sigmas ? d.max_sigma_rel : -1.0;
   }
   return row;
@@ -580,12 +581,11 @@ void PrintBenchTable(std::ostream& out, const std::vector<BenchRow>& rows) {
       std::snprintf(buf, sizeof(buf), "%.2f", r.ceres_s / r.less_s);
       ratio = buf;
     }
-    std::snprintf(line, sizeof(line), "%-17s %-36s %11s %11s %8s %6s %6d %9s %9s\n",
-                  r.problem.c_str(), r.size.c_str(), time(r.less_s).c_str(),
-                  time(r.ceres_s).c_str(), ratio.c_str(),
-                  r.less_iterations < 0 ? "-" : std::to_string(r.less_iterations).c_str(),
-                  r.ceres_iterations, sci(r.max_estimate_rel).c_str(),
-                  sci(r.max_sigma_rel).c_str());
+    std::snprintf(
+        line, sizeof(line), "%-17s %-36s %11s %11s %8s %6s %6d %9s %9s\n", r.problem.c_str(),
+        r.size.c_str(), time(r.less_s).c_str(), time(r.ceres_s).c_str(), ratio.c_str(),
+        r.less_iterations < 0 ? "-" : std::to_string(r.less_iterations).c_str(), r.ceres_iterations,
+        sci(r.max_estimate_rel).c_str(), sci(r.max_sigma_rel).c_str());
     out << line;
   }
   out << "Ceres/LESS > 1: LESS faster. Times: median wall time per solve, covariance included "

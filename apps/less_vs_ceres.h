@@ -56,15 +56,15 @@ struct BenchCase {
 };
 
 struct BenchSuiteOptions {
-  int seed = 1;                          // seed of every synthetic scene
-  double sigma_px = 0.5;                 // image noise and a priori sigma, pixels
-  int ceres_threads = 2;                 // SolveOptions::num_threads
-  int max_network_photos = 300;          // networks above this many photos are left out
+  int seed = 1;                  // seed of every synthetic scene
+  double sigma_px = 0.5;         // image noise and a priori sigma, pixels
+  int ceres_threads = 2;         // SolveOptions::num_threads
+  int max_network_photos = 300;  // networks above this many photos are left out
   std::vector<int> intersection_cameras = {2, 3, 4, 6, 8};
   // Networks: aerial blocks of rows x cols photos ("growing in photos and points").
   std::vector<std::pair<int, int>> network_grids = {{3, 3}, {4, 6}, {6, 10}, {10, 15}, {15, 20}};
-  double min_time_s = 0.2;               // RunBenchCase: time each path at least this long
-  std::string bal_problem;               // BAL file; empty: no BAL row
+  double min_time_s = 0.2;  // RunBenchCase: time each path at least this long
+  std::string bal_problem;  // BAL file; empty: no BAL row
   // Both paths at tolerances far below their defaults (Ceres: function and parameter 1e-16,
   // gradient 1e-20; LESS: update below 1e-8 sigma, intersection 1e-12 m): for the agreement of
   // the estimates, not for speed. False: each path at its defaults.

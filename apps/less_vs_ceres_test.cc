@@ -4,11 +4,11 @@
 // self-calibration ring are compared in estimation/less_agreement_test.cc.
 #include "apps/less_vs_ceres.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "tests/test_support.h"
 
@@ -76,8 +76,8 @@ TEST(LessVsCeres, SmallNetworkAgreesTo1e8InEstimatesAnd1e6InSigmas) {
   const PathDifference d = ComparePaths(less, ceres);
   EXPECT_LE(d.max_estimate_rel, 1e-8) << "estimate " << d.worst_estimate;
   EXPECT_LE(d.max_sigma_rel, 1e-6) << "sigma " << d.worst_sigma;
-  std::cout << "3x3 block: max relative difference, estimates " << d.max_estimate_rel
-            << ", sigmas " << d.max_sigma_rel << "\n";
+  std::cout << "3x3 block: max relative difference, estimates " << d.max_estimate_rel << ", sigmas "
+            << d.max_sigma_rel << "\n";
 }
 
 // The suite's tiny problems, at each path's default tolerances: intersection and resection.
@@ -104,7 +104,8 @@ TEST(BenchSubcommand, WritesTheTableAndRefusesUnknownProblems) {
   std::string output;
   ASSERT_EQ(testing::RunCommand(testing::CollinearBinary() +
                                     " bench --bench_problems=intersection,resection "
-                                    "--bench_min_time_s=0 --threads=1 --quiet --output=" + table,
+                                    "--bench_min_time_s=0 --threads=1 --quiet --output=" +
+                                    table,
                                 &output),
             0)
       << output;
@@ -123,9 +124,8 @@ TEST(BenchSubcommand, WritesTheTableAndRefusesUnknownProblems) {
   }
   EXPECT_EQ(intersections, 5);
   EXPECT_EQ(resections, 1);
-  EXPECT_EQ(testing::RunCommand(testing::CollinearBinary() + " bench --bench_problems=nope",
-                                &output),
-            2);
+  EXPECT_EQ(
+      testing::RunCommand(testing::CollinearBinary() + " bench --bench_problems=nope", &output), 2);
   EXPECT_NE(output.find("bench_problems"), std::string::npos) << output;
 }
 

@@ -67,21 +67,32 @@ void Run(benchmark::State& state, const Prepared& p, bool less) {
 }
 
 const Prepared& Intersection(int n) {
-  return Get("intersection" + std::to_string(n),
-             [n] { return IntersectionCase(n, Options()); });
+  return Get("intersection" + std::to_string(n), [n] { return IntersectionCase(n, Options()); });
 }
 void BM_Intersection_Less(benchmark::State& s) { Run(s, Intersection(s.range(0)), true); }
 void BM_Intersection_Ceres(benchmark::State& s) { Run(s, Intersection(s.range(0)), false); }
-BENCHMARK(BM_Intersection_Less)->DenseRange(2, 8, 2)->Arg(3)->Unit(benchmark::kMicrosecond)->UseRealTime();
-BENCHMARK(BM_Intersection_Ceres)->DenseRange(2, 8, 2)->Arg(3)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Intersection_Less)
+    ->DenseRange(2, 8, 2)
+    ->Arg(3)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+BENCHMARK(BM_Intersection_Ceres)
+    ->DenseRange(2, 8, 2)
+    ->Arg(3)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
-const Prepared& Resection() { return Get("resection", [] { return ResectionCase(Options()); }); }
+const Prepared& Resection() {
+  return Get("resection", [] { return ResectionCase(Options()); });
+}
 void BM_Resection_Less(benchmark::State& s) { Run(s, Resection(), true); }
 void BM_Resection_Ceres(benchmark::State& s) { Run(s, Resection(), false); }
 BENCHMARK(BM_Resection_Less)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Resection_Ceres)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
-const Prepared& Room() { return Get("room", [] { return RoomSurveyCase(Options()); }); }
+const Prepared& Room() {
+  return Get("room", [] { return RoomSurveyCase(Options()); });
+}
 void BM_RoomSurvey_Less(benchmark::State& s) { Run(s, Room(), true); }
 void BM_RoomSurvey_Ceres(benchmark::State& s) { Run(s, Room(), false); }
 BENCHMARK(BM_RoomSurvey_Less)->Unit(benchmark::kMillisecond)->UseRealTime();
