@@ -17,6 +17,7 @@ int IntersectMain();
 int ResectMain();
 int DemoMain();
 int LkMain();
+int BenchMain();
 
 }  // namespace apps
 }  // namespace collinear
