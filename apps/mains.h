@@ -19,6 +19,7 @@ int DemoMain();
 int RenderMain();
 int VirtualRigMain();
 int LkMain();
+int CalibrateMain();
 
 }  // namespace apps
 }  // namespace collinear

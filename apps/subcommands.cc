@@ -25,12 +25,14 @@ const std::vector<Subcommand>& Subcommands() {
         "critical_value", "plot", "weight_model", "sigma_px", "threads", "max_iterations",
         "quiet"},
        &SurveyMain},
-      {"intersect", "space intersection of every point of every frame (LESS)",
-      {"version",
-       "print the version and the libraries it was built with",
-       "collinear version",
-       {},
-       &VersionMain},
+      {"calibrate", "self-calibrating bundle adjustment: IOP from images of a planar target or a 3D control field",
+       "collinear calibrate --images='DIR/*.png' --pattern=chessboard|circles --board=9x6 --square=M\n"
+       "  [--pixel_size_mm=PS] --output=calib.yaml [--opencv_output=cv.yml] [--plot=residuals.png]\n"
+       "collinear calibrate --rig=R --control=C --observations=O --output=calib.yaml [--share_iop]",
+       {"images", "pattern", "board", "square", "pixel_size_mm", "corner_sigma_px", "min_images",
+        "free_iop", "share_iop", "rig", "control", "observations", "output", "opencv_output",
+        "plot", "report", "sigma_px", "weight_model", "threads", "max_iterations", "quiet"},
+       &CalibrateMain},
       {"intersect",
        "space intersection of every point of every frame (LESS)",
        "collinear intersect --rig=R --observations=O --output=P.csv [--solver=less]\n"
