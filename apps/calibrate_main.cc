@@ -223,6 +223,7 @@ int CalibrateMain() {
                 << " mm\n";
     }
     info.mode = "images";
+    info.camera_name = "camera";
     info.board = {std::string("pattern: ") + TargetPatternName(target.pattern),
                   "board: " + FLAGS_board, "square_m: " + std::to_string(target.square_m),
                   "corner_sigma_px: " + std::to_string(FLAGS_corner_sigma_px)};

@@ -200,10 +200,34 @@ TEST_F(CalibrateTest, ImagesRecoverTheTrueIopWithinTheReportedSigmas) {
     worst_px = std::max(worst_px, d);
     ss_px += d * d;
   }
-  std::cout << "OpenCV export vs true camera over the frame: rms "
-            << std::sqrt(ss_px / rays.size()) << " px, max " << worst_px << " px (fit rms "
-            << fit_rms << " px)\n";
-  EXPECT_LT(std::sqrt(ss_px / rays.size()), 0.5);
+  // The same rays through the *estimated* model of calib.yaml (our DistortPhoto): the export
+  // must reproduce it to the fit's error, so the difference to the truth above is the
+  // calibration's own (largest in the frame corners, where no board corner was seen).
+  const Iop est = IopOf(cam["iop"]);
+  const Camera est_cam("estimate", est, Eop(), stations.cameras[0].image_size(),
+                       cam["pixel_size_mm"].as<double>());
+  double worst_est = 0.0, ss_est = 0.0, worst_model = 0.0, ss_model = 0.0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const PhotoPoint ideal{est.xo() + est.f() * rays[i].x, est.yo() - est.f() * rays[i].y};
+    PhotoPoint measured;
+    ASSERT_TRUE(est_cam.DistortPhoto(ideal, &measured));
+    const PixelPoint p = est_cam.PhotoToPixel(measured);
+    const double d = std::hypot(projected[i].x - p.c, projected[i].y - p.r);
+    worst_est = std::max(worst_est, d);
+    ss_est += d * d;
+    const double dm = std::hypot(pixels[i].x - p.c, pixels[i].y - p.r);
+    worst_model = std::max(worst_model, dm);
+    ss_model += dm * dm;
+  }
+  const double num_rays = static_cast<double>(rays.size());
+  std::cout << "OpenCV export vs estimated model over the frame: rms " << std::sqrt(ss_est / num_rays)
+            << " px, max " << worst_est << " px (fit rms " << fit_rms << " px)\n"
+            << "OpenCV export vs true camera: rms " << std::sqrt(ss_px / num_rays) << " px, max "
+            << worst_px << " px; estimated model vs true camera: rms " << std::sqrt(ss_model / num_rays)
+            << " px, max " << worst_model << " px\n";
+  EXPECT_LT(std::sqrt(ss_est / num_rays), 0.01);
+  EXPECT_LT(worst_est, 0.1);
+  EXPECT_NEAR(std::sqrt(ss_px / num_rays), std::sqrt(ss_model / num_rays), 0.01);
   EXPECT_TRUE(fs::exists(out_dir + "/residuals.png"));
   EXPECT_FALSE(cv::imread(out_dir + "/residuals.png").empty());
 }
@@ -321,6 +345,37 @@ TEST_F(CalibrateTest, ControlFieldModeRecoversTheIopFromExactObservations) {
   }
   EXPECT_LT(y["rms_px"].as<double>(), 1e-4);
   EXPECT_EQ(y["images"].size(), static_cast<size_t>(kStations));
+}
+
+
+// A symmetric circle grid (CAM1 of the room rig): centres by cv::findCirclesGrid. The centre of
+// a circle's image is not the image of its centre (perspective), a bias of a few hundredths of a
+// pixel here, so the bound is looser than for the chessboard.
+TEST(CalibrateCirclesTest, CircleGridRecoversTheTrueIop) {
+  const std::string dir = testing::MakeTempDir("calibrate_test") + "/circles";
+  CalibrationOptions o;
+  o.rig_path = testing::ConfigPath("room_rig.yaml");
+  o.camera = "CAM1";
+  o.output = dir;
+  o.stations = 10;
+  o.pattern = SurfacePattern::kCircles;
+  o.seed = 7;
+  o.progress = false;
+  WriteCalibrationDataset(o, nullptr);
+  std::string out, err;
+  ASSERT_EQ(RunCalibrate({"--images=" + dir + "/images/*.png", "--pattern=circles",
+                          "--board=9x6", "--square=0.04", "--pixel_size_mm=0.0035",
+                          "--output=" + dir + "/calib.yaml", "--quiet"},
+                         &out, &err),
+            0)
+      << err;
+  const YAML::Node y = YAML::LoadFile(dir + "/calib.yaml");
+  const YAML::Node t = YAML::LoadFile(dir + "/calib_truth.yaml")["camera"];
+  const double worst = MaxIopErrorInSigmas(y["cameras"][0], IopOf(t["iop"]), 0.0035);
+  std::cout << "circles: largest IOP error " << worst << " a posteriori sigmas, rms_px "
+            << y["rms_px"].as<double>() << "\n";
+  EXPECT_LT(worst, 6.0);
+  EXPECT_LT(y["rms_px"].as<double>(), 0.2);
 }
 
 }  // namespace

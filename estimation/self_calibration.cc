@@ -210,6 +210,10 @@ OpenCvModelFit FitOpenCvModel(const Camera& camera, int grid_cols, int grid_rows
 
 namespace {
 
+std::string BlockName(const CalibratedIop& blk, const CalibrationFileInfo& info) {
+  return info.camera_name.empty() ? blk.name : info.camera_name;
+}
+
 void EmitIopMap(YAML::Emitter& y, const Iop& v) {
   y << YAML::Flow << YAML::BeginMap;
   for (int i = 0; i < kNumIop; ++i) y << YAML::Key << IopName(i) << YAML::Value << v[i];
@@ -235,7 +239,7 @@ std::string CalibrationYaml(const Network& network,
   for (const CalibratedIop& blk : result.iop_blocks) {
     const Camera& cam = adj.network.photos[blk.photos.front()];
     y << YAML::BeginMap;
-    y << YAML::Key << "name" << YAML::Value << blk.name;
+    y << YAML::Key << "name" << YAML::Value << BlockName(blk, info);
     y << YAML::Key << "image_size" << YAML::Value << YAML::Flow << YAML::BeginSeq
       << cam.image_size().cols << cam.image_size().rows << YAML::EndSeq;
     y << YAML::Key << "pixel_size_mm" << YAML::Value << cam.pixel_size_mm();
@@ -319,7 +323,7 @@ std::string CalibrationReport(const Network& network,
     << ", redundancy " << adj.redundancy << "\n";
   for (const CalibratedIop& blk : result.iop_blocks) {
     const Camera& cam = adj.network.photos[blk.photos.front()];
-    o << "\ncamera " << blk.name << " (" << blk.photos.size() << " photos, pixel "
+    o << "\ncamera " << BlockName(blk, info) << " (" << blk.photos.size() << " photos, pixel "
       << std::setprecision(6) << cam.pixel_size_mm() << " mm)\n";
     o << "  param          value     +-sigma (a post.)  +-sigma (a priori)\n";
     for (int i = 0; i < kNumIop; ++i) {

@@ -86,6 +86,8 @@ OpenCvModelFit FitOpenCvModel(const Camera& camera, int grid_cols = 41, int grid
 // Names of kept/skipped inputs for the output file.
 struct CalibrationFileInfo {
   std::string mode;                      // "images" or "control field"
+  // Name of the single IOP block (images mode: "camera"); empty: the first photo's camera name.
+  std::string camera_name;
   std::vector<std::string> photo_names;  // per photo (image file or camera name)
   std::vector<std::pair<std::string, std::string>> skipped;  // (image, reason)
   std::vector<std::string> board;        // e.g. {"pattern: chessboard", ...}, free text lines

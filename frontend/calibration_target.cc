@@ -75,7 +75,10 @@ TargetDetection DetectTarget(const std::string& path, const TargetOptions& optio
   std::vector<cv::Point2f> corners;
   if (options.pattern == TargetPattern::kChessboard) {
     d.found = cv::findChessboardCorners(
-        gray, pattern, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+        gray, pattern, corners,
+        // FAST_CHECK rejects an image without a board quickly (a noise image otherwise takes
+        // seconds).
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
     if (d.found) {
       // Subpixel window: 40% of the smallest corner spacing, so that it never reaches a
       // neighbouring corner, between 2 and 11 pixels (half-size).
