@@ -18,6 +18,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "apps/command.h"
+#include "apps/room_survey.h"
 #include "estimation/observations_io.h"
 #include "estimation/rig_io.h"
 #include "frontend/calibration_target.h"
@@ -376,6 +377,56 @@ TEST(CalibrateCirclesTest, CircleGridRecoversTheTrueIop) {
             << y["rms_px"].as<double>() << "\n";
   EXPECT_LT(worst, 6.0);
   EXPECT_LT(y["rms_px"].as<double>(), 0.2);
+}
+
+// The dissertation's case: the 82-target room (apps/room_survey.h: targets on the walls and the
+// floor, CAM0..CAM3 of Table 3.1/3.2, Gaussian noise of sigma_px on c and r). Each camera is
+// calibrated from its one view of the 3D field, IOP starting 1% off in f, 0.03 mm off in xo, yo
+// and without distortion, EOP from a resection; the true IOP must lie within the reported sigmas.
+TEST(CalibrateRoomTest, ControlFieldRoomRecoversEachCamerasIop) {
+  apps::RoomSurveyOptions ro;
+  ro.sigma_px = 0.1;
+  ro.num_check_points = 1;
+  const Rig truth = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  const apps::RoomSurveyResult room = apps::RunRoomSurvey(truth, ro);
+  const std::string dir = testing::MakeTempDir("calibrate_test");
+  WriteControlPoints(dir + "/control.csv", room.control);
+  WriteObservations(dir + "/observations.csv", truth, room.control_observations);
+  Rig start = truth;
+  for (Camera& c : start.cameras) {
+    Iop iop;
+    iop.f() = c.iop().f() * 1.01;
+    iop.xo() = c.iop().xo() + 0.03;
+    iop.yo() = c.iop().yo() - 0.03;
+    c.set_iop(iop);
+  }
+  WriteRig(dir + "/start.yaml", start);
+  std::string out, err;
+  ASSERT_EQ(RunCalibrate({"--rig=" + dir + "/start.yaml", "--control=" + dir + "/control.csv",
+                          "--observations=" + dir + "/observations.csv",
+                          "--output=" + dir + "/calib.yaml", "--opencv_output=" + dir + "/cv.yml",
+                          "--quiet"},
+                         &out, &err),
+            0)
+      << err;
+  const YAML::Node y = YAML::LoadFile(dir + "/calib.yaml");
+  ASSERT_EQ(y["cameras"].size(), 4u);
+  double worst = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const YAML::Node cam = y["cameras"][i];
+    EXPECT_EQ(cam["name"].as<std::string>(), truth.cameras[i].name());
+    std::cout << truth.cameras[i].name() << ":\n";
+    worst = std::max(worst, MaxIopErrorInSigmas(cam, truth.cameras[i].iop(), 0.0035));
+  }
+  std::cout << "room: largest IOP error " << worst << " a posteriori sigmas, sigma0 "
+            << y["sigma0"].as<double>() << ", rms_px " << y["rms_px"].as<double>() << "\n";
+  EXPECT_LT(worst, 4.0);
+  EXPECT_NEAR(y["sigma0"].as<double>(), 1.0, 0.15);  // the simulated noise is the a priori sigma
+  cv::FileStorage fs(dir + "/cv.yml", cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat k;
+  fs["CAM0_camera_matrix"] >> k;
+  EXPECT_EQ(k.rows, 3);
 }
 
 }  // namespace
