@@ -21,6 +21,7 @@
 #include "apps/room_survey.h"
 #include "estimation/observations_io.h"
 #include "estimation/rig_io.h"
+#include "estimation/self_calibration.h"
 #include "frontend/calibration_target.h"
 #include "frontend/dataset.h"
 #include "tests/test_support.h"
@@ -427,6 +428,23 @@ TEST(CalibrateRoomTest, ControlFieldRoomRecoversEachCamerasIop) {
   cv::Mat k;
   fs["CAM0_camera_matrix"] >> k;
   EXPECT_EQ(k.rows, 3);
+}
+
+// Without distortion both models are the pinhole: the fit must be it exactly (Eq. 2.14:
+// cx = nCols/2 + xo/PS, cy = nRows/2 - yo/PS, fx = f/PS, no distortion).
+TEST(OpenCvModelFitTest, DistortionFreeCameraFitsThePinholeExactly) {
+  Iop iop;
+  iop.f() = 5.0;
+  iop.xo() = 0.03;
+  iop.yo() = -0.02;
+  const Camera cam("c", iop, Eop(), {1292, 964}, 0.0035);
+  const OpenCvModelFit fit = FitOpenCvModel(cam);
+  EXPECT_NEAR(fit.fx, 5.0 / 0.0035, 1e-7);
+  EXPECT_NEAR(fit.cx, 646.0 + 0.03 / 0.0035, 1e-7);
+  EXPECT_NEAR(fit.cy, 482.0 + 0.02 / 0.0035, 1e-7);
+  for (double d : fit.distortion) EXPECT_NEAR(d, 0.0, 1e-10);
+  EXPECT_LT(fit.rms_px, 1e-8);
+  EXPECT_EQ(fit.samples, 41 * 31);
 }
 
 }  // namespace
