@@ -122,6 +122,26 @@ TEST_F(CalibrateTest, ImagesRecoverTheTrueIopWithinTheReportedSigmas) {
   EXPECT_LT(worst, 4.0);
   EXPECT_EQ(y["images"].size(), static_cast<size_t>(kStations));
   EXPECT_EQ(y["skipped"].size(), 0u);
+  // Station EOP in the board frame against the truth, up to the board's 180-degree symmetry
+  // about Z (X, Y -> -X, -Y), which the detector cannot resolve.
+  const YAML::Node truth_stations = YAML::LoadFile(dir() + "/calib_truth.yaml")["stations"];
+  double worst_eop = 0.0;
+  for (int s = 0; s < kStations; ++s) {
+    const YAML::Node e = y["images"][s]["eop"], se = y["images"][s]["eop_sigma"];
+    const YAML::Node t = truth_stations[s]["eop"];
+    const double sign =
+        e["XL"].as<double>() * t["XL"].as<double>() + e["YL"].as<double>() * t["YL"].as<double>() >= 0
+            ? 1.0
+            : -1.0;
+    for (const char* k : {"XL", "YL"}) {
+      worst_eop = std::max(worst_eop, std::abs(e[k].as<double>() - sign * t[k].as<double>()) /
+                                          se[k].as<double>());
+    }
+    worst_eop = std::max(worst_eop, std::abs(e["ZL"].as<double>() - t["ZL"].as<double>()) /
+                                        se["ZL"].as<double>());
+  }
+  std::cout << "largest station position error: " << worst_eop << " a posteriori sigmas\n";
+  EXPECT_LT(worst_eop, 4.0);
   EXPECT_TRUE(y["converged"].as<bool>());
   // The correlation matrix: 9 x 9, symmetric, unit diagonal, |r| <= 1; the warnings list every
   // free pair above 0.95 and nothing else.

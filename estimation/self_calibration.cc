@@ -291,6 +291,13 @@ std::string CalibrationYaml(const Network& network,
       << (p < info.photo_names.size() ? info.photo_names[p] : network.photos[p].name());
     y << YAML::Key << "rms_px" << YAML::Value << result.photo_rms_px[p];
     y << YAML::Key << "n" << YAML::Value << result.photo_observations[p];
+    const Eop& eop = adj.network.photos[p].eop();
+    const Eop sigma = adj.EopSigma(static_cast<int>(p), true);
+    y << YAML::Key << "eop" << YAML::Value << YAML::BeginMap;
+    for (int i = 0; i < kNumEop; ++i) y << YAML::Key << EopName(i) << YAML::Value << eop[i];
+    y << YAML::EndMap << YAML::Key << "eop_sigma" << YAML::Value << YAML::BeginMap;
+    for (int i = 0; i < kNumEop; ++i) y << YAML::Key << EopName(i) << YAML::Value << sigma[i];
+    y << YAML::EndMap;
     y << YAML::EndMap;
   }
   y << YAML::EndSeq;

@@ -97,7 +97,8 @@ struct CalibrationFileInfo {
 // The calib.yaml text: cameras (name, image_size, pixel_size_mm, iop, iop_sigma (a posteriori),
 // iop_sigma_a_priori, free_iop, correlation {names, matrix}, correlation_warnings, rms_px), then
 // sigma0_a_priori, sigma0, redundancy, num_observations, num_parameters, iterations, converged,
-// rms_px (overall), max_error_px, images [{name, rms_px, n}], skipped [{image, reason}].
+// rms_px (overall), max_error_px, images [{name, rms_px, n, eop, eop_sigma (a posteriori; board
+// frame for a planar target)}], skipped [{image, reason}].
 std::string CalibrationYaml(const Network& network,
                             const SelfCalibrationResult& result,
                             const CalibrationFileInfo& info);

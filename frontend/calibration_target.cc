@@ -193,9 +193,24 @@ Network PlanarTargetNetwork(const std::vector<TargetDetection>& detections,
       t(a) = tvecs[i].at<double>(a);
       for (int b = 0; b < 3; ++b) r(a, b) = rmat.at<double>(a, b);
     }
-    const Eigen::Matrix3d m = flip * r;
+    Eigen::Matrix3d m = flip * r;
+    Eigen::Vector3d c = -r.transpose() * t;
+    // OpenCV numbers the rows of a symmetric board from either end, so the camera may come out
+    // behind the board (Z < 0). Then row j is relabelled rows - 1 - j, which maps the board onto
+    // itself with Y -> -Y; with Z -> -Z this is a rotation about X by 180 degrees, applied to the
+    // pose as well: every camera ends up on the +Z side, as in the rendered imagery.
+    std::vector<int> label(board.size());
+    for (size_t kk = 0; kk < board.size(); ++kk) label[kk] = static_cast<int>(kk);
+    if (c.z() < 0.0) {
+      m = m * flip;
+      c = flip * c;
+      for (int j = 0; j < options.rows; ++j) {
+        for (int ii = 0; ii < options.cols; ++ii) {
+          label[j * options.cols + ii] = (options.rows - 1 - j) * options.cols + ii;
+        }
+      }
+    }
     const Eigen::Vector3d opk = OpkFromRotation(m);
-    const Eigen::Vector3d c = -r.transpose() * t;
     Eop eop;
     eop.omega() = opk(0);
     eop.phi() = opk(1);
@@ -213,7 +228,7 @@ Network PlanarTargetNetwork(const std::vector<TargetDetection>& detections,
     for (size_t kk = 0; kk < board.size(); ++kk) {
       NetworkObservation o;
       o.photo = photo;
-      o.point = static_cast<int>(kk);
+      o.point = label[kk];
       o.measured = cam.PixelToPhoto(detections[i].points[kk]);
       o.sigma_mm = corner_sigma_px * ps;
       net.observations.push_back(o);

@@ -6,8 +6,10 @@
 // Board frame: the plane Z = 0, point k = j cols + i (row j, column i, OpenCV's order) at
 // X = (i - (cols - 1)/2) square, Y = (j - (rows - 1)/2) square, named "B<k>" - the layout of the
 // rendered calibration imagery (frontend/dataset.h), so its files compare directly. OpenCV may
-// return a board's corners rotated by 180 degrees; that is a rotation of the board frame about Z,
-// which changes the EOP but not the IOP.
+// number a symmetric board from any corner: rows running the other way are relabelled so that
+// every camera is on the board's +Z side (see PlanarTargetNetwork); a board numbered from the
+// opposite corner (a rotation of the board frame about Z by 180 degrees) cannot be told apart
+// and changes the EOP, not the IOP.
 //
 // Conversion from OpenCV (x right, y down, z forward; X_cam = R X + t, u = fx X/Z + cx) to the
 // photo frame (x right, y up, z backward, Eq. 2.9): M = diag(1, -1, -1) R, (XL, YL, ZL) = -R^T t,
