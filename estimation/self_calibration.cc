@@ -330,7 +330,7 @@ std::string CalibrationReport(const Network& network,
     << ", redundancy " << adj.redundancy << "\n";
   for (const CalibratedIop& blk : result.iop_blocks) {
     const Camera& cam = adj.network.photos[blk.photos.front()];
-    o << "\ncamera " << BlockName(blk, info) << " (" << blk.photos.size() << " photos, pixel "
+    o << "\nIOP of " << BlockName(blk, info) << " (" << blk.photos.size() << " photos, pixel "
       << std::setprecision(6) << cam.pixel_size_mm() << " mm)\n";
     o << "  param          value     +-sigma (a post.)  +-sigma (a priori)\n";
     for (int i = 0; i < kNumIop; ++i) {
