@@ -331,6 +331,59 @@ TEST_F(CalibrateTest, BadInputExitsWith2AndWritesNothing) {
   for (const auto& e : fs::directory_iterator(out_dir)) ADD_FAILURE() << "left " << e.path();
 }
 
+// The reported sigmas are the scatter: the planar-target pipeline without the detector (true
+// corner pixels of the rendered stations + Gaussian noise of 0.1 px, a priori 0.1 px), 40
+// repetitions; per IOP the standard deviation of the estimates over the mean reported a priori
+// sigma, and the RMS of sigma0_hat.
+TEST_F(CalibrateTest, MonteCarloScatterMatchesTheReportedSigmas) {
+  const Rig stations = ReadRig(dir() + "/rig.yaml");
+  const auto truth_obs = ReadObservations(dir() + "/board_observations.csv", stations);
+  double truth_ps = 0;
+  const Iop truth = TruthIop(&truth_ps);
+  TargetOptions target;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  const int runs = 40;
+  std::vector<Iop> estimates;
+  Iop mean_sigma;
+  double ss_sigma0 = 0.0;
+  for (int run = 0; run < runs; ++run) {
+    std::vector<TargetDetection> detections(kStations);
+    std::vector<std::string> names;
+    for (int s = 0; s < kStations; ++s) {
+      detections[s].found = true;
+      detections[s].size = stations.cameras[s].image_size();
+      detections[s].path = stations.cameras[s].name();
+      names.push_back(stations.cameras[s].name());
+    }
+    for (const Observation& o : truth_obs) {  // B0..B53 per station, the board's order
+      const PixelPoint p = stations.cameras[o.camera].PhotoToPixel(o.measured);
+      detections[o.camera].points.push_back({p.c + noise(rng), p.r + noise(rng)});
+    }
+    const Network net = PlanarTargetNetwork(detections, names, target, truth_ps, 0.1, nullptr);
+    SelfCalibrationOptions options;
+    const SelfCalibrationResult r = RunSelfCalibration(net, options);
+    ASSERT_EQ(r.iop_blocks.size(), 1u);
+    estimates.push_back(r.iop_blocks[0].iop);
+    for (int i = 0; i < kNumIop; ++i) mean_sigma[i] += r.iop_blocks[0].sigma_a_priori[i] / runs;
+    ss_sigma0 += r.adjustment.sigma0_hat * r.adjustment.sigma0_hat;
+  }
+  for (int i = 0; i < kIopP3; ++i) {
+    double mean = 0.0, ss = 0.0;
+    for (const Iop& e : estimates) mean += e[i] / runs;
+    for (const Iop& e : estimates) ss += (e[i] - mean) * (e[i] - mean);
+    const double sd = std::sqrt(ss / (runs - 1));
+    std::cout << "  " << IopName(i) << ": scatter / sigma " << sd / mean_sigma[i]
+              << ", bias " << (mean - truth[i]) / mean_sigma[i] << " sigma\n";
+    EXPECT_GT(sd / mean_sigma[i], 0.7) << IopName(i);
+    EXPECT_LT(sd / mean_sigma[i], 1.35) << IopName(i);
+    EXPECT_LT(std::abs(mean - truth[i]), 4.0 * mean_sigma[i] / std::sqrt(runs)) << IopName(i);
+  }
+  const double sigma0_rms = std::sqrt(ss_sigma0 / runs);
+  std::cout << "rms sigma0_hat " << sigma0_rms << "\n";
+  EXPECT_NEAR(sigma0_rms, 1.0, 0.05);
+}
+
 // Control-field mode on the imagery's exact observations (true projections, no detector): from
 // a start 2% off in f, 0.02 mm off in xo and without distortion, the true IOP to 1e-6 relative.
 TEST_F(CalibrateTest, ControlFieldModeRecoversTheIopFromExactObservations) {
