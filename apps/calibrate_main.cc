@@ -10,11 +10,10 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-#include <sstream>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "apps/batch_progress.h"
 #include "apps/common_flags.h"
@@ -31,20 +30,25 @@ DECLARE_int32(threads);         // bal_main.cc
 DECLARE_int32(max_iterations);  // bal_main.cc
 DEFINE_string(images, "", "calibrate: images of a planar target, a glob such as 'DIR/*.png'");
 DEFINE_string(pattern, "chessboard", "calibrate: target pattern, chessboard or circles");
-DEFINE_string(board, "9x6",
+DEFINE_string(board,
+              "9x6",
               "calibrate: inner corners (circles) COLSxROWS as OpenCV counts them, e.g. 9x6");
 DEFINE_double(square, 0.0, "calibrate: square size (circle spacing) of the target, m; required");
-DEFINE_double(pixel_size_mm, 0.0,
+DEFINE_double(pixel_size_mm,
+              0.0,
               "calibrate --images: pixel size, mm; 0 = the frame's half-diagonal becomes 3 mm "
               "(well conditioned: rr of order 1..10 mm^2)");
-DEFINE_double(corner_sigma_px, 0.1,
+DEFINE_double(corner_sigma_px,
+              0.1,
               "calibrate --images: a priori sigma of a detected corner coordinate, pixels");
 DEFINE_int32(min_images, 4, "calibrate --images: fewest images with the target found");
 DEFINE_string(free_iop, "f,xo,yo,k1,k2,k3,p1,p2", "calibrate: IOP components estimated");
-DEFINE_bool(share_iop, false,
+DEFINE_bool(share_iop,
+            false,
             "calibrate --rig: one set of IOP for all cameras of the rig (one camera moved) "
             "instead of one per camera");
-DEFINE_string(opencv_output, "",
+DEFINE_string(opencv_output,
+              "",
               "calibrate: OpenCV FileStorage YAML with camera_matrix and distortion_coefficients "
               "fitted to the model over the frame");
 
@@ -78,7 +82,8 @@ SolveOptions SolveOptionsFromFlags() {
 
 // All observations of all photos over one frame; each residual (corrected measured - model,
 // photo frame) drawn from its measured pixel, exaggerated so that the RMS is 3% of the width.
-void WriteResidualPlot(const std::string& path, const Network& network,
+void WriteResidualPlot(const std::string& path,
+                       const Network& network,
                        const SelfCalibrationResult& result) {
   const Camera& cam0 = result.adjustment.network.photos.front();
   const int w = 960;
@@ -110,15 +115,17 @@ void WriteResidualPlot(const std::string& path, const Network& network,
     cv::circle(canvas, p, 1, cv::Scalar(200, 80, 0), cv::FILLED, cv::LINE_AA);
   }
   std::vector<uchar> png;
-  if (!cv::imencode(".png", canvas, png)) throw InputError(path, 0, "--plot", "PNG encoding failed");
+  if (!cv::imencode(".png", canvas, png))
+    throw InputError(path, 0, "--plot", "PNG encoding failed");
   WriteFileAtomic(path, std::string(png.begin(), png.end()));
 }
 
 // OpenCV's FileStorage YAML (%YAML:1.0) of the fitted models; one camera: plain keys, several:
 // keys prefixed by the camera name.
-std::string OpenCvYaml(const SelfCalibrationResult& result, const std::vector<OpenCvModelFit>& fits) {
-  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
-                                 cv::FileStorage::FORMAT_YAML);
+std::string OpenCvYaml(const SelfCalibrationResult& result,
+                       const std::vector<OpenCvModelFit>& fits) {
+  cv::FileStorage fs(
+      ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   fs.writeComment(
       "collinear calibrate: OpenCV's pinhole + (k1 k2 p1 p2 k3) model least-squares fitted to "
       "the photogrammetric model (Eq. 2.9, 2.16-2.18) over a grid of the whole frame; fit_rms_px "
@@ -206,11 +213,11 @@ int CalibrateMain() {
       throw InputError("", 0, "--images",
                        "the " + std::string(TargetPatternName(target.pattern)) + " " + FLAGS_board +
                            " was found in " + std::to_string(found.size()) + " of " +
-                           std::to_string(files.size()) + " images, fewer than --min_images=" +
-                           std::to_string(FLAGS_min_images));
+                           std::to_string(files.size()) +
+                           " images, fewer than --min_images=" + std::to_string(FLAGS_min_images));
     }
-    const double ps = FLAGS_pixel_size_mm > 0.0 ? FLAGS_pixel_size_mm
-                                                 : DefaultPixelSizeMm(found.front().size);
+    const double ps =
+        FLAGS_pixel_size_mm > 0.0 ? FLAGS_pixel_size_mm : DefaultPixelSizeMm(found.front().size);
     for (const TargetDetection& d : found) {
       info.photo_names.push_back(std::filesystem::path(d.path).filename().string());
     }

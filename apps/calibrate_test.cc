@@ -4,18 +4,17 @@
 // export against the true camera, skipped non-target images, bad input, and the control-field
 // mode on the imagery's exact observations.
 #include <gflags/gflags.h>
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <random>
-
-#include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <yaml-cpp/yaml.h>
+#include <random>
 
 #include "apps/command.h"
 #include "apps/room_survey.h"
@@ -87,8 +86,8 @@ double MaxIopErrorInSigmas(const YAML::Node& cam, const Iop& truth, double truth
   const Iop est = IopOf(cam["iop"]);
   const Iop sig = IopOf(cam["iop_sigma"]);
   const double s = cam["pixel_size_mm"].as<double>() / truth_ps;
-  const double scale[kNumIop] = {s, s, s, std::pow(s, -2), std::pow(s, -4), std::pow(s, -6),
-                                 1 / s, 1 / s, std::pow(s, -2)};
+  const double scale[kNumIop] = {
+      s, s, s, std::pow(s, -2), std::pow(s, -4), std::pow(s, -6), 1 / s, 1 / s, std::pow(s, -2)};
   double worst = 0.0;
   for (int i = 0; i < kIopP3; ++i) {
     const double z = std::abs(est[i] - truth[i] * scale[i]) / sig[i];
@@ -103,12 +102,11 @@ double MaxIopErrorInSigmas(const YAML::Node& cam, const Iop& truth, double truth
 TEST_F(CalibrateTest, ImagesRecoverTheTrueIopWithinTheReportedSigmas) {
   const std::string out_dir = testing::MakeTempDir("calibrate_test");
   std::string out, err;
-  ASSERT_EQ(RunCalibrate({"--images=" + dir() + "/images/*.png", "--pattern=chessboard",
-                          "--board=9x6", "--square=0.04", "--pixel_size_mm=0.0035",
-                          "--output=" + out_dir + "/calib.yaml",
-                          "--opencv_output=" + out_dir + "/cv.yml",
-                          "--plot=" + out_dir + "/residuals.png"},
-                         &out, &err),
+  ASSERT_EQ(RunCalibrate(
+                {"--images=" + dir() + "/images/*.png", "--pattern=chessboard", "--board=9x6",
+                 "--square=0.04", "--pixel_size_mm=0.0035", "--output=" + out_dir + "/calib.yaml",
+                 "--opencv_output=" + out_dir + "/cv.yml", "--plot=" + out_dir + "/residuals.png"},
+                &out, &err),
             0)
       << err << out;
   std::cout << out;
@@ -130,15 +128,16 @@ TEST_F(CalibrateTest, ImagesRecoverTheTrueIopWithinTheReportedSigmas) {
     const YAML::Node e = y["images"][s]["eop"], se = y["images"][s]["eop_sigma"];
     const YAML::Node t = truth_stations[s]["eop"];
     const double sign =
-        e["XL"].as<double>() * t["XL"].as<double>() + e["YL"].as<double>() * t["YL"].as<double>() >= 0
+        e["XL"].as<double>() * t["XL"].as<double>() + e["YL"].as<double>() * t["YL"].as<double>() >=
+                0
             ? 1.0
             : -1.0;
     for (const char* k : {"XL", "YL"}) {
-      worst_eop = std::max(worst_eop, std::abs(e[k].as<double>() - sign * t[k].as<double>()) /
-                                          se[k].as<double>());
+      worst_eop = std::max(
+          worst_eop, std::abs(e[k].as<double>() - sign * t[k].as<double>()) / se[k].as<double>());
     }
-    worst_eop = std::max(worst_eop, std::abs(e["ZL"].as<double>() - t["ZL"].as<double>()) /
-                                        se["ZL"].as<double>());
+    worst_eop = std::max(
+        worst_eop, std::abs(e["ZL"].as<double>() - t["ZL"].as<double>()) / se["ZL"].as<double>());
   }
   std::cout << "largest station position error: " << worst_eop << " a posteriori sigmas\n";
   EXPECT_LT(worst_eop, 4.0);
@@ -242,11 +241,12 @@ TEST_F(CalibrateTest, ImagesRecoverTheTrueIopWithinTheReportedSigmas) {
     ss_model += dm * dm;
   }
   const double num_rays = static_cast<double>(rays.size());
-  std::cout << "OpenCV export vs estimated model over the frame: rms " << std::sqrt(ss_est / num_rays)
-            << " px, max " << worst_est << " px (fit rms " << fit_rms << " px)\n"
+  std::cout << "OpenCV export vs estimated model over the frame: rms "
+            << std::sqrt(ss_est / num_rays) << " px, max " << worst_est << " px (fit rms "
+            << fit_rms << " px)\n"
             << "OpenCV export vs true camera: rms " << std::sqrt(ss_px / num_rays) << " px, max "
-            << worst_px << " px; estimated model vs true camera: rms " << std::sqrt(ss_model / num_rays)
-            << " px, max " << worst_model << " px\n";
+            << worst_px << " px; estimated model vs true camera: rms "
+            << std::sqrt(ss_model / num_rays) << " px, max " << worst_model << " px\n";
   EXPECT_LT(std::sqrt(ss_est / num_rays), 0.01);
   EXPECT_LT(worst_est, 0.1);
   EXPECT_NEAR(std::sqrt(ss_px / num_rays), std::sqrt(ss_model / num_rays), 0.01);
@@ -317,13 +317,13 @@ TEST_F(CalibrateTest, BadInputExitsWith2AndWritesNothing) {
         << board;
     EXPECT_NE(err.find("--board"), std::string::npos) << err;
   }
-  EXPECT_EQ(RunCalibrate({"--images=" + dir() + "/images/*.png", "--board=9x6",
-                          "--output=" + output},
-                         &out, &err),
-            2);
+  EXPECT_EQ(
+      RunCalibrate({"--images=" + dir() + "/images/*.png", "--board=9x6", "--output=" + output},
+                   &out, &err),
+      2);
   EXPECT_NE(err.find("--square"), std::string::npos) << err;
-  EXPECT_EQ(RunCalibrate({"--images=" + dir() + "/images/*.png", "--pattern=dots",
-                          "--square=0.04", "--output=" + output},
+  EXPECT_EQ(RunCalibrate({"--images=" + dir() + "/images/*.png", "--pattern=dots", "--square=0.04",
+                          "--output=" + output},
                          &out, &err),
             2);
   EXPECT_NE(err.find("--pattern"), std::string::npos) << err;
@@ -373,8 +373,8 @@ TEST_F(CalibrateTest, MonteCarloScatterMatchesTheReportedSigmas) {
     for (const Iop& e : estimates) mean += e[i] / runs;
     for (const Iop& e : estimates) ss += (e[i] - mean) * (e[i] - mean);
     const double sd = std::sqrt(ss / (runs - 1));
-    std::cout << "  " << IopName(i) << ": scatter / sigma " << sd / mean_sigma[i]
-              << ", bias " << (mean - truth[i]) / mean_sigma[i] << " sigma\n";
+    std::cout << "  " << IopName(i) << ": scatter / sigma " << sd / mean_sigma[i] << ", bias "
+              << (mean - truth[i]) / mean_sigma[i] << " sigma\n";
     EXPECT_GT(sd / mean_sigma[i], 0.7) << IopName(i);
     EXPECT_LT(sd / mean_sigma[i], 1.35) << IopName(i);
     EXPECT_LT(std::abs(mean - truth[i]), 4.0 * mean_sigma[i] / std::sqrt(runs)) << IopName(i);
@@ -413,15 +413,14 @@ TEST_F(CalibrateTest, ControlFieldModeRecoversTheIopFromExactObservations) {
   // Relative to each term's effect at the frame's half-diagonal (2.82 mm), as the terms differ by
   // orders of magnitude.
   const double rho = 0.5 * std::hypot(1292.0, 964.0) * truth_ps;
-  const double effect[kNumIop] = {1, 1, 1, std::pow(rho, 3), std::pow(rho, 5), std::pow(rho, 7),
-                                  rho * rho, rho * rho, 0};
+  const double effect[kNumIop] = {
+      1, 1, 1, std::pow(rho, 3), std::pow(rho, 5), std::pow(rho, 7), rho * rho, rho * rho, 0};
   for (int i = 0; i < kIopP3; ++i) {
     EXPECT_NEAR(est[i] * effect[i], truth[i] * effect[i], 1e-6 * truth.f()) << IopName(i);
   }
   EXPECT_LT(y["rms_px"].as<double>(), 1e-4);
   EXPECT_EQ(y["images"].size(), static_cast<size_t>(kStations));
 }
-
 
 // A symmetric circle grid (CAM1 of the room rig): centres by cv::findCirclesGrid. The centre of
 // a circle's image is not the image of its centre (perspective), a bias of a few hundredths of a
@@ -438,8 +437,8 @@ TEST(CalibrateCirclesTest, CircleGridRecoversTheTrueIop) {
   o.progress = false;
   WriteCalibrationDataset(o, nullptr);
   std::string out, err;
-  ASSERT_EQ(RunCalibrate({"--images=" + dir + "/images/*.png", "--pattern=circles",
-                          "--board=9x6", "--square=0.04", "--pixel_size_mm=0.0035",
+  ASSERT_EQ(RunCalibrate({"--images=" + dir + "/images/*.png", "--pattern=circles", "--board=9x6",
+                          "--square=0.04", "--pixel_size_mm=0.0035",
                           "--output=" + dir + "/calib.yaml", "--quiet"},
                          &out, &err),
             0)
@@ -476,11 +475,11 @@ TEST(CalibrateRoomTest, ControlFieldRoomRecoversEachCamerasIop) {
   }
   WriteRig(dir + "/start.yaml", start);
   std::string out, err;
-  ASSERT_EQ(RunCalibrate({"--rig=" + dir + "/start.yaml", "--control=" + dir + "/control.csv",
-                          "--observations=" + dir + "/observations.csv",
-                          "--output=" + dir + "/calib.yaml", "--opencv_output=" + dir + "/cv.yml",
-                          "--quiet"},
-                         &out, &err),
+  ASSERT_EQ(RunCalibrate(
+                {"--rig=" + dir + "/start.yaml", "--control=" + dir + "/control.csv",
+                 "--observations=" + dir + "/observations.csv", "--output=" + dir + "/calib.yaml",
+                 "--opencv_output=" + dir + "/cv.yml", "--quiet"},
+                &out, &err),
             0)
       << err;
   const YAML::Node y = YAML::LoadFile(dir + "/calib.yaml");

@@ -73,7 +73,8 @@ SelfCalibrationResult RunSelfCalibration(const Network& network,
   }
   out.photo_rms_px.assign(num_photos, 0.0);
   for (int p = 0; p < num_photos; ++p) {
-    if (out.photo_observations[p] > 0) out.photo_rms_px[p] = std::sqrt(ss[p] / out.photo_observations[p]);
+    if (out.photo_observations[p] > 0)
+      out.photo_rms_px[p] = std::sqrt(ss[p] / out.photo_observations[p]);
   }
   const int n = static_cast<int>(adj.residuals.size());
   out.rms_px = n > 0 ? std::sqrt(total_ss / n) : 0.0;
@@ -154,8 +155,14 @@ OpenCvModelFit FitOpenCvModel(const Camera& camera, int grid_cols, int grid_rows
   const double ps = camera.pixel_size_mm();
   const ImageSize size = camera.image_size();
   // Start: the pinhole part exactly (Eq. 2.14: c = x/PS + nCols/2), no distortion.
-  double p[8] = {iop.f() / ps, size.cols / 2.0 + iop.xo() / ps, size.rows / 2.0 - iop.yo() / ps,
-                 0, 0, 0, 0, 0};
+  double p[8] = {iop.f() / ps,
+                 size.cols / 2.0 + iop.xo() / ps,
+                 size.rows / 2.0 - iop.yo() / ps,
+                 0,
+                 0,
+                 0,
+                 0,
+                 0};
   struct Sample {
     double xn, yn, u, v;
   };
@@ -187,8 +194,8 @@ OpenCvModelFit FitOpenCvModel(const Camera& camera, int grid_cols, int grid_rows
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable()) {
-    throw GeometryError("camera " + camera.name() + ": the OpenCV model fit failed: " +
-                        summary.BriefReport());
+    throw GeometryError("camera " + camera.name() +
+                        ": the OpenCV model fit failed: " + summary.BriefReport());
   }
   OpenCvModelFit fit;
   fit.fx = fit.fy = p[0];
@@ -303,13 +310,14 @@ std::string CalibrationYaml(const Network& network,
   y << YAML::EndSeq;
   y << YAML::Key << "skipped" << YAML::Value << YAML::BeginSeq;
   for (const auto& s : info.skipped) {
-    y << YAML::Flow << YAML::BeginMap << YAML::Key << "image" << YAML::Value << s.first
-      << YAML::Key << "reason" << YAML::Value << s.second << YAML::EndMap;
+    y << YAML::Flow << YAML::BeginMap << YAML::Key << "image" << YAML::Value << s.first << YAML::Key
+      << "reason" << YAML::Value << s.second << YAML::EndMap;
   }
   y << YAML::EndSeq;
   y << YAML::EndMap;
-  return std::string("# collinear calibrate: self-calibrating bundle adjustment "
-                     "(estimation/self_calibration.h)\n") +
+  return std::string(
+             "# collinear calibrate: self-calibrating bundle adjustment "
+             "(estimation/self_calibration.h)\n") +
          y.c_str() + "\n";
 }
 
@@ -324,8 +332,8 @@ std::string CalibrationReport(const Network& network,
   o << "\n";
   for (const auto& s : info.skipped) o << "  skipped " << s.first << ": " << s.second << "\n";
   o << "solver " << adj.linear_solver << ", " << adj.iterations << " iterations, "
-    << (adj.converged ? "converged" : "NOT converged") << ", " << std::fixed
-    << std::setprecision(2) << adj.solve_time_s << " s\n";
+    << (adj.converged ? "converged" : "NOT converged") << ", " << std::fixed << std::setprecision(2)
+    << adj.solve_time_s << " s\n";
   o << "sigma0 a priori 1, a posteriori " << std::setprecision(4) << adj.sigma0_hat
     << ", redundancy " << adj.redundancy << "\n";
   for (const CalibratedIop& blk : result.iop_blocks) {
@@ -341,16 +349,15 @@ std::string CalibrationReport(const Network& network,
     }
     o << std::fixed;
     for (const std::string& w : blk.correlation_warnings) {
-      o << "  warning: |correlation| > " << result.correlation_threshold << ": " << w
-        << "\n";
+      o << "  warning: |correlation| > " << result.correlation_threshold << ": " << w << "\n";
     }
     o << "  rms " << std::setprecision(4) << blk.rms_px << " px\n";
   }
   o << "\nper image rms (px):\n";
   for (size_t p = 0; p < network.photos.size(); ++p) {
     o << "  " << (p < info.photo_names.size() ? info.photo_names[p] : network.photos[p].name())
-      << "  " << std::setprecision(4) << result.photo_rms_px[p] << "  (" << result.photo_observations[p]
-      << " points)\n";
+      << "  " << std::setprecision(4) << result.photo_rms_px[p] << "  ("
+      << result.photo_observations[p] << " points)\n";
   }
   o << "rms_px " << std::setprecision(4) << result.rms_px << ", max " << result.max_error_px
     << " px\n";

@@ -17,11 +17,10 @@
 #ifndef COLLINEAR_ESTIMATION_SELF_CALIBRATION_H_
 #define COLLINEAR_ESTIMATION_SELF_CALIBRATION_H_
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "estimation/network.h"
 #include "estimation/problem_builder.h"
@@ -38,27 +37,27 @@ struct SelfCalibrationOptions {
 // One calibrated IOP block (a camera group).
 struct CalibratedIop {
   int group = -1;
-  std::vector<int> photos;   // photos of the group, network order
-  std::string name;          // the first photo's camera name
-  IopMask free_iop;          // the components estimated
-  Iop iop;                   // adjusted
-  Iop sigma_a_priori;        // sigma0 = 1, 0 for held components
-  Iop sigma_a_posteriori;    // sigma0_hat
+  std::vector<int> photos;  // photos of the group, network order
+  std::string name;         // the first photo's camera name
+  IopMask free_iop;         // the components estimated
+  Iop iop;                  // adjusted
+  Iop sigma_a_priori;       // sigma0 = 1, 0 for held components
+  Iop sigma_a_posteriori;   // sigma0_hat
   Eigen::Matrix<double, kNumIop, kNumIop> correlation =
       Eigen::Matrix<double, kNumIop, kNumIop>::Identity();  // held rows: 0, diagonal 1
   // "k1,k2,-0.9871" style entries: IOP pairs with |r| above the threshold.
   std::vector<std::string> correlation_warnings;
-  double rms_px = 0.0;       // over the observations of its photos
+  double rms_px = 0.0;  // over the observations of its photos
 };
 
 struct SelfCalibrationResult {
   AdjustmentResult adjustment;
   std::vector<CalibratedIop> iop_blocks;
-  std::vector<double> photo_rms_px;        // per photo (0 when it has no observation)
-  std::vector<int> photo_observations;     // per photo
-  double rms_px = 0.0;                     // overall, see the top of this file
-  double max_error_px = 0.0;               // largest 2D reprojection error
-  double correlation_threshold = 0.95;     // of the correlation warnings
+  std::vector<double> photo_rms_px;     // per photo (0 when it has no observation)
+  std::vector<int> photo_observations;  // per photo
+  double rms_px = 0.0;                  // overall, see the top of this file
+  double max_error_px = 0.0;            // largest 2D reprojection error
+  double correlation_threshold = 0.95;  // of the correlation warnings
 };
 
 // Runs the self-calibration. Every photo must have image geometry (the RMS is in pixels). Throws
@@ -74,9 +73,9 @@ SelfCalibrationResult RunSelfCalibration(const Network& network,
 // our model has square pixels). The fit's error says how far the two models disagree.
 struct OpenCvModelFit {
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // pixels
-  std::array<double, 5> distortion{};               // k1, k2, p1, p2, k3 (OpenCV order)
-  double rms_px = 0.0;                              // RMS 2D error over the grid, pixels
-  double max_px = 0.0;                              // largest error over the grid, pixels
+  std::array<double, 5> distortion{};             // k1, k2, p1, p2, k3 (OpenCV order)
+  double rms_px = 0.0;                            // RMS 2D error over the grid, pixels
+  double max_px = 0.0;                            // largest error over the grid, pixels
   int samples = 0;
 };
 // grid_cols x grid_rows pixels evenly spaced over [-0.5, cols - 0.5] x [-0.5, rows - 0.5].
@@ -85,12 +84,12 @@ OpenCvModelFit FitOpenCvModel(const Camera& camera, int grid_cols = 41, int grid
 
 // Names of kept/skipped inputs for the output file.
 struct CalibrationFileInfo {
-  std::string mode;                      // "images" or "control field"
+  std::string mode;  // "images" or "control field"
   // Name of the single IOP block (images mode: "camera"); empty: the first photo's camera name.
   std::string camera_name;
   std::vector<std::string> photo_names;  // per photo (image file or camera name)
   std::vector<std::pair<std::string, std::string>> skipped;  // (image, reason)
-  std::vector<std::string> board;        // e.g. {"pattern: chessboard", ...}, free text lines
+  std::vector<std::string> board;              // e.g. {"pattern: chessboard", ...}, free text lines
   const OpenCvModelFit* opencv_fit = nullptr;  // when an OpenCV export was fitted
 };
 

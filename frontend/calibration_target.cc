@@ -1,10 +1,9 @@
 #include "frontend/calibration_target.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
-#include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -31,7 +30,8 @@ bool TargetOptions::Check(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (cols < 2 || rows < 2 || cols > 100 || rows > 100) return fail("board: cols and rows in 2..100");
+  if (cols < 2 || rows < 2 || cols > 100 || rows > 100)
+    return fail("board: cols and rows in 2..100");
   if (cols * rows < 6) return fail("board: fewer than 6 points cannot calibrate");
   if (!(square_m > 0.0) || !std::isfinite(square_m)) return fail("square: must be positive, m");
   return true;
@@ -85,14 +85,14 @@ TargetDetection DetectTarget(const std::string& path, const TargetOptions& optio
       double spacing = 1e9;
       for (int j = 0; j < options.rows; ++j) {
         for (int i = 0; i + 1 < options.cols; ++i) {
-          spacing = std::min(spacing, cv::norm(corners[j * options.cols + i + 1] -
-                                               corners[j * options.cols + i]));
+          spacing = std::min(
+              spacing, cv::norm(corners[j * options.cols + i + 1] - corners[j * options.cols + i]));
         }
       }
       const int half = std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
-      cv::cornerSubPix(gray, corners, cv::Size(half, half), cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100,
-                                        1e-4));
+      cv::cornerSubPix(
+          gray, corners, cv::Size(half, half), cv::Size(-1, -1),
+          cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
     }
   } else {
     d.found = cv::findCirclesGrid(gray, pattern, corners, cv::CALIB_CB_SYMMETRIC_GRID);
@@ -106,9 +106,7 @@ TargetDetection DetectTarget(const std::string& path, const TargetOptions& optio
   return d;
 }
 
-double DefaultPixelSizeMm(ImageSize size) {
-  return 3.0 / (0.5 * std::hypot(size.cols, size.rows));
-}
+double DefaultPixelSizeMm(ImageSize size) { return 3.0 / (0.5 * std::hypot(size.cols, size.rows)); }
 
 Network PlanarTargetNetwork(const std::vector<TargetDetection>& detections,
                             const std::vector<std::string>& photo_names,
@@ -160,7 +158,8 @@ Network PlanarTargetNetwork(const std::vector<TargetDetection>& detections,
       const double xi = iop.xo() + iop.f() * norm[i].x, yi = iop.yo() - iop.f() * norm[i].y;
       const double xb = xm - iop.xo(), yb = ym - iop.yo(), rr = xb * xb + yb * yb;
       a.row(2 * i) << xb * rr, xb * rr * rr, xb * rr * rr * rr, 3 * xb * xb + yb * yb, 2 * xb * yb;
-      a.row(2 * i + 1) << yb * rr, yb * rr * rr, yb * rr * rr * rr, 2 * xb * yb, xb * xb + 3 * yb * yb;
+      a.row(2 * i + 1) << yb * rr, yb * rr * rr, yb * rr * rr * rr, 2 * xb * yb,
+          xb * xb + 3 * yb * yb;
       b(2 * i) = xi - xm;
       b(2 * i + 1) = yi - ym;
     }

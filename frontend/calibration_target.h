@@ -19,10 +19,9 @@
 #ifndef COLLINEAR_FRONTEND_CALIBRATION_TARGET_H_
 #define COLLINEAR_FRONTEND_CALIBRATION_TARGET_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "estimation/network.h"
 #include "estimation/types.h"
@@ -30,13 +29,13 @@
 namespace collinear {
 
 enum class TargetPattern { kChessboard, kCircles };
-const char* TargetPatternName(TargetPattern pattern);  // "chessboard", "circles"
+const char* TargetPatternName(TargetPattern pattern);          // "chessboard", "circles"
 TargetPattern TargetPatternFromName(const std::string& name);  // throws InputError
 
 struct TargetOptions {
   TargetPattern pattern = TargetPattern::kChessboard;
-  int cols = 9;           // inner corners (circles) across, as OpenCV counts them
-  int rows = 6;           // inner corners (circles) down
+  int cols = 9;            // inner corners (circles) across, as OpenCV counts them
+  int rows = 6;            // inner corners (circles) down
   double square_m = 0.04;  // square size or circle spacing, m
   bool Check(std::string* error) const;
 };
@@ -50,9 +49,9 @@ std::string BoardPointName(int k);  // "B<k>"
 struct TargetDetection {
   std::string path;
   bool found = false;
-  std::string reason;                 // why not found (unreadable, size differs, not found)
+  std::string reason;  // why not found (unreadable, size differs, not found)
   ImageSize size;
-  std::vector<PixelPoint> points;     // OpenCV's order, pixel centres at integers
+  std::vector<PixelPoint> points;  // OpenCV's order, pixel centres at integers
 };
 
 // Reads an image and looks for the target. Never throws for an unreadable or blank image: the
