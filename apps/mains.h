@@ -18,6 +18,7 @@ int ResectMain();
 int DemoMain();
 int LkMain();
 int BenchMain();
+int CalibrateMain();
 
 }  // namespace apps
 }  // namespace collinear
