@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "estimation/ceres_progress.h"
 #include "estimation/errors.h"
 
 namespace collinear {
@@ -106,25 +107,6 @@ std::string Nth(const char* what, long i) {
   s << what << " " << i;
   return s.str();
 }
-
-// Forwards Ceres' per-iteration summary as the builder's IterationProgress.
-class ProgressCallback : public ceres::IterationCallback {
- public:
-  explicit ProgressCallback(const std::function<void(const IterationProgress&)>& f) : f_(f) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    IterationProgress p;
-    p.iteration = s.iteration;
-    p.cost = s.cost;
-    p.step_norm = s.step_norm;
-    p.gradient_max_norm = s.gradient_max_norm;
-    p.time_s = s.cumulative_time_in_seconds;
-    f_(p);
-    return ceres::SOLVER_CONTINUE;
-  }
-
- private:
-  const std::function<void(const IterationProgress&)>& f_;
-};
 
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;

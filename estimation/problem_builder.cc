@@ -13,6 +13,7 @@
 #include <ceres/manifold.h>
 #include <glog/logging.h>
 
+#include "estimation/ceres_progress.h"
 #include "estimation/errors.h"
 #include "estimation/residuals.h"
 
@@ -773,24 +774,6 @@ std::unique_ptr<Built> BuildProblem(const Network& network,
   }
   return built;
 }
-
-class ProgressCallback : public ceres::IterationCallback {
- public:
-  explicit ProgressCallback(const std::function<void(const IterationProgress&)>& fn) : fn_(fn) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    IterationProgress p;
-    p.iteration = s.iteration;
-    p.cost = s.cost;
-    p.step_norm = s.step_norm;
-    p.gradient_max_norm = s.gradient_max_norm;
-    p.time_s = s.cumulative_time_in_seconds;
-    fn_(p);
-    return ceres::SOLVER_CONTINUE;
-  }
-
- private:
-  const std::function<void(const IterationProgress&)>& fn_;
-};
 
 ceres::LinearSolverType ChooseLinearSolver(const SolveOptions& options,
                                            const Built& built,
