@@ -187,9 +187,9 @@ TEST(GigeFrameSource, AravisCameraTestOpensAndStreamsAVirtualCamera) {
 }
 
 TEST(GigeFrameSource, AravisToolReadsFeaturesOfAVirtualCamera) {
-  if (testing::RunCommand("command -v arv-tool-0.8") != 0) {
-    GTEST_SKIP() << "arv-tool-0.8 is not installed (Debian 12's aravis-tools does not ship it)";
-  }
+  // Debian 12 ships arv-tool-0.8 in aravis-tools-cli, which scripts/install_deps.sh installs.
+  ASSERT_EQ(testing::RunCommand("command -v arv-tool-0.8"), 0)
+      << "arv-tool-0.8 is missing: install aravis-tools-cli (make deps)";
   VirtualRig rig(RigOptions("127.0.0.22"));
   START_RIG_OR_SKIP(rig);
   std::string out;

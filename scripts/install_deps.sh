@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libceres-dev libsuitesparse-dev libopencv-dev
-  libaravis-dev aravis-tools libusb-1.0-0-dev
+  libaravis-dev aravis-tools aravis-tools-cli libusb-1.0-0-dev
   libgflags-dev libgoogle-glog-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   iproute2
