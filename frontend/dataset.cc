@@ -19,6 +19,7 @@
 #include "estimation/csv.h"
 #include "estimation/errors.h"
 #include "estimation/observations_io.h"
+#include "estimation/resection.h"
 #include "estimation/rig_io.h"
 
 namespace collinear {
@@ -390,18 +391,6 @@ bool CalibrationOptions::Check(std::string* error) const {
   return true;
 }
 
-namespace {
-
-// omega, phi, kappa of a rotation M = R3(kappa) R2(phi) R1(omega) (camera_model.h).
-Eigen::Vector3d AnglesOf(const Eigen::Matrix3d& m) {
-  const double phi = std::asin(std::clamp(m(2, 0), -1.0, 1.0));
-  const double omega = std::atan2(-m(2, 1), m(2, 2));
-  const double kappa = std::atan2(-m(1, 0), m(0, 0));
-  return {omega, phi, kappa};
-}
-
-}  // namespace
-
 void WriteCalibrationDataset(const CalibrationOptions& options, std::ostream* progress) {
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "calibration options", error);
@@ -494,7 +483,7 @@ void WriteCalibrationDataset(const CalibrationOptions& options, std::ostream* pr
     m.row(0) = xr.transpose();
     m.row(1) = yr.transpose();
     m.row(2) = z.transpose();
-    const Eigen::Vector3d angles = AnglesOf(m);
+    const Eigen::Vector3d angles = OpkFromRotation(m);
     Eop eop;
     eop.omega() = angles[0];
     eop.phi() = angles[1];

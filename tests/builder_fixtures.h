@@ -16,6 +16,7 @@
 
 #include "estimation/camera.h"
 #include "estimation/network.h"
+#include "estimation/resection.h"
 
 namespace collinear {
 namespace testing {
@@ -60,11 +61,6 @@ inline std::vector<Eigen::Vector3d> RoomVolumePoints(int n, std::mt19937* rng) {
   return pts;
 }
 
-// omega, phi, kappa of a rotation matrix M = R3(kappa) R2(phi) R1(omega) (|phi| < pi/2).
-inline Eigen::Vector3d AnglesOfRotation(const Eigen::Matrix3d& m) {
-  return {std::atan2(-m(2, 1), m(2, 2)), std::asin(m(2, 0)), std::atan2(-m(1, 0), m(0, 0))};
-}
-
 // EOP of a camera at `center` looking at `target`, rolled by roll_rad about its axis; the image
 // y axis as close to world +Z as the roll allows.
 inline Eop LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& target, double roll_rad) {
@@ -79,7 +75,7 @@ inline Eop LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& target, 
   m.row(0) = x.transpose();
   m.row(1) = y.transpose();
   m.row(2) = back.transpose();
-  const Eigen::Vector3d a = AnglesOfRotation(m);
+  const Eigen::Vector3d a = OpkFromRotation(m);
   Eop eop;
   eop.v = {a[0], a[1], a[2], center.x(), center.y(), center.z()};
   return eop;
