@@ -5,4 +5,7 @@ foreach(_src ${_benches})
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(${_name} ${_src})
   target_link_libraries(${_name} PRIVATE collinear::apps benchmark::benchmark)
+  # The external data folder, one setting for tests and benchmarks alike.
+  target_compile_definitions(${_name} PRIVATE
+    COLLINEAR_SHARED_DATA_DIR="${COLLINEAR_SHARED_DATA_DIR}")
 endforeach()

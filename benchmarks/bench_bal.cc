@@ -6,8 +6,8 @@
 //
 //   build/bin/bench_bal --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true
 //
-// The problem file defaults to <source>/../shared/data/bal/problem-49-7776-pre.txt; set
-// BAL_PROBLEM to use another. Results are in benchmarks/README.md, section "BAL".
+// The problem file defaults to bal/problem-49-7776-pre.txt in the CMake cache variable
+// COLLINEAR_SHARED_DATA_DIR; set BAL_PROBLEM to use another. Results are in benchmarks/README.md, section "BAL".
 #include <benchmark/benchmark.h>
 
 #include <time.h>
@@ -25,10 +25,8 @@ namespace {
 
 std::string ProblemPath() {
   if (const char* env = std::getenv("BAL_PROBLEM")) return env;
-  // The project's default data folder, <source>/../shared/data (as COLLINEAR_SHARED_DATA_DIR).
-  std::string source = __FILE__;
-  source = source.substr(0, source.rfind("/benchmarks/"));
-  return source + "/../shared/data/bal/problem-49-7776-pre.txt";
+  // The CMake cache variable COLLINEAR_SHARED_DATA_DIR, as the tests use it.
+  return std::string(COLLINEAR_SHARED_DATA_DIR) + "/bal/problem-49-7776-pre.txt";
 }
 
 // CPU time of the whole process (every thread), s: on a shared machine the wall time mostly

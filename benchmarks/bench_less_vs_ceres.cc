@@ -6,9 +6,8 @@
 //
 //   build/bin/bench_less_vs_ceres --benchmark_repetitions=3
 //
-// BAL (Ceres only, LESS has no Snavely model) reads <source>/../shared/data/bal/
-// problem-49-7776-pre.txt (or <source>/../../shared/... from a worktree), or BAL_PROBLEM; it is
-// skipped when the file is absent.
+// BAL (Ceres only, LESS has no Snavely model) reads bal/problem-49-7776-pre.txt of the CMake
+// cache variable COLLINEAR_SHARED_DATA_DIR, or BAL_PROBLEM; it is skipped when the file is absent.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -125,14 +124,8 @@ BENCHMARK(BM_Network_Ceres)->Apply(NetworkArgs)->Unit(benchmark::kMillisecond)->
 
 std::string BalPath() {
   if (const char* env = std::getenv("BAL_PROBLEM")) return env;
-  std::string source = __FILE__;
-  source = source.substr(0, source.rfind("/benchmarks/"));
-  // The project's default data folder, or the one above a worktree under <checkouts>/wt/.
-  for (const char* up : {"/..", "/../.."}) {
-    const std::string path = source + up + "/shared/data/bal/problem-49-7776-pre.txt";
-    if (std::ifstream(path).good()) return path;
-  }
-  return source + "/../shared/data/bal/problem-49-7776-pre.txt";
+  // The CMake cache variable COLLINEAR_SHARED_DATA_DIR, as the tests use it.
+  return std::string(COLLINEAR_SHARED_DATA_DIR) + "/bal/problem-49-7776-pre.txt";
 }
 // Ceres only: there is no BM_Bal_Less (LESS has no Snavely camera model).
 void BM_Bal_Ceres(benchmark::State& s) {
