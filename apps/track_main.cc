@@ -42,7 +42,14 @@ DEFINE_double(camera_timeout_ms, -1.0,
               "default: 200 for live sources, 0 for a recorded dataset)");
 DEFINE_double(max_sigma0_px, 5.0, "refinement threshold on sqrt(reference variance), px");
 DEFINE_double(good_score, 0.6, "NCC at or above this is a good matching score (refinement)");
-DEFINE_double(match_sigma_px, 0.3, "a priori sigma of a measured BWB centre, px");
+// 0.45 px: the rms per coordinate of NCC matches about the BWB model's prediction on the rendered
+// room sequence (0.17 px along the axis, 0.63 px across it; estimation/bwb_model.h).
+DEFINE_double(match_sigma_px, 0.45, "a priori sigma of a measured BWB centre, px");
+DEFINE_bool(bwb_model, true,
+            "intersect the BWB centre with the chuck model (matches are images of C + k r n_i, "
+            "estimation/bwb_model.h); false: the plain intersection of the template centres");
+DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
+              "BWB model: offset of the matched centre towards the camera, in chuck radii");
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
@@ -181,6 +188,9 @@ int TrackMain() {
   for (const Camera& cam : rig.cameras) stages.push_back(MakeBwbProcessor(cam, popt, detector));
   TrackerOptions topt;
   topt.tip.bit_length_m = target.bit_length_m;
+  topt.bwb_model = FLAGS_bwb_model;
+  topt.bwb.radius_m = target.radius_mm * 1e-3;
+  topt.bwb.k = FLAGS_bwb_k;
   topt.camera_timeout_ms = FLAGS_camera_timeout_ms >= 0.0 ? FLAGS_camera_timeout_ms
                           : source.rfind("dataset:", 0) == 0 ? 0.0
                                                              : 200.0;

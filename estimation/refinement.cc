@@ -279,6 +279,7 @@ RefinementResult RefineMatches(const Rig& rig,
         CameraRefinement& cr = out.cameras[m.camera];
         cr.used = true;
         cr.pixel = m.pixel;
+        cr.sigma_px = m.sigma_px;
         cr.residual_px = final_adj.result.residuals_mm[k].norm() / rig.cameras[m.camera].pixel_size_mm();
       }
     }

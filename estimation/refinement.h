@@ -79,6 +79,7 @@ struct CameraRefinement {
   std::optional<PixelPoint> pixel;           // the final match (px), when any
   std::optional<PixelPoint> predicted;       // projection used for a re-search, when any
   double residual_px = 0.0;                  // |residual| in the final adjustment, px
+  double sigma_px = 0.0;                     // a priori sigma of the final match, px (when used)
 };
 
 struct RefinementResult {

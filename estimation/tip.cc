@@ -78,11 +78,10 @@ Eigen::Vector3d Orient(const Rig& rig,
 
 }  // namespace
 
-TipResult EstimateTip(const Rig& rig,
-                      const Eigen::Vector3d& bwb_center,
-                      const Eigen::Matrix3d& bwb_covariance,
-                      const std::vector<BitObservation>& observations,
-                      const TipOptions& options) {
+Eigen::Vector3d EstimateBitDirection(const Rig& rig,
+                                     const Eigen::Vector3d& bwb_center,
+                                     const std::vector<BitObservation>& observations,
+                                     const TipOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "tip options", error);
   const std::vector<Plane> planes = Planes(rig, observations, options.min_image_length_px);
@@ -100,10 +99,20 @@ TipResult EstimateTip(const Rig& rig,
                         " are nearly parallel (the bit lies in an epipolar plane): its direction "
                         "is not determined");
   }
+  return d0;
+}
+
+TipResult EstimateTip(const Rig& rig,
+                      const Eigen::Vector3d& bwb_center,
+                      const Eigen::Matrix3d& bwb_covariance,
+                      const std::vector<BitObservation>& observations,
+                      const TipOptions& options) {
+  const Eigen::Vector3d d0 = EstimateBitDirection(rig, bwb_center, observations, options);
   TipResult result;
   result.direction = d0;
   result.tip = bwb_center + options.bit_length_m * d0;
-  result.num_cameras = static_cast<int>(planes.size());
+  result.num_cameras =
+      static_cast<int>(Planes(rig, observations, options.min_image_length_px).size());
   // Covariance of d by central differences over every pixel coordinate, each perturbed by its
   // sigma: C_d = sum_k (dd/du_k sigma_k)(dd/du_k sigma_k)^T.
   Eigen::Matrix3d cov_d = Eigen::Matrix3d::Zero();

@@ -46,6 +46,14 @@ struct TipResult {
   int num_cameras = 0;
 };
 
+// The bit's 3D direction alone (unit): the least-squares null vector of the back-projected
+// planes, oriented as the bit points in the images from bwb_center. Throws GeometryError as
+// EstimateTip. The BWB model (bwb_model.h) uses it for the chuck axis before the centre is known.
+Eigen::Vector3d EstimateBitDirection(const Rig& rig,
+                                     const Eigen::Vector3d& bwb_center,
+                                     const std::vector<BitObservation>& observations,
+                                     const TipOptions& options);
+
 // Throws GeometryError when fewer than two cameras give a usable bit line or the planes are
 // nearly parallel (the bit lies in an epipolar plane), naming the cameras.
 TipResult EstimateTip(const Rig& rig,

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "estimation/errors.h"
+#include "frontend/bwb_axis.h"
 
 namespace collinear {
 
@@ -134,7 +135,16 @@ class BwbProcessor : public CameraProcessor {
   std::optional<PixelPoint> BitAlong(const PixelPoint& p, double angle_deg, double px_per_mm) {
     if (!(px_per_mm > 0.0) || !Prepare() || mask_.empty()) return std::nullopt;
     const double w = options_.frontend.detector.templates.bwb.stripe_width_mm * px_per_mm;
-    const double a = angle_deg * M_PI / 180.0;
+    // The template step (10 deg) is too coarse for the 3D chuck axis of the BWB model: refined
+    // between the neighbouring angles (frontend/bwb_axis.h).
+    int scale = 0;
+    for (int s = 1; s < detector_->bank().num_scales(); ++s) {
+      if (std::abs(detector_->bank().px_per_mm(s) - px_per_mm) <
+          std::abs(detector_->bank().px_per_mm(scale) - px_per_mm)) {
+        scale = s;
+      }
+    }
+    const double a = RefineBwbAngle(*detector_, grey_, p, scale, angle_deg) * M_PI / 180.0;
     const double uc = std::cos(a), ur = std::sin(a);
     int count[2] = {0, 0};
     for (int side = 0; side < 2; ++side) {

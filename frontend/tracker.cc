@@ -1,5 +1,6 @@
 #include "frontend/tracker.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "estimation/errors.h"
@@ -15,6 +16,14 @@ double MsSince(Clock::time_point t0) {
 
 bool TrackerOptions::Check(std::string* error) const {
   if (!refinement.Check(error) || !correspondence.Check(error) || !tip.Check(error)) return false;
+  if (!bwb.Check(error)) {
+    *error = "bwb: " + *error;
+    return false;
+  }
+  if (!(bwb_min_axis_ratio > 0.0 && bwb_min_axis_ratio < 1.0)) {
+    *error = "bwb_min_axis_ratio must be in (0, 1)";
+    return false;
+  }
   if (!(camera_timeout_ms >= 0.0)) {
     *error = "camera_timeout_ms must be >= 0 (0: wait for every camera)";
     return false;
@@ -161,11 +170,48 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (!answered[camera]) return false;
     return workers_[camera].processor->Research(predicted, found);
   };
-  const RefinementResult ref =
+  const RefinementResult refined =
       RefineMatches(rig_, chosen, previous_, research, options_.refinement);
   timer_.Add("refinement", MsSince(t1));
 
-  // Tip.
+  // The bit's image lines of the used cameras: the chuck axis for the BWB model, and the tip.
+  RefinementResult ref = refined;
+  std::vector<BitObservation> bits;
+  for (int k = 0; k < n && ref.has_fix; ++k) {
+    const CameraRefinement& cr = ref.cameras[k];
+    if (!cr.used || !cr.pixel || !answered[k] || !outputs[k].bit_along ||
+        outputs[k].candidates.empty()) {
+      continue;
+    }
+    // The bit was measured for the stage's best candidate: use it only when the final pixel
+    // is that candidate (refined by a few pixels at most), shifted with it.
+    const PixelPoint& best = outputs[k].candidates.front().pixel;
+    if (std::hypot(cr.pixel->c - best.c, cr.pixel->r - best.r) > 3.0) continue;
+    BitObservation b;
+    b.camera = k;
+    b.bwb = *cr.pixel;
+    b.along = {outputs[k].bit_along->c + cr.pixel->c - best.c,
+               outputs[k].bit_along->r + cr.pixel->r - best.r};
+    b.sigma_px = outputs[k].candidates.front().sigma_px;
+    bits.push_back(b);
+  }
+  if (options_.bwb_model && ref.has_fix) {
+    const Clock::time_point t2 = Clock::now();
+    if (bits.size() >= 2) {
+      TipOptions axis_options = options_.tip;
+      axis_options.min_plane_angle_ratio =
+          std::max(axis_options.min_plane_angle_ratio, options_.bwb_min_axis_ratio);
+      try {
+        previous_axis_ = EstimateBitDirection(rig_, ref.point, bits, axis_options);
+      } catch (const GeometryError&) {
+        // Too few or too parallel planes: keep the last good axis.
+      }
+    }
+    if (previous_axis_) ApplyBwbModel(rig_, *previous_axis_, options_.bwb, &ref);
+    timer_.Add("bwb model", MsSince(t2));
+  }
+
+  // Tip, from the (corrected) centre.
   rec.has_fix = ref.has_fix;
   rec.geometry = GeometrySourceName(ref.geometry);
   if (ref.has_fix) {
@@ -174,25 +220,6 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     rec.sigma0_px = ref.sigma0_px;
     if (options_.estimate_tip) {
       const Clock::time_point t2 = Clock::now();
-      std::vector<BitObservation> bits;
-      for (int k = 0; k < n; ++k) {
-        const CameraRefinement& cr = ref.cameras[k];
-        if (!cr.used || !cr.pixel || !answered[k] || !outputs[k].bit_along ||
-            outputs[k].candidates.empty()) {
-          continue;
-        }
-        // The bit was measured for the stage's best candidate: use it only when the final pixel
-        // is that candidate (refined by a few pixels at most), shifted with it.
-        const PixelPoint& best = outputs[k].candidates.front().pixel;
-        if (std::hypot(cr.pixel->c - best.c, cr.pixel->r - best.r) > 3.0) continue;
-        BitObservation b;
-        b.camera = k;
-        b.bwb = *cr.pixel;
-        b.along = {outputs[k].bit_along->c + cr.pixel->c - best.c,
-                   outputs[k].bit_along->r + cr.pixel->r - best.r};
-        b.sigma_px = outputs[k].candidates.front().sigma_px;
-        bits.push_back(b);
-      }
       try {
         if (bits.size() >= 2) {
           rec.tip = EstimateTip(rig_, ref.point, ref.covariance, bits, options_.tip).tip;
@@ -218,7 +245,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     rec.n_cameras += cr.used;
     if (answered[k]) workers_[k].processor->Feedback(cr);
   }
-  previous_ = ref.has_fix ? std::optional<Eigen::Vector3d>(ref.point) : std::nullopt;
+  // The refinement's own point: its projections are where the matches are (the apparent
+  // centres), for the next frame's hints and re-search.
+  previous_ = refined.has_fix ? std::optional<Eigen::Vector3d>(refined.point) : std::nullopt;
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);
   return rec;

@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "estimation/bwb_model.h"
 #include "estimation/camera.h"
 #include "estimation/correspondence.h"
 #include "estimation/refinement.h"
@@ -66,6 +67,17 @@ struct TrackerOptions {
   CorrespondenceOptions correspondence;
   TipOptions tip;
   bool estimate_tip = true;
+  // The BWB centre model (estimation/bwb_model.h): the final adjustment of a fix intersects the
+  // matched centres as images of C + k r n_i, with the chuck axis from the used cameras' bit
+  // lines (or the previous frame's axis), so that the reported centre, covariance and tip are
+  // the chuck's, not the flat template's. Off: the plain intersection of the refinement.
+  bool bwb_model = true;
+  BwbModelOptions bwb;
+  // The chuck axis is taken from the bit planes only when they are this well conditioned (the
+  // middle/largest singular value of the stacked plane normals, tip.h; 0.3 ~ planes 33 deg
+  // apart), because an axis error of a degree moves the centre by ~0.4 mm; otherwise the last
+  // well-conditioned axis is used, and without one the centre is the plain intersection.
+  double bwb_min_axis_ratio = 0.3;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
@@ -109,7 +121,8 @@ class Tracker {
   Rig rig_;
   TrackerOptions options_;
   std::vector<Worker> workers_;
-  std::optional<Eigen::Vector3d> previous_;
+  std::optional<Eigen::Vector3d> previous_;  // the refinement's (plain) point of the last fix
+  std::optional<Eigen::Vector3d> previous_axis_;  // the last chuck axis measured, unit
   StageTimer timer_;
 };
 

@@ -20,8 +20,9 @@ Eigen::Vector3d TruthAt(int64_t frame) {
 }
 const Eigen::Vector3d kBitDir = Eigen::Vector3d(0.2, 0.1, -0.97).normalized();
 
-// Detects the target at its true projection (plus noise) among four decoys in detection mode,
-// and tracks it in tracking mode; optionally sleeps to be late.
+// Detects the target where a flat template match sees it (the projection of the BWB model's
+// apparent centre, estimation/bwb_model.h, plus noise) among four decoys in detection mode, and
+// tracks it in tracking mode; optionally sleeps to be late.
 class StandIn : public CameraProcessor {
  public:
   StandIn(const Camera& cam, int seed, int late_every = 0)
@@ -68,7 +69,7 @@ class StandIn : public CameraProcessor {
  private:
   PixelPoint Truth() const {
     PixelPoint p;
-    cam_.ProjectToPixel(TruthAt(frame_), &p);
+    PredictBwbPixel(cam_, TruthAt(frame_), kBitDir, BwbModelOptions(), &p);
     return p;
   }
   Camera cam_;
@@ -93,37 +94,70 @@ FrameSet MakeSet(const Rig& rig, int64_t i, int missing_camera = -1) {
   return set;
 }
 
-TEST(Tracker, FollowsTheTrajectoryWithTipAndRecoversFromMissingAndLateCameras) {
-  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+struct RunSummary {
+  int fixes = 0, late_seen = 0, with_tip = 0;
+  double max_err_m = 0.0, max_tip_err_m = 0.0, mean_err_m = 0.0;
+};
+
+RunSummary RunTracker(const Rig& rig, const TrackerOptions& opt, StageTimer* timer = nullptr) {
   std::vector<std::unique_ptr<CameraProcessor>> stages;
   for (int k = 0; k < 4; ++k) {
     stages.push_back(std::make_unique<StandIn>(rig.cameras[k], 10 + k, k == 2 ? 7 : 0));
   }
-  TrackerOptions opt;
-  opt.tip.bit_length_m = 0.1;
-  opt.camera_timeout_ms = 60.0;
   Tracker tracker(rig, std::move(stages), opt);
-  int fixes = 0, late_seen = 0, with_tip = 0;
-  double max_err = 0.0;
+  RunSummary s;
   for (int64_t i = 1; i <= 60; ++i) {
     const TrackRecord r = tracker.Process(MakeSet(rig, i, i % 10 == 5 ? 1 : -1));
     if (i % 10 == 5) {
       EXPECT_EQ(r.cameras[1].mode, "missing");
     }
-    late_seen += r.cameras[2].mode == "late";
+    s.late_seen += r.cameras[2].mode == "late";
     if (!r.has_fix) continue;
-    ++fixes;
-    max_err = std::max(max_err, (r.xyz - TruthAt(i)).norm());
+    ++s.fixes;
+    const double err = (r.xyz - TruthAt(i)).norm();
+    // Frame 1 is detection mode, where the stand-ins' bit line belongs to a decoy: no chuck axis
+    // is known yet and the centre stays the plain intersection's.
+    if (i > 1) s.max_err_m = std::max(s.max_err_m, err);
+    s.mean_err_m += err;
     if (r.tip) {
-      ++with_tip;
-      EXPECT_LT((*r.tip - (TruthAt(i) + 0.1 * kBitDir)).norm(), 0.01) << i;
+      ++s.with_tip;
+      s.max_tip_err_m =
+          std::max(s.max_tip_err_m, (*r.tip - (TruthAt(i) + 0.1 * kBitDir)).norm());
     }
   }
-  EXPECT_EQ(fixes, 60);
-  EXPECT_LT(max_err, 0.005);
-  EXPECT_GT(late_seen, 3);
-  EXPECT_GT(with_tip, 40);
-  EXPECT_GT(tracker.timer().samples().at("total").size(), 0u);
+  s.mean_err_m /= std::max(1, s.fixes);
+  if (timer) *timer = tracker.timer();
+  return s;
+}
+
+TEST(Tracker, FollowsTheTrajectoryWithTipAndRecoversFromMissingAndLateCameras) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  TrackerOptions opt;
+  opt.tip.bit_length_m = 0.1;
+  opt.camera_timeout_ms = 60.0;
+  StageTimer timer;
+  const RunSummary s = RunTracker(rig, opt, &timer);
+  EXPECT_EQ(s.fixes, 60);
+  // 0.3 px of noise at ~3 m: sigma about 0.5 mm per coordinate.
+  EXPECT_LT(s.max_err_m, 0.003);
+  EXPECT_LT(s.max_tip_err_m, 0.01);
+  EXPECT_GT(s.late_seen, 3);
+  EXPECT_GT(s.with_tip, 40);
+  EXPECT_GT(timer.samples().at("total").size(), 0u);
+  EXPECT_GT(timer.samples().at("bwb model").size(), 0u);
+}
+
+TEST(Tracker, WithoutTheBwbModelTheCentreIsTheTemplatesNotTheChucks) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  TrackerOptions opt;
+  opt.tip.bit_length_m = 0.1;
+  opt.camera_timeout_ms = 60.0;
+  opt.bwb_model = false;
+  const RunSummary s = RunTracker(rig, opt);
+  EXPECT_EQ(s.fixes, 60);
+  // The stand-ins' matches are offset by k r = 22 mm towards each camera (along the rays it does
+  // not show): the plain intersection is off by several mm (7.6 mm mean measured).
+  EXPECT_GT(s.mean_err_m, 0.005);
 }
 
 }  // namespace
