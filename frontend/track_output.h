@@ -36,6 +36,9 @@ struct TrackRecord {
   Eigen::Vector3d xyz = Eigen::Vector3d::Zero();     // BWB centre, m
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // m^2
   std::optional<Eigen::Vector3d> tip;                // m
+  // The unit chuck axis the BWB centre model used for xyz (estimation/bwb_model.h), when it was
+  // applied: with the cameras' c, r it gives the per-camera observation model (not in the CSV).
+  std::optional<Eigen::Vector3d> bwb_axis;
   int n_cameras = 0;                                 // cameras in the adjustment
   double sigma0_px = 0.0;
   std::string geometry;                              // "current", "previous", "none"

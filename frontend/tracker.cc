@@ -207,7 +207,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         // Too few or too parallel planes: keep the last good axis.
       }
     }
-    if (previous_axis_) ApplyBwbModel(rig_, *previous_axis_, options_.bwb, &ref);
+    if (previous_axis_ && ApplyBwbModel(rig_, *previous_axis_, options_.bwb, &ref)) {
+      rec.bwb_axis = previous_axis_;
+    }
     timer_.Add("bwb model", MsSince(t2));
   }
 

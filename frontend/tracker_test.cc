@@ -97,6 +97,8 @@ FrameSet MakeSet(const Rig& rig, int64_t i, int missing_camera = -1) {
 struct RunSummary {
   int fixes = 0, late_seen = 0, with_tip = 0;
   double max_err_m = 0.0, max_tip_err_m = 0.0, mean_err_m = 0.0;
+  int with_axis = 0;
+  double max_axis_err_rad = 0.0;
 };
 
 RunSummary RunTracker(const Rig& rig, const TrackerOptions& opt, StageTimer* timer = nullptr) {
@@ -115,6 +117,11 @@ RunSummary RunTracker(const Rig& rig, const TrackerOptions& opt, StageTimer* tim
     if (!r.has_fix) continue;
     ++s.fixes;
     const double err = (r.xyz - TruthAt(i)).norm();
+    if (r.bwb_axis) {
+      ++s.with_axis;
+      s.max_axis_err_rad = std::max(s.max_axis_err_rad,
+                                    std::acos(std::min(1.0, std::abs(r.bwb_axis->dot(kBitDir)))));
+    }
     // Frame 1 is detection mode, where the stand-ins' bit line belongs to a decoy: no chuck axis
     // is known yet and the centre stays the plain intersection's.
     if (i > 1) s.max_err_m = std::max(s.max_err_m, err);
@@ -145,6 +152,9 @@ TEST(Tracker, FollowsTheTrajectoryWithTipAndRecoversFromMissingAndLateCameras) {
   EXPECT_GT(s.with_tip, 40);
   EXPECT_GT(timer.samples().at("total").size(), 0u);
   EXPECT_GT(timer.samples().at("bwb model").size(), 0u);
+  // Every fix after the first (see RunTracker) used the model, with the axis of the bit lines.
+  EXPECT_EQ(s.with_axis, 59);
+  EXPECT_LT(s.max_axis_err_rad, 0.02);
 }
 
 TEST(Tracker, WithoutTheBwbModelTheCentreIsTheTemplatesNotTheChucks) {
@@ -158,6 +168,7 @@ TEST(Tracker, WithoutTheBwbModelTheCentreIsTheTemplatesNotTheChucks) {
   // The stand-ins' matches are offset by k r = 22 mm towards each camera (along the rays it does
   // not show): the plain intersection is off by several mm (7.6 mm mean measured).
   EXPECT_GT(s.mean_err_m, 0.005);
+  EXPECT_EQ(s.with_axis, 0);
 }
 
 }  // namespace
