@@ -1,5 +1,6 @@
 #include "estimation/bwb_model.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
@@ -20,6 +21,10 @@ bool BwbModelOptions::Check(std::string* error) const {
   }
   if (!(k >= 0.0 && k <= 2.0)) {
     *error = "k must be in [0, 2] chuck radii";
+    return false;
+  }
+  if (!(along_sigma_scale > 0.0) || !(across_sigma_scale > 0.0)) {
+    *error = "along_sigma_scale and across_sigma_scale must be > 0";
     return false;
   }
   if (max_iterations < 1) {
@@ -107,6 +112,29 @@ IntersectionResult IntersectBwbCentre(const Rig& rig,
     ideal[i] = {p.x, p.y};
     w[i] = ObservationSqrtInformation(cam, obs[i].measured, obs[i].sigma_mm,
                                       intersection.weight_model);
+    // The along/across split: the projected axis' direction at the apparent centre of the start,
+    // in measured photo coordinates; covariance sa^2 u u^T + sc^2 v v^T, propagated through the
+    // lens correction as ObservationSqrtInformation does.
+    PhotoPoint p0, p1;
+    const Eigen::Vector3d x =
+        ApparentBwbCentre(result.point, axis, cam.center(), options.offset_m(), nullptr);
+    if ((options.along_sigma_scale != 1.0 || options.across_sigma_scale != 1.0) &&
+        cam.ProjectToPhoto(x, &p0) == ProjectionStatus::kOk &&
+        cam.ProjectToPhoto(x + 0.01 * axis, &p1) == ProjectionStatus::kOk) {
+      Eigen::Vector2d u(p1.x - p0.x, p1.y - p0.y);
+      if (u.norm() > 1e-9) {
+        u.normalize();
+        const Eigen::Vector2d v(-u.y(), u.x());
+        const double sa = obs[i].sigma_mm * options.along_sigma_scale;
+        const double sc = obs[i].sigma_mm * options.across_sigma_scale;
+        const Eigen::Matrix2d j = intersection.weight_model == WeightModel::kPropagated
+                                      ? cam.CorrectPhotoJacobian(obs[i].measured)
+                                      : Eigen::Matrix2d::Identity();
+        const Eigen::Matrix2d cov =
+            j * (sa * sa * u * u.transpose() + sc * sc * v * v.transpose()) * j.transpose();
+        w[i] = Eigen::LLT<Eigen::Matrix2d>(cov.inverse()).matrixU();
+      }
+    }
   }
   auto camera_list = [&] {
     std::string s;

@@ -16,7 +16,8 @@
 //
 // IntersectBwbCentre is the space intersection of Eq. 2.19-2.21 with that model in place of the
 // plain collinearity point: e_i = CorrectPhoto(measured_i) - collinearity(X_i(C)), Gauss-Markov
-// (LESS) iterated, with the observations weighted as in intersection.h / network.h.
+// (LESS) iterated, with the observations weighted as in intersection.h / network.h, except that
+// a match's sigma is split along and across the projected axis (BwbModelOptions).
 #ifndef COLLINEAR_ESTIMATION_BWB_MODEL_H_
 #define COLLINEAR_ESTIMATION_BWB_MODEL_H_
 
@@ -42,6 +43,13 @@ struct BwbModelOptions {
   // every 3rd frame, 745 matches with rho >= 0.6 and theta 50-90 deg: least-squares k = 0.883,
   // 0.82-0.91 by theta), seeded at the true centre's projection.
   double k = 0.88;
+  // The matches scatter unequally along and across the projected axis (the flat template fits
+  // the stripe edges well, the chuck's silhouette less so): a match's sigma_px is split into
+  // sigma_px * along_sigma_scale along the projected axis and sigma_px * across_sigma_scale
+  // across it (dimensionless; both 1: isotropic). Measured on the rendered room sequence: 0.17 px
+  // along and 0.63 px across, i.e. 0.37 and 1.37 of their rms 0.46 px.
+  double along_sigma_scale = 0.37;
+  double across_sigma_scale = 1.37;
   // Upper bound on Gauss-Markov iterations after the plain intersection's start.
   int max_iterations = 20;
   double tolerance_m = 1e-9;  // converged when every update component is below this, m

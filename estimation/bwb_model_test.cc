@@ -122,9 +122,11 @@ TEST(BwbModelTest, RecoversTheCentreExactlyWhereThePlainIntersectionIsOff) {
   }
 }
 
+// Noise along and across each camera's projected axis with the model's sigmas: the scatter of
+// the estimates matches the reported covariance, and sigma0 is 1.
 TEST(BwbModelTest, CovarianceMatchesMonteCarloScatter) {
   const Rig rig = RoomRig();
-  BwbModelOptions opt;
+  BwbModelOptions opt;  // along 0.37, across 1.37 of sigma_px
   const double sigma_px = 0.3;
   const auto clean = ModelObservations(rig, kCentre, Axis(), opt.offset_m(), sigma_px);
   const Eigen::Matrix3d predicted = IntersectBwbCentre(rig, clean, Axis(), opt).covariance;
@@ -137,9 +139,16 @@ TEST(BwbModelTest, CovarianceMatchesMonteCarloScatter) {
     auto obs = clean;
     for (IntersectionObservation& o : obs) {
       const Camera& cam = rig.cameras[o.camera];
+      PixelPoint p0, p1;
+      const Eigen::Vector3d x = ApparentByAngles(kCentre, Axis(), cam.center(), opt.offset_m());
+      cam.ProjectToPixel(x, &p0);
+      cam.ProjectToPixel(x + 0.01 * Axis(), &p1);
+      const Eigen::Vector2d u = Eigen::Vector2d(p1.c - p0.c, p1.r - p0.r).normalized();
+      const Eigen::Vector2d d = opt.along_sigma_scale * noise(rng) * u +
+                                opt.across_sigma_scale * noise(rng) * Eigen::Vector2d(-u.y(), u.x());
       PixelPoint px = cam.PhotoToPixel(o.measured);
-      px.c += noise(rng);
-      px.r += noise(rng);
+      px.c += d.x();
+      px.r += d.y();
       o.measured = cam.PixelToPhoto(px);
     }
     const IntersectionResult r = IntersectBwbCentre(rig, obs, Axis(), opt);

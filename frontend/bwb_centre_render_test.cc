@@ -174,15 +174,17 @@ TEST(BwbCentreRenderTest, ModelRemovesTheTemplateBiasFromTheIntersection) {
   // The matcher's offset is the model's, within 15%.
   EXPECT_NEAR(k_fit, model.k, 0.15 * model.k);
   EXPECT_LT(rms_across_px, 1.0);
-  // The model halves the error; what remains comes from the matcher's scatter across the axis
-  // (~0.5 px rms), not from the offset (measured on these 8 poses: plain 3.6 mm, model 1.8 mm,
-  // with the axis from refined template angles 1.6 mm). The 1 mm is not reached.
+  // The model removes most of the error; what remains comes from the matcher's scatter across
+  // the axis (~0.5 px rms), not from the offset. Measured on these 8 poses (2-3 cameras each):
+  // plain 3.59 mm, model 1.33 mm with the true axis, 1.16 mm with the axis from the refined
+  // template angles (isotropic weights instead of the along/across split: 1.80 mm). The issue's
+  // 1 mm is not reached.
   EXPECT_GT(rms_plain_mm, 3.0);
-  EXPECT_LT(rms_model_mm, 0.6 * rms_plain_mm);
-  EXPECT_LT(rms_model_mm, 2.5);
-  EXPECT_LT(rms_axis_mm, 2.5);
+  EXPECT_LT(rms_model_mm, 0.45 * rms_plain_mm);
+  EXPECT_LT(rms_model_mm, 1.6);
+  EXPECT_LT(rms_axis_mm, 1.6);
   ASSERT_EQ(num_image_axis, num_fixes);
-  EXPECT_LT(rms_image_axis_mm, 2.5);
+  EXPECT_LT(rms_image_axis_mm, 1.6);
   EXPECT_LT(rms_angle_deg, 1.5);
 }
 

@@ -140,6 +140,8 @@ RunSummary RunTracker(const Rig& rig, const TrackerOptions& opt, StageTimer* tim
 TEST(Tracker, FollowsTheTrajectoryWithTipAndRecoversFromMissingAndLateCameras) {
   const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
   TrackerOptions opt;
+  // The stand-ins' noise is isotropic: so are the model's weights here.
+  opt.bwb.along_sigma_scale = opt.bwb.across_sigma_scale = 1.0;
   opt.tip.bit_length_m = 0.1;
   opt.camera_timeout_ms = 60.0;
   StageTimer timer;
