@@ -17,6 +17,7 @@
 #include "estimation/atomic_file.h"
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
+#include "estimation/track_smoother.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
 #include "frontend/gige_source.h"
@@ -46,6 +47,14 @@ DEFINE_double(match_sigma_px, 0.3, "a priori sigma of a measured BWB centre, px"
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
+DEFINE_string(smoother, "none",
+              "none, or window: the 3D track re-estimated over the last --window frame sets "
+              "with a constant-velocity prior (CSV/JSON carry it, the report compares it)");
+DEFINE_double(smoother_accel_sigma, 2.0,
+              "smoother: sigma of the target's acceleration per axis, m/s^2");
+// --window is DEFINEd by lk_main.cc (Lucas-Kanade window side, default 21); for track it is the
+// smoother's window in frame sets, 5 when not given.
+DECLARE_int32(window);
 
 namespace collinear {
 namespace apps {
@@ -200,7 +209,20 @@ int TrackMain() {
     truth = ReadTruth(path);
     has_truth = true;
   }
+  std::unique_ptr<TrackSmoother> smoother;
+  if (SmootherKindFromName(FLAGS_smoother) == SmootherKind::kWindow) {
+    TrackSmootherOptions sopt;
+    sopt.window =
+        gflags::GetCommandLineFlagInfoOrDie("window").is_default ? 5 : FLAGS_window;
+    sopt.accel_sigma_mps2 = FLAGS_smoother_accel_sigma;
+    if (!sopt.Check(&error)) {
+      const std::string flag = error.rfind("window", 0) == 0 ? "--window" : "--smoother_accel_sigma";
+      throw InputError("", 0, flag, error);
+    }
+    smoother = std::make_unique<TrackSmoother>(rig, sopt);
+  }
   TrackWriter::Options wopt;
+  wopt.smoother_columns = smoother != nullptr;
   wopt.csv_path = FLAGS_output;
   wopt.json_stdout = FLAGS_json;
   wopt.udp_destination = FLAGS_udp;
@@ -219,6 +241,25 @@ int TrackMain() {
     // when it is served from a dataset (frame_id), so truth can be matched.
     if (!set.frames.empty() && set.frames.front().frame_id >= 0 && !dataset_dir.empty()) {
       rec.frame = set.frames.front().frame_id;
+    }
+    if (smoother) {
+      // The refinement's observations re-estimated with the last frames'; a source whose clock
+      // does not advance starts the smoother again.
+      std::vector<SmootherObservation> obs;
+      for (const UsedObservation& u : rec.observations) {
+        SmootherObservation o;
+        o.camera = u.camera;
+        o.pixel = {u.c, u.r};
+        o.sigma_px = u.sigma_px;
+        obs.push_back(o);
+      }
+      if (!records.empty() && rec.t_ns <= records.back().t_ns) smoother->Reset();
+      const SmootherEstimate est = smoother->AddFrame(rec.t_ns, obs);
+      rec.smoother_on = true;
+      rec.has_smoothed = est.has_estimate;
+      rec.smoothed_xyz = est.xyz;
+      rec.smoothed_covariance = est.covariance;
+      rec.smoother_ms = est.solve_ms;
     }
     writer.Write(rec);
     mosaic.Show(set, rec);

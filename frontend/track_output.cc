@@ -15,6 +15,8 @@ namespace collinear {
 
 const char kTrackCsvHeader[] =
     "frame,t_ns,X,Y,Z,sX,sY,sZ,tip_X,tip_Y,tip_Z,n_cameras,latency_ms";
+const char kTrackCsvSmootherColumns[] =
+    ",smooth_X,smooth_Y,smooth_Z,smooth_sX,smooth_sY,smooth_sZ,smoother_ms";
 
 namespace {
 std::string Fmt(double v, int decimals) {
@@ -48,6 +50,18 @@ std::string TrackCsvLine(const TrackRecord& r) {
     out << ",,,";
   }
   out << r.n_cameras << "," << Fmt(r.latency_ms, 3);
+  if (r.smoother_on) {
+    const Eigen::Vector3d& x = r.smoothed_xyz;
+    const Eigen::Matrix3d& c = r.smoothed_covariance;
+    if (r.has_smoothed) {
+      out << "," << Fmt(x.x(), 6) << "," << Fmt(x.y(), 6) << "," << Fmt(x.z(), 6) << ","
+          << Fmt(std::sqrt(c(0, 0)), 6) << "," << Fmt(std::sqrt(c(1, 1)), 6) << ","
+          << Fmt(std::sqrt(c(2, 2)), 6);
+    } else {
+      out << ",,,,,,";
+    }
+    out << "," << Fmt(r.smoother_ms, 3);
+  }
   return out.str();
 }
 
@@ -67,7 +81,16 @@ std::string TrackJsonLine(const TrackRecord& r) {
     out << ",\"sigma0_px\":" << Fmt(r.sigma0_px, 3);
   }
   out << ",\"geometry\":" << JsonString(r.geometry) << ",\"n_cameras\":" << r.n_cameras
-      << ",\"latency_ms\":" << Fmt(r.latency_ms, 3) << ",\"cameras\":[";
+      << ",\"latency_ms\":" << Fmt(r.latency_ms, 3);
+  if (r.smoother_on && r.has_smoothed) {
+    out << ",\"smoothed_xyz\":[" << Fmt(r.smoothed_xyz.x(), 6) << ","
+        << Fmt(r.smoothed_xyz.y(), 6) << "," << Fmt(r.smoothed_xyz.z(), 6)
+        << "],\"smoothed_cov\":[";
+    for (int i = 0; i < 9; ++i) out << (i ? "," : "") << r.smoothed_covariance(i / 3, i % 3);
+    out << "]";
+  }
+  if (r.smoother_on) out << ",\"smoother_ms\":" << Fmt(r.smoother_ms, 3);
+  out << ",\"cameras\":[";
   for (size_t i = 0; i < r.cameras.size(); ++i) {
     const CameraTrackState& c = r.cameras[i];
     out << (i ? "," : "") << "{\"camera\":" << JsonString(c.camera)
@@ -87,7 +110,8 @@ TrackWriter::TrackWriter(const Options& options) : json_stdout_(options.json_std
   if (!options.csv_path.empty()) {
     csv_ = std::fopen(options.csv_path.c_str(), "w");
     if (csv_ == nullptr) throw InputError(options.csv_path, 0, "", "cannot write the track file");
-    std::fprintf(csv_, "%s\n", kTrackCsvHeader);
+    std::fprintf(csv_, "%s%s\n", kTrackCsvHeader,
+                 options.smoother_columns ? kTrackCsvSmootherColumns : "");
     std::fflush(csv_);
   }
   if (!options.udp_destination.empty()) {

@@ -29,6 +29,13 @@ struct CameraTrackState {
   std::string status;      // frame status / degradation reason, "" when ok
 };
 
+// One 2D observation the refinement used in the frame's 3D adjustment (the smoother's input).
+struct UsedObservation {
+  int camera = -1;        // rig index
+  double c = 0.0, r = 0.0;  // the final match, px
+  double sigma_px = 1.0;  // its a priori sigma, px
+};
+
 struct TrackRecord {
   int64_t frame = -1;
   int64_t t_ns = 0;
@@ -41,10 +48,21 @@ struct TrackRecord {
   std::string geometry;                              // "current", "previous", "none"
   double latency_ms = 0.0;                           // frame set complete -> result, ms
   std::vector<CameraTrackState> cameras;
+  std::vector<UsedObservation> observations;         // the adjustment's, camera order
+  // The sliding-window smoother's filtered estimate of this frame (--smoother=window).
+  bool smoother_on = false;                          // the run has a smoother: CSV/JSON carry it
+  bool has_smoothed = false;                         // it has an estimate this frame
+  Eigen::Vector3d smoothed_xyz = Eigen::Vector3d::Zero();            // m
+  Eigen::Matrix3d smoothed_covariance = Eigen::Matrix3d::Zero();     // m^2
+  double smoother_ms = 0.0;                          // its solve time this frame, ms
 };
 
 // The CSV header of issue 5, exactly.
 extern const char kTrackCsvHeader[];
+// Appended to the header when the run has a smoother (TrackRecord::smoother_on):
+// ",smooth_X,smooth_Y,smooth_Z,smooth_sX,smooth_sY,smooth_sZ,smoother_ms" (empty position fields in
+// a frame without a smoothed estimate).
+extern const char kTrackCsvSmootherColumns[];
 
 // One CSV line (no newline) and one JSON object (no newline).
 std::string TrackCsvLine(const TrackRecord& r);
@@ -58,6 +76,7 @@ class TrackWriter {
     std::string csv_path;         // "" = none
     bool json_stdout = false;
     std::string udp_destination;  // "host:port", "" = none (e.g. 127.0.0.1:5005)
+    bool smoother_columns = false;  // the CSV header carries kTrackCsvSmootherColumns
   };
   // Throws InputError naming the path or destination when it cannot be opened.
   explicit TrackWriter(const Options& options);

@@ -116,7 +116,67 @@ void AccuracyTable(std::ostringstream& out, const char* what, const Accuracy& a)
     out << line;
   }
 }
+// The records with the smoother's filtered estimates in place of the per-frame ones.
+std::vector<TrackRecord> SmoothedRecords(const std::vector<TrackRecord>& records) {
+  std::vector<TrackRecord> out;
+  out.reserve(records.size());
+  for (const TrackRecord& r : records) {
+    TrackRecord s;
+    s.frame = r.frame;
+    s.t_ns = r.t_ns;
+    s.has_fix = r.has_smoothed;
+    s.xyz = r.smoothed_xyz;
+    s.covariance = r.smoothed_covariance;
+    out.push_back(s);
+  }
+  return out;
+}
+
 }  // namespace
+
+std::string FormatSmootherComparison(const std::vector<TrackRecord>& records,
+                                     const std::map<int64_t, TruthRecord>* truth) {
+  std::ostringstream out;
+  std::vector<double> solve_ms;
+  int estimates = 0;
+  for (const TrackRecord& r : records) {
+    if (!r.smoother_on) continue;
+    solve_ms.push_back(r.smoother_ms);
+    estimates += r.has_smoothed;
+  }
+  if (solve_ms.empty()) return "";
+  char line[320];
+  std::snprintf(line, sizeof(line),
+                "sliding-window smoother: estimate in %d of %zu frame sets; solve time median "
+                "%.3f ms, p99 %.3f ms, max %.3f ms\n",
+                estimates, solve_ms.size(), PercentileOf(solve_ms, 50), PercentileOf(solve_ms, 99),
+                *std::max_element(solve_ms.begin(), solve_ms.end()));
+  out << line;
+  if (truth == nullptr) return out.str();
+  const std::vector<TrackRecord> smoothed = SmoothedRecords(records);
+  AccuracyTable(out, "BWB centre, smoother (filtered newest)", CompareWithTruth(smoothed, *truth, false));
+  AccuracyTable(out, "BWB centre, per-frame intersection", CompareWithTruth(records, *truth, false));
+  // The same frames for both: those where each has a result.
+  std::vector<TrackRecord> both_frame, both_smooth;
+  for (size_t i = 0; i < records.size(); ++i) {
+    if (records[i].has_fix && smoothed[i].has_fix) {
+      both_frame.push_back(records[i]);
+      both_smooth.push_back(smoothed[i]);
+    }
+  }
+  const Accuracy a = CompareWithTruth(both_smooth, *truth, false);
+  const Accuracy b = CompareWithTruth(both_frame, *truth, false);
+  if (a.num_fixes > 0) {
+    std::snprintf(line, sizeof(line),
+                  "on the %d frames where both have a result: 3D RMSE smoother %.3f mm, "
+                  "intersection %.3f mm; per axis X %.3f/%.3f, Y %.3f/%.3f, Z %.3f/%.3f mm\n",
+                  a.num_fixes, a.rmse_3d_m * 1e3, b.rmse_3d_m * 1e3, a.axis[0].rms_m * 1e3,
+                  b.axis[0].rms_m * 1e3, a.axis[1].rms_m * 1e3, b.axis[1].rms_m * 1e3,
+                  a.axis[2].rms_m * 1e3, b.axis[2].rms_m * 1e3);
+    out << line;
+  }
+  return out.str();
+}
 
 std::string FormatTrackReport(const std::vector<TrackRecord>& records,
                               const std::map<int64_t, TruthRecord>* truth,
@@ -145,6 +205,7 @@ std::string FormatTrackReport(const std::vector<TrackRecord>& records,
     AccuracyTable(out, "BWB centre", CompareWithTruth(records, *truth, false));
     AccuracyTable(out, "drill-bit tip", CompareWithTruth(records, *truth, true));
   }
+  out << FormatSmootherComparison(records, truth);
   return out.str();
 }
 

@@ -69,6 +69,13 @@ std::string FormatTrackReport(const std::vector<TrackRecord>& records,
                               const StageTimer& timer,
                               double wall_s);
 
+// When the records carry the sliding-window smoother (TrackRecord::smoother_on): its solve time
+// (median, p99, max) and, against the truth when given, its accuracy next to the per-frame
+// intersection's (per axis, and on the frames where both have a result); "" otherwise. Part of
+// FormatTrackReport.
+std::string FormatSmootherComparison(const std::vector<TrackRecord>& records,
+                                     const std::map<int64_t, TruthRecord>* truth);
+
 // The trajectory in plan (X-Y) and two elevations (X-Z, Y-Z), colour running with time like
 // Figure 3.15, the truth in grey when given; written atomically as PNG.
 void PlotTrajectory(const std::string& path,

@@ -216,6 +216,17 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     if (answered[k] && !outputs[k].candidates.empty()) cs.score = outputs[k].candidates.front().score;
     rec.n_cameras += cr.used;
+    if (cr.used && cr.pixel) {
+      // The match's a priori sigma: the chosen one's, else the stage's best candidate's.
+      double sigma_px = 1.0;
+      if (answered[k] && !outputs[k].candidates.empty()) {
+        sigma_px = outputs[k].candidates.front().sigma_px;
+      }
+      for (const CameraMatch& m : chosen) {
+        if (m.camera == k) sigma_px = m.sigma_px;
+      }
+      rec.observations.push_back({k, cr.pixel->c, cr.pixel->r, sigma_px});
+    }
     if (answered[k]) workers_[k].processor->Feedback(cr);
   }
   previous_ = ref.has_fix ? std::optional<Eigen::Vector3d>(ref.point) : std::nullopt;
