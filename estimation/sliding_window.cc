@@ -23,6 +23,9 @@ bool SlidingWindowOptions::Check(std::string* error) const {
   if (!(gradient_tolerance >= 0.0)) return fail("gradient_tolerance must be >= 0");
   if (!(parameter_tolerance >= 0.0)) return fail("parameter_tolerance must be >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (!(initial_trust_region_radius > 0.0)) {
+    return fail("initial_trust_region_radius must be > 0");
+  }
   return true;
 }
 
@@ -245,6 +248,7 @@ void SlidingWindow::Solve() {
   options.gradient_tolerance = options_.gradient_tolerance;
   options.parameter_tolerance = options_.parameter_tolerance;
   options.num_threads = options_.num_threads;
+  options.initial_trust_region_radius = options_.initial_trust_region_radius;
   options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);

@@ -39,6 +39,10 @@ struct SlidingWindowOptions {
   double gradient_tolerance = 1e-14;   // max norm of the gradient at convergence
   double parameter_tolerance = 1e-12;  // relative step size at convergence
   int num_threads = 1;                 // small problems: threads cost more than they save
+  // Levenberg-Marquardt's first trust region (Ceres' default 1e4). A large one starts with
+  // Gauss-Newton steps, which a window with very stiff residuals (track_smoother.h) needs: the
+  // damping is scaled by diag(J^T J), which the stiff rows dominate.
+  double initial_trust_region_radius = 1e4;
 
   bool Check(std::string* error) const;
 };

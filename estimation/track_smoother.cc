@@ -223,6 +223,9 @@ bool TrackSmoother::Start(int64_t t_ns, const std::vector<SmootherObservation>& 
   wo.gradient_tolerance = options_.gradient_tolerance;
   wo.parameter_tolerance = options_.parameter_tolerance;
   wo.num_threads = 1;
+  // The copy identity is ~1e7 times stiffer than the rest: start with Gauss-Newton steps (the
+  // problem is nearly linear near the intersection), else LM needs ~8 iterations to open up.
+  wo.initial_trust_region_radius = 1e16;
   window_ = std::make_unique<SlidingWindow>(6, wo);
   FrameTerms terms;
   terms.t_ns = t_ns;

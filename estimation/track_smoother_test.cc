@@ -342,9 +342,9 @@ RmseRun RunSmooth(int window, SlidingWindowOptions::Oldest oldest) {
 // A smooth trajectory (30 Hz, 0.5 px, sigma_a set to its RMS acceleration), window of 5. At 30 Hz
 // a frame interval's acceleration (sigma_a dt^2 = 0.56 mm) is comparable to a frame's
 // intersection error (~1 mm per axis), so the prior helps the newest (filtered) estimate only
-// modestly: measured 3D RMSE 0.88 of the intersection's (both policies); it helps the smoothed
-// states behind it a lot: 0.53 one frame back, 0.51-0.52 two frames back. The test holds 0.92,
-// 0.60 and 0.56, and every axis better than the intersection.
+// modestly: measured 3D RMSE 0.87-0.88 of the intersection's (both policies); it helps the
+// smoothed states behind it a lot: 0.53-0.54 one frame back, 0.52-0.53 two frames back. The test
+// holds 0.92, 0.60 and 0.56, and every axis better than the intersection.
 TEST(TrackSmoother, LowerRmseThanPerFrameIntersection) {
   for (auto oldest : {SlidingWindowOptions::Oldest::kMarginalize,
                       SlidingWindowOptions::Oldest::kFix}) {
