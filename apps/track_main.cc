@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
@@ -118,6 +119,23 @@ int TrackMain() {
     throw InputError("", 0, "tracker", "unknown tracker '" + FLAGS_tracker + "' (lk)");
   }
   if (FLAGS_frames < 0) throw InputError("", 0, "frames", "--frames must be >= 0");
+  // The smoother's flags before any source is opened.
+  std::optional<TrackSmootherOptions> smoother_options;
+  if (SmootherKindFromName(FLAGS_smoother) == SmootherKind::kWindow) {
+    TrackSmootherOptions sopt;
+    sopt.window = gflags::GetCommandLineFlagInfoOrDie("window").is_default ? 5 : FLAGS_window;
+    sopt.accel_sigma_mps2 = FLAGS_smoother_accel_sigma;
+    std::string smoother_error;
+    if (!sopt.Check(&smoother_error)) {
+      const bool window = smoother_error.rfind("window", 0) == 0;
+      throw InputError("", 0, window ? "--window" : "--smoother_accel_sigma",
+                       smoother_error + " (got " +
+                           (window ? std::to_string(sopt.window)
+                                   : std::to_string(sopt.accel_sigma_mps2)) +
+                           ")");
+    }
+    smoother_options = sopt;
+  }
   std::unique_ptr<FrameSource> frames;
   std::unique_ptr<VirtualRig> virtual_rig;
   GigeFrameSource* gige = nullptr;
@@ -210,17 +228,7 @@ int TrackMain() {
     has_truth = true;
   }
   std::unique_ptr<TrackSmoother> smoother;
-  if (SmootherKindFromName(FLAGS_smoother) == SmootherKind::kWindow) {
-    TrackSmootherOptions sopt;
-    sopt.window =
-        gflags::GetCommandLineFlagInfoOrDie("window").is_default ? 5 : FLAGS_window;
-    sopt.accel_sigma_mps2 = FLAGS_smoother_accel_sigma;
-    if (!sopt.Check(&error)) {
-      const std::string flag = error.rfind("window", 0) == 0 ? "--window" : "--smoother_accel_sigma";
-      throw InputError("", 0, flag, error);
-    }
-    smoother = std::make_unique<TrackSmoother>(rig, sopt);
-  }
+  if (smoother_options) smoother = std::make_unique<TrackSmoother>(rig, *smoother_options);
   TrackWriter::Options wopt;
   wopt.smoother_columns = smoother != nullptr;
   wopt.csv_path = FLAGS_output;
