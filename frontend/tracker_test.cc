@@ -111,6 +111,16 @@ TEST(Tracker, FollowsTheTrajectoryWithTipAndRecoversFromMissingAndLateCameras) {
       EXPECT_EQ(r.cameras[1].mode, "missing");
     }
     late_seen += r.cameras[2].mode == "late";
+    // The adjustment's observations (the smoother's input): one per used camera, its final pixel
+    // and the stage's a priori sigma.
+    EXPECT_EQ(static_cast<int>(r.observations.size()), r.n_cameras) << i;
+    for (const UsedObservation& o : r.observations) {
+      EXPECT_TRUE(r.cameras[o.camera].used) << i;
+      EXPECT_EQ(o.c, *r.cameras[o.camera].c) << i;
+      EXPECT_EQ(o.r, *r.cameras[o.camera].r) << i;
+      EXPECT_EQ(o.sigma_px, 0.3) << i;
+      if (i % 10 == 5) EXPECT_NE(o.camera, 1) << i;
+    }
     if (!r.has_fix) continue;
     ++fixes;
     max_err = std::max(max_err, (r.xyz - TruthAt(i)).norm());
