@@ -64,7 +64,9 @@ extern const char kTrackCsvHeader[];
 // a frame without a smoothed estimate).
 extern const char kTrackCsvSmootherColumns[];
 
-// One CSV line (no newline) and one JSON object (no newline).
+// One CSV line (no newline) and one JSON object (no newline). With smoother_on the CSV line has
+// the kTrackCsvSmootherColumns and the JSON "smoother_ms", plus "smoothed_xyz" (m) and
+// "smoothed_cov" (9 values, m^2, row-major) when has_smoothed.
 std::string TrackCsvLine(const TrackRecord& r);
 std::string TrackJsonLine(const TrackRecord& r);
 
