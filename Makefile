@@ -1,5 +1,7 @@
 # collinear: a thin wrapper around CMake. Quick start on a fresh machine:
-#   make demo    installs what is missing, builds Release, runs the main job on its default
+#   make demo    installs what is missing, builds Release, runs the main job: the live tracker on
+#                the virtual GigE rig serving the rendered room (scripts/demo_live.sh)
+#   make demo-survey  the survey demo of the room rig (`collinear demo`)
 #   make test    installs what is missing, builds Release, runs the test suite through ctest
 MAKEFLAGS += --no-print-directory
 BUILD_DIR ?= build
@@ -7,7 +9,7 @@ BUILD_TYPE ?= Release
 JOBS ?= $(shell nproc)
 CTEST_ARGS ?=
 
-.PHONY: all deps configure build test test-long demo bench install clean format
+.PHONY: all deps configure build test test-long demo demo-survey bench install clean format
 
 all: build
 
@@ -29,7 +31,13 @@ test: build
 test-long: build
 	cd $(BUILD_DIR) && ctest -L long --output-on-failure $(CTEST_ARGS)
 
+# The live job (issue 5): render the room once (cached in $(BUILD_DIR)/demo), serve it as GigE
+# cameras in a private network namespace, track it live, print the report.
 demo: build
+	@scripts/demo_live.sh $(BUILD_DIR)
+
+# The survey of the room rig (resection + intersection against the truth).
+demo-survey: build
 	$(BUILD_DIR)/bin/collinear demo
 
 bench: build

@@ -64,7 +64,8 @@ const std::vector<Subcommand>& Subcommands() {
        "stops after N frame sets, at the end of a dataset, or on SIGINT/SIGTERM",
        {"source", "rig", "truth", "display", "frames", "output", "json", "udp", "report", "plot",
         "tracker", "bwb_stripe_mm", "bwb_radius_mm", "bit_length_m", "camera_timeout_ms",
-        "max_sigma0_px", "good_score", "match_sigma_px", "track_fps", "first_address", "quiet"},
+        "max_sigma0_px", "good_score", "match_sigma_px", "track_fps", "first_address", "quiet",
+        "max_camera_skew_ms", "lost_packet_ratio", "stall", "lag"},
        &TrackMain},
       {"bench", "LESS vs Ceres on the same problems: time, iterations, differences in estimates and sigmas", "collinear bench [--bench_problems=all|intersection,resection,room,calibration,network,bal] [--bench_min_time_s=0.2] [--bench_max_photos=300] [--bench_tight] [--threads=2] [--input=BAL.txt] [--seed=1] [--sigma_px=0.5] [--output=table.txt]", {"bench_problems", "bench_min_time_s", "bench_max_photos", "bench_tight", "threads", "input", "seed", "sigma_px", "output", "quiet"}, &BenchMain},
   };

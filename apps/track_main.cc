@@ -2,6 +2,7 @@
 // GigE rig served in-process from a dataset, or a recorded dataset.
 #include <gflags/gflags.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -18,6 +19,7 @@
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
+#include "frontend/camera_health.h"
 #include "frontend/dataset.h"
 #include "frontend/gige_source.h"
 #include "frontend/mosaic.h"
@@ -46,13 +48,48 @@ DEFINE_double(match_sigma_px, 0.3, "a priori sigma of a measured BWB centre, px"
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
+DEFINE_double(max_camera_skew_ms, -1.0,
+              "leave out a frame whose camera timestamp is this far from the set's median, ms "
+              "(0: no check; default: half a frame period for virtual and dataset sources, whose "
+              "clocks are synchronized, off for gige)");
+// virtual: faults injected into the served cameras (the flags of `collinear virtual-rig`).
+DECLARE_double(lost_packet_ratio);
+DECLARE_string(stall);
+DECLARE_string(lag);
 
 namespace collinear {
 namespace apps {
 namespace {
 
+// SIGINT/SIGTERM: the first stops the run after the frame set in progress (the output stays
+// complete up to it, the report is printed, exit status 0); a second one kills the process.
 std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+void OnSignal(int sig) {
+  if (g_stop.exchange(true)) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_signal = sig;
+}
+
+// Every image must have the size of its rig camera (a rig for another camera or resolution).
+void CheckFrameSizes(const Rig& rig, const FrameSet& set, const std::string& rig_path) {
+  for (size_t k = 0; k < set.frames.size() && k < rig.cameras.size(); ++k) {
+    const Frame& f = set.frames[k];
+    const ImageSize& want = rig.cameras[k].image_size();
+    if (f.status != FrameStatus::kOk || f.image.empty() || want.cols <= 0) continue;
+    if (f.image.cols != want.cols || f.image.rows != want.rows) {
+      throw InputError(rig_path, 0, "cameras[" + std::to_string(k) + "].image_size",
+                       "rig camera '" + rig.cameras[k].name() + "' is " +
+                           std::to_string(want.cols) + "x" + std::to_string(want.rows) +
+                           " pixels but the source's images are " + std::to_string(f.image.cols) +
+                           "x" + std::to_string(f.image.rows));
+    }
+  }
+}
 
 struct Target {
   double stripe_mm, radius_mm, bit_length_m;
@@ -104,6 +141,9 @@ void CheckRigMatchesSource(const Rig& rig, const std::vector<std::string>& names
 }  // namespace
 
 int TrackMain() {
+  // Before the sources start their threads, so that a signal during start-up also stops cleanly.
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
   const std::string source = RequiredFlag("source", FLAGS_source);
   if (FLAGS_tracker != "lk") {
     throw InputError("", 0, "tracker", "unknown tracker '" + FLAGS_tracker + "' (lk)");
@@ -132,6 +172,21 @@ int TrackMain() {
   if (source.rfind("dataset:", 0) == 0) {
     dataset_dir = source.substr(8);
     auto d = std::make_unique<RecordedDatasetSource>(dataset_dir);
+    // Every frame file before the first frame set, so that a hole fails the run up front
+    // rather than after part of the output.
+    const int64_t rows = FLAGS_frames > 0 ? std::min<int64_t>(FLAGS_frames, d->num_frames())
+                                          : d->num_frames();
+    for (int64_t i = 0; i < rows; ++i) {
+      for (int k = 0; k < static_cast<int>(d->rig().cameras.size()); ++k) {
+        const std::string path = d->FramePath(k, i);
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(path, ec)) {
+          throw InputError(path, 0, "", "missing frame file (camera " +
+                                            d->rig().cameras[k].name() + ", row " +
+                                            std::to_string(i + 1) + " of frames.csv)");
+        }
+      }
+    }
     if (rig_path.empty()) {
       rig = d->rig();
       rig_path = dataset_dir + "/rig.yaml";
@@ -147,6 +202,11 @@ int TrackMain() {
     v.first_address = FLAGS_first_address;
     v.pixel_format = probe.format() == PixelFormat::kMono8 ? PixelFormat::kMono8
                                                            : PixelFormat::kBayerRg8;
+    // Large GVSP packets: the fake cameras cannot resend lost ones (virtual_rig.h).
+    v.packet_size_bytes = 65000;
+    v.lost_packet_ratio = FLAGS_lost_packet_ratio;
+    for (const std::string& s : SplitComma(FLAGS_stall)) v.stalls.push_back(ParseStallFault(s));
+    for (const std::string& s : SplitComma(FLAGS_lag)) v.lags.push_back(ParseLagFault(s));
     virtual_rig = std::make_unique<VirtualRig>(v);
     virtual_rig->Start();
     if (rig_path.empty()) {
@@ -184,6 +244,9 @@ int TrackMain() {
   topt.camera_timeout_ms = FLAGS_camera_timeout_ms >= 0.0 ? FLAGS_camera_timeout_ms
                           : source.rfind("dataset:", 0) == 0 ? 0.0
                                                              : 200.0;
+  topt.max_camera_skew_ms = FLAGS_max_camera_skew_ms >= 0.0 ? FLAGS_max_camera_skew_ms
+                           : source.rfind("gige:", 0) == 0 ? 0.0
+                                                           : 500.0 / (fps > 0 ? fps : 10.0);
   topt.refinement.max_sigma0_px = FLAGS_max_sigma0_px;
   topt.refinement.good_score = FLAGS_good_score;
   topt.refinement.min_research_score = std::min(topt.refinement.min_research_score, FLAGS_good_score);
@@ -207,17 +270,25 @@ int TrackMain() {
   TrackWriter writer(wopt);
   MosaicSink mosaic(FLAGS_display, fps > 0 ? fps : 10.0);
 
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
   std::vector<TrackRecord> records;
   const auto start = std::chrono::steady_clock::now();
   FrameSet set;
   int64_t n = 0;
   while (!g_stop && (FLAGS_frames == 0 || n < FLAGS_frames) && frames->Next(&set)) {
+    CheckFrameSizes(rig, set, rig_path);
     TrackRecord rec = tracker.Process(set);
-    // Dataset frames carry the dataset's frame index, GigE sets the virtual rig's scene index
-    // when it is served from a dataset (frame_id), so truth can be matched.
-    if (!set.frames.empty() && set.frames.front().frame_id >= 0 && !dataset_dir.empty()) {
+    // The dataset frame shown, so that truth can be matched: a recorded dataset's frames carry
+    // its frame index; the virtual rig's carry the scene time (virtual_rig.h), here the median
+    // over the cameras that delivered (a lagging camera's is older).
+    std::vector<int64_t> times;
+    for (const Frame& f : set.frames) {
+      if (f.status == FrameStatus::kOk) times.push_back(f.t_ns);
+    }
+    if (virtual_rig && !times.empty()) {
+      std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
+      rec.frame =
+          virtual_rig->SceneFrame(virtual_rig->SceneIndexAtTime(times[times.size() / 2]));
+    } else if (gige == nullptr && !set.frames.empty() && set.frames.front().frame_id >= 0) {
       rec.frame = set.frames.front().frame_id;
     }
     writer.Write(rec);
@@ -235,14 +306,19 @@ int TrackMain() {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::ostringstream report;
-  report << "collinear track: " << source << "\n"
-         << FormatTrackReport(records, has_truth ? &truth : nullptr, tracker.timer(), wall_s);
+  report << "collinear track: " << source << "\n";
+  if (g_signal != 0) {
+    report << "stopped by " << (g_signal == SIGINT ? "SIGINT" : "SIGTERM") << " after "
+           << records.size() << " frame sets (the output is complete up to the last)\n";
+  }
+  report << FormatTrackReport(records, has_truth ? &truth : nullptr, tracker.timer(), wall_s)
+         << FormatCameraHealth(SummarizeCameraHealth(records));
   if (gige != nullptr) {
     report << "GigE cameras:\n";
     for (const GigeCameraStats& s : gige->Stats()) {
       report << "  " << s.name << " (" << s.id << "): " << s.ok << " complete, " << s.incomplete
              << " incomplete, " << s.missing << " missing, " << s.reconnects << " reconnects, "
-             << s.resent_packets << " packets resent"
+             << s.disconnects << " losses, " << s.resent_packets << " packets resent"
              << (s.last_error.empty() ? "" : "; last loss: " + s.last_error) << "\n";
     }
   }

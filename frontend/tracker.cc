@@ -1,6 +1,8 @@
 #include "frontend/tracker.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "estimation/errors.h"
 
@@ -11,12 +13,30 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+// Why a slot without a usable image is degraded, for the per-frame output.
+std::string FrameStatusWhy(FrameStatus status) {
+  switch (status) {
+    case FrameStatus::kMissing:
+      return "missing: no frame from the source in time";
+    case FrameStatus::kIncomplete:
+      return "incomplete: the frame lost packets";
+    case FrameStatus::kError:
+      return "error: the source failed to get a frame";
+    case FrameStatus::kOk:
+      break;
+  }
+  return FrameStatusName(status);
+}
 }  // namespace
 
 bool TrackerOptions::Check(std::string* error) const {
   if (!refinement.Check(error) || !correspondence.Check(error) || !tip.Check(error)) return false;
   if (!(camera_timeout_ms >= 0.0)) {
     *error = "camera_timeout_ms must be >= 0 (0: wait for every camera)";
+    return false;
+  }
+  if (!(max_camera_skew_ms >= 0.0)) {
+    *error = "max_camera_skew_ms must be >= 0 (0: no check)";
     return false;
   }
   if (queue_capacity < 1) {
@@ -78,6 +98,18 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::vector<std::shared_future<CameraOutput>> futures(n);
   std::vector<bool> dispatched(n, false);
 
+  // The set's scene time by its cameras' clocks: the median timestamp of the frames it has.
+  std::optional<int64_t> median_t_ns;
+  if (options_.max_camera_skew_ms > 0.0) {
+    std::vector<int64_t> times;
+    for (const Frame& f : set.frames) {
+      if (f.status == FrameStatus::kOk) times.push_back(f.t_ns);
+    }
+    if (times.size() >= 2) {
+      std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
+      median_t_ns = times[times.size() / 2];
+    }
+  }
   // Dispatch every camera that is free and has a frame.
   for (int k = 0; k < n; ++k) {
     Worker& w = workers_[k];
@@ -93,9 +125,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     if (k >= static_cast<int>(set.frames.size()) || set.frames[k].status != FrameStatus::kOk) {
       rec.cameras[k].mode = "missing";
-      rec.cameras[k].status =
-          k < static_cast<int>(set.frames.size()) ? FrameStatusName(set.frames[k].status) : "absent";
+      rec.cameras[k].status = k < static_cast<int>(set.frames.size())
+                                  ? FrameStatusWhy(set.frames[k].status)
+                                  : "absent from the frame set";
       continue;
+    }
+    if (median_t_ns) {
+      const double skew_ms = (set.frames[k].t_ns - *median_t_ns) * 1e-6;
+      if (std::abs(skew_ms) > options_.max_camera_skew_ms) {
+        char why[96];
+        std::snprintf(why, sizeof(why), "frame %.1f ms %s than the others' (out of step)",
+                      std::abs(skew_ms), skew_ms < 0 ? "older" : "newer");
+        rec.cameras[k].mode = "out-of-step";
+        rec.cameras[k].status = why;
+        continue;
+      }
     }
     Job job;
     job.frame = set.frames[k];
@@ -215,6 +259,24 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       cs.r = cr.pixel->r;
     }
     if (answered[k] && !outputs[k].candidates.empty()) cs.score = outputs[k].candidates.front().score;
+    if (answered[k] && ref.has_fix && !cr.used && cs.status.empty()) {
+      // Present but left out of the fix: say why (no candidate, or the refinement rejected it).
+      char why[128];
+      if (outputs[k].candidates.empty()) {
+        std::snprintf(why, sizeof(why), "no candidate found");
+      } else {
+        // How far its match is from the fix's projection: what made the refinement drop it.
+        const PixelPoint& mine = cr.pixel ? *cr.pixel : outputs[k].candidates.front().pixel;
+        PixelPoint proj;
+        double off_px = std::nan("");
+        if (rig_.cameras[k].ProjectToPixel(ref.point, &proj) == ProjectionStatus::kOk) {
+          off_px = std::hypot(proj.c - mine.c, proj.r - mine.r);
+        }
+        std::snprintf(why, sizeof(why), "rejected by the refinement (%s; %.1f px from the fix)",
+                      cs.match_class.c_str(), off_px);
+      }
+      cs.status = why;
+    }
     rec.n_cameras += cr.used;
     if (answered[k]) workers_[k].processor->Feedback(cr);
   }

@@ -71,6 +71,11 @@ struct TrackerOptions {
   double camera_timeout_ms = 200.0;
   // Frames waiting per camera worker.
   int queue_capacity = 2;
+  // For cameras with synchronized clocks (PTP-synchronized cameras, the virtual rig, a recorded
+  // dataset): a frame whose timestamp (Frame::t_ns) is more than this from the median of the
+  // set's frames shows another scene time (a lagging camera) and is left out of the set, ms;
+  // 0: the cameras' clocks are not comparable, no check.
+  double max_camera_skew_ms = 0.0;
 
   bool Check(std::string* error) const;
 };

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
@@ -201,6 +202,9 @@ bool VirtualRigOptions::Check(std::string* error) const {
     *error = "lost_packet_ratio: must be in [0, 1]";
   } else if (!(trigger_poll_hz >= 1.0 && trigger_poll_hz <= 10000.0)) {
     *error = "trigger_poll_hz: must be in [1, 10000] Hz";
+  } else if (packet_size_bytes != 0 &&
+             (packet_size_bytes < 576 || packet_size_bytes > 65000 || packet_size_bytes % 4 != 0)) {
+    *error = "packet_size_bytes: must be 0 (Aravis' default) or a multiple of 4 in [576, 65000]";
   } else if (max_cache_bytes < 0) {
     *error = "max_cache_bytes: negative";
   } else {
@@ -283,8 +287,16 @@ struct VirtualRig::Impl {
     return image;
   }
 
+  int64_t PeriodNs() const { return std::llround(1e9 / options.fps); }
+  int64_t SceneTimeNs(int64_t scene_index) const {
+    return VirtualRig::kSceneEpochNs + scene_index * PeriodNs();
+  }
+  int SceneFrame(int64_t scene_index) const {
+    return static_cast<int>(((scene_index % n_frames) + n_frames) % n_frames);
+  }
+
   cv::Mat Image(const Camera& cam, int64_t scene_index, PixelFormat format) const {
-    const int frame = static_cast<int>(((scene_index % n_frames) + n_frames) % n_frames);
+    const int frame = SceneFrame(scene_index);
     if (format == options.pixel_format && !cam.cache.empty()) return cam.cache[frame];
     return LoadImage(cam.index, frame, format);
   }
@@ -359,6 +371,8 @@ struct VirtualRig::Impl {
     auto* dst = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
     if (dst == nullptr || w <= 0 || h <= 0) return;
     const int64_t index = rig->NextSceneIndex(cam) - cam->lag;
+    // After the fake camera's own (fill-time) timestamp: the scene time (see the header).
+    arv_buffer_set_timestamp(buffer, static_cast<guint64>(rig->SceneTimeNs(index)));
     PixelFormat format;
     if (pixel_format == ARV_PIXEL_FORMAT_MONO_8) {
       format = PixelFormat::kMono8;
@@ -420,6 +434,13 @@ struct VirtualRig::Impl {
                                    static_cast<guint32>(std::lround(options.exposure_us)));
     arv_fake_camera_set_trigger_frequency(fake, options.trigger_poll_hz);
     g_object_set(device, "gvsp-lost-ratio", options.lost_packet_ratio, nullptr);
+    if (options.packet_size_bytes > 0) {
+      // GevSCPSPacketSize: the low 16 bits of the stream channel 0 SCPS register at 0xd04 (the
+      // GigE Vision bootstrap map; Aravis' name for it is in a private header).
+      constexpr guint32 kStreamChannel0PacketSizeRegister = 0x0d04;
+      arv_fake_camera_write_register(fake, kStreamChannel0PacketSizeRegister,
+                                     static_cast<guint32>(options.packet_size_bytes));
+    }
     return device;
   }
 
@@ -640,6 +661,17 @@ std::vector<VirtualCameraStats> VirtualRig::Stats() const {
   }
   return out;
 }
+
+int64_t VirtualRig::SceneTimeNs(int64_t scene_index) const {
+  return impl_->SceneTimeNs(scene_index);
+}
+
+int64_t VirtualRig::SceneIndexAtTime(int64_t t_ns) const {
+  const double period = static_cast<double>(impl_->PeriodNs());
+  return std::llround(static_cast<double>(t_ns - kSceneEpochNs) / period);
+}
+
+int VirtualRig::SceneFrame(int64_t scene_index) const { return impl_->SceneFrame(scene_index); }
 
 cv::Mat VirtualRig::ExpectedImage(int camera, int64_t scene_index) const {
   return impl_->Image(*impl_->cameras.at(camera), scene_index, impl_->options.pixel_format);

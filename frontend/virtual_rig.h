@@ -21,6 +21,18 @@
 // the scene frame `frames` epochs older than the others'. ExposureTimeAbs and gain are features
 // only: the images are served as the dataset has them.
 //
+// Timestamps: every frame's GVSP timestamp is the scene time of the image it shows,
+// SceneTimeNs(scene index) (the clocks of the virtual cameras are perfectly synchronized, as
+// PTP-synchronized cameras would be), so that a host can map a frame back to the dataset frame
+// (SceneFrameAtTime) and see a lagging camera by its older timestamp.
+//
+// Packet size: Aravis 0.8's fake camera starts with small GVSP packets (~1.3 kB: ~930 packets for
+// a 1292 x 964 Mono8 frame) and ignores resend requests, so with a lost-packet ratio of even 0.1%
+// most frames are incomplete. Options::packet_size_bytes sets the devices' GevSCPSPacketSize
+// register at creation (loopback carries datagrams up to 64 kB): 65000-byte packets are ~20 per
+// frame, so at 2% loss about two thirds of the frames arrive complete, as jumbo frames plus
+// packet resend would give on a real link.
+//
 // Binding: each device's GVCP/GVSP sockets are bound to its 127.x address; Aravis also binds a
 // discovery socket to 255.255.255.255:3956, which on the host's namespace could answer broadcast
 // discovery arriving on other interfaces. Run the rig in a private network namespace (the tests
@@ -80,6 +92,8 @@ struct VirtualRigOptions {
   std::vector<StallFault> stalls;           // cameras that go silent and come back
   std::vector<LagFault> lags;               // cameras that serve an older scene frame
   double trigger_poll_hz = 500.0;  // how often a camera in trigger mode checks for a trigger, Hz
+  int packet_size_bytes = 0;  // GevSCPSPacketSize the devices start with, bytes; 0: Aravis'
+                              // default (the host may change it unless it keeps the camera's)
   bool add_loopback_addresses = true;  // run `ip addr add A/32 dev lo` for missing addresses
   int64_t max_cache_bytes = int64_t{2} << 30;  // decoded images kept in memory; beyond that the
                                                // PNGs are decoded when served
@@ -124,6 +138,15 @@ class VirtualRig {
   // The image a camera serves for a scene index, in the rig's pixel format (what a consumer must
   // receive bit for bit). Mono8/BayerRG8 are CV_8UC1.
   cv::Mat ExpectedImage(int camera, int64_t scene_index) const;
+
+  // The timestamp served with the frames of a scene index, ns: kSceneEpochNs + index * period
+  // (period = round(1e9 / fps)); positive also for the negative indices of a lagging camera.
+  int64_t SceneTimeNs(int64_t scene_index) const;
+  // The scene index whose time is nearest to t_ns.
+  int64_t SceneIndexAtTime(int64_t t_ns) const;
+  // The dataset frame (0..FrameCount()-1) a scene index shows (the dataset loops).
+  int SceneFrame(int64_t scene_index) const;
+  static constexpr int64_t kSceneEpochNs = int64_t{1000} * 1000000000;  // 1000 s
 
   struct Impl;
 
