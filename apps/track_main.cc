@@ -157,8 +157,11 @@ int TrackMain() {
   std::string rig_path = FLAGS_rig;
   double fps = FLAGS_track_fps;
   auto open_gige = [&](const std::vector<std::string>& addresses,
-                       const std::vector<std::string>& names) {
+                       const std::vector<std::string>& names, bool loopback) {
     GigeSourceOptions g;
+    // On loopback a whole frame arrives within milliseconds: give up on one with lost packets
+    // (the virtual rig cannot resend) well before the set's deadline.
+    if (loopback) g.frame_retention_ms = 60;
     g.cameras = addresses;
     g.names = names;
     g.fps = fps > 0 ? fps : 10.0;
@@ -213,12 +216,12 @@ int TrackMain() {
       rig = probe.rig();
       rig_path = dataset_dir + "/rig.yaml";
     }
-    open_gige(virtual_rig->Addresses(), virtual_rig->CameraNames());
+    open_gige(virtual_rig->Addresses(), virtual_rig->CameraNames(), /*loopback=*/true);
   } else if (source.rfind("gige:", 0) == 0) {
     const std::vector<std::string> addresses = SplitComma(source.substr(5));
     if (addresses.empty()) throw InputError("", 0, "source", "gige: needs addresses");
     if (FLAGS_rig.empty()) throw InputError("", 0, "rig", "--rig is required for gige sources");
-    open_gige(addresses, {});
+    open_gige(addresses, {}, /*loopback=*/false);
   } else {
     throw InputError("", 0, "source",
                      "expected gige:ADDR,..., virtual:DATASET or dataset:DIR, got '" + source + "'");

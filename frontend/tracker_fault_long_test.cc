@@ -1,6 +1,8 @@
 // The stall exactly: one camera silent for five seconds, then back (label long).
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "tests/fault_fixtures.h"
 
 namespace collinear {
@@ -40,6 +42,8 @@ TEST(TrackerFaultsLong, OneCameraStopsForFiveSecondsAndComesBackByItself) {
   EXPECT_GE(testing::CheckFixesAgainstTruth(run), static_cast<int>(run.records.size()) * 9 / 10);
   EXPECT_LT(run.worst_set_s, 0.1 + sc.source.frame_timeout_ms / 1000.0 + 0.3);
   EXPECT_GE(run.gige[3].reconnects, 1);
+  std::cerr << text << "fixes during the outage: " << fixes_during << " of " << sets_during
+            << " sets; " << run.records.size() << " sets in " << run.elapsed_s << " s\n";
 }
 
 }  // namespace

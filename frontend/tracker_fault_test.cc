@@ -179,6 +179,8 @@ TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   const std::string text = FormatCameraHealth(health);
   EXPECT_NE(text.find("CAM1: in the fix in"), std::string::npos) << text;
   EXPECT_NE(text.find("recovered by itself"), std::string::npos) << text;
+  std::cerr << text << "fixes without CAM1: " << fixes_without_cam1 << "; " << run.records.size()
+            << " sets in " << run.elapsed_s << " s\n";
 }
 
 // CAM2 serves the scene frame before the others' for kLagSets sets.

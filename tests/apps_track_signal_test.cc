@@ -22,7 +22,7 @@ using testing::ReadText;
 const bool kIsolated = testing::EnterPrivateNetwork();
 
 const std::string& Dataset() {
-  static const std::string dir = testing::WriteTrackDataset("collinear_track_signal_", 4);
+  static const std::string dir = testing::WriteTrackDataset("collinear_track_signal_", 2);
   return dir;
 }
 

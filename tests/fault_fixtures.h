@@ -114,6 +114,9 @@ struct FaultRun {
   std::vector<FrameSet> sets;          // frames without images (status, t_ns)
   // The dataset frame seen in each set by the first camera that is not degraded (-1: none).
   std::vector<int> scene_frame;
+  // The same camera's dataset frame by its frame's timestamp (VirtualRig::SceneIndexAtTime), as
+  // `collinear track` matches the truth.
+  std::vector<int> frame_by_time;
   std::vector<GigeCameraStats> gige;   // at the end
   std::vector<VirtualCameraStats> served;
   double worst_set_s = 0.0;            // longest Next() + Process()
@@ -173,13 +176,15 @@ inline bool RunFaultScenario(FaultScenario sc, const std::string& first_address,
     run->worst_set_s = std::max(
         run->worst_set_s,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    int frame = -1;
+    int frame = -1, by_time = -1;
     for (size_t k = 0; k < oracles.size() && frame < 0; ++k) {
       if (rec.cameras[k].status.empty() && rec.cameras[k].mode == "tracking") {
         frame = oracles[k]->last_frame();
+        by_time = rig.SceneFrame(rig.SceneIndexAtTime(set.frames[k].t_ns));
       }
     }
     run->scene_frame.push_back(frame);
+    run->frame_by_time.push_back(by_time);
     for (Frame& f : set.frames) f.image.release();
     run->sets.push_back(set);
     run->records.push_back(std::move(rec));
@@ -218,6 +223,8 @@ inline int CheckFixesAgainstTruth(const FaultRun& run) {
     if (run.scene_frame[i] < 0) continue;
     EXPECT_LT((r.xyz - FaultTruthAt(run.scene_frame[i])).norm(), 1e-3)
         << "set " << i << ": the fix is not the truth of the scene its cameras saw";
+    EXPECT_EQ(run.frame_by_time[i], run.scene_frame[i])
+        << "set " << i << ": the frame's timestamp does not give the dataset frame it shows";
   }
   return fixes;
 }
