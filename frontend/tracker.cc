@@ -272,8 +272,16 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         if (rig_.cameras[k].ProjectToPixel(ref.point, &proj) == ProjectionStatus::kOk) {
           off_px = std::hypot(proj.c - mine.c, proj.r - mine.r);
         }
-        std::snprintf(why, sizeof(why), "rejected by the refinement (%s; %.1f px from the fix)",
-                      cs.match_class.c_str(), off_px);
+        const bool chosen_here = std::any_of(chosen.begin(), chosen.end(),
+                                             [k](const CameraMatch& c) { return c.camera == k; });
+        if (!chosen_here) {
+          // The epipolar correspondence chose none of its candidates.
+          std::snprintf(why, sizeof(why), "no candidate matched the others' (%.1f px from the fix)",
+                        off_px);
+        } else {
+          std::snprintf(why, sizeof(why), "rejected by the refinement (%s; %.1f px from the fix)",
+                        cs.match_class.c_str(), off_px);
+        }
       }
       cs.status = why;
     }

@@ -5,7 +5,10 @@
 # rate, accuracy against the truth, timing, camera health).
 #
 #   scripts/demo_live.sh [BUILD_DIR]      environment: DEMO_FRAMES (dataset frames, default 100),
-#                                         DEMO_SETS (frame sets tracked, default 2 loops)
+#                                         DEMO_SETS (frame sets tracked, default 2 loops),
+#                                         DEMO_TRACK_ARGS (more `collinear track` flags, e.g.
+#                                         --camera_timeout_ms=0 to wait for slow camera stages,
+#                                         or --lost_packet_ratio=0.02 --stall=CAM1:5s@3s)
 #
 # The virtual rig needs its own network namespace (Aravis binds a discovery socket that could
 # answer broadcasts on the host's interfaces): `unshare -n` + `ip link set lo up`, as root. When
@@ -27,7 +30,7 @@ if [ ! -f "$DATA/dataset.yaml" ]; then
     --seed=1 --format=RGB8 --output="$DATA"
 fi
 
-TRACK_ARGS="--truth=$DATA --frames=$SETS --output=$OUT/track.csv --report=$OUT/track_report.txt --plot=$OUT/trajectory.png"
+TRACK_ARGS="--truth=$DATA --frames=$SETS --output=$OUT/track.csv --report=$OUT/track_report.txt --plot=$OUT/trajectory.png ${DEMO_TRACK_ARGS:-}"
 if [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/null; then
   echo "make demo: serving $DATA as 4 GigE cameras (virtual rig, private network namespace) and tracking them live"
   unshare -n sh -c "ip link set lo up && exec '$BIN' track --source=virtual:'$DATA' $TRACK_ARGS"
