@@ -1,6 +1,7 @@
 #include "frontend/bwb_processor.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -46,6 +47,8 @@ class BwbProcessor : public CameraProcessor {
     const CameraResult r = frontend_.Process(frame, hint.predicted, hint.distance_m);
     CameraOutput out;
     out.mode = CameraModeName(r.mode);
+    out.times = r.times;
+    const auto t_bit = std::chrono::steady_clock::now();
     switch (r.status) {
       case CameraStatus::kTracked: {
         CameraMatch m = Match(*r.point, r.score, true);
@@ -72,6 +75,11 @@ class BwbProcessor : public CameraProcessor {
         out.status = FrameStatus::kError;
         out.note = "unusable image";
         break;
+    }
+    if (out.bit_along || r.status == CameraStatus::kTracked || r.status == CameraStatus::kDetected) {
+      out.times.ms[CameraStageTimes::kBit] =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_bit)
+              .count();
     }
     return out;
   }
@@ -130,22 +138,49 @@ class BwbProcessor : public CameraProcessor {
   }
 
   // A point on the bit: along the chuck axis, on the side with less body colour. None for grey
-  // cameras (the side is not known) or when both sides look alike.
+  // cameras (the side is not known) or when both sides look alike. Local: only the mask cells
+  // (segmentation_cell_px a side, area-averaged as Detector::ColourMask) that the two rays cross
+  // are classified, from the frame's own pixels: no colour work on the whole frame.
   std::optional<PixelPoint> BitAlong(const PixelPoint& p, double angle_deg, double px_per_mm) {
-    if (!(px_per_mm > 0.0) || !Prepare() || mask_.empty()) return std::nullopt;
+    if (!(px_per_mm > 0.0) || frame_.status != FrameStatus::kOk || frame_.image.empty() ||
+        frame_.format == PixelFormat::kMono8) {
+      return std::nullopt;
+    }
+    const DetectorOptions& dopt = detector_->options();
+    const int k = dopt.segmentation_cell_px;
+    const int cols = frame_.image.cols, rows = frame_.image.rows;
+    const int cells_x = (cols + k - 1) / k;
     const double w = options_.frontend.detector.templates.bwb.stripe_width_mm * px_per_mm;
     const double a = angle_deg * M_PI / 180.0;
     const double uc = std::cos(a), ur = std::sin(a);
-    int count[2] = {0, 0};
+    // The cells the samples fall in (consecutive samples in one cell counted together).
+    cells_.clear();
     for (int side = 0; side < 2; ++side) {
       const double s = side == 0 ? 1.0 : -1.0;
       for (double t = 2.0 * w; t <= 10.0 * w; t += 0.5) {
         const int cc = static_cast<int>(std::lround(p.c + s * t * uc));
         const int rr = static_cast<int>(std::lround(p.r + s * t * ur));
-        if (cc >= 0 && rr >= 0 && cc < mask_.cols && rr < mask_.rows) {
-          count[side] += mask_.at<uchar>(rr, cc) > 0;
+        if (cc < 0 || rr < 0 || cc >= cols || rr >= rows) continue;
+        const int cell = (rr / k) * cells_x + cc / k;
+        if (!cells_.empty() && cells_.back().cell == cell && cells_.back().side == side) {
+          ++cells_.back().samples;
+        } else {
+          cells_.push_back({cell, side, 1});
         }
       }
+    }
+    if (cells_.empty()) return std::nullopt;
+    cell_rgb_.create(1, static_cast<int>(cells_.size()), CV_8UC3);
+    for (size_t i = 0; i < cells_.size(); ++i) {
+      const int x0 = (cells_[i].cell % cells_x) * k, y0 = (cells_[i].cell / cells_x) * k;
+      cell_rgb_.at<cv::Vec3b>(0, static_cast<int>(i)) =
+          CellColour(x0, y0, std::min(k, cols - x0), std::min(k, rows - y0));
+    }
+    cv::cvtColor(cell_rgb_, cell_hsv_, cv::COLOR_RGB2HSV);
+    cv::inRange(cell_hsv_, dopt.hsv_low, dopt.hsv_high, cell_mask_);
+    int count[2] = {0, 0};
+    for (size_t i = 0; i < cells_.size(); ++i) {
+      if (cell_mask_.at<uchar>(0, static_cast<int>(i)) > 0) count[cells_[i].side] += cells_[i].samples;
     }
     if (count[0] == count[1]) return std::nullopt;
     const double s = count[0] < count[1] ? 1.0 : -1.0;
@@ -153,6 +188,41 @@ class BwbProcessor : public CameraProcessor {
     return PixelPoint{p.c + s * d * uc, p.r + s * d * ur};
   }
 
+  // The mean R, G, B of a w x h block at (x0, y0): of the pixels (RGB8) or of each colour's sites
+  // (BayerRG8: R at even rows and columns, B at odd ones: close to ColourMask of the
+  // demosaiced frame), rounded.
+  cv::Vec3b CellColour(int x0, int y0, int w, int h) const {
+    int sum[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+    for (int y = y0; y < y0 + h; ++y) {
+      if (frame_.format == PixelFormat::kRgb8) {
+        const cv::Vec3b* row = frame_.image.ptr<cv::Vec3b>(y);
+        for (int x = x0; x < x0 + w; ++x) {
+          for (int ch = 0; ch < 3; ++ch) {
+            sum[ch] += row[x][ch];
+            ++n[ch];
+          }
+        }
+      } else {
+        const uchar* row = frame_.image.ptr<uchar>(y);
+        for (int x = x0; x < x0 + w; ++x) {
+          const int ch = (y % 2 == 0) ? (x % 2 == 0 ? 0 : 1) : (x % 2 == 0 ? 1 : 2);
+          sum[ch] += row[x];
+          ++n[ch];
+        }
+      }
+    }
+    cv::Vec3b out;
+    for (int ch = 0; ch < 3; ++ch) {
+      out[ch] = static_cast<uchar>(n[ch] > 0 ? (sum[ch] + n[ch] / 2) / n[ch] : 0);
+    }
+    return out;
+  }
+
+  struct BitCell {
+    int cell;     // row * cells across + column, in segmentation cells
+    int side;     // 0: +axis, 1: -axis
+    int samples;  // samples on this side in the cell
+  };
   BwbProcessorOptions options_;
   std::shared_ptr<const Detector> detector_;
   CameraFrontend frontend_;
@@ -160,6 +230,8 @@ class BwbProcessor : public CameraProcessor {
   cv::Mat grey_, mask_;
   std::optional<double> distance_m_;
   std::vector<Candidate> researched_;
+  std::vector<BitCell> cells_;  // BitAlong's buffers, kept between frames
+  cv::Mat cell_rgb_, cell_hsv_, cell_mask_;
 };
 
 }  // namespace

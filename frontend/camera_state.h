@@ -12,6 +12,12 @@
 //     axis the template of the nearest scale set slides on a plateau of equal scores. A lost LK
 //     track or a verification score below track_min_score sends the camera back to detection in the
 //     following frame, as does SetLost() (the refinement rejected the observation).
+//   Tracking works on a region of interest only: a fixed-size square around the starting
+//   position (the prediction, else the last point) big enough for LK's window on the top pyramid
+//   level, the largest template and track_motion_px of motion; only that square is converted to
+//   grey (no colour work) and put into the pyramid (LkPyramid::BuildRoi: the same values as the
+//   whole frame's pyramid there), and the verification NCC runs inside it. The buffers keep their
+//   size from frame to frame: no allocation per frame.
 //   A frame that did not arrive (Frame::status != kOk) changes nothing: tracking resumes from the
 //   last good frame with the next good one.
 #ifndef COLLINEAR_FRONTEND_CAMERA_STATE_H_
@@ -27,6 +33,7 @@
 #include "frontend/detector.h"
 #include "frontend/frame.h"
 #include "frontend/lucas_kanade.h"
+#include "frontend/track_report.h"
 
 namespace collinear {
 
@@ -55,6 +62,13 @@ struct CameraFrontendOptions {
   // chuck axis from the verified NCC peak and the rest from LK (see Process).
   int verify_radius_px = 3;
   int verify_angle_neighbours = 1;
+  // Tracking: the largest image motion from the starting position (the prediction, else the last
+  // point) to the target in the next frame that is tracked exactly, pixels; it sizes the tracked
+  // region of interest. Farther, LK leaves the region and the camera returns to detection.
+  int track_motion_px = 48;
+  // Tracking on that region of interest; false: grey and pyramids of the whole frame every frame
+  // (the reference the ROI is tested and benchmarked against).
+  bool track_roi = true;
   // Half side of the detection window around a predicted position, pixels.
   int predicted_search_radius_px = 40;
   // SetRefined adopts the scale and angle of a candidate within this distance, pixels; farther
@@ -77,6 +91,8 @@ struct CameraResult {
   // tracking: the verified template's chuck-axis angle, deg in [0, 180), and scale, px per mm.
   double angle_deg = 0.0;
   double px_per_mm = 0.0;
+  // Time spent in this frame's stages, ms (< 0: not run).
+  CameraStageTimes times;
 };
 
 class CameraFrontend {
@@ -103,11 +119,19 @@ class CameraFrontend {
   CameraMode mode() const { return mode_; }
   const std::string& camera() const { return camera_; }
   const Detector& detector() const { return *detector_; }
+  // The region of interest of the last tracked frame, pixels (for tests and diagnostics).
+  const cv::Rect& last_track_roi() const { return last_track_roi_; }
 
  private:
   // Grey image of a frame, and with want_mask the body mask for colour frames (detection only:
   // tracking needs no colour); false when the frame is unusable.
   bool Prepare(const Frame& frame, bool want_mask, cv::Mat* grey, cv::Mat* mask) const;
+  // Tracking mode's frame (Process), on the region of interest.
+  void Track(const Frame& frame, const std::optional<PixelPoint>& predicted, CameraResult* result);
+  // The grey pixels of roi into roi_grey_ (roi_buffer_'s pixels); false when unusable.
+  bool PrepareRoi(const Frame& frame, const cv::Rect& roi);
+  // The tracked region of interest around a point, level-0 pixels, in an image of `size`.
+  cv::Rect TrackRoi(const PixelPoint& centre, const cv::Size& size) const;
 
   std::string camera_;
   CameraFrontendOptions options_;
@@ -117,6 +141,15 @@ class CameraFrontend {
   cv::Mat last_grey_;
   LkPyramid prev_pyramid_, next_pyramid_;
   bool prev_pyramid_valid_ = false;
+  // last_grey_'s first column and row in the frame: (0, 0) after detection (the whole frame),
+  // the region of interest's origin after tracking.
+  cv::Point last_origin_{0, 0};
+  // Tracking's buffers, kept between frames.
+  cv::Mat roi_buffer_, roi_grey_, roi_rgb_;
+  std::vector<PixelPoint> lk_from_, lk_guess_;
+  std::vector<LkTrack> lk_tracks_;
+  cv::Rect last_track_roi_;
+  int track_need_px_ = 0;  // half side the tracked ROI needs around the point, without motion
   std::vector<Candidate> last_candidates_;
   std::optional<double> last_distance_m_;
   // The tracked target: position in the last good frame and its template.

@@ -134,6 +134,74 @@ TEST(CameraFrontendTest, PredictionRestrictsDetectionAndRefinedPointWithoutCandi
   EXPECT_EQ(r.mode, CameraMode::kDetection);
 }
 
+// Tracking on the region of interest gives exactly what tracking on the whole frame gives (the
+// ROI pyramid equals the whole frame's there, and the NCC runs on the same pixels), in RGB8, Mono8
+// and BayerRG8 frames larger than the ROI, with and without predictions, and the drill far from
+// the image centre (the ROI shifted against the border).
+TEST(CameraFrontendTest, RegionOfInterestTracksAsTheWholeFrame) {
+  const cv::Mat background = Background(1100, 800, 11);
+  auto frame = [&](int k, PixelFormat format) {
+    Frame f;
+    f.camera = "CAM0";
+    f.frame_id = k;
+    f.format = PixelFormat::kRgb8;
+    f.image = background.clone();
+    DrawDrill(&f.image, {900.3 + 4.1 * k, 150.8 - 2.3 * k}, 40.0 + 1.5 * k, kPxPerMm, 10.0, 20.0);
+    if (format == PixelFormat::kMono8) {
+      cv::cvtColor(f.image, f.image, cv::COLOR_RGB2GRAY);
+    } else if (format == PixelFormat::kBayerRg8) {
+      // R G / G B mosaic of the RGB image.
+      cv::Mat bayer(f.image.rows, f.image.cols, CV_8UC1);
+      for (int r = 0; r < bayer.rows; ++r) {
+        for (int c = 0; c < bayer.cols; ++c) {
+          const int ch = r % 2 == 0 ? (c % 2 == 0 ? 0 : 1) : (c % 2 == 0 ? 1 : 2);
+          bayer.at<uchar>(r, c) = f.image.at<cv::Vec3b>(r, c)[ch];
+        }
+      }
+      f.image = bayer;
+    }
+    f.format = format;
+    return f;
+  };
+  for (PixelFormat format : {PixelFormat::kRgb8, PixelFormat::kMono8, PixelFormat::kBayerRg8}) {
+    CameraFrontendOptions whole_options;
+    whole_options.track_roi = false;
+    CameraFrontend roi("CAM0", CameraFrontendOptions());
+    CameraFrontend whole("CAM0", whole_options);
+    const PixelPoint start{900.3, 150.8};
+    for (CameraFrontend* f : {&roi, &whole}) {
+      f->Process(frame(0, format), start, kDistanceM);
+      f->SetRefined(start);
+    }
+    int tracked = 0;
+    for (int k = 1; k <= 8; ++k) {
+      const Frame f = frame(k, format);
+      // Every other frame with the prediction a pixel off the truth.
+      std::optional<PixelPoint> predicted;
+      if (k % 2 == 0) predicted = PixelPoint{900.3 + 4.1 * k + 1.0, 150.8 - 2.3 * k - 0.5};
+      const CameraResult a = roi.Process(f, predicted);
+      const CameraResult b = whole.Process(f, predicted);
+      ASSERT_EQ(a.status, b.status) << PixelFormatName(format) << " " << k;
+      EXPECT_GE(a.times.ms[CameraStageTimes::kPyramid], 0.0);
+      EXPECT_LT(a.times.ms[CameraStageTimes::kDetection], 0.0);  // no detection in tracking
+      // The ROI is a fixed square well inside the frame, the whole frame without it.
+      const cv::Rect r = roi.last_track_roi();
+      EXPECT_EQ(r.width, r.height);
+      EXPECT_LT(r.area(), f.image.cols * f.image.rows / 4);
+      EXPECT_EQ(whole.last_track_roi(), cv::Rect(0, 0, f.image.cols, f.image.rows));
+      if (a.status != CameraStatus::kTracked) continue;
+      ++tracked;
+      EXPECT_TRUE(r.contains(cv::Point(static_cast<int>(a.point->c), static_cast<int>(a.point->r))));
+      EXPECT_NEAR(a.point->c, b.point->c, 1e-4) << PixelFormatName(format) << " " << k;
+      EXPECT_NEAR(a.point->r, b.point->r, 1e-4) << PixelFormatName(format) << " " << k;
+      EXPECT_NEAR(a.score, b.score, 1e-6);
+      EXPECT_NEAR(a.point->c, 900.3 + 4.1 * k, 1.5) << k;
+      EXPECT_NEAR(a.point->r, 150.8 - 2.3 * k, 1.5) << k;
+    }
+    EXPECT_EQ(tracked, 8) << PixelFormatName(format);
+  }
+}
+
 TEST(CameraFrontendTest, BayerRg8IsDemosaicedWithRedFirst) {
   // A solid red scene in GenICam BayerRG8: R at even rows and columns.
   cv::Mat bayer(8, 8, CV_8UC1, cv::Scalar(0));

@@ -50,7 +50,8 @@ bool LucasKanadeOptions::Check(std::string* error) const {
   return true;
 }
 
-void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options) {
+namespace {
+void CheckPyramidInput(const cv::Mat& image, const LucasKanadeOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw std::invalid_argument("LucasKanadeOptions: " + error);
   if (image.empty()) throw InputError("", 0, "image", "empty image given to the LK pyramid");
@@ -59,31 +60,85 @@ void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options) {
                      "the LK pyramid needs an 8-bit grey or colour image, got OpenCV type " +
                          std::to_string(image.type()));
   }
-  border_px_ = options.BorderPx();
+}
+
+// Like cv::buildOpticalFlowPyramid: levels stop before one smaller than the window.
+int NumLevels(const cv::Size& full, const LucasKanadeOptions& options) {
+  int num = 1;
+  cv::Size below = full;
+  for (int l = 1; l <= options.max_level; ++l) {
+    const cv::Size size((below.width + 1) / 2, (below.height + 1) / 2);
+    if (size.width <= options.window_size || size.height <= options.window_size) break;
+    below = size;
+    ++num;
+  }
+  return num;
+}
+}  // namespace
+
+void LkPyramid::Build(const cv::Mat& image, const LucasKanadeOptions& options) {
+  CheckPyramidInput(image, options);
   grey_.resize(options.max_level + 1);
   if (image.channels() == 3) {
     cv::cvtColor(image, grey_[0], cv::COLOR_BGR2GRAY);
   } else {
     grey_[0] = image;  // shares the caller's pixels; read only
   }
-  int num = 1;
-  // Like cv::buildOpticalFlowPyramid: stop before a level smaller than the window.
-  for (int l = 1; l <= options.max_level; ++l) {
-    const cv::Size below = grey_[l - 1].size();
-    const cv::Size size((below.width + 1) / 2, (below.height + 1) / 2);
-    if (size.width <= options.window_size || size.height <= options.window_size) break;
-    cv::pyrDown(grey_[l - 1], grey_[l], size);
-    ++num;
+  full_size_ = image.size();
+  roi_ = cv::Rect(0, 0, image.cols, image.rows);
+  BuildLevels(NumLevels(full_size_, options), options);
+  if (image.channels() == 1) grey_[0] = cv::Mat();  // do not keep the caller's image alive
+}
+
+void LkPyramid::BuildRoi(const cv::Mat& roi_pixels,
+                         const cv::Point& origin,
+                         const cv::Size& full_size,
+                         const LucasKanadeOptions& options) {
+  CheckPyramidInput(roi_pixels, options);
+  if (roi_pixels.type() != CV_8UC1) throw std::invalid_argument("BuildRoi: CV_8UC1 pixels");
+  const int align = RoiAlignPx(options);
+  const cv::Rect roi(origin, roi_pixels.size());
+  if (origin.x % align != 0 || origin.y % align != 0 ||
+      (roi & cv::Rect(0, 0, full_size.width, full_size.height)) != roi) {
+    throw std::invalid_argument("BuildRoi: ROI origin not aligned or ROI outside the image");
   }
-  levels_.resize(num);
+  grey_.resize(options.max_level + 1);
+  grey_[0] = roi_pixels;
+  full_size_ = full_size;
+  roi_ = roi;
+  BuildLevels(NumLevels(full_size_, options), options);
+  grey_[0] = cv::Mat();
+}
+
+void LkPyramid::BuildLevels(int num_levels, const LucasKanadeOptions& options) {
+  border_px_ = options.BorderPx();
+  for (int l = 1; l < num_levels; ++l) {
+    const cv::Size below = grey_[l - 1].size();
+    // (w + 1) / 2 as on the whole image: the origin is even on every level below the top.
+    const cv::Size size(std::max(1, (below.width + 1) / 2), std::max(1, (below.height + 1) / 2));
+    cv::pyrDown(grey_[l - 1], grey_[l], size);
+  }
+  levels_.resize(num_levels);
   const int b = border_px_;
-  for (int l = 0; l < num; ++l) {
+  for (int l = 0; l < num_levels; ++l) {
     Level& level = levels_[l];
     level.cols = grey_[l].cols;
     level.rows = grey_[l].rows;
+    level.x0 = roi_.x >> l;
+    level.y0 = roi_.y >> l;
     cv::copyMakeBorder(grey_[l], level.image, b, b, b, b, cv::BORDER_REFLECT_101);
   }
-  if (image.channels() == 1) grey_[0] = cv::Mat();  // do not keep the caller's image alive
+}
+
+cv::Rect LkPyramid::AlignRoi(const cv::Rect& wanted,
+                             const cv::Size& full_size,
+                             const LucasKanadeOptions& options) {
+  const int align = RoiAlignPx(options);
+  const cv::Rect image(0, 0, full_size.width, full_size.height);
+  const cv::Rect clipped = wanted & image;
+  if (clipped.empty()) return cv::Rect();
+  const int x = clipped.x / align * align, y = clipped.y / align * align;
+  return cv::Rect(x, y, clipped.br().x - x, clipped.br().y - y);
 }
 
 namespace {
@@ -191,7 +246,8 @@ bool SampleLkWindow(const LkPyramid::Level& level,
 namespace {
 
 // One point through all levels (Table 2.3). Coordinates inside are window top-left corners in the
-// level's pixels, as in OpenCV's tracker.
+// whole image's level pixels, as in OpenCV's tracker; a level of an ROI pyramid is read at them
+// minus its origin (x0, y0).
 LkTrack TrackPoint(const LkPyramid& prev,
                    const LkPyramid& next,
                    int top_level,
@@ -231,8 +287,9 @@ LkTrack TrackPoint(const LkPyramid& prev,
       cy *= 2.f;
     }
     // The previous image's window and its gradients, fixed through the iterations (Table 2.3).
-    const PixelPoint centre{prev_point.c * scale, prev_point.r * scale};
-    if (!SampleLkWindow(prev.level(l), border, centre, options, win)) {
+    const LkPyramid::Level& A = prev.level(l);
+    const PixelPoint centre{prev_point.c * scale - A.x0, prev_point.r * scale - A.y0};
+    if (!SampleLkWindow(A, border, centre, options, win)) {
       if (l == 0) track.tracked = false;
       continue;
     }
@@ -261,13 +318,13 @@ LkTrack TrackPoint(const LkPyramid& prev,
     float prev_dx = 0.f, prev_dy = 0.f;
     int it = 0;
     for (; it < options.max_iterations; ++it) {
-      const int iqx = static_cast<int>(std::floor(qx));
-      const int iqy = static_cast<int>(std::floor(qy));
+      const int iqx = static_cast<int>(std::floor(qx)) - B.x0;  // in the level's ROI
+      const int iqy = static_cast<int>(std::floor(qy)) - B.y0;
       if (!InsidePadded(B, border, iqx, iqy, stride, w)) {
         if (l == 0) track.tracked = false;
         break;
       }
-      const float qa = qx - iqx, qb = qy - iqy;
+      const float qa = qx - std::floor(qx), qb = qy - std::floor(qy);
       const cv::v_float32x4 w00 = cv::v_setall_f32((1.f - qa) * (1.f - qb));
       const cv::v_float32x4 w01 = cv::v_setall_f32(qa * (1.f - qb));
       const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - qa) * qb);
@@ -315,20 +372,25 @@ LkTrack TrackPoint(const LkPyramid& prev,
   }
   track.point.c = cx;
   track.point.r = cy;
-  const LkPyramid::Level& A0 = prev.level(0);
-  if (track.tracked && (cx < -0.5f || cy < -0.5f || cx > A0.cols - 0.5f || cy > A0.rows - 0.5f)) {
+  const cv::Size& full = prev.full_size();
+  if (track.tracked &&
+      (cx < -0.5f || cy < -0.5f || cx > full.width - 0.5f || cy > full.height - 0.5f)) {
     track.tracked = false;
   }
+  // OpenCV's error: the mean absolute difference of the windows at the final position.
+  const LkPyramid::Level& B0 = next.level(0);
+  const float qx = cx - half, qy = cy - half;
+  const int iqx = static_cast<int>(std::floor(qx)) - B0.x0;
+  const int iqy = static_cast<int>(std::floor(qy)) - B0.y0;
+  if (track.tracked && !InsidePadded(B0, border, iqx, iqy, stride, w)) track.tracked = false;
   if (!track.tracked) {
     track.error = std::numeric_limits<float>::infinity();
     return track;
   }
-  // OpenCV's error: the mean absolute difference of the windows at the final position.
-  const float qx = cx - half, qy = cy - half;
-  const int iqx = static_cast<int>(std::floor(qx)), iqy = static_cast<int>(std::floor(qy));
   scratch->resize(static_cast<size_t>(w) * stride);
   float* bw = scratch->data();
-  SampleWindow(next.level(0).image, border, iqx, iqy, qx - iqx, qy - iqy, w, stride, bw);
+  SampleWindow(B0.image, border, iqx, iqy, qx - std::floor(qx), qy - std::floor(qy), w, stride,
+               bw);
   const float* iw = win->image.data();
   double sum = 0.0;
   for (int j = 0; j < w; ++j) {
@@ -354,7 +416,7 @@ void TrackLucasKanade(const LkPyramid& prev,
   if (prev.border_px() < options.BorderPx() || next.border_px() != prev.border_px()) {
     throw std::invalid_argument("TrackLucasKanade: pyramids built for another window size");
   }
-  if (prev.level(0).cols != next.level(0).cols || prev.level(0).rows != next.level(0).rows) {
+  if (prev.full_size() != next.full_size()) {
     throw std::invalid_argument("TrackLucasKanade: the two images differ in size");
   }
   if (initial_guess != nullptr && initial_guess->size() != prev_points.size()) {
@@ -364,8 +426,9 @@ void TrackLucasKanade(const LkPyramid& prev,
   const int n = static_cast<int>(prev_points.size());
   tracks->resize(n);
   auto body = [&](const cv::Range& range) {
-    LkWindow window;
-    std::vector<float> scratch;
+    // Per thread and kept: no allocation per frame once the buffers have their size.
+    thread_local LkWindow window;
+    thread_local std::vector<float> scratch;
     for (int i = range.start; i < range.end; ++i) {
       (*tracks)[i] = TrackPoint(prev, next, top_level, prev_points[i],
                                 initial_guess != nullptr ? &(*initial_guess)[i] : nullptr, options,

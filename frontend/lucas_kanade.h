@@ -70,26 +70,66 @@ struct LucasKanadeOptions {
 // level stored with a border (BORDER_REFLECT_101) so that windows near the edge read defined
 // values. Build() reuses the buffers of an earlier build of the same size: keep one pyramid per
 // camera and swap previous/next between frames.
+//
+// A pyramid may cover only a region of interest of the image (BuildRoi): the tracker follows one
+// point, so it needs the pyramid of a window around it, not of the whole frame. The ROI's origin
+// is a multiple of 2^max_level, so level l of the ROI is the same pixel grid as level l of the
+// whole image shifted by origin / 2^l; cv::pyrDown's 5-tap kernel makes the two differ only
+// within RoiEdgePx() level pixels of an ROI edge that is not an image edge (the image's own edges
+// are reflected alike). TrackLucasKanade takes points in whole-image pixels either way, and two
+// pyramids of different ROIs of the same image size can be tracked between.
 class LkPyramid {
  public:
   struct Level {
     cv::Mat image;  // CV_8UC1, (rows + 2 border) x (cols + 2 border)
-    int cols = 0;   // size of the level without the border, pixels
+    int cols = 0;   // size of the level (of its ROI) without the border, pixels
     int rows = 0;
+    int x0 = 0;  // the level's first column and row in the whole image's level pixels (ROI)
+    int y0 = 0;
   };
 
   // image: CV_8UC1, or CV_8UC3 in B, G, R order (converted to grey). Throws InputError for any
   // other type or an empty image.
   void Build(const cv::Mat& image, const LucasKanadeOptions& options);
+  // The pyramid of an ROI: roi_pixels (CV_8UC1, e.g. a view into the frame or the grey of the
+  // ROI alone) are the image's pixels from `origin` on, in an image of full_size. origin must be
+  // a multiple of RoiAlignPx (std::invalid_argument otherwise: use AlignRoi). The number of levels
+  // is the whole image's (Build's rule on full_size).
+  void BuildRoi(const cv::Mat& roi_pixels,
+                const cv::Point& origin,
+                const cv::Size& full_size,
+                const LucasKanadeOptions& options);
+
+  // The ROI origin's alignment, pixels: 2^max_level.
+  static int RoiAlignPx(const LucasKanadeOptions& options) { return 1 << options.max_level; }
+  // Level pixels next to an inner ROI edge that differ from the whole image's pyramid.
+  static constexpr int RoiEdgePx() { return 3; }
+  // Half side, level-0 pixels, of the ROI around a point that LK needs to track it exactly as on
+  // the whole image with up to motion_px of motion from the starting position: the window, its
+  // gradient and interpolation pixels and RoiEdgePx() on the top level.
+  static int RoiHalfPx(const LucasKanadeOptions& options, int motion_px) {
+    return ((options.window_size - 1) / 2 + 2 + RoiEdgePx()) * RoiAlignPx(options) + motion_px;
+  }
+  // wanted grown to aligned origin and clipped to an image of full_size.
+  static cv::Rect AlignRoi(const cv::Rect& wanted,
+                           const cv::Size& full_size,
+                           const LucasKanadeOptions& options);
 
   int num_levels() const { return static_cast<int>(levels_.size()); }
   int border_px() const { return border_px_; }
   const Level& level(int i) const { return levels_[i]; }
+  // The whole image's size and the ROI (the whole image after Build), level-0 pixels.
+  const cv::Size& full_size() const { return full_size_; }
+  const cv::Rect& roi() const { return roi_; }
 
  private:
+  void BuildLevels(int num_levels, const LucasKanadeOptions& options);
+
   std::vector<Level> levels_;
   std::vector<cv::Mat> grey_;  // the unpadded levels, kept for reuse
   int border_px_ = 0;
+  cv::Size full_size_;
+  cv::Rect roi_;
 };
 
 // Per-point outcome, like OpenCV's status and err outputs.
@@ -102,10 +142,11 @@ struct LkTrack {
   int iterations = 0;  // Newton iterations on level 0
 };
 
-// Tracks prev_points from prev to next. Both pyramids need the options' border
+// Tracks prev_points (whole-image pixels) from prev to next. Both pyramids need the options' border
 // (std::invalid_argument otherwise: a broken invariant of the caller, not user input).
 // initial_guess, when given (same size as prev_points), is the starting position in next (OpenCV's
-// OPTFLOW_USE_INITIAL_FLOW). Points run in parallel (cv::parallel_for_).
+// OPTFLOW_USE_INITIAL_FLOW). Points run in parallel (cv::parallel_for_). With ROI pyramids a
+// point is tracked only while its windows stay inside both ROIs (status 0 otherwise).
 void TrackLucasKanade(const LkPyramid& prev,
                       const LkPyramid& next,
                       const std::vector<PixelPoint>& prev_points,
@@ -113,7 +154,7 @@ void TrackLucasKanade(const LkPyramid& prev,
                       std::vector<LkTrack>* tracks,
                       const std::vector<PixelPoint>* initial_guess = nullptr);
 
-// The previous image's window around `centre` (level pixels) with its gradients, as the tracker
+// The previous image's window around `centre` (pixels of the level's ROI) with its gradients, as the tracker
 // uses it: row-major, row stride `stride`, the columns from `size` to `stride` zero in the
 // gradients. Exposed for tests and diagnostics.
 struct LkWindow {

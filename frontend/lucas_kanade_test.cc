@@ -213,6 +213,75 @@ TEST(LucasKanadeTest, ReusedPyramidsAndInitialGuess) {
   }
 }
 
+// The tracker's ROI pyramids: an ROI around the point (prev) and another around the guess
+// (next), with the margin RoiHalfPx asks for, track exactly as the whole-image pyramids; a point
+// whose motion leaves the ROI is not tracked; the ROI must be aligned.
+TEST(LucasKanadeTest, RoiPyramidsTrackAsTheWholeImage) {
+  const SineTexture texture(23);
+  const cv::Vec2d t(9.3, -6.6);
+  const cv::Mat a = texture.Render(kCols, kRows);
+  const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), t, 0.0, 1);
+  const LucasKanadeOptions options;  // window 21, 3 levels above the image
+  LkPyramid fa, fb;
+  fa.Build(a, options);
+  fb.Build(b, options);
+  const int motion = 16;
+  const int half = LkPyramid::RoiHalfPx(options, motion);
+  EXPECT_EQ(half, (10 + 2 + 3) * 8 + motion);
+  // Points inside, and near the image's corners (the ROI clipped there).
+  const std::vector<PixelPoint> points = {
+      {320.4, 240.7}, {150.2, 300.9}, {30.5, 20.1}, {620.3, 465.8}, {470.0, 101.6}};
+  int compared = 0;
+  for (const PixelPoint& p : points) {
+    const PixelPoint guess{p.c + t[0] - 3.1, p.r + t[1] + 2.2};  // within `motion` of the truth
+    std::vector<LkTrack> full, roi;
+    TrackLucasKanade(fa, fb, {p}, options, &full, nullptr);
+    const cv::Size size(kCols, kRows);
+    auto box = [&](const PixelPoint& c, int h) {
+      return cv::Rect(static_cast<int>(std::lround(c.c)) - h, static_cast<int>(std::lround(c.r)) - h,
+                      2 * h + 1, 2 * h + 1);
+    };
+    const cv::Rect ra = LkPyramid::AlignRoi(box(p, half - motion), size, options);
+    const cv::Rect rb = LkPyramid::AlignRoi(box(guess, half), size, options);
+    ASSERT_EQ(ra.x % 8, 0);
+    ASSERT_EQ(rb.y % 8, 0);
+    LkPyramid pa, pb;
+    pa.BuildRoi(a(ra), ra.tl(), size, options);
+    cv::Mat b_roi = b(rb).clone();  // an owned copy, as the tracker's grey of a colour ROI
+    pb.BuildRoi(b_roi, rb.tl(), size, options);
+    ASSERT_EQ(pa.num_levels(), fa.num_levels());
+    EXPECT_EQ(pa.roi(), ra);
+    std::vector<PixelPoint> g = {guess}, g_full = {guess};
+    TrackLucasKanade(pa, pb, {p}, options, &roi, &g);
+    TrackLucasKanade(fa, fb, {p}, options, &full, &g_full);
+    ASSERT_TRUE(full[0].tracked);
+    ASSERT_TRUE(roi[0].tracked) << p.c << " " << p.r;
+    EXPECT_NEAR(full[0].point.c, p.c + t[0], 0.05);
+    EXPECT_NEAR(full[0].point.r, p.r + t[1], 0.05);
+    EXPECT_NEAR(roi[0].point.c, full[0].point.c, 1e-4);
+    EXPECT_NEAR(roi[0].point.r, full[0].point.r, 1e-4);
+    EXPECT_NEAR(roi[0].error, full[0].error, 1e-3);
+    EXPECT_EQ(roi[0].iterations, full[0].iterations);
+    ++compared;
+  }
+  EXPECT_EQ(compared, 5);
+
+  // A next ROI that does not reach the true position: not tracked (never a wrong "tracked").
+  const PixelPoint p{320.4, 240.7};
+  const cv::Rect ra = LkPyramid::AlignRoi(cv::Rect(200, 120, 240, 240), {kCols, kRows}, options);
+  const cv::Rect far = LkPyramid::AlignRoi(cv::Rect(0, 0, 200, 200), {kCols, kRows}, options);
+  LkPyramid pa, pb;
+  pa.BuildRoi(a(ra), ra.tl(), {kCols, kRows}, options);
+  pb.BuildRoi(b(far), far.tl(), {kCols, kRows}, options);
+  std::vector<LkTrack> lost;
+  TrackLucasKanade(pa, pb, {p}, options, &lost, nullptr);
+  EXPECT_FALSE(lost[0].tracked);
+  EXPECT_THROW(pb.BuildRoi(b(cv::Rect(4, 8, 100, 100)), {4, 8}, {kCols, kRows}, options),
+               std::invalid_argument);
+  EXPECT_THROW(pb.BuildRoi(b(cv::Rect(600, 8, 40, 100)), {608, 8}, {kCols, kRows}, options),
+               std::invalid_argument);
+}
+
 TEST(LucasKanadeTest, StatusZeroForFlatWindowsAndPointsLeavingTheImage) {
   const SineTexture texture(19);
   cv::Mat a = texture.Render(kCols, kRows);

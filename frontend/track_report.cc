@@ -81,6 +81,19 @@ double StageTimer::Percentile(const std::string& stage, double p) const {
   return it == samples_.end() ? std::nan("") : PercentileOf(it->second, p);
 }
 
+const char* CameraStageTimes::Name(int stage) {
+  static const char* const kNames[kNumStages] = {"camera grey",   "camera pyramid",
+                                                 "camera lk",     "camera ncc verify",
+                                                 "camera detection", "camera bit direction"};
+  return stage >= 0 && stage < kNumStages ? kNames[stage] : "camera ?";
+}
+
+void StageTimer::Add(const CameraStageTimes& times) {
+  for (int s = 0; s < CameraStageTimes::kNumStages; ++s) {
+    if (times.ms[s] >= 0.0) Add(CameraStageTimes::Name(s), times.ms[s]);
+  }
+}
+
 std::string StageTimer::Table() const {
   std::ostringstream out;
   char line[160];

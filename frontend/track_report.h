@@ -50,10 +50,29 @@ Accuracy CompareWithTruth(const std::vector<TrackRecord>& records,
                           const std::map<int64_t, TruthRecord>& truth,
                           bool tip);
 
+// One camera's stage times in one frame, ms; < 0: the stage did not run. Measured on the
+// camera's worker and handed to the tracker's thread with the result (StageTimer is not
+// thread-safe).
+struct CameraStageTimes {
+  enum Stage {
+    kGrey,       // grey conversion (tracking: of the region of interest only)
+    kPyramid,    // the LK pyramids (tracking)
+    kLk,         // pyramidal Lucas-Kanade (tracking)
+    kVerify,     // NCC verification (tracking)
+    kDetection,  // grey, colour mask and template matching of the whole frame (detection)
+    kBit,        // the bit's 2D direction from the body colour around the match (tip input)
+    kNumStages
+  };
+  static const char* Name(int stage);  // "camera grey", "camera pyramid", ...
+  double ms[kNumStages] = {-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
+};
+
 // Running per-stage timing, ms.
 class StageTimer {
  public:
   void Add(const std::string& stage, double ms) { samples_[stage].push_back(ms); }
+  // Every stage of `times` that ran, as one sample each.
+  void Add(const CameraStageTimes& times);
   // "stage  median  p99  max" lines.
   std::string Table() const;
   double Percentile(const std::string& stage, double p) const;

@@ -125,6 +125,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     workers_[k].has_pending = false;
     outputs[k] = futures[k].get();
+    timer_.Add(outputs[k].times);
     answered[k] = outputs[k].status == FrameStatus::kOk;
     rec.cameras[k].mode = outputs[k].mode;
     if (!answered[k]) rec.cameras[k].status = outputs[k].note;

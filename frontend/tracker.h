@@ -46,6 +46,7 @@ struct CameraOutput {
   std::optional<PixelPoint> bit_along;
   FrameStatus status = FrameStatus::kOk;
   std::string note;  // why the camera is degraded, "" when it is not
+  CameraStageTimes times;  // the stage's own timing, ms (added to the tracker's StageTimer)
 };
 
 class CameraProcessor {

@@ -1,0 +1,283 @@
+// The real-time tracker's speed on four 1292 x 964 RGB8 cameras (issue 5 section 3): the real
+// Tracker (frontend/tracker.h) with real camera stages (frontend/bwb_processor.h), on frame sets of
+// the room scene's random walk rendered once at start-up (frontend/renderer.h) and kept in
+// memory, so that no image decoding or I/O is timed.
+//
+//   BM_TrackerTracking          tracking mode: every camera seeded from the truth (the detected
+//                               candidate nearest its BWB centre's projection, through the
+//                               processor's own Feedback, as the refinement would), then
+//                               the tracker runs on its own (LK + NCC verification per camera,
+//                               refinement, tip). Seeding from truth keeps the number independent
+//                               of detection, which is being rewritten (see benchmarks/README.md).
+//   BM_TrackerTrackingWholeFrame the same with CameraFrontendOptions::track_roi = false (grey and
+//                               pyramids of the whole frame): the reference for the ROI's gain.
+//   BM_TrackerDetection         detection mode every frame set: the stages' feedback is replaced
+//                               by "lost", so every camera detects, in the window around the
+//                               projection of the tracker's previous fix when it has one.
+//   BM_TrackerDetectionFullFrame detection of the whole frame every frame set (no prediction).
+//
+// The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
+// continuous. Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
+// median and p99; the per-stage medians from the tracker's StageTimer (camera stages per camera
+// and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
+// fix_share and rmse_mm against the truth, so that a fast but wrong run shows.
+//
+//   build/bin/bench_tracker [--benchmark_filter=...]   (run from the source folder, or set
+//                                                       COLLINEAR_SOURCE_DIR)
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimation/rig_io.h"
+#include "frontend/bwb_processor.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+#include "frontend/tracker.h"
+#include "frontend/trajectory.h"
+
+namespace collinear {
+namespace {
+
+constexpr int kFrameSets = 32;  // rendered once; ~480 MB of RGB8
+
+std::string Config(const std::string& name) {
+  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
+  return std::string(root ? root : ".") + "/configs/" + name;
+}
+
+struct World {
+  Scene scene;
+  Rig rig;
+  std::vector<TrajectorySample> samples;
+  std::vector<FrameSet> sets;
+};
+
+// The longest stretch of the room's random walk (seed 1, as /work/scratch/room1022) with the BWB
+// centre well inside every camera's image, rendered in RGB8 as `collinear render` does.
+const World& TheWorld() {
+  static const World* world = [] {
+    auto w = new World;
+    w->scene = ReadScene(Config("scenes/room.yaml"));
+    RigReadOptions ro;
+    ro.require_image_geometry = true;
+    w->rig = ReadRigFile(w->scene.rig_path, ro).rig;
+    TrajectoryOptions t;
+    t.seed = 1;
+    const std::vector<TrajectorySample> all = MakeTrajectory(w->scene, w->rig, t);
+    const int n_cams = static_cast<int>(w->rig.cameras.size());
+    size_t best = 0, best_len = 0, run = 0;
+    for (size_t i = 0; i < all.size(); ++i) {
+      run = CamerasSeeing(w->rig, all[i].pose.position, 150.0) == n_cams ? run + 1 : 0;
+      if (run > best_len) {
+        best_len = run;
+        best = i + 1 - run;
+      }
+    }
+    const size_t n = std::min<size_t>(kFrameSets, best_len);
+    w->samples.assign(all.begin() + best, all.begin() + best + n);
+    std::cerr << "bench_tracker: rendering " << n << " frame sets (random walk frames " << best
+              << ".." << best + n - 1 << ", all " << n_cams << " cameras see the BWB)\n";
+    RenderOptions o;
+    o.format = PixelFormat::kRgb8;
+    o.threads = 2;
+    o.seed = 1;
+    Renderer renderer(w->scene, w->rig, o);
+    for (size_t i = 0; i < n; ++i) {
+      const TrajectorySample& s = w->samples[i];
+      SceneState st;
+      st.t_s = s.t_ns * 1e-9;
+      st.target = s.pose;
+      st.target_end = s.pose;
+      std::vector<cv::Mat> images;
+      renderer.Render(st, s.frame, &images);
+      FrameSet set;
+      set.index = static_cast<int64_t>(i);
+      set.t_ns = s.t_ns;
+      for (int k = 0; k < n_cams; ++k) {
+        Frame f;
+        f.camera = w->rig.cameras[k].name();
+        f.frame_id = s.frame;
+        f.t_ns = s.t_ns;
+        f.format = PixelFormat::kRgb8;
+        f.image = images[k];
+        set.frames.push_back(f);
+      }
+      w->sets.push_back(std::move(set));
+    }
+    return w;
+  }();
+  return *world;
+}
+
+// Forth and back through the sets: 0..N-1, N-2..1, 0..
+size_t PingPong(int64_t i, size_t n) {
+  if (n < 2) return 0;
+  const int64_t period = 2 * static_cast<int64_t>(n) - 2;
+  const int64_t j = i % period;
+  return static_cast<size_t>(j < static_cast<int64_t>(n) ? j : period - j);
+}
+
+BwbProcessorOptions StageOptions(const World& w, bool roi) {
+  BwbProcessorOptions p;
+  TemplateBankOptions& bank = p.frontend.detector.templates;
+  bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
+  bank.bwb.chuck_radius_mm = 1e3 * w.scene.drill.bwb_radius_m;
+  bank.focal_length_mm = w.rig.cameras.front().iop().f();
+  bank.pixel_size_mm = w.rig.cameras.front().pixel_size_mm();
+  p.frontend.track_roi = roi;
+  return p;
+}
+
+// Forwards to a real stage; in detection mode its feedback is always "lost" (and with
+// no_prediction the hint is dropped), so that every frame is detected.
+class DetectionOnly : public CameraProcessor {
+ public:
+  DetectionOnly(std::unique_ptr<CameraProcessor> inner, bool no_prediction)
+      : inner_(std::move(inner)), no_prediction_(no_prediction) {}
+  CameraOutput Process(const Frame& frame, const CameraHint& hint) override {
+    return inner_->Process(frame, no_prediction_ ? CameraHint() : hint);
+  }
+  bool Research(const PixelPoint& predicted, CameraMatch* found) override {
+    return inner_->Research(predicted, found);
+  }
+  void Feedback(const CameraRefinement&) override { inner_->Feedback(CameraRefinement()); }
+
+ private:
+  std::unique_ptr<CameraProcessor> inner_;
+  bool no_prediction_;
+};
+
+enum class Mode { kTracking, kTrackingWholeFrame, kDetection, kDetectionFullFrame };
+
+void RunTracker(benchmark::State& state, Mode mode) {
+  const World& w = TheWorld();
+  const int n_cams = static_cast<int>(w.rig.cameras.size());
+  const bool tracking = mode == Mode::kTracking || mode == Mode::kTrackingWholeFrame;
+  const BwbProcessorOptions popt = StageOptions(w, mode != Mode::kTrackingWholeFrame);
+  const auto detector = std::make_shared<const Detector>(popt.frontend.detector);
+  std::vector<std::unique_ptr<CameraProcessor>> stages;
+  for (int k = 0; k < n_cams; ++k) {
+    std::unique_ptr<CameraProcessor> p = MakeBwbProcessor(w.rig.cameras[k], popt, detector);
+    if (tracking) {
+      // Seed from truth: the first frame is seen (detection), then the processor is told, as the
+      // refinement would, that the target is at the BWB centre's projection.
+      const Frame& f0 = w.sets[0].frames[k];
+      PixelPoint truth;
+      w.rig.cameras[k].ProjectToPixel(w.samples[0].pose.position, &truth);
+      CameraHint hint;
+      hint.predicted = truth;
+      hint.distance_m = (w.samples[0].pose.position - w.rig.cameras[k].center()).norm();
+      // The pattern's NCC centre lies a few pixels off the BWB centre's projection (the visible
+      // band of an obliquely seen ring is not centred on its axis), so the camera is seeded with
+      // the detected candidate nearest the truth (detection in the window around the truth's
+      // projection), as the refinement would choose it; the truth itself if none is within 15 px.
+      const CameraOutput out = p->Process(f0, hint);
+      CameraRefinement seed;
+      seed.used = true;
+      seed.pixel = truth;
+      double best = 15.0;
+      for (const CameraMatch& m : out.candidates) {
+        const double d = std::hypot(m.pixel.c - truth.c, m.pixel.r - truth.r);
+        if (d < best) {
+          best = d;
+          seed.pixel = m.pixel;
+        }
+      }
+      p->Feedback(seed);
+    } else {
+      p = std::make_unique<DetectionOnly>(std::move(p), mode == Mode::kDetectionFullFrame);
+    }
+    stages.push_back(std::move(p));
+  }
+  TrackerOptions topt;
+  topt.tip.bit_length_m = w.scene.drill.bit_length_m;
+  topt.camera_timeout_ms = 0.0;  // in-memory frames: wait for every camera, as for a dataset
+  // As `collinear track` sets them from its flag defaults (apps/track_main.cc).
+  topt.refinement.max_sigma0_px = 5.0;
+  topt.refinement.good_score = 0.6;
+  topt.refinement.min_research_score = std::min(topt.refinement.min_research_score, 0.6);
+  Tracker tracker(w.rig, std::move(stages), topt);
+
+  int64_t i = tracking ? 1 : 0;  // tracking: frame 0 seeded the cameras
+  int64_t sets = 0, camera_frames = 0, tracking_frames = 0, fixes = 0;
+  double sum_err2 = 0.0;
+  std::vector<double> latency;
+  // COLLINEAR_BENCH_VERBOSE=1: one line per frame set on stderr (modes, scores, errors).
+  const bool verbose = std::getenv("COLLINEAR_BENCH_VERBOSE") != nullptr;
+  FrameSet set;
+  for (auto _ : state) {
+    const size_t j = PingPong(i++, w.sets.size());
+    set = w.sets[j];  // shares the pixels
+    set.index = sets;
+    const TrackRecord r = tracker.Process(set);
+    latency.push_back(r.latency_ms);
+    if (verbose) {
+      std::fprintf(stderr, "set %ld (frame %zu): fix %d err %.1f mm sigma0 %.2f |", (long)sets, j,
+                   r.has_fix, 1e3 * (r.xyz - w.samples[j].pose.position).norm(), r.sigma0_px);
+      for (int k = 0; k < n_cams; ++k) {
+        const CameraTrackState& c = r.cameras[k];
+        PixelPoint t;
+        w.rig.cameras[k].ProjectToPixel(w.samples[j].pose.position, &t);
+        std::fprintf(stderr, " %s %s %.2f d=(%.1f,%.1f) %s%s |", c.camera.c_str(), c.mode.c_str(),
+                     c.score, c.c ? *c.c - t.c : 0.0, c.r ? *c.r - t.r : 0.0,
+                     c.match_class.c_str(), c.used ? "" : " unused");
+      }
+      std::fprintf(stderr, "\n");
+    }
+    ++sets;
+    for (const CameraTrackState& c : r.cameras) {
+      ++camera_frames;
+      tracking_frames += c.mode == "tracking";
+    }
+    if (r.has_fix) {
+      ++fixes;
+      sum_err2 += (r.xyz - w.samples[j].pose.position).squaredNorm();
+    }
+  }
+  state.SetItemsProcessed(sets);
+  state.counters["frame_sets_per_s"] =
+      benchmark::Counter(static_cast<double>(sets), benchmark::Counter::kIsRate);
+  std::sort(latency.begin(), latency.end());
+  auto pct = [&](double p) {
+    return latency.empty() ? 0.0
+                           : latency[std::min(latency.size() - 1,
+                                              static_cast<size_t>(p / 100.0 * latency.size()))];
+  };
+  state.counters["latency_median_ms"] = pct(50);
+  state.counters["latency_p99_ms"] = pct(99);
+  state.counters["tracking_share"] =
+      camera_frames > 0 ? static_cast<double>(tracking_frames) / camera_frames : 0.0;
+  state.counters["fix_share"] = sets > 0 ? static_cast<double>(fixes) / sets : 0.0;
+  state.counters["rmse_mm"] = fixes > 0 ? 1e3 * std::sqrt(sum_err2 / fixes) : 0.0;
+  for (const auto& [stage, v] : tracker.timer().samples()) {
+    std::string name = stage;
+    std::replace(name.begin(), name.end(), ' ', '_');
+    state.counters[name + "_ms"] = tracker.timer().Percentile(stage, 50);
+  }
+}
+
+void BM_TrackerTracking(benchmark::State& state) { RunTracker(state, Mode::kTracking); }
+void BM_TrackerTrackingWholeFrame(benchmark::State& state) {
+  RunTracker(state, Mode::kTrackingWholeFrame);
+}
+void BM_TrackerDetection(benchmark::State& state) { RunTracker(state, Mode::kDetection); }
+void BM_TrackerDetectionFullFrame(benchmark::State& state) {
+  RunTracker(state, Mode::kDetectionFullFrame);
+}
+BENCHMARK(BM_TrackerTracking)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerTrackingWholeFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerDetection)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerDetectionFullFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+
+}  // namespace
+}  // namespace collinear
+
+BENCHMARK_MAIN();
