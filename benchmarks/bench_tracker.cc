@@ -15,12 +15,15 @@
 //                               by "lost", so every camera detects, in the window around the
 //                               projection of the tracker's previous fix when it has one.
 //   BM_TrackerDetectionFullFrame detection of the whole frame every frame set (no prediction).
+//   BM_DatasetSourceDecode      reading /work/scratch/room1022 (PNG decoding), for comparison.
 //
 // The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
 // continuous. Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
 // median and p99; the per-stage medians from the tracker's StageTimer (camera stages per camera
 // and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
-// fix_share and rmse_mm against the truth, so that a fast but wrong run shows.
+// fix_share and rmse_mm against the truth, so that a fast but wrong run shows; and, over the
+// frame sets in which all four cameras were in tracking mode (a camera whose verification fails
+// detects in the next set), their share, latency median/p99 and sustained rate.
 //
 //   build/bin/bench_tracker [--benchmark_filter=...]   (run from the source folder, or set
 //                                                       COLLINEAR_SOURCE_DIR)
@@ -31,6 +34,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -38,6 +42,7 @@
 
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
+#include "frontend/dataset.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
@@ -60,8 +65,8 @@ struct World {
   std::vector<FrameSet> sets;
 };
 
-// The longest stretch of the room's random walk (seed 1, as /work/scratch/room1022) with the BWB
-// centre well inside every camera's image, rendered in RGB8 as `collinear render` does.
+// The start of the longest stretch of the room's random walk (seed 1, as /work/scratch/room1022)
+// with the BWB centre visible in every camera, rendered in RGB8 as `collinear render` does.
 const World& TheWorld() {
   static const World* world = [] {
     auto w = new World;
@@ -73,9 +78,32 @@ const World& TheWorld() {
     t.seed = 1;
     const std::vector<TrajectorySample> all = MakeTrajectory(w->scene, w->rig, t);
     const int n_cams = static_cast<int>(w->rig.cameras.size());
+    RenderOptions o;
+    o.format = PixelFormat::kRgb8;
+    o.threads = 2;
+    o.seed = 1;
+    Renderer renderer(w->scene, w->rig, o);
+    // Visible as the dataset writer decides it (frontend/dataset.cc): the first surface along the
+    // ray through the BWB centre's projection is the striped chuck.
+    auto all_see = [&](const TrajectorySample& s) {
+      SceneState st;
+      st.t_s = s.t_ns * 1e-9;
+      st.target = s.pose;
+      st.target_end = s.pose;
+      for (int k = 0; k < n_cams; ++k) {
+        const Camera& cam = w->rig.cameras[k];
+        PixelPoint p;
+        if (cam.ProjectToPixel(s.pose.position, &p) != ProjectionStatus::kOk || !cam.InImage(p)) {
+          return false;
+        }
+        const RayHit h = renderer.CastPixel(k, p, st);
+        if (!h.hit || h.shape != "bwb") return false;
+      }
+      return true;
+    };
     size_t best = 0, best_len = 0, run = 0;
     for (size_t i = 0; i < all.size(); ++i) {
-      run = CamerasSeeing(w->rig, all[i].pose.position, 150.0) == n_cams ? run + 1 : 0;
+      run = all_see(all[i]) ? run + 1 : 0;
       if (run > best_len) {
         best_len = run;
         best = i + 1 - run;
@@ -84,12 +112,8 @@ const World& TheWorld() {
     const size_t n = std::min<size_t>(kFrameSets, best_len);
     w->samples.assign(all.begin() + best, all.begin() + best + n);
     std::cerr << "bench_tracker: rendering " << n << " frame sets (random walk frames " << best
-              << ".." << best + n - 1 << ", all " << n_cams << " cameras see the BWB)\n";
-    RenderOptions o;
-    o.format = PixelFormat::kRgb8;
-    o.threads = 2;
-    o.seed = 1;
-    Renderer renderer(w->scene, w->rig, o);
+              << ".." << best + n - 1 << ", the BWB centre visible in all " << n_cams
+              << " cameras)\n";
     for (size_t i = 0; i < n; ++i) {
       const TrajectorySample& s = w->samples[i];
       SceneState st;
@@ -209,7 +233,7 @@ void RunTracker(benchmark::State& state, Mode mode) {
   int64_t i = tracking ? 1 : 0;  // tracking: frame 0 seeded the cameras
   int64_t sets = 0, camera_frames = 0, tracking_frames = 0, fixes = 0;
   double sum_err2 = 0.0;
-  std::vector<double> latency;
+  std::vector<double> latency, all_tracking_latency;
   // COLLINEAR_BENCH_VERBOSE=1: one line per frame set on stderr (modes, scores, errors).
   const bool verbose = std::getenv("COLLINEAR_BENCH_VERBOSE") != nullptr;
   FrameSet set;
@@ -233,10 +257,13 @@ void RunTracker(benchmark::State& state, Mode mode) {
       std::fprintf(stderr, "\n");
     }
     ++sets;
+    bool all_tracking = true;
     for (const CameraTrackState& c : r.cameras) {
       ++camera_frames;
       tracking_frames += c.mode == "tracking";
+      all_tracking = all_tracking && c.mode == "tracking";
     }
+    if (all_tracking) all_tracking_latency.push_back(r.latency_ms);
     if (r.has_fix) {
       ++fixes;
       sum_err2 += (r.xyz - w.samples[j].pose.position).squaredNorm();
@@ -245,14 +272,22 @@ void RunTracker(benchmark::State& state, Mode mode) {
   state.SetItemsProcessed(sets);
   state.counters["frame_sets_per_s"] =
       benchmark::Counter(static_cast<double>(sets), benchmark::Counter::kIsRate);
-  std::sort(latency.begin(), latency.end());
-  auto pct = [&](double p) {
-    return latency.empty() ? 0.0
-                           : latency[std::min(latency.size() - 1,
-                                              static_cast<size_t>(p / 100.0 * latency.size()))];
+  auto pct = [](std::vector<double> v, double p) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * v.size()))];
   };
-  state.counters["latency_median_ms"] = pct(50);
-  state.counters["latency_p99_ms"] = pct(99);
+  state.counters["latency_median_ms"] = pct(latency, 50);
+  state.counters["latency_p99_ms"] = pct(latency, 99);
+  // The frame sets in which every camera was in tracking mode: their share, latency, and the rate
+  // Process() sustains on them (it is synchronous: sets / sum of their latencies).
+  double sum_ms = 0.0;
+  for (double ms : all_tracking_latency) sum_ms += ms;
+  state.counters["all_tracking_share"] =
+      sets > 0 ? static_cast<double>(all_tracking_latency.size()) / sets : 0.0;
+  state.counters["all_tracking_latency_median_ms"] = pct(all_tracking_latency, 50);
+  state.counters["all_tracking_latency_p99_ms"] = pct(all_tracking_latency, 99);
+  state.counters["all_tracking_sets_per_s"] =
+      sum_ms > 0.0 ? 1e3 * all_tracking_latency.size() / sum_ms : 0.0;
   state.counters["tracking_share"] =
       camera_frames > 0 ? static_cast<double>(tracking_frames) / camera_frames : 0.0;
   state.counters["fix_share"] = sets > 0 ? static_cast<double>(fixes) / sets : 0.0;
@@ -272,6 +307,29 @@ void BM_TrackerDetection(benchmark::State& state) { RunTracker(state, Mode::kDet
 void BM_TrackerDetectionFullFrame(benchmark::State& state) {
   RunTracker(state, Mode::kDetectionFullFrame);
 }
+// The recorded dataset source's own cost (PNG decoding of four 1292 x 964 frames per set), which
+// `collinear track --source=dataset:` pays besides the tracker: COLLINEAR_ROOM_DATASET or
+// /work/scratch/room1022 (skipped when absent).
+void BM_DatasetSourceDecode(benchmark::State& state) {
+  const char* env = std::getenv("COLLINEAR_ROOM_DATASET");
+  const std::string dir = env ? env : "/work/scratch/room1022";
+  if (!std::filesystem::exists(dir + "/dataset.yaml")) {
+    state.SkipWithError(("no dataset at " + dir).c_str());
+    return;
+  }
+  RecordedDatasetSource::Options o;
+  o.loop = true;
+  RecordedDatasetSource source(dir, o);
+  FrameSet set;
+  for (auto _ : state) {
+    if (!source.Next(&set)) state.SkipWithError("dataset ended");
+    benchmark::DoNotOptimize(set.frames.front().image.data);
+  }
+  state.counters["frame_sets_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DatasetSourceDecode)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+
 BENCHMARK(BM_TrackerTracking)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerTrackingWholeFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetection)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
