@@ -19,7 +19,8 @@
 //
 // The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
 // continuous. Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
-// median and p99; the per-stage medians from the tracker's StageTimer (camera stages per camera
+// median and p99; output_ms, the median time to format the record's CSV and JSON lines; the
+// per-stage medians from the tracker's StageTimer (camera stages per camera
 // and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
 // fix_share and rmse_mm against the truth, so that a fast but wrong run shows; and, over the
 // frame sets in which all four cameras were in tracking mode (a camera whose verification fails
@@ -45,6 +46,7 @@
 #include "frontend/dataset.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "frontend/track_output.h"
 #include "frontend/tracker.h"
 #include "frontend/trajectory.h"
 
@@ -233,7 +235,7 @@ void RunTracker(benchmark::State& state, Mode mode) {
   int64_t i = tracking ? 1 : 0;  // tracking: frame 0 seeded the cameras
   int64_t sets = 0, camera_frames = 0, tracking_frames = 0, fixes = 0;
   double sum_err2 = 0.0;
-  std::vector<double> latency, all_tracking_latency;
+  std::vector<double> latency, all_tracking_latency, output_ms;
   // COLLINEAR_BENCH_VERBOSE=1: one line per frame set on stderr (modes, scores, errors).
   const bool verbose = std::getenv("COLLINEAR_BENCH_VERBOSE") != nullptr;
   FrameSet set;
@@ -243,6 +245,14 @@ void RunTracker(benchmark::State& state, Mode mode) {
     set.index = sets;
     const TrackRecord r = tracker.Process(set);
     latency.push_back(r.latency_ms);
+    // The output stage: the record's CSV line and JSON line as `collinear track` streams them
+    // (formatting only; the write itself is the file system's).
+    const auto t_out = std::chrono::steady_clock::now();
+    const std::string csv = TrackCsvLine(r), json = TrackJsonLine(r);
+    benchmark::DoNotOptimize(csv.data());
+    benchmark::DoNotOptimize(json.data());
+    output_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_out).count());
     if (verbose) {
       std::fprintf(stderr, "set %ld (frame %zu): fix %d err %.1f mm sigma0 %.2f |", (long)sets, j,
                    r.has_fix, 1e3 * (r.xyz - w.samples[j].pose.position).norm(), r.sigma0_px);
@@ -276,6 +286,7 @@ void RunTracker(benchmark::State& state, Mode mode) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * v.size()))];
   };
+  state.counters["output_ms"] = pct(output_ms, 50);
   state.counters["latency_median_ms"] = pct(latency, 50);
   state.counters["latency_p99_ms"] = pct(latency, 99);
   // The frame sets in which every camera was in tracking mode: their share, latency, and the rate
