@@ -19,6 +19,7 @@ int DemoMain();
 int LkMain();
 int BenchMain();
 int CalibrateMain();
+int CompareTrackersMain();
 
 }  // namespace apps
 }  // namespace collinear

@@ -19,6 +19,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
+#include "frontend/geometry_stage.h"
 #include "frontend/gige_source.h"
 #include "frontend/mosaic.h"
 #include "frontend/track_output.h"
@@ -33,7 +34,11 @@ DEFINE_string(truth, "", "dataset folder or truth.csv to report accuracy against
 DEFINE_string(display, "none", "window, video:FILE, png:DIR or none");
 DEFINE_bool(json, false, "JSON lines per frame set on stdout");
 DEFINE_string(udp, "", "also send JSON lines to this host:port (e.g. 127.0.0.1:5005)");
-DEFINE_string(tracker, "lk", "tracking stage: lk (Lucas-Kanade then intersection)");
+DEFINE_string(tracker, "lk",
+              "tracking stage: lk (per-camera Lucas-Kanade then intersection) or geometry "
+              "(one joint 3D solve from all cameras' images, frontend/geometry_stage.h)");
+DEFINE_string(geometry_solver, "ceres", "--tracker=geometry: solver of the joint solve, ceres or less");
+DEFINE_int32(geometry_window, 5, "--tracker=geometry: frames in the sliding window (2..)");
 DEFINE_double(bwb_stripe_mm, 20.0, "width of each BWB stripe, mm (from the dataset when given)");
 DEFINE_double(bwb_radius_mm, 25.0, "radius of the striped chuck, mm (from the dataset)");
 DEFINE_double(bit_length_m, 0.30, "BWB centre to bit tip, m (from the dataset when given)");
@@ -105,8 +110,8 @@ void CheckRigMatchesSource(const Rig& rig, const std::vector<std::string>& names
 
 int TrackMain() {
   const std::string source = RequiredFlag("source", FLAGS_source);
-  if (FLAGS_tracker != "lk") {
-    throw InputError("", 0, "tracker", "unknown tracker '" + FLAGS_tracker + "' (lk)");
+  if (FLAGS_tracker != "lk" && FLAGS_tracker != "geometry") {
+    throw InputError("", 0, "tracker", "unknown tracker '" + FLAGS_tracker + "' (lk, geometry)");
   }
   if (FLAGS_frames < 0) throw InputError("", 0, "frames", "--frames must be >= 0");
   std::unique_ptr<FrameSource> frames;
@@ -187,6 +192,12 @@ int TrackMain() {
   topt.refinement.max_sigma0_px = FLAGS_max_sigma0_px;
   topt.refinement.good_score = FLAGS_good_score;
   topt.refinement.min_research_score = std::min(topt.refinement.min_research_score, FLAGS_good_score);
+  if (FLAGS_tracker == "geometry") {
+    GeometryStageOptions g;
+    g.window = FLAGS_geometry_window;
+    g.solver = FLAGS_geometry_solver;
+    topt.motion_stage = MakeGeometryStage(rig, g);
+  }
   // The refinement's sigma0 test is in pixels with unit weights (refinement.h); the matches
   // carry their a priori sigma for the covariance.
   Tracker tracker(rig, std::move(stages), topt);

@@ -78,6 +78,14 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::vector<std::shared_future<CameraOutput>> futures(n);
   std::vector<bool> dispatched(n, false);
 
+  // Tracking from geometry: one joint solve gives every camera its start (geometry_stage.h).
+  std::optional<std::vector<std::optional<PixelPoint>>> joint;
+  if (options_.motion_stage && previous_) {
+    const Clock::time_point tg = Clock::now();
+    joint = options_.motion_stage->Predict(set);
+    timer_.Add("geometry", MsSince(tg));
+  }
+
   // Dispatch every camera that is free and has a frame.
   for (int k = 0; k < n; ++k) {
     Worker& w = workers_[k];
@@ -101,7 +109,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     job.frame = set.frames[k];
     if (previous_) {
       PixelPoint p;
-      if (rig_.cameras[k].ProjectToPixel(*previous_, &p) == ProjectionStatus::kOk) {
+      if (joint && k < static_cast<int>(joint->size())) {
+        job.hint.predicted = (*joint)[k];
+      } else if (rig_.cameras[k].ProjectToPixel(*previous_, &p) == ProjectionStatus::kOk) {
         job.hint.predicted = p;
       }
       job.hint.distance_m = (*previous_ - rig_.cameras[k].center()).norm();
@@ -219,6 +229,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (answered[k]) workers_[k].processor->Feedback(cr);
   }
   previous_ = ref.has_fix ? std::optional<Eigen::Vector3d>(ref.point) : std::nullopt;
+  if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);
   return rec;

@@ -26,6 +26,7 @@
 #include "estimation/tip.h"
 #include "frontend/bounded_queue.h"
 #include "frontend/frame.h"
+#include "frontend/geometry_stage.h"
 #include "frontend/track_output.h"
 #include "frontend/track_report.h"
 
@@ -71,6 +72,9 @@ struct TrackerOptions {
   double camera_timeout_ms = 200.0;
   // Frames waiting per camera worker.
   int queue_capacity = 2;
+  // The joint tracking stage (tracking from geometry, frontend/geometry_stage.h); null: the
+  // cameras track on their own (per-camera LK from the previous fix's projection).
+  std::shared_ptr<MotionStage> motion_stage;
 
   bool Check(std::string* error) const;
 };

@@ -1,0 +1,286 @@
+// collinear compare-trackers: LK-then-triangulation (frontend/point_tracker.h) against tracking
+// from geometry (frontend/geometry_tracker.h) at several window sizes, on the same frames of a
+// rendered dataset (issue 6 §3: Table 4.4 and the room experiments).
+//
+// Every tracker starts from the truth at the first frame (the 3D point of truth.csv, or --target;
+// the 2D starts are its projections): the job compares tracking, not detection. After that no
+// tracker sees the truth again; a tracker that loses the point keeps trying from its own state.
+// A frame counts as a success when the tracker has a 3D fix within --success_mm of the truth;
+// the RMSE is over every frame with a fix (a fix far off counts with its full error).
+//
+// Output: a table on stdout (and --report), and with --output a per-frame CSV
+//   frame,tracker,window,ok,X,Y,Z,dX,dY,dZ,true_X,true_Y,true_Z,true_dX,true_dY,true_dZ,error_mm,solve_ms
+// with d* the motion since the previous frame (m; empty without fixes in both frames).
+#include <gflags/gflags.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "apps/common_flags.h"
+#include "apps/mains.h"
+#include "estimation/atomic_file.h"
+#include "estimation/errors.h"
+#include "frontend/dataset.h"
+#include "frontend/point_tracker.h"
+#include "frontend/track_report.h"
+#if __has_include("frontend/geometry_tracker.h")
+#include "frontend/geometry_tracker.h"
+#define COLLINEAR_HAVE_GEOMETRY_TRACKER 1
+#endif
+
+// --source and --truth are the track subcommand's flags (apps/track_main.cc).
+DECLARE_string(source);
+DECLARE_string(truth);
+DEFINE_string(windows, "2,5,10", "compare-trackers: window sizes of the geometry tracker");
+DEFINE_string(target, "",
+              "compare-trackers: X,Y,Z start of the point, m (default: the truth at the first "
+              "frame)");
+DEFINE_double(success_mm, 10.0,
+              "compare-trackers: a frame succeeds with a 3D fix within this of the truth, mm");
+// The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
+DECLARE_string(geometry_solver);
+
+namespace collinear {
+namespace apps {
+namespace {
+
+struct Fix {
+  bool ok = false;
+  Eigen::Vector3d X = Eigen::Vector3d::Zero();
+  double solve_ms = 0.0;
+};
+
+// One tracker under test: start and track in the Start/Track shape both trackers share.
+struct Contender {
+  std::string name;
+  int window = 0;  // 0: not a windowed tracker
+  std::function<void(const std::vector<cv::Mat>&, const Eigen::Vector3d&, int64_t)> start;
+  std::function<Fix(const std::vector<cv::Mat>&, int64_t)> track;
+  std::vector<Fix> fixes;  // per frame, frame 0 = the start
+};
+
+// Both trackers have the Start(grey, X, t_ns) / Track(grey, t_ns) -> step {ok, X, solve_ms} shape.
+template <typename T>
+Contender MakeContender(const std::string& name, int window, std::shared_ptr<T> tracker) {
+  Contender c;
+  c.name = name;
+  c.window = window;
+  c.start = [tracker](const std::vector<cv::Mat>& g, const Eigen::Vector3d& X, int64_t t) {
+    tracker->Start(g, X, t);
+  };
+  c.track = [tracker](const std::vector<cv::Mat>& g, int64_t t) {
+    const auto s = tracker->Track(g, t);
+    return Fix{s.ok, s.X, s.solve_ms};
+  };
+  return c;
+}
+
+std::vector<int> ParseWindows(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    char* end = nullptr;
+    const long w = std::strtol(item.c_str(), &end, 10);
+    if (*end != '\0' || w < 2 || w > 50) {
+      throw InputError("", 0, "windows", "window sizes are integers from 2 to 50, got '" + item + "'");
+    }
+    out.push_back(static_cast<int>(w));
+  }
+  if (out.empty()) throw InputError("", 0, "windows", "--windows needs at least one size");
+  return out;
+}
+
+Eigen::Vector3d ParseXyz(const std::string& s) {
+  std::stringstream ss(s);
+  std::string item;
+  std::vector<double> v;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !std::isfinite(x)) {
+      throw InputError("", 0, "target", "expected X,Y,Z in m, got '" + s + "'");
+    }
+    v.push_back(x);
+  }
+  if (v.size() != 3) throw InputError("", 0, "target", "expected X,Y,Z in m, got '" + s + "'");
+  return {v[0], v[1], v[2]};
+}
+
+std::string Mm(double m, int precision = 3) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(precision) << 1e3 * m;
+  return s.str();
+}
+
+}  // namespace
+
+int CompareTrackersMain() {
+  const std::string source = RequiredFlag("source", FLAGS_source);
+  if (source.rfind("dataset:", 0) != 0) {
+    throw InputError("", 0, "source", "compare-trackers reads a dataset: --source=dataset:DIR");
+  }
+  const std::string dir = source.substr(8);
+  const std::string truth_arg = FLAGS_truth.empty() ? dir : FLAGS_truth;
+  const std::string truth_path = std::filesystem::is_directory(truth_arg)
+                                     ? truth_arg + "/truth.csv"
+                                     : truth_arg;
+  const std::vector<int> windows = ParseWindows(FLAGS_windows);
+  if (!(FLAGS_success_mm > 0.0)) throw InputError("", 0, "success_mm", "must be > 0");
+  if (FLAGS_frames < 0) throw InputError("", 0, "frames", "--frames must be >= 0");
+  RecordedDatasetSource data(dir);
+  const Rig& rig = data.rig();
+  const std::map<int64_t, TruthRecord> truth = ReadTruth(truth_path);
+
+  std::vector<Contender> contenders;
+  contenders.push_back(MakeContender(
+      "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, PointTrackerOptions{})));
+#ifdef COLLINEAR_HAVE_GEOMETRY_TRACKER
+  if (FLAGS_geometry_solver != "ceres" && FLAGS_geometry_solver != "less") {
+    throw InputError("", 0, "geometry_solver", "ceres or less, got '" + FLAGS_geometry_solver + "'");
+  }
+  for (int w : windows) {
+    GeometryTrackerOptions o;
+    o.window = w;
+    o.solver = FLAGS_geometry_solver == "less" ? GeometryTrackerOptions::Solver::kLess
+                                               : GeometryTrackerOptions::Solver::kCeres;
+    std::string error;
+    if (!o.Check(&error)) throw InputError("", 0, "windows", error);
+    contenders.push_back(MakeContender("geometry-" + FLAGS_geometry_solver, w,
+                                       std::make_shared<GeometryTracker>(rig, o)));
+  }
+#else
+  std::cerr << "compare-trackers: built without frontend/geometry_tracker.h: LK only\n";
+#endif
+
+  const int64_t n = FLAGS_frames > 0 ? std::min<int64_t>(FLAGS_frames, data.num_frames())
+                                     : data.num_frames();
+  if (n < 2) throw InputError(dir, 0, "frames", "compare-trackers needs at least two frames");
+  std::vector<int64_t> ids(n);
+  std::vector<Eigen::Vector3d> truths(n);
+  FrameSet set;
+  for (int64_t i = 0; i < n; ++i) {
+    data.Read(i, &set);
+    ids[i] = set.frames.empty() ? i : set.frames.front().frame_id;
+    const auto it = truth.find(ids[i]);
+    if (it == truth.end()) {
+      throw InputError(truth_path, 0, "frame", "no truth for frame " + std::to_string(ids[i]));
+    }
+    truths[i] = it->second.bwb;
+    const std::vector<cv::Mat> grey = GreyImages(set);
+    for (Contender& c : contenders) {
+      if (i == 0) {
+        const Eigen::Vector3d X0 = FLAGS_target.empty() ? truths[0] : ParseXyz(FLAGS_target);
+        c.start(grey, X0, set.t_ns);
+        c.fixes.push_back(Fix{true, X0, 0.0});
+      } else {
+        c.fixes.push_back(c.track(grey, set.t_ns));
+      }
+    }
+    if (!FLAGS_quiet && i % 10 == 0) {
+      std::cerr << "compare-trackers: " << i + 1 << "/" << n << " frame sets\r" << std::flush;
+    }
+  }
+  if (!FLAGS_quiet) std::cerr << "\n";
+
+  // Summary per contender over frames 1..n-1 (frame 0 is the start).
+  std::ostringstream out;
+  out << "collinear compare-trackers: " << dir << ", frames 1.." << n - 1 << " tracked from the "
+      << (FLAGS_target.empty() ? "truth" : "--target") << " at frame " << ids[0]
+      << ", success = 3D fix within " << FLAGS_success_mm << " mm\n";
+  const Eigen::Vector3d true_motion = truths[n - 1] - truths[0];
+  out << "true total motion: " << Mm(true_motion.norm(), 4) << " mm (dX " << Mm(true_motion.x(), 4)
+      << ", dY " << Mm(true_motion.y(), 4) << ", dZ " << Mm(true_motion.z(), 4) << " mm)\n";
+  out << std::left << std::setw(22) << "tracker" << std::right << std::setw(7) << "window"
+      << std::setw(10) << "success" << std::setw(8) << "fixes" << std::setw(12) << "rmse_mm"
+      << std::setw(12) << "max_mm" << std::setw(14) << "total_err_mm" << std::setw(11)
+      << "ms/frame" << "\n";
+  for (const Contender& c : contenders) {
+    int ok = 0, good = 0;
+    double sse = 0.0, max_e = 0.0, ms = 0.0;
+    for (int64_t i = 1; i < n; ++i) {
+      const Fix& f = c.fixes[i];
+      ms += f.solve_ms;
+      if (!f.ok) continue;
+      const double e = (f.X - truths[i]).norm();
+      ++ok;
+      good += e <= 1e-3 * FLAGS_success_mm;
+      sse += e * e;
+      max_e = std::max(max_e, e);
+    }
+    const Fix& last = c.fixes[n - 1];
+    std::ostringstream total;
+    if (last.ok) {
+      total << Mm(((last.X - c.fixes[0].X) - true_motion).norm(), 4);
+    } else {
+      total << "-";
+    }
+    std::ostringstream success;
+    success << std::fixed << std::setprecision(1) << 100.0 * good / (n - 1) << "%";
+    out << std::left << std::setw(22) << c.name << std::right << std::setw(7)
+        << (c.window > 0 ? std::to_string(c.window) : "-") << std::setw(10) << success.str()
+        << std::setw(8) << ok << std::setw(12) << (ok ? Mm(std::sqrt(sse / ok)) : "-")
+        << std::setw(12) << (ok ? Mm(max_e) : "-") << std::setw(14) << total.str()
+        << std::setw(11) << std::fixed << std::setprecision(2) << ms / (n - 1) << "\n";
+  }
+  // Table 4.4's agreement: per axis, the largest difference of each geometry tracker's 3D
+  // position (equivalently of its accumulated motion: both start from the same point) from LK's.
+  const Contender& ref = contenders.front();
+  for (size_t j = 1; j < contenders.size(); ++j) {
+    const Contender& c = contenders[j];
+    Eigen::Vector3d max_d = Eigen::Vector3d::Zero();
+    int both = 0;
+    for (int64_t i = 1; i < n; ++i) {
+      if (!c.fixes[i].ok || !ref.fixes[i].ok) continue;
+      ++both;
+      max_d = max_d.cwiseMax((c.fixes[i].X - ref.fixes[i].X).cwiseAbs());
+    }
+    out << c.name << " window " << c.window << " vs " << ref.name << ": " << both
+        << " frames with both fixes, max |difference| X " << Mm(max_d.x(), 4) << " Y "
+        << Mm(max_d.y(), 4) << " Z " << Mm(max_d.z(), 4) << " mm\n";
+  }
+  if (!FLAGS_output.empty()) {
+    std::ostringstream csv;
+    csv << std::setprecision(13)
+        << "frame,tracker,window,ok,X,Y,Z,dX,dY,dZ,true_X,true_Y,true_Z,true_dX,true_dY,true_dZ,"
+           "error_mm,solve_ms\n";
+    for (const Contender& c : contenders) {
+      for (int64_t i = 0; i < n; ++i) {
+        const Fix& f = c.fixes[i];
+        csv << ids[i] << "," << c.name << "," << c.window << "," << f.ok << ",";
+        if (f.ok) {
+          csv << f.X.x() << "," << f.X.y() << "," << f.X.z() << ",";
+        } else {
+          csv << ",,,";
+        }
+        if (i > 0 && f.ok && c.fixes[i - 1].ok) {
+          const Eigen::Vector3d d = f.X - c.fixes[i - 1].X;
+          csv << d.x() << "," << d.y() << "," << d.z() << ",";
+        } else {
+          csv << ",,,";
+        }
+        const Eigen::Vector3d td = i > 0 ? Eigen::Vector3d(truths[i] - truths[i - 1])
+                                         : Eigen::Vector3d::Zero();
+        csv << truths[i].x() << "," << truths[i].y() << "," << truths[i].z() << "," << td.x()
+            << "," << td.y() << "," << td.z() << ",";
+        if (f.ok) csv << 1e3 * (f.X - truths[i]).norm();
+        csv << "," << f.solve_ms << "\n";
+      }
+    }
+    WriteFileAtomic(FLAGS_output, csv.str());
+  }
+  if (!FLAGS_quiet) std::cout << out.str();
+  if (!FLAGS_report.empty()) WriteFileAtomic(FLAGS_report, out.str());
+  return 0;
+}
+
+}  // namespace apps
+}  // namespace collinear

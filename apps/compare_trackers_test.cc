@@ -1,0 +1,80 @@
+// collinear compare-trackers on a tiny rendered stereo sequence (10 frames of the book
+// trajectory, clean): the table and the per-frame CSV, scored here against truth.csv; bad flags.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "apps/compare_trackers_test_util.h"
+#include "frontend/geometry_stage.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+std::string Bin() { return testing::CollinearBinary(); }
+
+const std::string& TinyBook() {
+  static const std::string dir = [] {
+    const std::string d = testing::MakeTempDir("compare_trackers_") + "/book10";
+    std::string out;
+    const int rc = testing::RunCommand(
+        Bin() + " render --scene=configs/scenes/stereo.yaml --trajectory=book --frames=10 "
+                "--noise_dn=0 --shot_noise=0 --quiet --output=" + d, &out);
+    EXPECT_EQ(rc, 0) << out;
+    return d;
+  }();
+  return dir;
+}
+
+TEST(CompareTrackersTest, TableAndPerFrameCsvAgainstTruth) {
+  const std::string dir = TinyBook();
+  const std::string csv = dir + "_per_frame.csv";
+  std::string out;
+  ASSERT_EQ(testing::RunCommand(Bin() + " compare-trackers --quiet=false --source=dataset:" + dir +
+                                    " --windows=2,5 --output=" + csv + " --report=" + dir +
+                                    "_table.txt",
+                                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("lk+intersection"), std::string::npos) << out;
+  EXPECT_NE(out.find("true total motion"), std::string::npos) << out;
+  const testing::TrackedRuns runs = testing::ReadPerFrame(csv);
+  const auto truth = ReadTruth(dir + "/truth.csv");
+  ASSERT_EQ(truth.size(), 10u);
+  const auto lk = runs.find({"lk+intersection", 0});
+  ASSERT_NE(lk, runs.end());
+  ASSERT_EQ(lk->second.size(), 10u);
+  // The start is the truth; every later frame a fix within 5 mm (clean images, 18 mm per frame
+  // at about 2.2 m: 1 px is about 1.7 mm there).
+  EXPECT_LT((lk->second[0].X - truth.at(0).bwb).norm(), 1e-8);
+  const testing::Score s = testing::ScoreRun(lk->second, truth, 5e-3);
+  EXPECT_EQ(s.success, 9) << "rmse " << s.rmse_m;
+  if (HaveGeometryTracker()) {
+    for (int w : {2, 5}) {
+      const auto g = runs.find({"geometry-ceres", w});
+      ASSERT_NE(g, runs.end()) << "window " << w;
+      EXPECT_EQ(g->second.size(), 10u);
+    }
+  } else {
+    EXPECT_EQ(runs.size(), 1u);
+  }
+  std::ifstream table(dir + "_table.txt");
+  std::stringstream ss;
+  ss << table.rdbuf();
+  EXPECT_NE(ss.str().find("lk+intersection"), std::string::npos);
+}
+
+TEST(CompareTrackersTest, BadFlagsAreInputErrors) {
+  const std::string dir = TinyBook();
+  std::string out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir + " --windows=1", &out), 2) << out;
+  EXPECT_NE(out.find("windows"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=gige:1.2.3.4", &out), 2) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir + " --target=1,2", &out), 2) << out;
+  EXPECT_NE(out.find("target"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers", &out), 2) << out;
+}
+
+}  // namespace
+}  // namespace collinear
