@@ -22,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 
 #include "apps/common_flags.h"
 #include "apps/mains.h"
@@ -42,6 +43,10 @@ DEFINE_string(windows, "2,5,10", "compare-trackers: window sizes of the geometry
 DEFINE_string(target, "",
               "compare-trackers: X,Y,Z start of the point, m (default: the truth at the first "
               "frame)");
+DEFINE_bool(detect_marker, false,
+            "compare-trackers: start from the book's quadrant marker detected by NCC in the first "
+            "frame set (2D starts: the detections; 3D start: their intersection) instead of the "
+            "truth");
 DEFINE_double(success_mm, 10.0,
               "compare-trackers: a frame succeeds with a 3D fix within this of the truth, mm");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
@@ -61,7 +66,10 @@ struct Fix {
 struct Contender {
   std::string name;
   int window = 0;  // 0: not a windowed tracker
-  std::function<void(const std::vector<cv::Mat>&, const Eigen::Vector3d&, int64_t)> start;
+  // grey, 3D start, 2D starts (empty: the projections of the 3D start), t_ns.
+  std::function<void(const std::vector<cv::Mat>&, const Eigen::Vector3d&,
+                     const std::vector<std::optional<PixelPoint>>&, int64_t)>
+      start;
   std::function<Fix(const std::vector<cv::Mat>&, int64_t)> track;
   std::vector<Fix> fixes;  // per frame, frame 0 = the start
 };
@@ -72,7 +80,14 @@ Contender MakeContender(const std::string& name, int window, std::shared_ptr<T> 
   Contender c;
   c.name = name;
   c.window = window;
-  c.start = [tracker](const std::vector<cv::Mat>& g, const Eigen::Vector3d& X, int64_t t) {
+  c.start = [tracker](const std::vector<cv::Mat>& g, const Eigen::Vector3d& X,
+                       const std::vector<std::optional<PixelPoint>>& pixels, int64_t t) {
+    if constexpr (std::is_same_v<T, LkPointTracker>) {
+      if (!pixels.empty()) {
+        tracker->Start(g, pixels, X, t);
+        return;
+      }
+    }
     tracker->Start(g, X, t);
   };
   c.track = [tracker](const std::vector<cv::Mat>& g, int64_t t) {
@@ -121,6 +136,37 @@ std::string Mm(double m, int precision = 3) {
   return s.str();
 }
 
+// The marker in every camera of the first frame set, and the intersection of the detections.
+Eigen::Vector3d DetectStart(const Rig& rig, const std::vector<cv::Mat>& grey,
+                            std::vector<std::optional<PixelPoint>>* pixels, std::string* note) {
+  pixels->assign(rig.cameras.size(), std::nullopt);
+  std::vector<IntersectionObservation> obs;
+  std::ostringstream s;
+  for (size_t k = 0; k < rig.cameras.size(); ++k) {
+    if (grey[k].empty()) continue;
+    const std::optional<MarkerDetection> d = DetectQuadrantMarker(grey[k]);
+    if (!d) continue;
+    (*pixels)[k] = d->centre;
+    IntersectionObservation o;
+    o.camera = static_cast<int>(k);
+    o.measured = rig.cameras[k].PixelToPhoto(d->centre);
+    o.sigma_mm = 0.5 * rig.cameras[k].pixel_size_mm();
+    obs.push_back(o);
+    s << "marker in " << rig.cameras[k].name() << " at (" << std::fixed << std::setprecision(2)
+      << d->centre.c << ", " << d->centre.r << "), rho " << std::setprecision(3) << d->score
+      << "\n";
+  }
+  if (obs.size() < 2) {
+    throw GeometryError("compare-trackers: the marker was found in fewer than two cameras of the "
+                        "first frame set");
+  }
+  const IntersectionResult r = IntersectPoint(rig, obs);
+  s << std::setprecision(6) << "3D start from the detections: " << r.point.x() << ", "
+    << r.point.y() << ", " << r.point.z() << "\n";
+  *note = s.str();
+  return r.point;
+}
+
 }  // namespace
 
 int CompareTrackersMain() {
@@ -167,6 +213,9 @@ int CompareTrackersMain() {
   std::vector<int64_t> ids(n);
   std::vector<Eigen::Vector3d> truths(n);
   FrameSet set;
+  Eigen::Vector3d start_X = Eigen::Vector3d::Zero();
+  std::vector<std::optional<PixelPoint>> start_pixels;
+  std::string start_note;
   for (int64_t i = 0; i < n; ++i) {
     data.Read(i, &set);
     ids[i] = set.frames.empty() ? i : set.frames.front().frame_id;
@@ -176,11 +225,14 @@ int CompareTrackersMain() {
     }
     truths[i] = it->second.bwb;
     const std::vector<cv::Mat> grey = GreyImages(set);
+    if (i == 0) {
+      start_X = FLAGS_target.empty() ? truths[0] : ParseXyz(FLAGS_target);
+      if (FLAGS_detect_marker) start_X = DetectStart(rig, grey, &start_pixels, &start_note);
+    }
     for (Contender& c : contenders) {
       if (i == 0) {
-        const Eigen::Vector3d X0 = FLAGS_target.empty() ? truths[0] : ParseXyz(FLAGS_target);
-        c.start(grey, X0, set.t_ns);
-        c.fixes.push_back(Fix{true, X0, 0.0});
+        c.start(grey, start_X, start_pixels, set.t_ns);
+        c.fixes.push_back(Fix{true, start_X, 0.0});
       } else {
         c.fixes.push_back(c.track(grey, set.t_ns));
       }
@@ -194,8 +246,10 @@ int CompareTrackersMain() {
   // Summary per contender over frames 1..n-1 (frame 0 is the start).
   std::ostringstream out;
   out << "collinear compare-trackers: " << dir << ", frames 1.." << n - 1 << " tracked from the "
-      << (FLAGS_target.empty() ? "truth" : "--target") << " at frame " << ids[0]
+      << (FLAGS_detect_marker ? "detected marker" : FLAGS_target.empty() ? "truth" : "--target")
+      << " at frame " << ids[0]
       << ", success = 3D fix within " << FLAGS_success_mm << " mm\n";
+  if (!start_note.empty()) out << start_note;
   const Eigen::Vector3d true_motion = truths[n - 1] - truths[0];
   out << "true total motion: " << Mm(true_motion.norm(), 4) << " mm (dX " << Mm(true_motion.x(), 4)
       << ", dY " << Mm(true_motion.y(), 4) << ", dZ " << Mm(true_motion.z(), 4) << " mm)\n";

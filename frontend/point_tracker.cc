@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "estimation/errors.h"
+#include "frontend/ncc.h"
 
 namespace collinear {
 
@@ -167,6 +168,86 @@ PointStep LkPointTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_ns) 
   step.solve_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return step;
+}
+
+bool MarkerDetectionOptions::Check(std::string* error) const {
+  if (half_sizes_px.empty()) {
+    *error = "half_sizes_px must not be empty";
+    return false;
+  }
+  for (int h : half_sizes_px) {
+    if (h < 3) {
+      *error = "half_sizes_px must be >= 3";
+      return false;
+    }
+  }
+  if (angle_step_deg < 1 || angle_step_deg > 90) {
+    *error = "angle_step_deg must be in 1..90";
+    return false;
+  }
+  if (!(min_score > 0.0 && min_score <= 1.0)) {
+    *error = "min_score must be in (0, 1]";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+// The quadrant pattern rotated by angle: white where x' y' >= 0 in the rotated frame (regions 0
+// and 3 of the renderer's kQuadrants), anti-aliased by 4 x 4 supersampling. Side 2 h + 1, its
+// centre at pixel (h, h).
+cv::Mat QuadrantTemplate(int h, double angle_rad) {
+  cv::Mat t(2 * h + 1, 2 * h + 1, CV_32F);
+  const double c = std::cos(angle_rad), s = std::sin(angle_rad);
+  for (int r = 0; r < t.rows; ++r) {
+    for (int col = 0; col < t.cols; ++col) {
+      double sum = 0.0;
+      for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) {
+          const double x = col - h + (j + 0.5) / 4 - 0.5, y = r - h + (i + 0.5) / 4 - 0.5;
+          const double xr = c * x + s * y, yr = -s * x + c * y;
+          sum += (xr * yr >= 0.0) ? 1.0 : 0.0;
+        }
+      }
+      t.at<float>(r, col) = static_cast<float>(255.0 * sum / 16.0);
+    }
+  }
+  return t;
+}
+
+}  // namespace
+
+std::optional<MarkerDetection> DetectQuadrantMarker(const cv::Mat& grey,
+                                                    const MarkerDetectionOptions& options) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("", 0, "marker detection options", error);
+  if (grey.empty() || grey.type() != CV_8UC1) {
+    throw InputError("", 0, "image", "marker detection needs an 8-bit grey image");
+  }
+  cv::Mat image;
+  grey.convertTo(image, CV_32F);
+  std::optional<MarkerDetection> best;
+  PeakOptions peaks;
+  peaks.max_peaks = 1;
+  peaks.min_score = options.min_score;
+  for (int h : options.half_sizes_px) {
+    if (2 * h + 1 >= std::min(image.cols, image.rows)) continue;
+    const cv::Mat flat = FlatWindows(image, cv::Size(2 * h + 1, 2 * h + 1), 5.0);
+    for (int a = 0; a < 180; a += options.angle_step_deg) {
+      cv::Mat scores;
+      NccMap(image, QuadrantTemplate(h, a * M_PI / 180.0), flat, &scores);
+      const std::vector<NccPeak> p = FindPeaks(scores, peaks);
+      if (p.empty() || (best && p[0].score <= best->score)) continue;
+      MarkerDetection d;
+      d.centre = {p[0].point.c + h, p[0].point.r + h};  // map = top-left corner
+      d.score = p[0].score;
+      d.half_size_px = h;
+      d.angle_deg = a;
+      best = d;
+    }
+  }
+  return best;
 }
 
 std::vector<cv::Mat> GreyImages(const FrameSet& set) {

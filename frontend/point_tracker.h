@@ -87,6 +87,29 @@ class LkPointTracker {
   std::vector<std::optional<PixelPoint>> points_;  // per camera, in its last good image
 };
 
+// Detection of the stereo book's quadrant marker (Figure 4.7; scene.h: a disc with white and
+// black quadrants) in one grey image, for the trackers' 2D start: NCC (frontend/ncc.h, Eq. 2.40)
+// of square X-corner templates (the pattern inside the disc, no surround) at several in-image
+// rotations and sizes over the whole image; the best peak, sub-pixel. The pattern is
+// point-symmetric about its centre, so the peak is its centre whatever the perspective.
+struct MarkerDetectionOptions {
+  std::vector<int> half_sizes_px = {6, 9, 13, 18};  // template half sides, px
+  int angle_step_deg = 10;                          // rotations 0 .. 180 - step
+  double min_score = 0.7;                           // no detection below this rho
+
+  bool Check(std::string* error) const;
+};
+struct MarkerDetection {
+  PixelPoint centre;
+  double score = 0.0;  // rho
+  int half_size_px = 0;
+  int angle_deg = 0;
+};
+// nullopt when no template scores min_score anywhere. Throws InputError for bad options or a
+// non-CV_8UC1 image.
+std::optional<MarkerDetection> DetectQuadrantMarker(const cv::Mat& grey,
+                                                    const MarkerDetectionOptions& options = {});
+
 // The grey images of a frame set for the point trackers, in rig order: Mono8 as is, RGB8 and
 // BayerRG8 (GenICam R G / G B, OpenCV's BayerBG) converted; an empty Mat for a frame that did not
 // arrive or has the wrong type for its format.

@@ -103,6 +103,29 @@ TEST(LkPointTrackerTest, TrackBeforeStartHasNoFix) {
   EXPECT_EQ(step.why, "not started");
 }
 
+TEST(QuadrantMarkerTest, FoundAtTheTrueProjectionInBothCameras) {
+  const Sequence& s = BookSequence();
+  // The marker (30 mm radius) is about 18 px in radius at 2.2 m: the inscribed square's half
+  // side is about 12 px. Two sizes and 15 degree steps keep the test short.
+  MarkerDetectionOptions o;
+  o.half_sizes_px = {9, 13};
+  o.angle_step_deg = 15;
+  for (int k = 0; k < 2; ++k) {
+    const std::optional<MarkerDetection> d = DetectQuadrantMarker(s.images[0][k], o);
+    ASSERT_TRUE(d) << "camera " << k;
+    PixelPoint truth;
+    ASSERT_EQ(s.rig.cameras[k].ProjectToPixel(s.truth[0], &truth), ProjectionStatus::kOk);
+    EXPECT_NEAR(d->centre.c, truth.c, 1.0) << "camera " << k;
+    EXPECT_NEAR(d->centre.r, truth.r, 1.0) << "camera " << k;
+    EXPECT_GT(d->score, 0.7);
+  }
+  // A flat image has no marker.
+  EXPECT_FALSE(DetectQuadrantMarker(cv::Mat(200, 300, CV_8UC1, cv::Scalar(90))));
+  MarkerDetectionOptions bad;
+  bad.half_sizes_px = {2};
+  EXPECT_THROW(DetectQuadrantMarker(s.images[0][0], bad), InputError);
+}
+
 TEST(LkPointTrackerTest, OptionsNameTheBadField) {
   PointTrackerOptions o;
   o.sigma_px = 0.0;
