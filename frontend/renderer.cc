@@ -349,7 +349,11 @@ Vec3 Shade(const Prim& p, const Hit& h, const Vec3& o, const Vec3& d, double amb
   if (s.kind == ShapeKind::kRect && s.pattern != SurfacePattern::kPlain) {
     albedo = RectAlbedo(s, h.region);
   } else {
-    albedo = Albedo(RegionMaterial(s, h.region), world, p.seed);
+    // A moving shape carries its texture: the noise is evaluated in the shape's own frame.
+    // (In world coordinates the texture stood still while the shape moved through it, so that
+    // the images of a textured target did not follow its motion.) Static shapes keep the world
+    // frame, so that renders of the static scene are unchanged.
+    albedo = Albedo(RegionMaterial(s, h.region), p.dynamic ? h.local : world, p.seed);
   }
   const Vec3 n = s.frame * h.normal_local;
   const double cosine = std::abs(n.dot(d)) / std::max(1e-12, n.norm());

@@ -1,0 +1,176 @@
+// Tracking from geometry (issue 6 §2-3) next to the LK path, for four cameras looking at the
+// textured book of configs/scenes/stereo.yaml (CAM4, CAM5 and the two raised/lowered by 0.3 m),
+// rendered with sensor noise, the marker moving about 5 mm (3 px) per frame.
+//   BM_GeometryWindowAdd/K   one new frame into a full Ceres window of K frames (coarse levels,
+//                            level-0 window solve, covariance, marginalisation of the oldest),
+//                            pyramids prebuilt; arg 2: 1 = fix the oldest instead
+//   BM_GeometryLess          one LESS pair step (3 levels, 4 cameras), pyramids prebuilt
+//   BM_GeometryPyramids      the float pyramids of one 4-camera frame set (3 levels), what the
+//                            tracker adds per frame on top of the solve
+//   BM_LkPath                the LK path per frame for 4 cameras: pyramid of the next image per
+//                            camera, LK of one point per camera, intersection of the 4 rays
+// Counters: err_px = px-equivalent error of the result against the truth; iterations.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "estimation/intersection.h"
+#include "estimation/photometric_motion.h"
+#include "estimation/photometric_window.h"
+#include "estimation/rig_io.h"
+#include "frontend/geometry_tracker.h"
+#include "frontend/lucas_kanade.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+
+namespace collinear {
+namespace {
+
+// Run from the source folder, or set COLLINEAR_SOURCE_DIR.
+std::string Config(const std::string& name) {
+  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
+  return std::string(root ? root : ".") + "/configs/" + name;
+}
+
+const Eigen::Vector3d kCover = Eigen::Vector3d(1.0, -0.12, 0.05).normalized();
+const Eigen::Vector3d kStart = Eigen::Vector3d(146.726187, 246.223044, 351.503914) -
+                               0.1 * Eigen::Vector3d(0.15, -0.8, 0.55).normalized();
+const Eigen::Vector3d kMotion(0.0012, -0.0042, 0.0029);
+constexpr int kFrames = 11;
+constexpr int64_t kDtNs = 100000000;
+
+struct Data {
+  Rig rig;
+  std::vector<Eigen::Vector3d> truth;
+  std::vector<std::vector<cv::Mat>> images;
+  std::vector<PhotometricFrame> frames;
+};
+
+const Data& Get() {
+  static const Data* data = [] {
+    auto* d = new Data;
+    d->rig = ReadRig(Config("stereo_rig.yaml"));
+    for (int c = 0; c < 2; ++c) {
+      Camera extra = d->rig.cameras[c];
+      Eop eop = extra.eop();
+      eop[kEopZL] += c == 0 ? 0.3 : -0.3;
+      extra.set_eop(eop);
+      extra.set_name(extra.name() + (c == 0 ? "_UP" : "_DOWN"));
+      d->rig.cameras.push_back(extra);
+    }
+    const Scene scene = ReadScene(Config("scenes/stereo.yaml"));
+    Renderer renderer(scene, d->rig, RenderOptions());
+    for (int k = 0; k < kFrames; ++k) {
+      const Eigen::Vector3d x = kStart + k * kMotion;
+      SceneState state;
+      state.t_s = 0.1 * k;
+      state.target.position = x;
+      state.target.direction = kCover;
+      std::vector<cv::Mat> im;
+      renderer.Render(state, k, &im);
+      PhotometricFrame f;
+      for (const cv::Mat& m : im) f.push_back(BuildPhotometricPyramid(m, 3));
+      d->truth.push_back(x);
+      d->images.push_back(im);
+      d->frames.push_back(f);
+    }
+    return d;
+  }();
+  return *data;
+}
+
+double PxError(const Rig& rig, const Eigen::Vector3d& truth, const Eigen::Vector3d& est) {
+  return PxEquivalent(rig, truth, est - truth);
+}
+
+void BM_GeometryWindowAdd(benchmark::State& state) {
+  const Data& d = Get();
+  const int k = static_cast<int>(state.range(0));
+  PhotometricWindowOptions o;
+  o.window = k;
+  o.marginalize_oldest = state.range(1) == 0;
+  // Fill the window with K - 1 frames ending at frame kFrames - 2.
+  PhotometricWindow base(d.rig, o);
+  const int first = kFrames - 1 - k;
+  base.Start(d.frames[first], d.truth[first], first * kDtNs);
+  for (int f = first + 1; f < kFrames - 1; ++f) base.Add(d.frames[f], f * kDtNs);
+  PhotometricWindowStep step;
+  for (auto _ : state) {
+    state.PauseTiming();
+    PhotometricWindow w = base;
+    state.ResumeTiming();
+    step = w.Add(d.frames[kFrames - 1], (kFrames - 1) * kDtNs);
+    benchmark::DoNotOptimize(step.position.data());
+  }
+  state.counters["err_px"] = PxError(d.rig, d.truth[kFrames - 1], step.position);
+  state.counters["iterations"] = step.iterations;
+  state.counters["ok"] = step.ok;
+}
+BENCHMARK(BM_GeometryWindowAdd)
+    ->ArgsProduct({{2, 5, 10}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_GeometryLess(benchmark::State& state) {
+  const Data& d = Get();
+  std::vector<PhotometricView> views;
+  for (int c = 0; c < 4; ++c) {
+    views.push_back({c, d.frames[kFrames - 2][c].get(), d.frames[kFrames - 1][c].get()});
+  }
+  PhotometricLessOptions o;
+  PhotometricLessResult r;
+  for (auto _ : state) {
+    r = SolvePhotometricMotionLess(d.rig, d.truth[kFrames - 2], views, o, kMotion * 0.0);
+    benchmark::DoNotOptimize(r.motion_m.data());
+  }
+  state.counters["err_px"] = PxError(d.rig, d.truth[kFrames - 1], d.truth[kFrames - 2] + r.motion_m);
+  state.counters["iterations"] = r.iterations;
+}
+BENCHMARK(BM_GeometryLess)->Unit(benchmark::kMillisecond);
+
+void BM_GeometryPyramids(benchmark::State& state) {
+  const Data& d = Get();
+  for (auto _ : state) {
+    for (int c = 0; c < 4; ++c) {
+      auto p = BuildPhotometricPyramid(d.images[kFrames - 1][c], 3);
+      benchmark::DoNotOptimize(p.get());
+    }
+  }
+}
+BENCHMARK(BM_GeometryPyramids)->Unit(benchmark::kMillisecond);
+
+void BM_LkPath(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Data& d = Get();
+  LucasKanadeOptions lk;
+  std::vector<LkPyramid> prev(4), next(4);
+  std::vector<std::vector<PixelPoint>> points(4);
+  for (int c = 0; c < 4; ++c) {
+    prev[c].Build(d.images[kFrames - 2][c], lk);
+    PixelPoint p;
+    d.rig.cameras[c].ProjectToPixel(d.truth[kFrames - 2], &p);
+    points[c] = {p};
+  }
+  IntersectionResult result;
+  std::vector<LkTrack> tracks;
+  for (auto _ : state) {
+    std::vector<IntersectionObservation> obs;
+    for (int c = 0; c < 4; ++c) {
+      next[c].Build(d.images[kFrames - 1][c], lk);
+      TrackLucasKanade(prev[c], next[c], points[c], lk, &tracks);
+      if (!tracks[0].tracked) continue;
+      obs.push_back({c, d.rig.cameras[c].PixelToPhoto(tracks[0].point), 0.0035});
+    }
+    result = IntersectPoint(d.rig, obs);
+    benchmark::DoNotOptimize(result.point.data());
+  }
+  state.counters["err_px"] = PxError(d.rig, d.truth[kFrames - 1], result.point);
+}
+BENCHMARK(BM_LkPath)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace collinear
+
+BENCHMARK_MAIN();

@@ -1,0 +1,764 @@
+#include "estimation/photometric_window.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
+#include <chrono>
+#include <cmath>
+
+#include "estimation/errors.h"
+#include "estimation/photometric_motion.h"
+
+namespace collinear {
+
+const char* PhotometricLossName(PhotometricLoss loss) {
+  switch (loss) {
+    case PhotometricLoss::kNone:
+      return "none";
+    case PhotometricLoss::kHuber:
+      return "huber";
+    case PhotometricLoss::kCauchy:
+      return "cauchy";
+  }
+  return "?";
+}
+
+PhotometricLoss PhotometricLossFromName(const std::string& name) {
+  if (name == "none") return PhotometricLoss::kNone;
+  if (name == "huber") return PhotometricLoss::kHuber;
+  if (name == "cauchy") return PhotometricLoss::kCauchy;
+  throw InputError("", 0, "loss", "unknown loss '" + name + "' (none|huber|cauchy)");
+}
+
+bool PhotometricWindowOptions::Check(std::string* error) const {
+  auto fail = [&](const char* what) {
+    if (error != nullptr) *error = what;
+    return false;
+  };
+  if (window < 2 || window > 50) return fail("window must be in 2..50 frames");
+  if (patch_half_px < 1) return fail("patch_half_px must be >= 1");
+  if (pyramid_levels < 1) return fail("pyramid_levels must be >= 1");
+  if (!(loss_scale > 0.0)) return fail("loss_scale must be > 0 grey levels");
+  if (!(accel_sigma_m_per_s2 > 0.0)) return fail("accel_sigma_m_per_s2 must be > 0");
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  return true;
+}
+
+namespace {
+
+// Per-pixel robust loss through the residual: e' = sign(e) sqrt(rho(e^2)), de'/de =
+// rho'(e^2) |e| / sqrt(rho(e^2)) (-> 1 at e = 0), so that sum e'^2 = sum rho(e^2).
+struct RobustPixel {
+  PhotometricLoss kind = PhotometricLoss::kNone;
+  double a2 = 100.0;  // loss_scale^2
+
+  void Apply(double e, double* e_out, double* factor) const {
+    const double s = e * e;
+    if (kind == PhotometricLoss::kNone || s == 0.0) {
+      *e_out = e;
+      *factor = 1.0;
+      return;
+    }
+    double rho, rho1;
+    if (kind == PhotometricLoss::kHuber) {
+      if (s <= a2) {
+        *e_out = e;
+        *factor = 1.0;
+        return;
+      }
+      const double a = std::sqrt(a2), r = std::sqrt(s);
+      rho = 2.0 * a * r - a2;
+      rho1 = a / r;
+    } else {
+      rho = a2 * std::log1p(s / a2);
+      rho1 = 1.0 / (1.0 + s / a2);
+    }
+    const double root = std::sqrt(rho);
+    *e_out = e < 0.0 ? -root : root;
+    *factor = rho1 * std::abs(e) / root;
+  }
+};
+
+RobustPixel MakeRobust(const PhotometricWindowOptions& o) {
+  RobustPixel r;
+  r.kind = o.loss;
+  r.a2 = o.loss_scale * o.loss_scale;
+  return r;
+}
+
+// The photometric residuals of one camera between two frames at one pyramid level (see the
+// header). Parameter blocks: prev position [3], next position [3], and with affine brightness the
+// pair's (a, b) [2].
+class PairCost : public ceres::CostFunction {
+ public:
+  PairCost(const Camera* camera,
+           const PhotometricImage* prev,
+           const PhotometricImage* next,
+           std::vector<Eigen::Vector3d> offsets_m,
+           const std::vector<Eigen::Vector2d>* pixels,
+           double scale,
+           double half_px,
+           RobustPixel robust,
+           bool affine)
+      : camera_(camera),
+        prev_(prev),
+        next_(next),
+        prev_sampler_(*prev),
+        next_sampler_(*next),
+        offsets_m_(std::move(offsets_m)),
+        pixels_(pixels),
+        scale_(scale),
+        half_px_(half_px),
+        robust_(robust),
+        affine_(affine) {
+    set_num_residuals(static_cast<int>(offsets_m_.size() * pixels_->size()));
+    mutable_parameter_block_sizes()->push_back(3);
+    mutable_parameter_block_sizes()->push_back(3);
+    if (affine_) mutable_parameter_block_sizes()->push_back(2);
+  }
+
+  bool Evaluate(double const* const* parameters,
+                double* residuals,
+                double** jacobians) const override {
+    return Compute(parameters, residuals, jacobians, true);
+  }
+
+  // Raw (not robustified) residuals, for the rms.
+  bool Raw(double const* const* parameters, double* residuals) const {
+    return Compute(parameters, residuals, nullptr, false);
+  }
+
+ private:
+  bool Compute(double const* const* parameters,
+               double* residuals,
+               double** jacobians,
+               bool robust) const {
+    const Eigen::Map<const Eigen::Vector3d> xp(parameters[0]), xn(parameters[1]);
+    const double a = affine_ ? parameters[2][0] : 1.0;
+    const double b = affine_ ? parameters[2][1] : 0.0;
+    const bool want_jp = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool want_jn = jacobians != nullptr && jacobians[1] != nullptr;
+    const bool want_jab = jacobians != nullptr && affine_ && jacobians[2] != nullptr;
+    const size_t np = pixels_->size();
+    for (size_t j = 0; j < offsets_m_.size(); ++j) {
+      PixelPoint pp, pn;
+      Eigen::Matrix<double, 2, 3> jp, jn;
+      if (ProjectPixelWithJacobian(*camera_, xp + offsets_m_[j], &pp, &jp) !=
+              ProjectionStatus::kOk ||
+          ProjectPixelWithJacobian(*camera_, xn + offsets_m_[j], &pn, &jn) !=
+              ProjectionStatus::kOk) {
+        return false;
+      }
+      const double cp = pp.c * scale_, rp = pp.r * scale_;
+      const double cn = pn.c * scale_, rn = pn.r * scale_;
+      if (!prev_->Contains(cp, rp, half_px_) || !next_->Contains(cn, rn, half_px_)) return false;
+      jp *= scale_;
+      jn *= scale_;
+      for (size_t i = 0; i < np; ++i) {
+        const Eigen::Vector2d& o = (*pixels_)[i];
+        double fp, gpc, gpr, fn, gnc, gnr;
+        prev_sampler_.ValueAndGradient(cp + o.x(), rp + o.y(), &fp, &gpc, &gpr);
+        next_sampler_.ValueAndGradient(cn + o.x(), rn + o.y(), &fn, &gnc, &gnr);
+        const double e = fn - (a * fp + b);
+        const size_t row = j * np + i;
+        double e_out = e, w = 1.0;
+        if (robust) robust_.Apply(e, &e_out, &w);
+        residuals[row] = e_out;
+        if (want_jp) {
+          const Eigen::RowVector3d d = -a * w * (gpc * jp.row(0) + gpr * jp.row(1));
+          for (int k = 0; k < 3; ++k) jacobians[0][row * 3 + k] = d[k];
+        }
+        if (want_jn) {
+          const Eigen::RowVector3d d = w * (gnc * jn.row(0) + gnr * jn.row(1));
+          for (int k = 0; k < 3; ++k) jacobians[1][row * 3 + k] = d[k];
+        }
+        if (want_jab) {
+          jacobians[2][row * 2 + 0] = -w * fp;
+          jacobians[2][row * 2 + 1] = -w;
+        }
+      }
+    }
+    return true;
+  }
+
+  const Camera* camera_;
+  const PhotometricImage* prev_;
+  const PhotometricImage* next_;
+  PhotometricSampler prev_sampler_, next_sampler_;
+  std::vector<Eigen::Vector3d> offsets_m_;
+  const std::vector<Eigen::Vector2d>* pixels_;
+  double scale_, half_px_;
+  RobustPixel robust_;
+  bool affine_;
+};
+
+// Constant-velocity prior over three consecutive positions (see the header).
+class ConstantVelocityCost : public ceres::SizedCostFunction<3, 3, 3, 3> {
+ public:
+  ConstantVelocityCost(double dt1_s, double dt2_s, double sigma)
+      : w1_(2.0 / ((dt1_s + dt2_s) * dt1_s * sigma)), w2_(2.0 / ((dt1_s + dt2_s) * dt2_s * sigma)) {}
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    for (int k = 0; k < 3; ++k) {
+      r[k] = w2_ * (p[2][k] - p[1][k]) - w1_ * (p[1][k] - p[0][k]);
+    }
+    if (j != nullptr) {
+      const double d[3] = {w1_, -(w1_ + w2_), w2_};
+      for (int b = 0; b < 3; ++b) {
+        if (j[b] == nullptr) continue;
+        for (int i = 0; i < 9; ++i) j[b][i] = 0.0;
+        for (int k = 0; k < 3; ++k) j[b][k * 3 + k] = d[b];
+      }
+    }
+    return true;
+  }
+
+ private:
+  double w1_, w2_;
+};
+
+}  // namespace
+
+// The Gaussian left by marginalising the dropped frames: r = S (x - lin) + r0 on the positions
+// of frames_[0 .. frames-1], cost 0.5 |r|^2.
+struct PhotometricWindow::MarginalPrior {
+  int frames = 0;
+  Eigen::MatrixXd s;
+  Eigen::VectorXd r0;
+  Eigen::VectorXd lin;
+};
+
+namespace {
+
+class MarginalPriorCost : public ceres::CostFunction {
+ public:
+  explicit MarginalPriorCost(const PhotometricWindow::MarginalPrior* prior) : prior_(prior) {
+    set_num_residuals(static_cast<int>(prior->s.rows()));
+    for (int f = 0; f < prior->frames; ++f) mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    const int n = prior_->frames * 3;
+    Eigen::VectorXd dx(n);
+    for (int f = 0; f < prior_->frames; ++f) {
+      for (int k = 0; k < 3; ++k) dx[f * 3 + k] = p[f][k] - prior_->lin[f * 3 + k];
+    }
+    Eigen::Map<Eigen::VectorXd>(r, num_residuals()) = prior_->s * dx + prior_->r0;
+    if (j != nullptr) {
+      for (int f = 0; f < prior_->frames; ++f) {
+        if (j[f] == nullptr) continue;
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+            j[f], num_residuals(), 3) = prior_->s.middleCols(f * 3, 3);
+      }
+    }
+    return true;
+  }
+
+ private:
+  const PhotometricWindow::MarginalPrior* prior_;
+};
+
+// A factor with its parameter blocks, for the problem and for the marginalisation.
+struct Factor {
+  std::unique_ptr<ceres::CostFunction> cost;
+  std::vector<double*> blocks;
+  int camera = -1;  // pair factors: the camera; -1 otherwise
+  int pair = -1;    // pair factors: index of the later frame of the pair
+};
+
+struct Builder {
+  const Rig& rig;
+  const PhotometricWindowOptions& options;
+  const std::vector<Eigen::Vector3d>& offsets;
+  std::vector<Eigen::Vector2d> pixels;
+  RobustPixel robust;
+
+  Builder(const Rig& r, const PhotometricWindowOptions& o, const std::vector<Eigen::Vector3d>& off)
+      : rig(r), options(o), offsets(off), pixels(PatchOffsets(o.patch_half_px)), robust(MakeRobust(o)) {}
+
+  // The pair factor of camera c between prev and next at a level, with the target patches that
+  // are inside both images at the current positions; null when there is none.
+  std::unique_ptr<PairCost> Pair(int c,
+                                 const PhotometricFrameState& prev,
+                                 PhotometricFrameState& next,
+                                 int level) const {
+    const PhotometricPyramid* pi = prev.images.size() > static_cast<size_t>(c) ? prev.images[c].get() : nullptr;
+    const PhotometricPyramid* ni = next.images.size() > static_cast<size_t>(c) ? next.images[c].get() : nullptr;
+    if (pi == nullptr || ni == nullptr || pi->num_levels() <= level || ni->num_levels() <= level) {
+      return nullptr;
+    }
+    const PhotometricImage& ip = pi->levels[level];
+    const PhotometricImage& in = ni->levels[level];
+    const double scale = std::ldexp(1.0, -level);
+    const Camera& camera = rig.cameras[c];
+    const Eigen::Map<const Eigen::Vector3d> xp(prev.position.data()), xn(next.position.data());
+    std::vector<Eigen::Vector3d> visible;
+    for (const Eigen::Vector3d& d : offsets) {
+      PixelPoint pp, pn;
+      if (ProjectPixelWithJacobian(camera, xp + d, &pp, nullptr) != ProjectionStatus::kOk ||
+          ProjectPixelWithJacobian(camera, xn + d, &pn, nullptr) != ProjectionStatus::kOk) {
+        continue;
+      }
+      // A margin of one patch for the motion during the solve.
+      const double margin = 2.0 * options.patch_half_px;
+      if (ip.Contains(pp.c * scale, pp.r * scale, margin) &&
+          in.Contains(pn.c * scale, pn.r * scale, margin)) {
+        visible.push_back(d);
+      }
+    }
+    if (visible.empty()) return nullptr;
+    return std::make_unique<PairCost>(&camera, &ip, &in, std::move(visible), &pixels, scale,
+                                      options.patch_half_px, robust, options.affine_brightness);
+  }
+
+  // Pair factors for frames[k-1] -> frames[k], k in [first, size).
+  void Pairs(std::vector<PhotometricFrameState*>& frames,
+             size_t first,
+             int level,
+             std::vector<Factor>* out) const {
+    for (size_t k = std::max<size_t>(first, 1); k < frames.size(); ++k) {
+      PhotometricFrameState& next = *frames[k];
+      if (next.brightness.size() != rig.cameras.size()) {
+        next.brightness.assign(rig.cameras.size(), {1.0, 0.0});
+      }
+      for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
+        std::unique_ptr<PairCost> cost = Pair(c, *frames[k - 1], next, level);
+        if (cost == nullptr) continue;
+        Factor f;
+        f.blocks = {frames[k - 1]->position.data(), next.position.data()};
+        if (options.affine_brightness) f.blocks.push_back(next.brightness[c].data());
+        f.cost = std::move(cost);
+        f.camera = c;
+        f.pair = static_cast<int>(k);
+        out->push_back(std::move(f));
+      }
+    }
+  }
+
+  // Constant-velocity factors for the triples ending at frames[k], k in [first, size).
+  void Velocity(std::vector<PhotometricFrameState*>& frames, size_t first, std::vector<Factor>* out) const {
+    for (size_t k = std::max<size_t>(first, 2); k < frames.size(); ++k) {
+      const double dt1 = 1e-9 * static_cast<double>(frames[k - 1]->t_ns - frames[k - 2]->t_ns);
+      const double dt2 = 1e-9 * static_cast<double>(frames[k]->t_ns - frames[k - 1]->t_ns);
+      if (!(dt1 > 0.0) || !(dt2 > 0.0)) continue;
+      Factor f;
+      f.cost = std::make_unique<ConstantVelocityCost>(dt1, dt2, options.accel_sigma_m_per_s2);
+      f.blocks = {frames[k - 2]->position.data(), frames[k - 1]->position.data(),
+                  frames[k]->position.data()};
+      out->push_back(std::move(f));
+    }
+  }
+};
+
+ceres::Solver::Options SolverOptions(int max_iterations) {
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  o.max_num_iterations = max_iterations;
+  o.function_tolerance = 1e-12;
+  o.parameter_tolerance = 1e-12;
+  o.gradient_tolerance = 1e-14;
+  o.num_threads = 1;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  return o;
+}
+
+// Adds the factors to a problem that does not own them (they stay in `factors`).
+void AddToProblem(std::vector<Factor>& factors, ceres::Problem* problem) {
+  for (Factor& f : factors) problem->AddResidualBlock(f.cost.get(), nullptr, f.blocks);
+}
+
+ceres::Problem::Options NotOwning() {
+  ceres::Problem::Options o;
+  o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return o;
+}
+
+// The dense normal equations H = J^T J, g = J^T r of the factors over the given blocks (3 or 2
+// columns each, in order); factors' other blocks are held.
+void DenseNormal(const std::vector<Factor*>& factors,
+                 const std::vector<double*>& blocks,
+                 const std::vector<int>& sizes,
+                 Eigen::MatrixXd* h,
+                 Eigen::VectorXd* g) {
+  std::vector<int> start(blocks.size() + 1, 0);
+  for (size_t i = 0; i < blocks.size(); ++i) start[i + 1] = start[i] + sizes[i];
+  const int n = start.back();
+  h->setZero(n, n);
+  g->setZero(n);
+  for (Factor* f : factors) {
+    const int m = f->cost->num_residuals();
+    Eigen::VectorXd r(m);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(f->blocks.size());
+    std::vector<double*> jp(f->blocks.size(), nullptr);
+    std::vector<int> column(f->blocks.size(), -1);
+    for (size_t b = 0; b < f->blocks.size(); ++b) {
+      for (size_t i = 0; i < blocks.size(); ++i) {
+        if (blocks[i] == f->blocks[b]) column[b] = static_cast<int>(i);
+      }
+      if (column[b] < 0) continue;
+      j[b].resize(m, f->cost->parameter_block_sizes()[b]);
+      jp[b] = j[b].data();
+    }
+    if (!f->cost->Evaluate(f->blocks.data(), r.data(), jp.data())) continue;
+    Eigen::MatrixXd jd = Eigen::MatrixXd::Zero(m, n);
+    for (size_t b = 0; b < f->blocks.size(); ++b) {
+      if (column[b] >= 0) jd.middleCols(start[column[b]], sizes[column[b]]) = j[b];
+    }
+    h->noalias() += jd.transpose() * jd;
+    g->noalias() += jd.transpose() * r;
+  }
+}
+
+}  // namespace
+
+PhotometricWindow::PhotometricWindow(const Rig& rig,
+                                     const PhotometricWindowOptions& options,
+                                     std::vector<Eigen::Vector3d> patch_offsets_m)
+    : rig_(rig), options_(options), offsets_(std::move(patch_offsets_m)) {
+  std::string error;
+  if (!options_.Check(&error)) throw InputError("", 0, "photometric window options", error);
+  if (offsets_.empty()) offsets_.push_back(Eigen::Vector3d::Zero());
+}
+
+void PhotometricWindow::Start(const PhotometricFrame& frame,
+                              const Eigen::Vector3d& position,
+                              int64_t t_ns) {
+  frames_.clear();
+  prior_.reset();
+  PhotometricFrameState s;
+  s.images = frame;
+  s.t_ns = t_ns;
+  for (int k = 0; k < 3; ++k) s.position[k] = position[k];
+  s.brightness.assign(rig_.cameras.size(), {1.0, 0.0});
+  s.fixed = true;
+  frames_.push_back(std::move(s));
+}
+
+std::vector<Eigen::Vector3d> PhotometricWindow::positions() const {
+  std::vector<Eigen::Vector3d> out;
+  for (const PhotometricFrameState& f : frames_) {
+    out.emplace_back(f.position[0], f.position[1], f.position[2]);
+  }
+  return out;
+}
+
+namespace {
+
+// Solves the factors; returns Ceres' iteration count.
+int Solve(std::vector<Factor>& factors,
+          const std::vector<double*>& constant,
+          int max_iterations,
+          ceres::Problem* problem) {
+  AddToProblem(factors, problem);
+  for (double* c : constant) {
+    if (problem->HasParameterBlock(c)) problem->SetParameterBlockConstant(c);
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(max_iterations), problem, &summary);
+  return static_cast<int>(summary.iterations.size()) - 1;
+}
+
+}  // namespace
+
+PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int64_t t_ns) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PhotometricWindowStep step;
+  const int n_cams = static_cast<int>(rig_.cameras.size());
+  step.camera_used.assign(n_cams, false);
+  step.photometric_rms.assign(n_cams, 0.0);
+  if (frames_.empty()) {
+    step.why = "not started";
+    return step;
+  }
+  // Warm start: constant velocity from the last two frames.
+  PhotometricFrameState s;
+  s.images = frame;
+  s.t_ns = t_ns;
+  s.brightness.assign(n_cams, {1.0, 0.0});
+  {
+    const PhotometricFrameState& last = frames_.back();
+    Eigen::Vector3d x(last.position[0], last.position[1], last.position[2]);
+    if (frames_.size() >= 2) {
+      const PhotometricFrameState& before = frames_[frames_.size() - 2];
+      const double dt_prev = static_cast<double>(last.t_ns - before.t_ns);
+      const double dt_next = static_cast<double>(t_ns - last.t_ns);
+      if (dt_prev > 0.0) {
+        x += (x - Eigen::Vector3d(before.position[0], before.position[1], before.position[2])) *
+             (dt_next / dt_prev);
+      }
+    }
+    for (int k = 0; k < 3; ++k) s.position[k] = x[k];
+  }
+  frames_.push_back(std::move(s));
+  std::vector<PhotometricFrameState*> all;
+  for (PhotometricFrameState& f : frames_) all.push_back(&f);
+  const size_t newest = all.size() - 1;
+  Builder builder(rig_, options_, offsets_);
+
+  int levels = options_.pyramid_levels;
+  for (int c = 0; c < n_cams; ++c) {
+    if (c < static_cast<int>(frame.size()) && frame[c] != nullptr) {
+      levels = std::min(levels, frame[c]->num_levels());
+    }
+  }
+  levels = std::max(levels, 1);
+  // Coarse levels: the newest position (and brightness) from the newest pair.
+  for (int level = levels - 1; level >= 1; --level) {
+    std::vector<Factor> factors;
+    builder.Pairs(all, newest, level, &factors);
+    if (factors.empty()) continue;
+    builder.Velocity(all, newest, &factors);
+    std::vector<double*> constant;
+    for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
+    ceres::Problem problem(NotOwning());
+    step.iterations += Solve(factors, constant, options_.max_iterations, &problem);
+  }
+  // Level 0: the whole window.
+  std::vector<Factor> factors;
+  builder.Pairs(all, 1, 0, &factors);
+  builder.Velocity(all, 2, &factors);
+  if (prior_ != nullptr) {
+    Factor f;
+    f.cost = std::make_unique<MarginalPriorCost>(prior_.get());
+    for (int k = 0; k < prior_->frames; ++k) f.blocks.push_back(all[k]->position.data());
+    factors.push_back(std::move(f));
+  }
+  int newest_cameras = 0;
+  for (const Factor& f : factors) {
+    if (f.pair == static_cast<int>(newest)) ++newest_cameras;
+  }
+  std::vector<double*> constant;
+  for (PhotometricFrameState* f : all) {
+    if (f->fixed) constant.push_back(f->position.data());
+  }
+  ceres::Problem problem(NotOwning());
+  if (newest_cameras > 0) {
+    step.iterations += Solve(factors, constant, options_.max_iterations, &problem);
+  }
+  PhotometricFrameState& last = *all[newest];
+  step.position = Eigen::Vector3d(last.position[0], last.position[1], last.position[2]);
+  // Per-camera raw rms of the newest pair.
+  for (const Factor& f : factors) {
+    if (f.pair != static_cast<int>(newest)) continue;
+    const PairCost* cost = static_cast<const PairCost*>(f.cost.get());
+    Eigen::VectorXd r(cost->num_residuals());
+    if (cost->Raw(f.blocks.data(), r.data())) {
+      step.camera_used[f.camera] = true;
+      step.photometric_rms[f.camera] = std::sqrt(r.squaredNorm() / r.size());
+    }
+  }
+  // Covariance of the newest position: sigma0_hat^2 (J^T J)^-1 over the free blocks.
+  if (newest_cameras > 0) {
+    std::vector<double*> blocks;
+    problem.GetParameterBlocks(&blocks);
+    std::vector<double*> free;
+    int newest_column = -1, n = 0;
+    for (double* b : blocks) {
+      if (problem.IsParameterBlockConstant(b)) continue;
+      if (b == last.position.data()) newest_column = n;
+      free.push_back(b);
+      n += problem.ParameterBlockSize(b);
+    }
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = free;
+    eo.num_threads = 1;
+    double cost = 0.0;
+    ceres::CRSMatrix crs;
+    if (newest_column >= 0 && problem.Evaluate(eo, &cost, nullptr, nullptr, &crs)) {
+      Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> j(
+          crs.num_rows, crs.num_cols, static_cast<int>(crs.values.size()), crs.rows.data(),
+          crs.cols.data(), crs.values.data());
+      const Eigen::MatrixXd h = Eigen::MatrixXd(j.transpose() * j);
+      const int redundancy = crs.num_rows - n;
+      step.sigma0 = redundancy > 0 ? std::sqrt(2.0 * cost / redundancy) : 0.0;
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+      Eigen::MatrixXd e = Eigen::MatrixXd::Zero(n, 3);
+      for (int k = 0; k < 3; ++k) e(newest_column + k, k) = 1.0;
+      const Eigen::MatrixXd inv = ldlt.solve(e);
+      step.covariance = step.sigma0 * step.sigma0 * inv.middleRows(newest_column, 3);
+    }
+  }
+  int used = 0;
+  for (bool u : step.camera_used) used += u ? 1 : 0;
+  if (used == 0) {
+    step.why = "no camera sees the target with a full patch in both frames";
+  } else if (used == 1) {
+    step.why = "one camera: the motion along its ray rests on the motion prior only";
+  } else if (!step.position.allFinite() || !step.covariance.allFinite()) {
+    step.why = "non-finite solution";
+  } else {
+    step.ok = true;
+  }
+  if (static_cast<int>(frames_.size()) >= options_.window) {
+    if (options_.marginalize_oldest) {
+      Marginalize();
+    } else {
+      prior_.reset();
+      frames_.pop_front();
+      frames_.front().fixed = true;
+    }
+  }
+  step.solve_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return step;
+}
+
+void PhotometricWindow::Marginalize() {
+  std::vector<PhotometricFrameState*> all;
+  for (PhotometricFrameState& f : frames_) all.push_back(&f);
+  if (all.size() < 2) return;
+  Builder builder(rig_, options_, offsets_);
+  // The factors touching the oldest position: its pair, its velocity triple, the old prior.
+  std::vector<PhotometricFrameState*> head(all.begin(), all.begin() + std::min<size_t>(3, all.size()));
+  std::vector<Factor> factors;
+  std::vector<PhotometricFrameState*> pair2(head.begin(), head.begin() + 2);
+  builder.Pairs(pair2, 1, 0, &factors);
+  builder.Velocity(head, 2, &factors);
+  if (prior_ != nullptr) {
+    Factor f;
+    f.cost = std::make_unique<MarginalPriorCost>(prior_.get());
+    for (int k = 0; k < prior_->frames; ++k) f.blocks.push_back(all[k]->position.data());
+    factors.push_back(std::move(f));
+  }
+  // Columns: [oldest position unless fixed, the pair's brightness] marginalised, then kept.
+  std::vector<double*> blocks;
+  std::vector<int> sizes;
+  if (!all[0]->fixed) {
+    blocks.push_back(all[0]->position.data());
+    sizes.push_back(3);
+  }
+  if (options_.affine_brightness) {
+    for (const Factor& f : factors) {
+      if (f.pair == 1) {
+        blocks.push_back(f.blocks[2]);
+        sizes.push_back(2);
+      }
+    }
+  }
+  int nm = 0;
+  for (int s : sizes) nm += s;
+  const int kept_frames = static_cast<int>(head.size()) - 1;  // frames 1 (and 2)
+  for (int k = 1; k <= kept_frames; ++k) {
+    blocks.push_back(all[k]->position.data());
+    sizes.push_back(3);
+  }
+  std::vector<Factor*> ptrs;
+  for (Factor& f : factors) ptrs.push_back(&f);
+  Eigen::MatrixXd h;
+  Eigen::VectorXd g;
+  DenseNormal(ptrs, blocks, sizes, &h, &g);
+  const int nk = kept_frames * 3;
+  Eigen::MatrixXd hk = h.bottomRightCorner(nk, nk);
+  Eigen::VectorXd gk = g.tail(nk);
+  if (nm > 0) {
+    // Schur complement with a pseudo-inverse of H_mm (brightness of a flat patch is weak).
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(h.topLeftCorner(nm, nm));
+    const double top = std::max(eig.eigenvalues().maxCoeff(), 0.0);
+    Eigen::VectorXd inv = Eigen::VectorXd::Zero(nm);
+    for (int i = 0; i < nm; ++i) {
+      if (eig.eigenvalues()[i] > 1e-12 * top) inv[i] = 1.0 / eig.eigenvalues()[i];
+    }
+    const Eigen::MatrixXd hmm_inv = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+    const Eigen::MatrixXd hkm = h.bottomLeftCorner(nk, nm);
+    hk -= hkm * hmm_inv * hkm.transpose();
+    gk -= hkm * hmm_inv * g.head(nm);
+  }
+  // H = S^T S, r0 = S^-T g: 0.5 |S dx + r0|^2 = 0.5 dx^T H dx + g^T dx + const.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hk);
+  const double top = std::max(eig.eigenvalues().maxCoeff(), 0.0);
+  int rank = 0;
+  for (int i = 0; i < nk; ++i) rank += eig.eigenvalues()[i] > 1e-12 * top ? 1 : 0;
+  auto prior = std::make_shared<MarginalPrior>();
+  prior->frames = kept_frames;
+  prior->s.resize(rank, nk);
+  prior->r0.resize(rank);
+  prior->lin.resize(nk);
+  for (int i = nk - rank, row = 0; i < nk; ++i, ++row) {
+    const double l = eig.eigenvalues()[i];
+    prior->s.row(row) = std::sqrt(l) * eig.eigenvectors().col(i).transpose();
+    prior->r0[row] = eig.eigenvectors().col(i).dot(gk) / std::sqrt(l);
+  }
+  for (int k = 1; k <= kept_frames; ++k) {
+    for (int d = 0; d < 3; ++d) prior->lin[(k - 1) * 3 + d] = all[k]->position[d];
+  }
+  frames_.pop_front();
+  prior_ = rank > 0 ? prior : nullptr;
+}
+
+int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& initial) {
+  std::vector<PhotometricFrameState*> all;
+  for (PhotometricFrameState& f : frames_) all.push_back(&f);
+  for (size_t k = 0; k < all.size() && k < initial.size(); ++k) {
+    for (int d = 0; d < 3; ++d) all[k]->position[d] = initial[k][d];
+  }
+  Builder builder(rig_, options_, offsets_);
+  std::vector<Factor> factors;
+  builder.Pairs(all, 1, 0, &factors);
+  builder.Velocity(all, 2, &factors);
+  std::vector<double*> constant;
+  for (PhotometricFrameState* f : all) {
+    if (f->fixed) constant.push_back(f->position.data());
+  }
+  ceres::Problem problem(NotOwning());
+  return Solve(factors, constant, options_.max_iterations, &problem);
+}
+
+int SolvePhotometricBatch(const Rig& rig,
+                          const PhotometricWindowOptions& options,
+                          const std::vector<Eigen::Vector3d>& patch_offsets_m,
+                          std::vector<PhotometricFrameState>* frames) {
+  std::string error;
+  if (!options.Check(&error)) throw InputError("", 0, "photometric window options", error);
+  std::vector<Eigen::Vector3d> offsets = patch_offsets_m;
+  if (offsets.empty()) offsets.push_back(Eigen::Vector3d::Zero());
+  std::vector<PhotometricFrameState*> all;
+  for (PhotometricFrameState& f : *frames) all.push_back(&f);
+  if (all.size() < 2) return 0;
+  Builder builder(rig, options, offsets);
+  std::vector<Factor> factors;
+  builder.Pairs(all, 1, 0, &factors);
+  builder.Velocity(all, 2, &factors);
+  ceres::Problem problem(NotOwning());
+  return Solve(factors, {all[0]->position.data()}, 10 * options.max_iterations, &problem);
+}
+
+bool PhotometricPairResiduals(const Rig& rig,
+                              const PhotometricWindowOptions& options,
+                              const std::vector<Eigen::Vector3d>& patch_offsets_m,
+                              int camera,
+                              int level,
+                              const PhotometricPyramid& prev_images,
+                              const PhotometricPyramid& next_images,
+                              const Eigen::Vector3d& prev,
+                              const Eigen::Vector3d& next,
+                              const Eigen::Vector2d& brightness,
+                              Eigen::VectorXd* residuals,
+                              Eigen::MatrixXd* jacobian) {
+  std::vector<Eigen::Vector3d> offsets = patch_offsets_m;
+  if (offsets.empty()) offsets.push_back(Eigen::Vector3d::Zero());
+  const std::vector<Eigen::Vector2d> pixels = PatchOffsets(options.patch_half_px);
+  const double scale = std::ldexp(1.0, -level);
+  PairCost cost(&rig.cameras.at(camera), &prev_images.levels.at(level),
+                &next_images.levels.at(level), offsets, &pixels, scale, options.patch_half_px,
+                MakeRobust(options), true);
+  const int m = cost.num_residuals();
+  double xp[3] = {prev[0], prev[1], prev[2]}, xn[3] = {next[0], next[1], next[2]};
+  double ab[2] = {brightness[0], brightness[1]};
+  const double* params[3] = {xp, xn, ab};
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> jp(m, 3), jn(m, 3);
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> jab(m, 2);
+  double* jac[3] = {jp.data(), jn.data(), jab.data()};
+  residuals->resize(m);
+  if (!cost.Evaluate(params, residuals->data(), jacobian != nullptr ? jac : nullptr)) return false;
+  if (jacobian != nullptr) {
+    jacobian->resize(m, 8);
+    jacobian->leftCols(3) = jp;
+    jacobian->middleCols(3, 3) = jn;
+    jacobian->rightCols(2) = jab;
+  }
+  return true;
+}
+
+}  // namespace collinear

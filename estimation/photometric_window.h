@@ -1,0 +1,162 @@
+// Tracking from geometry, Ceres form (Lee 2014 ch. 4, extended): the 3D positions of a rigidly
+// moving target over a sliding window of the last K frames, from a photometric residual per pixel
+// per camera, solved by Ceres; every new frame costs one short solve.
+//
+// Unknowns: one 3D position X_k per frame of the window (m) and, with affine_brightness, a gain
+// and an offset (a, b) per camera and consecutive frame pair.
+//
+// Residuals, between CONSECUTIVE frames (chosen over residuals against the first frame's
+// reference patch: the target's appearance changes slowly under perspective, lighting and
+// occlusion, so neighbouring frames match best, and every frame joins the window with the same
+// kind of factor; the price is that nothing ties the window to the very first appearance, so
+// errors can accumulate as a random walk, which the window's joint solve slows but does not stop):
+//   for camera c, target patch j (3D offset d_j from X on the rigid target), pixel offset o:
+//     e = I_k(s p_c(X_k + d_j) + o) - (a I_{k-1}(s p_c(X_{k-1} + d_j) + o) + b)
+//   with p_c the level-0 projection *including lens distortion* (camera.h policy), s = 2^-level,
+//   bicubic interpolation (ceres::BiCubicInterpolator) and analytic Jacobians (the projection
+//   Jacobian of photometric_motion.h times the bicubic gradient; tested against ceres::Jet).
+// Robust loss per PIXEL (not per patch): the residual returned to Ceres is sign(e) sqrt(rho(e^2))
+// with the Jacobian of that expression, so that the sum of squares is sum rho(e^2) (Huber or
+// Cauchy with scale loss_scale, grey levels). Ceres' own LossFunction would act on the whole
+// patch's squared norm, down-weighting a camera instead of its occluded pixels.
+// Constant-velocity prior between three consecutive frames (dt from the time stamps):
+//   r = (2 / (dt1 + dt2)) ((X_k+1 - X_k)/dt2 - (X_k - X_k-1)/dt1) / accel_sigma   (an
+//   acceleration in units of its standard deviation).
+//
+// Pyramids: on the coarse levels only the newest position (and its brightness) is solved, from
+// the newest pair, the older ones held; level 0 solves the whole window. The coarse levels are
+// there to catch a motion larger than the patch from the constant-velocity prediction; the
+// window's accuracy comes from level 0.
+//
+// Sliding: after each solve with K frames the oldest frame leaves the window, either
+//   - marginalised (marginalize_oldest = true): its factors (the pair into the second frame,
+//     the constant-velocity prior over the oldest three, the earlier marginal prior) are
+//     linearised at the current estimate and the oldest position and that pair's brightness are
+//     eliminated by the Schur complement, giving a Gaussian prior on the next one or two positions
+//     (the standard sliding-window filter; exact for a linear problem, so the window then agrees
+//     with the batch solve of all frames up to the linearisation error); or
+//   - fixed (false): the new oldest frame's position is held at its estimate from then on, the
+//     information of the dropped frames is lost and the held position takes its error along.
+// The start frame's position is given and held fixed while it is in the window.
+// With K = 2 no three frames are ever together in the window, so there is no
+// constant-velocity prior (it still gives the prediction for the warm start).
+#ifndef COLLINEAR_ESTIMATION_PHOTOMETRIC_WINDOW_H_
+#define COLLINEAR_ESTIMATION_PHOTOMETRIC_WINDOW_H_
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimation/camera.h"
+#include "estimation/photometric_image.h"
+
+namespace collinear {
+
+enum class PhotometricLoss { kNone, kHuber, kCauchy };
+const char* PhotometricLossName(PhotometricLoss loss);  // "none", "huber", "cauchy"
+// Throws InputError for an unknown name.
+PhotometricLoss PhotometricLossFromName(const std::string& name);
+
+struct PhotometricWindowOptions {
+  int window = 5;                  // K, frames in the window (2..50)
+  int patch_half_px = 7;           // patch half side, level pixels (>= 1)
+  int pyramid_levels = 3;          // levels used (>= 1; at most what the pyramids hold)
+  bool affine_brightness = true;   // a gain and offset per camera and frame pair
+  PhotometricLoss loss = PhotometricLoss::kHuber;
+  double loss_scale = 10.0;        // robust loss scale, grey levels (> 0)
+  bool marginalize_oldest = true;  // false: fix the oldest frame
+  double accel_sigma_m_per_s2 = 5.0;  // constant-velocity prior, m/s^2 (> 0)
+  int max_iterations = 10;         // Ceres iterations per level and frame (>= 1)
+
+  bool Check(std::string* error) const;
+};
+
+// The result of one frame.
+struct PhotometricWindowStep {
+  bool ok = false;
+  std::string why;                                       // why not ok
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();    // newest frame, m
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // of position, sigma0_hat^2 H^-1, m^2
+  std::vector<bool> camera_used;          // per rig camera: in the newest pair
+  std::vector<double> photometric_rms;    // per rig camera, newest pair, grey levels (raw)
+  double sigma0 = 0.0;                    // sqrt(2 cost / (residuals - unknowns)), level 0
+  int iterations = 0;                     // Ceres iterations, all levels
+  double solve_ms = 0.0;                  // wall time of Add()
+};
+
+// The state of one frame inside the window or the batch.
+struct PhotometricFrameState {
+  PhotometricFrame images;
+  int64_t t_ns = 0;
+  std::array<double, 3> position{};  // m, a Ceres parameter block
+  // Brightness (a, b) of the pair (previous frame -> this one) per rig camera.
+  std::vector<std::array<double, 2>> brightness;
+  bool fixed = false;
+};
+
+class PhotometricWindow {
+ public:
+  // patch_offsets_m: the 3D offsets of the patch centres on the rigid target from the tracked
+  // point (m); empty means one patch at the point itself. Throws InputError for bad options.
+  PhotometricWindow(const Rig& rig,
+                    const PhotometricWindowOptions& options,
+                    std::vector<Eigen::Vector3d> patch_offsets_m = {});
+
+  // Starts (or restarts) the track at `position` (m, held fixed) in this frame.
+  void Start(const PhotometricFrame& frame, const Eigen::Vector3d& position, int64_t t_ns);
+  // Adds the next frame, predicts its position by constant velocity, solves the window, slides.
+  PhotometricWindowStep Add(const PhotometricFrame& frame, int64_t t_ns);
+
+  bool started() const { return !frames_.empty(); }
+  // The positions of the frames now in the window, oldest first (after sliding).
+  std::vector<Eigen::Vector3d> positions() const;
+  const PhotometricWindowOptions& options() const { return options_; }
+
+  // For the benchmark: re-solves the current window (level 0, without sliding) from the given
+  // positions of its frames; returns the Ceres iterations.
+  int ResolveForBenchmark(const std::vector<Eigen::Vector3d>& initial);
+
+  struct MarginalPrior;
+
+ private:
+  void Marginalize();
+
+  Rig rig_;
+  PhotometricWindowOptions options_;
+  std::vector<Eigen::Vector3d> offsets_;
+  std::deque<PhotometricFrameState> frames_;
+  std::shared_ptr<MarginalPrior> prior_;  // on frames_[0] (and frames_[1]), may be null
+};
+
+// All frames in one problem (the same factors as the window at level 0, no marginalisation):
+// frames[0]'s position fixed, every consecutive pair, every constant-velocity triple. Starts from
+// the positions in frames and overwrites them. Returns the Ceres iterations.
+int SolvePhotometricBatch(const Rig& rig,
+                          const PhotometricWindowOptions& options,
+                          const std::vector<Eigen::Vector3d>& patch_offsets_m,
+                          std::vector<PhotometricFrameState>* frames);
+
+// The per-pixel photometric residuals of one camera between two frames, for tests: e at
+// positions prev, next with brightness (a, b) (a = 1, b = 0 without affine_brightness), and the
+// analytic Jacobian d e / d(prev, next, a, b) (rows: residuals, 8 columns). Robust loss applied
+// as in the solver. False when a patch is not fully inside an image.
+bool PhotometricPairResiduals(const Rig& rig,
+                              const PhotometricWindowOptions& options,
+                              const std::vector<Eigen::Vector3d>& patch_offsets_m,
+                              int camera,
+                              int level,
+                              const PhotometricPyramid& prev_images,
+                              const PhotometricPyramid& next_images,
+                              const Eigen::Vector3d& prev,
+                              const Eigen::Vector3d& next,
+                              const Eigen::Vector2d& brightness,
+                              Eigen::VectorXd* residuals,
+                              Eigen::MatrixXd* jacobian);
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_ESTIMATION_PHOTOMETRIC_WINDOW_H_
