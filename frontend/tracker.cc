@@ -118,6 +118,14 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       median_t_ns = times[times.size() / 2];
     }
   }
+  // Tracking from geometry: one joint solve gives every camera its start (geometry_stage.h).
+  std::optional<std::vector<std::optional<PixelPoint>>> joint;
+  if (options_.motion_stage && previous_) {
+    const Clock::time_point tg = Clock::now();
+    joint = options_.motion_stage->Predict(set);
+    timer_.Add("geometry", MsSince(tg));
+  }
+
   // Dispatch every camera that is free and has a frame.
   for (int k = 0; k < n; ++k) {
     Worker& w = workers_[k];
@@ -153,7 +161,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     job.frame = set.frames[k];
     if (previous_) {
       PixelPoint p;
-      if (rig_.cameras[k].ProjectToPixel(*previous_, &p) == ProjectionStatus::kOk) {
+      if (joint && k < static_cast<int>(joint->size())) {
+        job.hint.predicted = (*joint)[k];
+      } else if (rig_.cameras[k].ProjectToPixel(*previous_, &p) == ProjectionStatus::kOk) {
         job.hint.predicted = p;
       }
       job.hint.distance_m = (*previous_ - rig_.cameras[k].center()).norm();
@@ -331,6 +341,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // The refinement's own point: its projections are where the matches are (the apparent
   // centres), for the next frame's hints and re-search.
   previous_ = refined.has_fix ? std::optional<Eigen::Vector3d>(refined.point) : std::nullopt;
+  if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);
   return rec;

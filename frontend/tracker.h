@@ -27,6 +27,7 @@
 #include "estimation/tip.h"
 #include "frontend/bounded_queue.h"
 #include "frontend/frame.h"
+#include "frontend/geometry_stage.h"
 #include "frontend/track_output.h"
 #include "frontend/track_report.h"
 
@@ -89,6 +90,9 @@ struct TrackerOptions {
   // set's frames shows another scene time (a lagging camera) and is left out of the set, ms;
   // 0: the cameras' clocks are not comparable, no check.
   double max_camera_skew_ms = 0.0;
+  // The joint tracking stage (tracking from geometry, frontend/geometry_stage.h); null: the
+  // cameras track on their own (per-camera LK from the previous fix's projection).
+  std::shared_ptr<MotionStage> motion_stage;
 
   bool Check(std::string* error) const;
 };
