@@ -61,10 +61,8 @@ const std::vector<Subcommand>& Subcommands() {
       {"track", "the real-time multi-camera tracker: detection, tracking, refinement, 3D",
        "collinear track --source=gige:ADDR,ADDR,...|virtual:DATASET|dataset:DIR [--rig=R]\n"
        "  [--truth=DIR] [--display=window|video:FILE|png:DIR|none] [--frames=N] [--output=track.csv]\n"
-       "  [--smoother=none|window --window=5 --smoother_accel_sigma=2.0]
-"
-       "  [--tracker=lk|geometry [--geometry_window=5 --geometry_solver=ceres|less]]
-"
+       "  [--smoother=none|window --window=5 --smoother_accel_sigma=2.0]\n"
+       "  [--tracker=lk|geometry [--geometry_window=5 --geometry_solver=ceres|less]]\n"
        "stops after N frame sets, at the end of a dataset, or on SIGINT/SIGTERM",
        {"source", "rig", "truth", "display", "frames", "output", "json", "udp", "report", "plot",
         "tracker", "bwb_stripe_mm", "bwb_radius_mm", "bit_length_m", "camera_timeout_ms",
