@@ -68,6 +68,15 @@ TEST(TemplateBankTest, BadOptionsNameTheField) {
   EXPECT_THROW(TemplateBank{options}, InputError);
 }
 
+// The detector for the synthetic drill of tests/synthetic_images.h (DrawDrill): a body 8 stripes
+// (80 mm) long and 1.3 chuck radii (26 mm) in radius.
+DetectorOptions SyntheticDrill() {
+  DetectorOptions o;
+  o.body_radius_mm = 26.0;
+  o.body_length_mm = 80.0;
+  return o;
+}
+
 struct Scene {
   cv::Mat rgb, grey;
   PixelPoint truth;
@@ -97,7 +106,7 @@ Scene MakeScene(double angle_deg, const PixelPoint& truth, double distance_m) {
 }
 
 TEST(DetectorTest, FindsTheBwbAmongDistractors) {
-  const Detector detector{DetectorOptions()};
+  const Detector detector{SyntheticDrill()};
   const int expected_scale = detector.bank().ScaleForDistance(3.0);
   for (const double angle : {0.0, 35.0, 97.0, 152.0}) {
     const Scene s = MakeScene(angle, {300.4, 210.7}, 3.0);
@@ -123,9 +132,30 @@ TEST(DetectorTest, FindsTheBwbAmongDistractors) {
   }
 }
 
+// The body blob's principal axis is the chuck axis, its width the body's diameter (the scale).
+TEST(DetectorTest, BodyBlobGivesAxisAndScale) {
+  const Detector detector{SyntheticDrill()};
+  for (const double angle : {12.0, 35.0, 97.0, 152.0}) {
+    const Scene s = MakeScene(angle, {300.4, 210.7}, 2.5);
+    const std::vector<Detector::Blob> blobs = detector.BodyBlobs(detector.ColourMask(s.rgb));
+    // The drill's body: behind the chuck, 5.5 stripes (55 mm) from its centre along the axis.
+    const double th = angle * CV_PI / 180.0, ppm = PxPerMm(2.5);
+    const PixelPoint body{300.4 - 55.0 * ppm * std::cos(th), 210.7 - 55.0 * ppm * std::sin(th)};
+    const Detector::Blob* drill = nullptr;
+    for (const Detector::Blob& b : blobs) {
+      if (std::hypot(b.centroid.c - body.c, b.centroid.r - body.r) < 4.0) drill = &b;
+    }
+    ASSERT_NE(drill, nullptr) << angle;
+    EXPECT_LE(AngleDiff(drill->angle_deg, angle), 3.0) << angle;
+    EXPECT_NEAR(drill->px_per_mm / ppm, 1.0, 0.15) << angle;
+    EXPECT_NEAR(drill->length_px / (80.0 * ppm), 1.0, 0.15) << angle;
+  }
+}
+
 // The coarse-to-fine search (half resolution first) finds what the full-resolution one finds.
 TEST(DetectorTest, CoarseToFineAgreesWithFullResolution) {
-  DetectorOptions options;
+  DetectorOptions options = SyntheticDrill();
+  options.blob_search = false;  // the coarse-to-fine search is the everywhere-search's
   const Detector coarse{options};
   options.coarse_min_stripe_px = 0.0;
   const Detector full{options};

@@ -38,12 +38,17 @@ bool TemplateBankOptions::Check(std::string* error) const {
   return true;
 }
 
-cv::Mat RenderBwbTemplate(
-    const BwbGeometry& bwb, double px_per_mm, double angle_deg, int supersampling, cv::Mat* mask) {
-  const double half_len = 1.5 * bwb.stripe_width_mm * px_per_mm;  // along the axis, px
-  const double half_wid = bwb.chuck_radius_mm * px_per_mm;        // across, px
-  const double half_stripe = 0.5 * bwb.stripe_width_mm * px_per_mm;
-  const int half_side = static_cast<int>(std::ceil(std::hypot(half_len, half_wid)));
+cv::Mat RenderBwbTemplate(const BwbGeometry& bwb,
+                          double px_per_mm,
+                          double angle_deg,
+                          int supersampling,
+                          cv::Mat* mask,
+                          double along_scale) {
+  const double side_on_half_len = 1.5 * bwb.stripe_width_mm * px_per_mm;
+  const double half_len = side_on_half_len * along_scale;   // along the axis, px
+  const double half_wid = bwb.chuck_radius_mm * px_per_mm;  // across, px
+  const double half_stripe = 0.5 * bwb.stripe_width_mm * px_per_mm * along_scale;
+  const int half_side = static_cast<int>(std::ceil(std::hypot(side_on_half_len, half_wid)));
   const int side = 2 * half_side + 1;
   const double th = angle_deg * CV_PI / 180.0;
   const double ux = std::cos(th), uy = std::sin(th);

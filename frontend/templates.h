@@ -46,12 +46,14 @@ struct BwbTemplate {
 
 // Draws the BWB pattern centred in a square of odd side (CV_8UC1; black 0, white 255): the side
 // is the smallest that holds the pattern at every angle, so all angles of a scale share it.
-// mask, when given, receives BwbTemplate::mask.
+// mask, when given, receives BwbTemplate::mask. along_scale in (0, 1] shortens the pattern
+// along the axis (a chuck seen obliquely: its stripes foreshortened by the view, its width not).
 cv::Mat RenderBwbTemplate(const BwbGeometry& bwb,
                           double px_per_mm,
                           double angle_deg,
                           int supersampling = 8,
-                          cv::Mat* mask = nullptr);
+                          cv::Mat* mask = nullptr,
+                          double along_scale = 1.0);
 
 class TemplateBank {
  public:
