@@ -57,6 +57,23 @@ TEST(TemplateBankTest, TemplateShowsBlackWhiteBlackAlongTheAxis) {
   EXPECT_NEAR(t0.at<uchar>(0, 0), 85, 1);
 }
 
+// Shortened along the axis (an oblique chuck): stripes half as wide, the width across unchanged,
+// the side (shared by all templates of a scale) unchanged.
+TEST(TemplateBankTest, ForeshortenedTemplateHasNarrowerStripes) {
+  BwbGeometry bwb;
+  const cv::Mat side_on = RenderBwbTemplate(bwb, 1.0, 0.0);
+  cv::Mat mask;
+  const cv::Mat t = RenderBwbTemplate(bwb, 1.0, 0.0, 8, &mask, 0.5);
+  ASSERT_EQ(t.size(), side_on.size());
+  const int m = t.cols / 2;
+  EXPECT_EQ(t.at<uchar>(m, m), 255);    // white stripe, now 5 px wide
+  EXPECT_EQ(t.at<uchar>(m, m + 5), 0);  // black from 2.5 to 7.5 px
+  EXPECT_EQ(t.at<uchar>(m, m - 5), 0);
+  EXPECT_EQ(mask.at<uchar>(m, m + 7), 255);
+  EXPECT_EQ(mask.at<uchar>(m, m + 9), 0);     // the pattern ends at 7.5 px (15 side-on)
+  EXPECT_EQ(mask.at<uchar>(m + 19, m), 255);  // across: still 20 px
+}
+
 TEST(TemplateBankTest, BadOptionsNameTheField) {
   TemplateBankOptions options;
   options.angle_step_deg = 7.0;
@@ -149,6 +166,30 @@ TEST(DetectorTest, BodyBlobGivesAxisAndScale) {
     EXPECT_LE(AngleDiff(drill->angle_deg, angle), 3.0) << angle;
     EXPECT_NEAR(drill->px_per_mm / ppm, 1.0, 0.15) << angle;
     EXPECT_NEAR(drill->length_px / (80.0 * ppm), 1.0, 0.15) << angle;
+  }
+}
+
+// A blob that looks foreshortened (the synthetic body is shorter than the room drill's the
+// default options expect) is also matched with shortened templates, drawn per blob: they must
+// not be drawn into the bank's shared templates (a bug found this way: the verification then
+// used shortened masks).
+TEST(DetectorTest, ShortenedTemplatesLeaveTheBankAlone) {
+  const Detector detector{DetectorOptions()};
+  const Scene s = MakeScene(35.0, {300.4, 210.7}, 3.0);
+  const int scale = detector.bank().ScaleForDistance(3.0);
+  std::vector<cv::Mat> before;
+  for (int a = 0; a < detector.bank().num_angles(); ++a) {
+    before.push_back(detector.bank().at(scale, a).mask.clone());
+  }
+  const std::vector<Candidate> c = detector.Detect(s.grey, detector.ColourMask(s.rgb), 3.0);
+  ASSERT_FALSE(c.empty());
+  EXPECT_NEAR(c[0].point.c, 300.4, 1.5);
+  EXPECT_NEAR(c[0].point.r, 210.7, 1.5);
+  for (int a = 0; a < detector.bank().num_angles(); ++a) {
+    // Compared as 0 / non-0: cv::matchTemplate with a CV_8U mask thresholds that mask to 0 / 1
+    // in place (OpenCV 4.6), which masked matching itself does not mind.
+    EXPECT_EQ(cv::countNonZero((before[a] != 0) != (detector.bank().at(scale, a).mask != 0)), 0)
+        << a;
   }
 }
 
