@@ -186,10 +186,9 @@ TEST(DetectorTest, ShortenedTemplatesLeaveTheBankAlone) {
   EXPECT_NEAR(c[0].point.c, 300.4, 1.5);
   EXPECT_NEAR(c[0].point.r, 210.7, 1.5);
   for (int a = 0; a < detector.bank().num_angles(); ++a) {
-    // Compared as 0 / non-0: cv::matchTemplate with a CV_8U mask thresholds that mask to 0 / 1
-    // in place (OpenCV 4.6), which masked matching itself does not mind.
-    EXPECT_EQ(cv::countNonZero((before[a] != 0) != (detector.bank().at(scale, a).mask != 0)), 0)
-        << a;
+    // Bit for bit: NccMapMasked no longer lets cv::matchTemplate threshold the shared CV_8U
+    // mask to 0 / 1 in place either.
+    EXPECT_EQ(cv::countNonZero(before[a] != detector.bank().at(scale, a).mask), 0) << a;
   }
 }
 

@@ -60,7 +60,11 @@ void NccMapMasked(const cv::Mat& image,
                   const cv::Mat& mask,
                   const cv::Mat& flat,
                   cv::Mat* scores) {
-  cv::matchTemplate(image, templ, *scores, cv::TM_CCOEFF_NORMED, mask);
+  // OpenCV 4.6 thresholds a CV_8U mask to 0 / 1 in place: the templates' masks are shared by
+  // the camera workers, so it gets its own 0 / 1 CV_32F copy (used as given) instead.
+  cv::Mat weights;
+  cv::Mat(mask != 0).convertTo(weights, CV_32F, 1.0 / 255.0);
+  cv::matchTemplate(image, templ, *scores, cv::TM_CCOEFF_NORMED, weights);
   // A window flat on the mask divides 0 by 0: no match, not NaN.
   cv::patchNaNs(*scores, 0.0);
   scores->setTo(0.0f, *scores > 1.0f + 1e-4f);
