@@ -57,6 +57,23 @@ TEST(TemplateBankTest, TemplateShowsBlackWhiteBlackAlongTheAxis) {
   EXPECT_NEAR(t0.at<uchar>(0, 0), 85, 1);
 }
 
+// Shortened along the axis (an oblique chuck): stripes half as wide, the width across unchanged,
+// the side (shared by all templates of a scale) unchanged.
+TEST(TemplateBankTest, ForeshortenedTemplateHasNarrowerStripes) {
+  BwbGeometry bwb;
+  const cv::Mat side_on = RenderBwbTemplate(bwb, 1.0, 0.0);
+  cv::Mat mask;
+  const cv::Mat t = RenderBwbTemplate(bwb, 1.0, 0.0, 8, &mask, 0.5);
+  ASSERT_EQ(t.size(), side_on.size());
+  const int m = t.cols / 2;
+  EXPECT_EQ(t.at<uchar>(m, m), 255);    // white stripe, now 5 px wide
+  EXPECT_EQ(t.at<uchar>(m, m + 5), 0);  // black from 2.5 to 7.5 px
+  EXPECT_EQ(t.at<uchar>(m, m - 5), 0);
+  EXPECT_EQ(mask.at<uchar>(m, m + 7), 255);
+  EXPECT_EQ(mask.at<uchar>(m, m + 9), 0);     // the pattern ends at 7.5 px (15 side-on)
+  EXPECT_EQ(mask.at<uchar>(m + 19, m), 255);  // across: still 20 px
+}
+
 TEST(TemplateBankTest, BadOptionsNameTheField) {
   TemplateBankOptions options;
   options.angle_step_deg = 7.0;
@@ -66,6 +83,15 @@ TEST(TemplateBankTest, BadOptionsNameTheField) {
   options = TemplateBankOptions();
   options.bwb.stripe_width_mm = 0.0;
   EXPECT_THROW(TemplateBank{options}, InputError);
+}
+
+// The detector for the synthetic drill of tests/synthetic_images.h (DrawDrill): a body 8 stripes
+// (80 mm) long and 1.3 chuck radii (26 mm) in radius.
+DetectorOptions SyntheticDrill() {
+  DetectorOptions o;
+  o.body_radius_mm = 26.0;
+  o.body_length_mm = 80.0;
+  return o;
 }
 
 struct Scene {
@@ -97,7 +123,7 @@ Scene MakeScene(double angle_deg, const PixelPoint& truth, double distance_m) {
 }
 
 TEST(DetectorTest, FindsTheBwbAmongDistractors) {
-  const Detector detector{DetectorOptions()};
+  const Detector detector{SyntheticDrill()};
   const int expected_scale = detector.bank().ScaleForDistance(3.0);
   for (const double angle : {0.0, 35.0, 97.0, 152.0}) {
     const Scene s = MakeScene(angle, {300.4, 210.7}, 3.0);
@@ -123,9 +149,53 @@ TEST(DetectorTest, FindsTheBwbAmongDistractors) {
   }
 }
 
+// The body blob's principal axis is the chuck axis, its width the body's diameter (the scale).
+TEST(DetectorTest, BodyBlobGivesAxisAndScale) {
+  const Detector detector{SyntheticDrill()};
+  for (const double angle : {12.0, 35.0, 97.0, 152.0}) {
+    const Scene s = MakeScene(angle, {300.4, 210.7}, 2.5);
+    const std::vector<Detector::Blob> blobs = detector.BodyBlobs(detector.ColourMask(s.rgb));
+    // The drill's body: behind the chuck, 5.5 stripes (55 mm) from its centre along the axis.
+    const double th = angle * CV_PI / 180.0, ppm = PxPerMm(2.5);
+    const PixelPoint body{300.4 - 55.0 * ppm * std::cos(th), 210.7 - 55.0 * ppm * std::sin(th)};
+    const Detector::Blob* drill = nullptr;
+    for (const Detector::Blob& b : blobs) {
+      if (std::hypot(b.centroid.c - body.c, b.centroid.r - body.r) < 4.0) drill = &b;
+    }
+    ASSERT_NE(drill, nullptr) << angle;
+    EXPECT_LE(AngleDiff(drill->angle_deg, angle), 3.0) << angle;
+    EXPECT_NEAR(drill->px_per_mm / ppm, 1.0, 0.15) << angle;
+    EXPECT_NEAR(drill->length_px / (80.0 * ppm), 1.0, 0.15) << angle;
+  }
+}
+
+// A blob that looks foreshortened (the synthetic body is shorter than the room drill's the
+// default options expect) is also matched with shortened templates, drawn per blob: they must
+// not be drawn into the bank's shared templates (a bug found this way: the verification then
+// used shortened masks).
+TEST(DetectorTest, ShortenedTemplatesLeaveTheBankAlone) {
+  const Detector detector{DetectorOptions()};
+  const Scene s = MakeScene(35.0, {300.4, 210.7}, 3.0);
+  const int scale = detector.bank().ScaleForDistance(3.0);
+  std::vector<cv::Mat> before;
+  for (int a = 0; a < detector.bank().num_angles(); ++a) {
+    before.push_back(detector.bank().at(scale, a).mask.clone());
+  }
+  const std::vector<Candidate> c = detector.Detect(s.grey, detector.ColourMask(s.rgb), 3.0);
+  ASSERT_FALSE(c.empty());
+  EXPECT_NEAR(c[0].point.c, 300.4, 1.5);
+  EXPECT_NEAR(c[0].point.r, 210.7, 1.5);
+  for (int a = 0; a < detector.bank().num_angles(); ++a) {
+    // Bit for bit: NccMapMasked no longer lets cv::matchTemplate threshold the shared CV_8U
+    // mask to 0 / 1 in place either.
+    EXPECT_EQ(cv::countNonZero(before[a] != detector.bank().at(scale, a).mask), 0) << a;
+  }
+}
+
 // The coarse-to-fine search (half resolution first) finds what the full-resolution one finds.
 TEST(DetectorTest, CoarseToFineAgreesWithFullResolution) {
-  DetectorOptions options;
+  DetectorOptions options = SyntheticDrill();
+  options.blob_search = false;  // the coarse-to-fine search is the everywhere-search's
   const Detector coarse{options};
   options.coarse_min_stripe_px = 0.0;
   const Detector full{options};
