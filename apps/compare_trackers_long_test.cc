@@ -44,11 +44,14 @@ TEST(CompareTrackersLongTest, Table44GeometryAgreesWithLkToAHundredthOfAMillimet
   for (int w : {2, 5, 10}) {
     const auto& geo = runs.at({"geometry-ceres", w});
     ASSERT_EQ(geo.size(), lk.size());
+    Eigen::Vector3d max_diff = Eigen::Vector3d::Zero();
     for (size_t i = 1; i < lk.size(); ++i) {
       ASSERT_TRUE(lk[i].ok && geo[i].ok) << "frame " << i << " window " << w;
-      for (int a = 0; a < 3; ++a) {
-        EXPECT_NEAR(geo[i].X[a], lk[i].X[a], 1e-5) << "frame " << i << " axis " << a << " window " << w;
-      }
+      max_diff = max_diff.cwiseMax((geo[i].X - lk[i].X).cwiseAbs());
+    }
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_LT(max_diff[a], 1e-5) << "axis " << "XYZ"[a] << " window " << w << ": largest |geometry - LK| "
+                                   << 1e3 * max_diff[a] << " mm";
     }
     // Both against the truth: the total motion to the last frame.
     const Eigen::Vector3d true_motion = truth.at(89).bwb - truth.at(0).bwb;
