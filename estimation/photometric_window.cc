@@ -350,13 +350,19 @@ struct Builder {
   }
 };
 
+// Iterations on each coarse level: they only need to bring the newest position within the
+// convergence basin of the next finer level.
+constexpr int kCoarseIterations = 4;
+
 ceres::Solver::Options SolverOptions(int max_iterations) {
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   o.max_num_iterations = max_iterations;
-  o.function_tolerance = 1e-12;
-  o.parameter_tolerance = 1e-12;
-  o.gradient_tolerance = 1e-14;
+  // Positions are ~500 m in norm: a relative step of 1e-9 is 0.5 um, 3e-4 px at 2.3 m, far below
+  // the accuracy; tighter tolerances only spend iterations (measured in bench_geometry).
+  o.function_tolerance = 1e-6;  // Ceres' default: relative cost change
+  o.parameter_tolerance = 1e-9;
+  o.gradient_tolerance = 1e-12;
   o.num_threads = 1;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
@@ -513,7 +519,8 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     std::vector<double*> constant;
     for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
     ceres::Problem problem(NotOwning());
-    step.iterations += Solve(factors, constant, options_.max_iterations, &problem);
+    step.iterations +=
+        Solve(factors, constant, std::min(options_.max_iterations, kCoarseIterations), &problem);
   }
   // Level 0: the whole window.
   std::vector<Factor> factors;

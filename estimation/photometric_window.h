@@ -70,7 +70,7 @@ struct PhotometricWindowOptions {
   double loss_scale = 10.0;        // robust loss scale, grey levels (> 0)
   bool marginalize_oldest = true;  // false: fix the oldest frame
   double accel_sigma_m_per_s2 = 5.0;  // constant-velocity prior, m/s^2 (> 0)
-  int max_iterations = 10;         // Ceres iterations per level and frame (>= 1)
+  int max_iterations = 10;         // Ceres iterations at level 0 per frame (>= 1; coarse levels <= 4)
 
   bool Check(std::string* error) const;
 };
