@@ -387,6 +387,11 @@ int TrackMain() {
   report << FormatTrackReport(records, has_truth ? &truth : nullptr, tracker.timer(), wall_s)
          << FormatCameraHealth(SummarizeCameraHealth(records));
   if (gige != nullptr) {
+    // Issue 5 "zero frame sets dropped by processing": a set the tracker was not ready for at
+    // the served rate is triggered late (the source's schedule slips, a set of the nominal rate
+    // is lost).
+    report << "served at " << (fps > 0 ? fps : 10.0) << " sets/s: " << gige->LateSets()
+           << " frame sets dropped by processing (triggered more than half a period late)\n";
     report << "GigE cameras:\n";
     for (const GigeCameraStats& s : gige->Stats()) {
       report << "  " << s.name << " (" << s.id << "): " << s.ok << " complete, " << s.incomplete

@@ -138,6 +138,7 @@ struct GigeFrameSource::Impl {
   int64_t current_set = -1;  // the open set, -1 between sets
   int64_t next_index = 0;
   int64_t schedule_start_ns = 0;
+  std::atomic<int64_t> late_sets{0};  // sets asked for more than half a period after they were due
 
   static void OnControlLost(ArvGvDevice* device, gpointer data) {
     static_cast<Worker*>(data)->control_lost = true;
@@ -462,6 +463,11 @@ bool GigeFrameSource::Next(FrameSet* set) {
   if (m.options.fps > 0.0) {
     const int64_t period_ns = static_cast<int64_t>(1e9 / m.options.fps);
     const int64_t now = SteadyNs();
+    // The caller (the tracker) was not ready for this set at the served rate: the set is
+    // triggered late, i.e. a frame set of the nominal schedule is lost to processing.
+    if (index > 0 && now - (m.schedule_start_ns + index * period_ns) > period_ns / 2) {
+      ++m.late_sets;
+    }
     if (index == 0 || now - (m.schedule_start_ns + (index - 1) * period_ns) > 2 * period_ns) {
       // First set, or fell behind by more than a period: restart the schedule from now.
       m.schedule_start_ns = now - index * period_ns;
@@ -519,6 +525,10 @@ bool GigeFrameSource::Next(FrameSet* set) {
   }
   m.current_set = -1;
   return true;
+}
+
+int64_t GigeFrameSource::LateSets() const {
+  return impl_->late_sets.load();
 }
 
 std::vector<GigeCameraStats> GigeFrameSource::Stats() const {

@@ -89,6 +89,9 @@ class GigeFrameSource : public FrameSource {
   // FrameSet::t_ns the host time of the trigger (ns, system clock).
   bool Next(FrameSet* set) override;
   std::vector<GigeCameraStats> Stats() const;
+  // Sets that Next() was called for more than half a period after they were due (fps > 0): the
+  // caller's processing could not keep the served rate, so those sets were triggered late.
+  int64_t LateSets() const;
 
   // Stops after the current set: Next() then returns false (safe from another thread).
   void RequestStop();
