@@ -245,6 +245,27 @@ TEST(GigeFrameSource, LostPacketsAreCountedAndTheirFramesFlaggedIncomplete) {
   EXPECT_GE(missing_packets, static_cast<uint64_t>(incomplete));
 }
 
+// LateSets counts the sets the caller asked for more than half a period after they were due
+// (the tracker's processing not keeping the rate), one per slow call, and none when it keeps up.
+TEST(GigeFrameSource, LateSetsCountsSetsAskedForAfterTheirDueTime) {
+  VirtualRig rig(RigOptions("127.0.0.44"));
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  o.fps = 5.0;  // period 200 ms: a late set is one asked for > 100 ms after it was due
+  GigeFrameSource source(o);
+  FrameSet set;
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(source.Next(&set));
+  EXPECT_EQ(source.LateSets(), 0) << "the caller kept up with the rate";
+  // Set 3 is due 200 ms after set 2; asking 330 ms after set 2 returned is >= 130 ms late.
+  std::this_thread::sleep_for(std::chrono::milliseconds(330));
+  ASSERT_TRUE(source.Next(&set));
+  EXPECT_EQ(source.LateSets(), 1);
+  // Back in time for set 4 (due 400 ms after set 2): the schedule was kept, no second count.
+  ASSERT_TRUE(source.Next(&set));
+  EXPECT_EQ(source.LateSets(), 1);
+  for (const GigeCameraStats& s : source.Stats()) EXPECT_EQ(s.ok, 5) << s.name;
+}
+
 TEST(GigeFrameSource, LaggingCameraServesThePreviousSceneFrame) {
   VirtualRigOptions ro = RigOptions("127.0.0.28");
   ro.lags.push_back(ParseLagFault("CAM1:1"));
