@@ -2,7 +2,7 @@
 # make demo: the live job of issue 5. Renders the room dataset once (cached under the build
 # folder), serves it with the virtual GigE rig (Aravis fake cameras on loopback) inside a private
 # network namespace, tracks the drill live through the GigE path, and prints the report (fix
-# rate, accuracy against the truth, timing, camera health).
+# rate, accuracy against the truth, timing, camera health, frame sets dropped by processing).
 #
 #   scripts/demo_live.sh [BUILD_DIR]      environment: DEMO_FRAMES (dataset frames, default 100),
 #                                         DEMO_SETS (frame sets tracked, default 2 loops),
