@@ -73,9 +73,13 @@ struct Adjustment {
   IntersectionResult result;
 };
 
-// Intersects the matches `set` (indices into `pool`) with unit weights of 1 px, so that sigma0
-// is in pixels (the test statistic), then, when the a priori sigmas differ from 1 px, once more
-// with them for the covariance. A degenerate set is not ok.
+// Intersects the matches `set` (indices into `pool`) with a priori sigmas of max(1 px, sigma_px)
+// for the test statistic: with matches of sigma <= 1 px (tracking) sigma0 is the dissertation's
+// in pixels; a detection whose own sigma is larger (a coarse template scale, e.g. 2.5 px) is
+// tested against that sigma, so two honest detections 4-5 px off the truth are not rejected at
+// 5 px (ds10 frames 0 and 2 had sigma0 6.2 px unit-weighted, 2.7 whitened). Then, when the a
+// priori sigmas differ from the test's, once more with them for the covariance. A degenerate set
+// is not ok.
 Adjustment Adjust(const Rig& rig, const std::vector<CameraMatch>& pool, const std::vector<int>& set,
                   bool with_covariance, int* counter) {
   Adjustment adj;
@@ -87,15 +91,18 @@ Adjustment Adjust(const Rig& rig, const std::vector<CameraMatch>& pool, const st
     const Camera& cam = rig.cameras[m.camera];
     obs[i].camera = m.camera;
     obs[i].measured = cam.PixelToPhoto(m.pixel);
-    obs[i].sigma_mm = cam.pixel_size_mm();
-    unit = unit && m.sigma_px == 1.0;
+    const double test_sigma_px = std::max(1.0, m.sigma_px);
+    obs[i].sigma_mm = test_sigma_px * cam.pixel_size_mm();
+    unit = unit && m.sigma_px == test_sigma_px;
   }
   try {
     ++*counter;
     adj.result = IntersectPoint(rig, obs);
     adj.sigma0_px = adj.result.redundancy > 0 ? adj.result.sigma0_hat : 0.0;
     if (with_covariance && !unit) {
-      for (size_t i = 0; i < set.size(); ++i) obs[i].sigma_mm *= pool[set[i]].sigma_px;
+      for (size_t i = 0; i < set.size(); ++i) {
+        obs[i].sigma_mm = pool[set[i]].sigma_px * rig.cameras[pool[set[i]].camera].pixel_size_mm();
+      }
       ++*counter;
       const IntersectionResult weighted = IntersectPoint(rig, obs);
       adj.result.point = weighted.point;

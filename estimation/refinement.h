@@ -16,8 +16,9 @@
 //  4. When the current frame gives no good geometry (fewer than two good matches, or no passing
 //     subset), the previous frame's 3D result, when there is one, is projected instead, and the
 //     re-found matches are adjusted as in steps 1-2.
-// The sigma0 test uses the matches' own sigma_px as a priori sigmas, so that with sigma_px = 1 the
-// statistic is the dissertation's "square root of the reference variance in pixels".
+// The sigma0 test uses a priori sigmas of max(1 px, the match's sigma_px): with sigma_px <= 1 the
+// statistic is the dissertation's "square root of the reference variance in pixels"; a coarser
+// detection is tested against its own, larger sigma.
 #ifndef COLLINEAR_ESTIMATION_REFINEMENT_H_
 #define COLLINEAR_ESTIMATION_REFINEMENT_H_
 

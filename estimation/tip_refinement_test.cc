@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "estimation/errors.h"
+#include "estimation/intersection.h"
 #include "estimation/refinement.h"
 #include "estimation/rig_io.h"
 #include "estimation/tip.h"
@@ -241,6 +242,43 @@ TEST(Refinement, CaseThreeOneGoodMatchUsesThePreviousGeometry) {
   EXPECT_FALSE(none.has_fix);
   EXPECT_EQ(none.cameras[1].match_class, MatchClass::kUnrefined);
   EXPECT_EQ(none.cameras[3].match_class, MatchClass::kNone);
+}
+
+// ds10 frames 0 and 2: CAM1 and CAM3 detect the target 4-5 px off the truth with the
+// detector's own sigma of ~2.5 px; the unit-weighted two-ray sigma0 was 6.2 px > 5 px, so the
+// only two good matches were rejected and the frame had no fix. The test is now whitened by
+// max(1 px, sigma_px): such a pair passes, the same pixels claimed at 1 px (tracking) do not.
+TEST(Refinement, CoarseDetectionsAreTestedAgainstTheirOwnSigma) {
+  const Truth t;
+  // CAM3 off by 9 px across CAM1's epipolar line (ds10: ~4.5 px in each camera).
+  const Eigen::Vector3d ray = (t.x - t.rig.cameras[1].center()).normalized();
+  const PixelPoint p0 = Project(t.rig, 3, t.x);
+  const PixelPoint p1 = Project(t.rig, 3, t.x + 0.2 * ray);
+  const double len = std::hypot(p1.c - p0.c, p1.r - p0.r);
+  CameraMatch a = t.Match(1, 0.9, false);
+  CameraMatch b = t.Match(3, 0.85, false, -9.0 * (p1.r - p0.r) / len, 9.0 * (p1.c - p0.c) / len);
+  // Independent check of the premise: the unit-weighted sigma0 (px) is above the 5 px threshold
+  // and below 5 x 2.5 px.
+  std::vector<IntersectionObservation> obs(2);
+  for (int i = 0; i < 2; ++i) {
+    const CameraMatch& m = i == 0 ? a : b;
+    obs[i].camera = m.camera;
+    obs[i].measured = t.rig.cameras[m.camera].PixelToPhoto(m.pixel);
+    obs[i].sigma_mm = t.rig.cameras[m.camera].pixel_size_mm();
+  }
+  const IntersectionResult unit = IntersectPoint(t.rig, obs);
+  ASSERT_GT(unit.sigma0_hat, 5.0);
+  ASSERT_LT(unit.sigma0_hat, 12.0);
+  // Claimed at 1 px (a tracking match): rejected as before.
+  const RefinementResult tight = RefineMatches(t.rig, {a, b}, std::nullopt, nullptr, {});
+  EXPECT_FALSE(tight.has_fix);
+  // Claimed at 2.5 px (a coarse detection): a fix, near the truth, sigma0 whitened.
+  a.sigma_px = b.sigma_px = 2.5;
+  const RefinementResult coarse = RefineMatches(t.rig, {a, b}, std::nullopt, nullptr, {});
+  ASSERT_TRUE(coarse.has_fix);
+  EXPECT_TRUE(coarse.cameras[1].used && coarse.cameras[3].used);
+  EXPECT_NEAR(coarse.sigma0_px, unit.sigma0_hat / 2.5, 1e-6);
+  EXPECT_LT((coarse.point - t.x).norm(), 0.05);  // m: 5 px at ~4 m
 }
 
 TEST(Refinement, BadInputIsReported) {
