@@ -47,6 +47,12 @@ DEFINE_bool(detect_marker, false,
             "compare-trackers: start from the book's quadrant marker detected by NCC in the first "
             "frame set (2D starts: the detections; 3D start: their intersection) instead of the "
             "truth");
+DEFINE_bool(geometry_key_frame, true,
+            "compare-trackers: geometry (ceres) residuals against a key frame too (false: "
+            "consecutive pairs only, the drifting form)");
+DEFINE_double(geometry_rekey_ratio, 3.0,
+              "compare-trackers: geometry (ceres) re-keys when the key residual's rms exceeds "
+              "this times the newest pair's");
 DEFINE_double(success_mm, 10.0,
               "compare-trackers: a frame succeeds with a 3D fix within this of the truth, mm");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
@@ -196,6 +202,8 @@ int CompareTrackersMain() {
   for (int w : windows) {
     GeometryTrackerOptions o;
     o.window = w;
+    o.key_frame = FLAGS_geometry_key_frame;
+    o.rekey_rms_ratio = FLAGS_geometry_rekey_ratio;
     o.solver = FLAGS_geometry_solver == "less" ? GeometryTrackerOptions::Solver::kLess
                                                : GeometryTrackerOptions::Solver::kCeres;
     std::string error;

@@ -43,6 +43,7 @@ bool PhotometricWindowOptions::Check(std::string* error) const {
   if (!(loss_scale > 0.0)) return fail("loss_scale must be > 0 grey levels");
   if (!(accel_sigma_m_per_s2 > 0.0)) return fail("accel_sigma_m_per_s2 must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(rekey_rms_ratio > 0.0)) return fail("rekey_rms_ratio must be > 0");
   return true;
 }
 
@@ -264,6 +265,7 @@ struct Factor {
   std::vector<double*> blocks;
   int camera = -1;  // pair factors: the camera; -1 otherwise
   int pair = -1;    // pair factors: index of the later frame of the pair
+  int key = -1;     // key factors: index of the frame tied to the key frame
 };
 
 struct Builder {
@@ -330,6 +332,33 @@ struct Builder {
         f.cost = std::move(cost);
         f.camera = c;
         f.pair = static_cast<int>(k);
+        out->push_back(std::move(f));
+      }
+    }
+  }
+
+  // Key factors key -> frames[k], k in [first, size), except the key frame itself (key_frame).
+  void Keys(PhotometricFrameState& key,
+            std::vector<PhotometricFrameState*>& frames,
+            size_t first,
+            int level,
+            std::vector<Factor>* out) const {
+    if (!options.key_frame || key.images.empty()) return;
+    for (size_t k = first; k < frames.size(); ++k) {
+      PhotometricFrameState& next = *frames[k];
+      if (next.is_key) continue;
+      if (next.key_brightness.size() != rig.cameras.size()) {
+        next.key_brightness.assign(rig.cameras.size(), {1.0, 0.0});
+      }
+      for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
+        std::unique_ptr<PairCost> cost = Pair(c, key, next, level);
+        if (cost == nullptr) continue;
+        Factor f;
+        f.blocks = {key.position.data(), next.position.data()};
+        if (options.affine_brightness) f.blocks.push_back(next.key_brightness[c].data());
+        f.cost = std::move(cost);
+        f.camera = c;
+        f.key = static_cast<int>(k);
         out->push_back(std::move(f));
       }
     }
@@ -439,6 +468,9 @@ void PhotometricWindow::Start(const PhotometricFrame& frame,
   for (int k = 0; k < 3; ++k) s.position[k] = position[k];
   s.brightness.assign(rig_.cameras.size(), {1.0, 0.0});
   s.fixed = true;
+  s.is_key = true;
+  key_ = s;
+  rekeys_ = 0;
   frames_.push_back(std::move(s));
 }
 
@@ -515,8 +547,9 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     std::vector<Factor> factors;
     builder.Pairs(all, newest, level, &factors);
     if (factors.empty()) continue;
+    builder.Keys(key_, all, newest, level, &factors);
     builder.Velocity(all, newest, &factors);
-    std::vector<double*> constant;
+    std::vector<double*> constant = {key_.position.data()};
     for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
     ceres::Problem problem(NotOwning());
     step.iterations +=
@@ -525,6 +558,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   // Level 0: the whole window.
   std::vector<Factor> factors;
   builder.Pairs(all, 1, 0, &factors);
+  builder.Keys(key_, all, 0, 0, &factors);
   builder.Velocity(all, 2, &factors);
   if (prior_ != nullptr) {
     Factor f;
@@ -536,7 +570,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   for (const Factor& f : factors) {
     if (f.pair == static_cast<int>(newest)) ++newest_cameras;
   }
-  std::vector<double*> constant;
+  std::vector<double*> constant = {key_.position.data()};
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
@@ -587,6 +621,33 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
       step.covariance = step.sigma0 * step.sigma0 * inv.middleRows(newest_column, 3);
     }
   }
+  // Re-key: a camera of the newest pair without a key residual, or with a raw key rms over the
+  // threshold, means the key patch no longer describes the target; the newest frame becomes the
+  // key, its position held at this estimate.
+  if (options_.key_frame && newest_cameras > 0 && step.position.allFinite()) {
+    std::vector<bool> keyed(n_cams, false);
+    bool rekey = false;
+    for (const Factor& f : factors) {
+      if (f.key != static_cast<int>(newest)) continue;
+      keyed[f.camera] = true;
+      const PairCost* cost = static_cast<const PairCost*>(f.cost.get());
+      Eigen::VectorXd r(cost->num_residuals());
+      if (!cost->Raw(f.blocks.data(), r.data()) ||
+          std::sqrt(r.squaredNorm() / r.size()) >
+              options_.rekey_rms_ratio * step.photometric_rms[f.camera]) {
+        rekey = true;
+      }
+    }
+    for (int c = 0; c < n_cams; ++c) rekey = rekey || (step.camera_used[c] && !keyed[c]);
+    if (rekey) {
+      for (PhotometricFrameState* f : all) f->is_key = false;
+      last.is_key = true;
+      key_.images = last.images;
+      key_.t_ns = last.t_ns;
+      key_.position = last.position;
+      ++rekeys_;
+    }
+  }
   int used = 0;
   for (bool u : step.camera_used) used += u ? 1 : 0;
   if (used == 0) {
@@ -622,6 +683,8 @@ void PhotometricWindow::Marginalize() {
   std::vector<Factor> factors;
   std::vector<PhotometricFrameState*> pair2(head.begin(), head.begin() + 2);
   builder.Pairs(pair2, 1, 0, &factors);
+  std::vector<PhotometricFrameState*> oldest(head.begin(), head.begin() + 1);
+  builder.Keys(key_, oldest, 0, 0, &factors);  // the oldest frame's key factors (key = 0)
   builder.Velocity(head, 2, &factors);
   if (prior_ != nullptr) {
     Factor f;
@@ -638,7 +701,7 @@ void PhotometricWindow::Marginalize() {
   }
   if (options_.affine_brightness) {
     for (const Factor& f : factors) {
-      if (f.pair == 1) {
+      if (f.pair == 1 || f.key == 0) {
         blocks.push_back(f.blocks[2]);
         sizes.push_back(2);
       }
@@ -703,8 +766,9 @@ int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& i
   Builder builder(rig_, options_, offsets_);
   std::vector<Factor> factors;
   builder.Pairs(all, 1, 0, &factors);
+  builder.Keys(key_, all, 0, 0, &factors);
   builder.Velocity(all, 2, &factors);
-  std::vector<double*> constant;
+  std::vector<double*> constant = {key_.position.data()};
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
@@ -726,6 +790,8 @@ int SolvePhotometricBatch(const Rig& rig,
   Builder builder(rig, options, offsets);
   std::vector<Factor> factors;
   builder.Pairs(all, 1, 0, &factors);
+  all[0]->is_key = true;
+  builder.Keys(*all[0], all, 1, 0, &factors);
   builder.Velocity(all, 2, &factors);
   ceres::Problem problem(NotOwning());
   return Solve(factors, {all[0]->position.data()}, 10 * options.max_iterations, &problem);

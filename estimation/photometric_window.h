@@ -37,6 +37,16 @@
 //     with the batch solve of all frames up to the linearisation error); or
 //   - fixed (false): the new oldest frame's position is held at its estimate from then on, the
 //     information of the dropped frames is lost and the held position takes its error along.
+// Key frame (key_frame = true, the default; added after the Table 4.4 runs showed the chain of
+// consecutive pairs drifting 3-5 mm over 90 book frames while LK-then-triangulation stayed at
+// 0.26 mm): every frame of the window also gets a residual against a KEY frame's patch,
+//     e = I_k(s p_c(X_k + d_j) + o) - (a' I_key(s p_c(X_key + d_j) + o) + b')
+// with X_key held fixed and its own gain and offset (a', b') per camera and frame. The key is the
+// start frame; it is re-keyed to the newest frame (its estimate then held) when, for a camera of
+// the newest pair, the key patch is no longer inside the images or the raw rms of the key residual
+// exceeds rekey_rms_ratio times the newest pair's (appearance changed: perspective, scale,
+// light; a ratio, because sensor noise alone gives 5-10 grey levels on book90). Between re-keys the
+// error no longer accumulates frame by frame: the key residual ties every frame to one image.
 // The start frame's position is given and held fixed while it is in the window.
 // With K = 2 no three frames are ever together in the window, so there is no
 // constant-velocity prior (it still gives the prediction for the warm start).
@@ -71,6 +81,8 @@ struct PhotometricWindowOptions {
   bool marginalize_oldest = true;  // false: fix the oldest frame
   double accel_sigma_m_per_s2 = 5.0;  // constant-velocity prior, m/s^2 (> 0)
   int max_iterations = 10;         // Ceres iterations at level 0 per frame (>= 1; coarse levels <= 4)
+  bool key_frame = true;           // residuals against a key frame too (see above)
+  double rekey_rms_ratio = 3.0;    // re-key when key rms > this x newest pair rms (> 0)
 
   bool Check(std::string* error) const;
 };
@@ -95,7 +107,10 @@ struct PhotometricFrameState {
   std::array<double, 3> position{};  // m, a Ceres parameter block
   // Brightness (a, b) of the pair (previous frame -> this one) per rig camera.
   std::vector<std::array<double, 2>> brightness;
+  // Brightness (a', b') of the pair (key frame -> this one) per rig camera (key_frame only).
+  std::vector<std::array<double, 2>> key_brightness;
   bool fixed = false;
+  bool is_key = false;  // this frame is the key frame (no key residual to itself)
 };
 
 class PhotometricWindow {
@@ -115,6 +130,7 @@ class PhotometricWindow {
   // The positions of the frames now in the window, oldest first (after sliding).
   std::vector<Eigen::Vector3d> positions() const;
   const PhotometricWindowOptions& options() const { return options_; }
+  int rekeys() const { return rekeys_; }  // key frame changes since Start()
 
   // For the benchmark: re-solves the current window (level 0, without sliding) from the given
   // positions of its frames; returns the Ceres iterations.
@@ -130,10 +146,14 @@ class PhotometricWindow {
   std::vector<Eigen::Vector3d> offsets_;
   std::deque<PhotometricFrameState> frames_;
   std::shared_ptr<MarginalPrior> prior_;  // on frames_[0] (and frames_[1]), may be null
+  // The key frame (key_frame): its images and its position, held constant in every solve.
+  PhotometricFrameState key_;
+  int rekeys_ = 0;
 };
 
 // All frames in one problem (the same factors as the window at level 0, no marginalisation):
-// frames[0]'s position fixed, every consecutive pair, every constant-velocity triple. Starts from
+// frames[0]'s position fixed, every consecutive pair, every constant-velocity triple and, with
+// key_frame, every frame's residual against frames[0] (the batch never re-keys). Starts from
 // the positions in frames and overwrites them. Returns the Ceres iterations.
 int SolvePhotometricBatch(const Rig& rig,
                           const PhotometricWindowOptions& options,

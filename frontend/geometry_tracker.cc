@@ -23,6 +23,7 @@ bool GeometryTrackerOptions::Check(std::string* error) const {
   if (!(loss_scale > 0.0)) return fail("loss_scale must be > 0 grey levels");
   if (!(accel_sigma_m_per_s2 > 0.0)) return fail("accel_sigma_m_per_s2 must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(rekey_rms_ratio > 0.0)) return fail("rekey_rms_ratio must be > 0");
   for (const Eigen::Vector3d& d : patch_offsets_m) {
     if (!d.allFinite()) return fail("patch_offsets_m must be finite");
   }
@@ -79,6 +80,8 @@ PhotometricWindowOptions WindowOptions(const GeometryTrackerOptions& o) {
   w.marginalize_oldest = o.marginalize_oldest;
   w.accel_sigma_m_per_s2 = o.accel_sigma_m_per_s2;
   w.max_iterations = o.max_iterations;
+  w.key_frame = o.key_frame;
+  w.rekey_rms_ratio = o.rekey_rms_ratio;
   return w;
 }
 

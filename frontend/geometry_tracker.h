@@ -40,6 +40,9 @@ struct GeometryTrackerOptions {
   // tracked point (Ceres only; empty = one patch at the point); Ceres iterations per level.
   std::vector<Eigen::Vector3d> patch_offsets_m;
   int max_iterations = 10;
+  // Ceres: residuals against a key frame too, re-keyed over this raw rms (photometric_window.h).
+  bool key_frame = true;
+  double rekey_rms_ratio = 3.0;  // key rms / newest pair rms
 
   bool Check(std::string* error) const;
 };
