@@ -45,7 +45,8 @@
 // start frame; it is re-keyed to the newest frame (its estimate then held) when, for a camera of
 // the newest pair, the key patch is no longer inside the images or the raw rms of the key residual
 // exceeds rekey_rms_ratio times the newest pair's (appearance changed: perspective, scale,
-// light; a ratio, because sensor noise alone gives 5-10 grey levels on book90). Between re-keys the
+// light; a ratio, because the consecutive pair's own raw rms is already 5-10 grey levels on
+// the rendered book90_fixed sequence). Between re-keys the
 // error no longer accumulates frame by frame: the key residual ties every frame to one image.
 // The start frame's position is given and held fixed while it is in the window.
 // With K = 2 no three frames are ever together in the window, so there is no

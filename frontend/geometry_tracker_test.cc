@@ -309,6 +309,35 @@ TEST(GeometryTrackerTest, WindowAgreesWithTheBatchSolveOfTheSameFrames) {
   }
 }
 
+// The drift of the consecutive-pair chain (issue 6 Table 4.4: 3-5 mm over 90 book frames) and
+// its cure, the key-frame residual: 20 noisy rendered frames, window 5, the same images for both.
+// Measured at this commit: 0.81 px-equivalent without the key frame, 0.21 with it (no re-key).
+constexpr double kKeyBoundPx = 0.4;
+TEST(GeometryTrackerTest, KeyFrameResidualStopsTheDriftOver20Frames) {
+  const int n = 20;
+  const Sequence q = MakeSequence(n);
+  const Rig stereo = Subset(Shared().three, {0, 1});
+  double last_px[2] = {0.0, 0.0};
+  for (int keyed = 0; keyed < 2; ++keyed) {
+    PhotometricWindowOptions wo;
+    wo.window = 5;
+    wo.key_frame = keyed == 1;
+    PhotometricWindow window(stereo, wo);
+    window.Start(q.frames[0], q.truth[0], q.t_ns[0]);
+    PhotometricWindowStep step;
+    for (int k = 1; k < n; ++k) {
+      step = window.Add(q.frames[k], q.t_ns[k]);
+      ASSERT_TRUE(step.ok) << step.why;
+    }
+    last_px[keyed] = ErrorPx(stereo, q.truth[n - 1], step.position);
+    std::printf("key frame %s: frame %d %.4f px-equivalent (%.4f mm) from the truth, %d re-keys\n",
+                keyed ? "on" : "off", n - 1, last_px[keyed],
+                1e3 * (step.position - q.truth[n - 1]).norm(), window.rekeys());
+  }
+  EXPECT_LT(last_px[1], kKeyBoundPx);
+  EXPECT_GT(last_px[0], kKeyBoundPx);  // the drifting form exceeds the bound on the same images
+}
+
 TEST(GeometryTrackerTest, OptionsAreChecked) {
   GeometryTrackerOptions o;
   std::string error;
