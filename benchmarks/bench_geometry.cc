@@ -92,6 +92,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   PhotometricWindowOptions o;
   o.window = k;
   o.marginalize_oldest = state.range(1) == 0;
+  o.key_frame = state.range(2) != 0;  // 0: consecutive pairs only (the form before the key frame)
   // Fill the window with K - 1 frames ending at frame kFrames - 2.
   PhotometricWindow base(d.rig, o);
   const int first = kFrames - 1 - k;
@@ -110,7 +111,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   state.counters["ok"] = step.ok;
 }
 BENCHMARK(BM_GeometryWindowAdd)
-    ->ArgsProduct({{2, 5, 10}, {0, 1}})
+    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}})
     ->Unit(benchmark::kMillisecond);
 
 void BM_GeometryLess(benchmark::State& state) {
