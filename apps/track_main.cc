@@ -334,14 +334,9 @@ int TrackMain() {
     // The dataset frame shown, so that truth can be matched: a recorded dataset's frames carry
     // its frame index; the virtual rig's carry the scene time (virtual_rig.h), here the median
     // over the cameras that delivered (a lagging camera's is older).
-    std::vector<int64_t> times;
-    for (const Frame& f : set.frames) {
-      if (f.status == FrameStatus::kOk) times.push_back(f.t_ns);
-    }
-    if (virtual_rig && !times.empty()) {
-      std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
-      rec.frame =
-          virtual_rig->SceneFrame(virtual_rig->SceneIndexAtTime(times[times.size() / 2]));
+    const std::optional<int64_t> median_t_ns = MedianFrameTimeNs(set);
+    if (virtual_rig && median_t_ns) {
+      rec.frame = virtual_rig->SceneFrame(virtual_rig->SceneIndexAtTime(*median_t_ns));
     } else if (gige == nullptr && !set.frames.empty() && set.frames.front().frame_id >= 0) {
       rec.frame = set.frames.front().frame_id;
     }

@@ -120,21 +120,9 @@ class BwbProcessor : public CameraProcessor {
 
   bool Prepare() {
     if (!grey_.empty()) return true;
-    if (frame_.status != FrameStatus::kOk || frame_.image.empty()) return false;
     cv::Mat rgb;
-    switch (frame_.format) {
-      case PixelFormat::kMono8:
-        grey_ = frame_.image;
-        return true;
-      case PixelFormat::kRgb8:
-        rgb = frame_.image;
-        break;
-      case PixelFormat::kBayerRg8:
-        cv::cvtColor(frame_.image, rgb, cv::COLOR_BayerBG2RGB);
-        break;
-    }
-    cv::cvtColor(rgb, grey_, cv::COLOR_RGB2GRAY);
-    mask_ = detector_->ColourMask(rgb);
+    if (!FrameGrey(frame_, &grey_, &rgb)) return false;
+    if (!rgb.empty()) mask_ = detector_->ColourMask(rgb);
     return true;
   }
 

@@ -136,29 +136,11 @@ bool CameraFrontend::Prepare(const Frame& frame,
                              bool want_mask,
                              cv::Mat* grey,
                              cv::Mat* mask) const {
-  if (frame.status != FrameStatus::kOk || frame.image.empty()) return false;
   mask->release();
-  switch (frame.format) {
-    case PixelFormat::kMono8:
-      if (frame.image.type() != CV_8UC1) return false;
-      *grey = frame.image;
-      return true;
-    case PixelFormat::kRgb8:
-      if (frame.image.type() != CV_8UC3) return false;
-      cv::cvtColor(frame.image, *grey, cv::COLOR_RGB2GRAY);
-      if (want_mask) *mask = detector_->ColourMask(frame.image);
-      return true;
-    case PixelFormat::kBayerRg8: {
-      if (frame.image.type() != CV_8UC1) return false;
-      // GenICam BayerRG8 (R G / G B) is what OpenCV calls BayerBG (CameraFrontendTest.BayerRg8).
-      cv::Mat rgb;
-      cv::cvtColor(frame.image, rgb, cv::COLOR_BayerBG2RGB);
-      cv::cvtColor(rgb, *grey, cv::COLOR_RGB2GRAY);
-      if (want_mask) *mask = detector_->ColourMask(rgb);
-      return true;
-    }
-  }
-  return false;
+  cv::Mat rgb;
+  if (!FrameGrey(frame, grey, want_mask ? &rgb : nullptr)) return false;
+  if (want_mask && !rgb.empty()) *mask = detector_->ColourMask(rgb);
+  return true;
 }
 
 CameraResult CameraFrontend::Process(const Frame& frame,

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,12 +39,22 @@ struct Frame {
   cv::Mat image;               // empty unless status == kOk
 };
 
+// The grey image of a usable frame: Mono8 shared, RGB8 and BayerRG8 converted (GenICam BayerRG8,
+// R G / G B, is what OpenCV calls BayerBG). With rgb, also the frame's colour image for colour
+// formats (RGB8 shared, BayerRG8 demosaiced), left empty for Mono8. False when the frame did not
+// arrive (status != kOk, no image) or its image type does not fit its format.
+bool FrameGrey(const Frame& frame, cv::Mat* grey, cv::Mat* rgb = nullptr);
+
 // Frames of all cameras taken at one scene time, in rig order.
 struct FrameSet {
   int64_t index = -1;  // running index of the set
   int64_t t_ns = 0;    // scene time, ns
   std::vector<Frame> frames;
 };
+
+// The set's scene time by its cameras' clocks: the median timestamp (Frame::t_ns) of the frames
+// that arrived (status kOk); none when fewer than min_frames did.
+std::optional<int64_t> MedianFrameTimeNs(const FrameSet& set, int min_frames = 1);
 
 // A source of synchronized frame sets. Implementations: RecordedDatasetSource (a dataset folder),
 // GigeFrameSource (Aravis), RendererSource (the synthetic world). Not thread-safe: one consumer.

@@ -252,25 +252,7 @@ std::optional<MarkerDetection> DetectQuadrantMarker(const cv::Mat& grey,
 
 std::vector<cv::Mat> GreyImages(const FrameSet& set) {
   std::vector<cv::Mat> grey(set.frames.size());
-  for (size_t k = 0; k < set.frames.size(); ++k) {
-    const Frame& f = set.frames[k];
-    if (f.status != FrameStatus::kOk || f.image.empty()) continue;
-    switch (f.format) {
-      case PixelFormat::kMono8:
-        if (f.image.type() == CV_8UC1) grey[k] = f.image;
-        break;
-      case PixelFormat::kRgb8:
-        if (f.image.type() == CV_8UC3) cv::cvtColor(f.image, grey[k], cv::COLOR_RGB2GRAY);
-        break;
-      case PixelFormat::kBayerRg8:
-        if (f.image.type() == CV_8UC1) {
-          cv::Mat rgb;
-          cv::cvtColor(f.image, rgb, cv::COLOR_BayerBG2RGB);
-          cv::cvtColor(rgb, grey[k], cv::COLOR_RGB2GRAY);
-        }
-        break;
-    }
-  }
+  for (size_t k = 0; k < set.frames.size(); ++k) FrameGrey(set.frames[k], &grey[k]);
   return grey;
 }
 

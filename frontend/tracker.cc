@@ -106,18 +106,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::vector<std::shared_future<CameraOutput>> futures(n);
   std::vector<bool> dispatched(n, false);
 
-  // The set's scene time by its cameras' clocks: the median timestamp of the frames it has.
+  // The set's scene time by its cameras' clocks, against which a lagging camera shows.
   std::optional<int64_t> median_t_ns;
-  if (options_.max_camera_skew_ms > 0.0) {
-    std::vector<int64_t> times;
-    for (const Frame& f : set.frames) {
-      if (f.status == FrameStatus::kOk) times.push_back(f.t_ns);
-    }
-    if (times.size() >= 2) {
-      std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
-      median_t_ns = times[times.size() / 2];
-    }
-  }
+  if (options_.max_camera_skew_ms > 0.0) median_t_ns = MedianFrameTimeNs(set, 2);
   // Tracking from geometry: one joint solve gives every camera its start (geometry_stage.h).
   std::optional<std::vector<std::optional<PixelPoint>>> joint;
   if (options_.motion_stage && previous_) {
