@@ -21,15 +21,7 @@ namespace {
 Rig Stereo() { return ReadRig(testing::ConfigPath("stereo_rig.yaml")); }
 
 // CAM4 with about 40 % radial distortion at the image corner.
-Camera HeavyDistortion() {
-  Camera c = Stereo().cameras[0];
-  Iop iop = c.iop();
-  iop[kIopK1] = 0.05;
-  iop[kIopK2] = 1e-3;
-  iop[kIopP1] = 2e-4;
-  c.set_iop(iop);
-  return c;
-}
+Camera HeavyDistortion() { return testing::WithHeavyDistortion(Stereo().cameras[0]); }
 
 // A smooth synthetic texture, grey levels, on a rows x cols image: sums of sinusoids, shifted.
 PhotometricPyramid Texture(int rows, int cols, double shift_c, double shift_r) {

@@ -50,13 +50,7 @@ Rig ThreeCameras() {
 // The stereo rig with about 40 % radial distortion at the image corners.
 Rig HeavyDistortionRig() {
   Rig rig = ReadRig(testing::ConfigPath("stereo_rig.yaml"));
-  for (Camera& c : rig.cameras) {
-    Iop iop = c.iop();
-    iop[kIopK1] = 0.05;
-    iop[kIopK2] = 1e-3;
-    iop[kIopP1] = 2e-4;
-    c.set_iop(iop);
-  }
+  for (Camera& c : rig.cameras) c = testing::WithHeavyDistortion(c);
   return rig;
 }
 

@@ -111,6 +111,15 @@ Rig RoomRig() {
   return rig;
 }
 
+Camera WithHeavyDistortion(Camera camera) {
+  Iop iop = camera.iop();
+  iop[kIopK1] = 0.05;
+  iop[kIopK2] = 1e-3;
+  iop[kIopP1] = 2e-4;
+  camera.set_iop(iop);
+  return camera;
+}
+
 Rig StereoRig() {
   Rig rig;
   rig.cameras.push_back(TableCamera(

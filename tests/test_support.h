@@ -31,6 +31,9 @@ Rig RoomRig();
 Rig StereoRig();
 // CAM0..CAM5: the cameras of both rigs.
 std::vector<Camera> AllRigCameras();
+// The camera with heavy lens distortion (K1 = 0.05, K2 = 1e-3, P1 = 2e-4: about 40 % radial
+// distortion at the corners of the stereo cameras' images), for tests of distortion handling.
+Camera WithHeavyDistortion(Camera camera);
 
 // Central-difference Jacobian of f: R^n -> R^m at x, step h * max(1, |x_i|).
 Eigen::MatrixXd NumericJacobian(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
