@@ -64,7 +64,18 @@ void NccMapMasked(const cv::Mat& image,
   // the camera workers, so it gets its own 0 / 1 CV_32F copy (used as given) instead.
   cv::Mat weights;
   cv::Mat(mask != 0).convertTo(weights, CV_32F, 1.0 / 255.0);
-  cv::matchTemplate(image, templ, *scores, cv::TM_CCOEFF_NORMED, weights);
+  if (image.cols == templ.cols && image.rows > templ.rows) {
+    // OpenCV 4.6's masked matchTemplate throws ("different types ... arithm_op") when the result
+    // is a single column of 4 rows (its arithmetic takes a 4 x 1 matrix for a Scalar). One
+    // replicated column on the right gives a second result column and leaves the first one's
+    // windows, and scores, untouched.
+    cv::Mat padded, two;
+    cv::copyMakeBorder(image, padded, 0, 0, 0, 1, cv::BORDER_REPLICATE);
+    cv::matchTemplate(padded, templ, two, cv::TM_CCOEFF_NORMED, weights);
+    *scores = two.colRange(0, 1).clone();
+  } else {
+    cv::matchTemplate(image, templ, *scores, cv::TM_CCOEFF_NORMED, weights);
+  }
   // A window flat on the mask divides 0 by 0: no match, not NaN.
   cv::patchNaNs(*scores, 0.0);
   scores->setTo(0.0f, *scores > 1.0f + 1e-4f);

@@ -56,6 +56,53 @@ TEST(NccTest, MatchTemplateEqualsEq240) {
   EXPECT_NEAR(scores.at<float>(22, 31), 1.0, 1e-4);
 }
 
+// Eq. 2.40 over the pixels where mask != 0.
+double MaskedRho(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
+  double n = 0, sa = 0, sb = 0;
+  for (int r = 0; r < a.rows; ++r) {
+    for (int c = 0; c < a.cols; ++c) {
+      if (!mask.at<uchar>(r, c)) continue;
+      n += 1;
+      sa += a.at<uchar>(r, c);
+      sb += b.at<uchar>(r, c);
+    }
+  }
+  const double ma = sa / n, mb = sb / n;
+  double saa = 0, sbb = 0, sab = 0;
+  for (int r = 0; r < a.rows; ++r) {
+    for (int c = 0; c < a.cols; ++c) {
+      if (!mask.at<uchar>(r, c)) continue;
+      const double ea = a.at<uchar>(r, c) - ma, eb = b.at<uchar>(r, c) - mb;
+      saa += ea * ea;
+      sbb += eb * eb;
+      sab += ea * eb;
+    }
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+// Every result shape, including the 4 x 1 one on which OpenCV 4.6's masked matchTemplate throws
+// (seen live: a 63 x 66 window for a 63 x 63 template near the border).
+TEST(NccTest, MaskedMapEqualsEq240OnTheMaskForEveryResultShape) {
+  const cv::Mat templ = RandomPatch(21, 21, 5);
+  cv::Mat mask = RandomPatch(21, 21, 6) > 100;
+  for (const cv::Size size : {cv::Size(21, 24), cv::Size(21, 26), cv::Size(24, 21),
+                              cv::Size(21, 21), cv::Size(30, 27)}) {
+    SCOPED_TRACE(::testing::Message() << size.width << " x " << size.height);
+    const cv::Mat image = RandomPatch(size.height, size.width, 7 + size.area());
+    cv::Mat scores;
+    ASSERT_NO_THROW(NccMapMasked(image, templ, mask, cv::Mat(), &scores));
+    ASSERT_EQ(scores.cols, size.width - 21 + 1);
+    ASSERT_EQ(scores.rows, size.height - 21 + 1);
+    for (int r = 0; r < scores.rows; ++r) {
+      for (int c = 0; c < scores.cols; ++c) {
+        EXPECT_NEAR(scores.at<float>(r, c),
+                    MaskedRho(image(cv::Rect(c, r, 21, 21)), templ, mask), 2e-4);
+      }
+    }
+  }
+}
+
 TEST(NccTest, FlatWindowsScoreZeroWithMinStddev) {
   cv::Mat image = testing::SineTexture(9).Render(80, 60);
   cv::RNG rng(5);
