@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <fstream>
@@ -46,6 +47,22 @@ TEST(TrackOutput, CsvLinesFollowTheHeaderWithEmptyFieldsWithoutAFix) {
   EXPECT_NE(json.find("\"xyz\":[1.000000,2.000000,3.000000]"), std::string::npos) << json;
   EXPECT_EQ(json.front(), '{');
   EXPECT_EQ(json.back(), '}');
+}
+
+// A camera's status may carry a library's message with newlines and quotes (OpenCV's do): the
+// JSON line stays one line of valid JSON, and the text comes back whole.
+TEST(TrackOutput, JsonLinesEscapeQuotesBackslashesAndControlCharacters) {
+  TrackRecord r = Fix(3, Eigen::Vector3d(1, 2, 3), 0.001);
+  CameraTrackState cam;
+  cam.camera = "CAM0";
+  cam.mode = "detection";
+  cam.status = "OpenCV(4.6.0) error: \"bad\"\n\tin C:\\x\x01";
+  r.cameras.push_back(cam);
+  const std::string line = TrackJsonLine(r);
+  for (const char ch : line) EXPECT_GE(static_cast<unsigned char>(ch), 0x20) << line;
+  const YAML::Node node = YAML::Load(line);  // JSON is YAML 1.2
+  ASSERT_TRUE(node["cameras"].IsSequence());
+  EXPECT_EQ(node["cameras"][0]["status"].as<std::string>(), cam.status);
 }
 
 TEST(TrackOutput, EveryRecordIsOnDiskAsSoonAsItIsWritten) {
