@@ -24,7 +24,12 @@
 // and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
 // fix_share and rmse_mm against the truth, so that a fast but wrong run shows; and, over the
 // frame sets in which all four cameras were in tracking mode (a camera whose verification fails
-// detects in the next set), their share, latency median/p99 and sustained rate.
+// detects in the next set), their share, latency median/p99 and sustained rate. Every stage has
+// its median (<stage>_ms) and p99 (<stage>_p99_ms), wall clock, next to the CPU-time ones
+// (camera_cpu: a camera worker's thread CPU per frame, tracker_cpu: the tracker thread's per set,
+// set_cpu: both together) and camera_wake-up (hand-off to a worker until it starts), so that a
+// loaded machine's waits can be told from the work. COLLINEAR_BENCH_TABLE=1 prints the stage
+// table (n, median, p99, max) on stderr after each benchmark.
 //
 //   build/bin/bench_tracker [--benchmark_filter=...]   (run from the source folder, or set
 //                                                       COLLINEAR_SOURCE_DIR)
@@ -303,10 +308,21 @@ void RunTracker(benchmark::State& state, Mode mode) {
       camera_frames > 0 ? static_cast<double>(tracking_frames) / camera_frames : 0.0;
   state.counters["fix_share"] = sets > 0 ? static_cast<double>(fixes) / sets : 0.0;
   state.counters["rmse_mm"] = fixes > 0 ? 1e3 * std::sqrt(sum_err2 / fixes) : 0.0;
+  // Per stage: median and p99, wall clock; "camera cpu", "tracker cpu" and "set cpu" are the
+  // threads' CPU time (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), "camera wake-up" the hand-off
+  // to a camera's worker: on a shared machine a wall-clock p99 far above its CPU-time p99 is
+  // load (waiting for a core), not cost.
   for (const auto& [stage, v] : tracker.timer().samples()) {
     std::string name = stage;
     std::replace(name.begin(), name.end(), ' ', '_');
     state.counters[name + "_ms"] = tracker.timer().Percentile(stage, 50);
+    state.counters[name + "_p99_ms"] = tracker.timer().Percentile(stage, 99);
+  }
+  if (std::getenv("COLLINEAR_BENCH_TABLE") != nullptr) {
+    static const char* const kModes[] = {"tracking", "tracking whole frame", "detection",
+                                         "detection full frame"};
+    std::fprintf(stderr, "%s mode (%ld sets):\n%s", kModes[static_cast<int>(mode)], (long)sets,
+                 tracker.timer().Table().c_str());
   }
 }
 

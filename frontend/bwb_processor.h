@@ -19,6 +19,15 @@ struct BwbProcessorOptions {
   CameraFrontendOptions frontend;
   // Re-search window half side around a projection (refinement), px, beyond the template.
   int research_half_px = 24;
+  // The re-search's images. In a frame the camera's stage detected in, detection's own whole
+  // grey image and body mask are reused (no work). In a tracked frame, true: only the window's
+  // grey pixels are made, and the body mask only on the cells within research_reach of the
+  // window, grown until every body-colour blob touching them is whole (the blobs give the
+  // detector its chuck windows): the same candidates as the whole frame's (tested), at a
+  // fraction of the cost. false: grey and mask of the whole frame (the reference). Detector
+  // options that look beyond the window (handle_cue, blob_search off) or a frame size that is
+  // not a whole number of mask cells use the whole frame either way.
+  bool local_research = true;
   // A priori sigma of a tracked BWB centre, px (the position sigma given to the adjustment).
   double sigma_px = 0.3;
   // A priori sigma of a detected candidate, as a fraction of its template's side, px/px, and at

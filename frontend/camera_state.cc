@@ -151,6 +151,7 @@ CameraResult CameraFrontend::Process(const Frame& frame,
   result.frame_id = frame.frame_id;
   result.t_ns = frame.t_ns;
   result.mode = mode_;
+  last_detected_ = false;
   if (!Usable(frame)) {
     result.status = CameraStatus::kNoImage;
     result.next_mode = mode_;
@@ -185,6 +186,8 @@ CameraResult CameraFrontend::Process(const Frame& frame,
                           : detector_->Detect(grey, mask, last_distance_m_, search);
   last_candidates_ = result.candidates;
   last_grey_ = grey.data == frame.image.data ? grey.clone() : grey;
+  last_mask_ = mask;
+  last_detected_ = true;
   prev_pyramid_valid_ = false;
   result.status = result.candidates.empty() ? CameraStatus::kNotFound : CameraStatus::kDetected;
   result.score = result.candidates.empty() ? 0.0 : result.candidates[0].score;

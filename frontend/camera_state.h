@@ -121,6 +121,15 @@ class CameraFrontend {
   const Detector& detector() const { return *detector_; }
   // The region of interest of the last tracked frame, pixels (for tests and diagnostics).
   const cv::Rect& last_track_roi() const { return last_track_roi_; }
+  // When the last Process ran detection on a usable frame: that frame's whole grey image and
+  // body mask (empty for grey frames) as detection used them, for a re-search in the same frame
+  // at no cost; false otherwise (a tracked frame has the region of interest's grey only).
+  bool DetectionImages(cv::Mat* grey, cv::Mat* mask) const {
+    if (!last_detected_) return false;
+    *grey = last_grey_;
+    *mask = last_mask_;
+    return true;
+  }
 
  private:
   // Grey image of a frame, and with want_mask the body mask for colour frames (detection only:
@@ -144,6 +153,10 @@ class CameraFrontend {
   // last_grey_'s first column and row in the frame: (0, 0) after detection (the whole frame),
   // the region of interest's origin after tracking.
   cv::Point last_origin_{0, 0};
+  // The last Process detected on a usable frame: last_grey_ is its whole grey image and
+  // last_mask_ its body mask (DetectionImages).
+  bool last_detected_ = false;
+  cv::Mat last_mask_;
   // Tracking's buffers, kept between frames.
   cv::Mat roi_buffer_, roi_grey_, roi_rgb_;
   std::vector<PixelPoint> lk_from_, lk_guess_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "estimation/errors.h"
 
@@ -12,6 +13,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+// This thread's CPU time, ms.
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 // Why a slot without a usable image is degraded, for the per-frame output.
 std::string FrameStatusWhy(FrameStatus status) {
@@ -75,7 +82,12 @@ Tracker::Tracker(const Rig& rig,
     w.thread = std::thread([processor, queue] {
       while (std::optional<Job> job = queue->Pop()) {
         try {
-          job->result->set_value(processor->Process(job->frame, job->hint));
+          const double wake_ms = MsSince(job->handed_off);
+          const double cpu0_ms = ThreadCpuMs();
+          CameraOutput out = processor->Process(job->frame, job->hint);
+          out.cpu_ms = ThreadCpuMs() - cpu0_ms;
+          out.wake_ms = wake_ms;
+          job->result->set_value(std::move(out));
         } catch (const std::exception& e) {
           CameraOutput failed;
           failed.status = FrameStatus::kError;
@@ -96,6 +108,8 @@ Tracker::~Tracker() {
 
 TrackRecord Tracker::Process(const FrameSet& set) {
   const Clock::time_point t0 = Clock::now();
+  const double cpu0_ms = ThreadCpuMs();
+  double cameras_cpu_ms = 0.0;  // the workers' CPU time for this set
   const int n = static_cast<int>(workers_.size());
   TrackRecord rec;
   rec.frame = set.index;
@@ -163,6 +177,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     futures[k] = job.result->get_future().share();
     w.pending = futures[k];
     w.has_pending = true;
+    job.handed_off = Clock::now();
     w.queue->Push(std::move(job));
     dispatched[k] = true;
   }
@@ -179,6 +194,11 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     workers_[k].has_pending = false;
     outputs[k] = futures[k].get();
     timer_.Add(outputs[k].times);
+    if (outputs[k].cpu_ms >= 0.0) {
+      timer_.Add("camera cpu", outputs[k].cpu_ms);
+      cameras_cpu_ms += outputs[k].cpu_ms;
+    }
+    if (outputs[k].wake_ms >= 0.0) timer_.Add("camera wake-up", outputs[k].wake_ms);
     answered[k] = outputs[k].status == FrameStatus::kOk;
     rec.cameras[k].mode = outputs[k].mode;
     if (!answered[k]) rec.cameras[k].status = outputs[k].note;
@@ -210,14 +230,22 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (!lists[k].empty()) chosen.push_back(lists[k].front());
     }
   }
+  double research_ms = 0.0;
+  bool researched = false;
   const ResearchFunction research = [&](int camera, const PixelPoint& predicted,
                                         CameraMatch* found) {
     if (!answered[camera]) return false;
-    return workers_[camera].processor->Research(predicted, found);
+    const Clock::time_point tr = Clock::now();
+    const bool ok = workers_[camera].processor->Research(predicted, found);
+    research_ms += MsSince(tr);
+    researched = true;
+    return ok;
   };
   const RefinementResult refined =
       RefineMatches(rig_, chosen, previous_, research, options_.refinement);
   timer_.Add("refinement", MsSince(t1));
+  // The re-searches inside the refinement (part of it), in the sets that had any.
+  if (researched) timer_.Add("research", research_ms);
 
   // The bit's image lines of the used cameras: the chuck axis for the BWB model, and the tip.
   RefinementResult ref = refined;
@@ -335,6 +363,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);
+  // CPU time: the tracker's thread, and with the cameras' workers the set's whole cost.
+  const double own_cpu_ms = ThreadCpuMs() - cpu0_ms;
+  timer_.Add("tracker cpu", own_cpu_ms);
+  timer_.Add("set cpu", own_cpu_ms + cameras_cpu_ms);
   return rec;
 }
 

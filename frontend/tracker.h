@@ -49,6 +49,11 @@ struct CameraOutput {
   FrameStatus status = FrameStatus::kOk;
   std::string note;  // why the camera is degraded, "" when it is not
   CameraStageTimes times;  // the stage's own timing, ms (added to the tracker's StageTimer)
+  // Set by the tracker's worker, not by the stage: the worker thread's CPU time in Process, and
+  // the wait from the job's hand-off to the start of Process (queue + wake-up), ms. With the
+  // wall-clock times they tell cost from load on a shared machine.
+  double cpu_ms = -1.0;
+  double wake_ms = -1.0;
 };
 
 class CameraProcessor {
@@ -116,6 +121,7 @@ class Tracker {
   struct Job {
     Frame frame;
     CameraHint hint;
+    std::chrono::steady_clock::time_point handed_off;
     std::shared_ptr<std::promise<CameraOutput>> result;
   };
   struct Worker {

@@ -1,0 +1,178 @@
+// BwbProcessor's re-search (refinement steps 3-4) made local: in a frame the stage detected in it
+// reuses detection's images, in a tracked frame it makes the window's grey pixels and the body
+// mask around it only. Both must give exactly the candidates of the whole frame's grey and mask
+// (BwbProcessorOptions::local_research = false, the reference), for every window: around the
+// target, around the drill-coloured distractors of the cluttered room, at random places and at
+// the image's corners, in RGB8 and BayerRG8 frames rendered here.
+#include "frontend/bwb_processor.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "estimation/rig_io.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+#include "frontend/trajectory.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+struct Sequence {
+  Scene scene;
+  Rig rig;
+  std::vector<TrajectorySample> samples;        // two consecutive frames
+  std::vector<std::vector<cv::Mat>> images;     // [frame][camera]
+};
+
+// Two frames of the cluttered room's random walk (seed 2, as /work/scratch/cluttered300) where
+// the drill moves, rendered without supersampling (the test needs pixels, not accuracy).
+Sequence Render(PixelFormat format) {
+  Sequence s;
+  s.scene = ReadScene(testing::ConfigPath("scenes/room_cluttered.yaml"));
+  s.rig = ReadRig(s.scene.rig_path);
+  TrajectoryOptions t;
+  t.seed = 2;
+  t.frames = 40;
+  const std::vector<TrajectorySample> all = MakeTrajectory(s.scene, s.rig, t);
+  s.samples = {all[20], all[21]};
+  RenderOptions o;
+  o.format = format;
+  o.supersampling = 1;
+  o.seed = 2;
+  Renderer renderer(s.scene, s.rig, o);
+  for (const TrajectorySample& sample : s.samples) {
+    SceneState st;
+    st.t_s = sample.t_ns * 1e-9;
+    st.target = sample.pose;
+    st.target_end = sample.pose;
+    s.images.emplace_back();
+    renderer.Render(st, sample.frame, &s.images.back());
+  }
+  return s;
+}
+
+BwbProcessorOptions Options(const Sequence& s, bool local) {
+  BwbProcessorOptions p;
+  TemplateBankOptions& bank = p.frontend.detector.templates;
+  bank.bwb.stripe_width_mm = 1e3 * s.scene.drill.stripe_width_m;
+  bank.bwb.chuck_radius_mm = 1e3 * s.scene.drill.bwb_radius_m;
+  bank.focal_length_mm = s.rig.cameras.front().iop().f();
+  bank.pixel_size_mm = s.rig.cameras.front().pixel_size_mm();
+  p.local_research = local;
+  return p;
+}
+
+Frame MakeFrame(const Sequence& s, int frame, int camera, PixelFormat format) {
+  Frame f;
+  f.camera = s.rig.cameras[camera].name();
+  f.frame_id = s.samples[frame].frame;
+  f.t_ns = s.samples[frame].t_ns;
+  f.format = format;
+  f.image = s.images[frame][camera];
+  return f;
+}
+
+// The windows to re-search in camera k at frame `frame`: a grid around the target's projection,
+// the distractors' projections (drill-coloured and striped look-alikes), random pixels and the
+// four corners.
+std::vector<PixelPoint> Windows(const Sequence& s, int frame, int k, std::mt19937* rng) {
+  const Camera& cam = s.rig.cameras[k];
+  std::vector<PixelPoint> out;
+  PixelPoint p;
+  if (cam.ProjectToPixel(s.samples[frame].pose.position, &p) == ProjectionStatus::kOk) {
+    for (int dr = -40; dr <= 40; dr += 20) {
+      for (int dc = -40; dc <= 40; dc += 20) out.push_back({p.c + dc, p.r + dr});
+    }
+  }
+  for (const Shape& shape : s.scene.objects) {
+    if (shape.name.rfind("yellow", 0) != 0 && shape.name.rfind("striped", 0) != 0) continue;
+    if (cam.ProjectToPixel(shape.origin, &p) == ProjectionStatus::kOk) out.push_back(p);
+  }
+  const ImageSize size = cam.image_size();
+  std::uniform_real_distribution<double> uc(0.0, size.cols - 1.0), ur(0.0, size.rows - 1.0);
+  for (int i = 0; i < 6; ++i) out.push_back({uc(*rng), ur(*rng)});
+  out.push_back({0.0, 0.0});
+  out.push_back({size.cols - 1.0, 0.0});
+  out.push_back({0.0, size.rows - 1.0});
+  out.push_back({size.cols - 1.0, size.rows - 1.0});
+  return out;
+}
+
+// Re-searches every window with the local and the whole-frame processor: the same verdict and
+// the same match, bit for bit. Returns how many windows found a candidate.
+int CompareResearch(CameraProcessor* local, CameraProcessor* whole,
+                    const std::vector<PixelPoint>& windows, const std::string& what) {
+  int found = 0;
+  for (const PixelPoint& w : windows) {
+    CameraMatch a, b;
+    const bool ok_a = local->Research(w, &a);
+    const bool ok_b = whole->Research(w, &b);
+    EXPECT_EQ(ok_a, ok_b) << what << " window at (" << w.c << ", " << w.r << ")";
+    if (!ok_a || !ok_b) continue;
+    ++found;
+    EXPECT_EQ(a.pixel.c, b.pixel.c) << what << " window at (" << w.c << ", " << w.r << ")";
+    EXPECT_EQ(a.pixel.r, b.pixel.r) << what << " window at (" << w.c << ", " << w.r << ")";
+    EXPECT_EQ(a.score, b.score) << what << " window at (" << w.c << ", " << w.r << ")";
+    EXPECT_EQ(a.sigma_px, b.sigma_px) << what;
+  }
+  return found;
+}
+
+void CheckFormat(PixelFormat format) {
+  const Sequence s = Render(format);
+  const int n = static_cast<int>(s.rig.cameras.size());
+  std::mt19937 rng(5);
+  int found_detected = 0, found_tracked = 0, tracked_frames = 0;
+  for (int k = 0; k < n; ++k) {
+    const Camera& cam = s.rig.cameras[k];
+    const auto detector =
+        std::make_shared<const Detector>(Options(s, true).frontend.detector);
+    auto local = MakeBwbProcessor(cam, Options(s, true), detector);
+    auto whole = MakeBwbProcessor(cam, Options(s, false), detector);
+    // Both processors see frame i with the hint the tracker would give: the target's
+    // projection and distance.
+    auto process = [&](int i) {
+      CameraHint hint;
+      PixelPoint truth;
+      if (cam.ProjectToPixel(s.samples[i].pose.position, &truth) == ProjectionStatus::kOk) {
+        hint.predicted = truth;
+      }
+      hint.distance_m = (s.samples[i].pose.position - cam.center()).norm();
+      const Frame f = MakeFrame(s, i, k, format);
+      whole->Process(f, hint);
+      return std::make_pair(local->Process(f, hint), truth);
+    };
+    // Frame 0 in detection mode around the target's projection.
+    const auto [out0, truth0] = process(0);
+    ASSERT_EQ(out0.mode, "detection");
+    const std::string name = cam.name() + std::string(" ") + PixelFormatName(format);
+    found_detected += CompareResearch(local.get(), whole.get(), Windows(s, 0, k, &rng),
+                                      name + " detected frame");
+    // Tracking from the detected candidate (as the refinement's feedback would put it), then
+    // frame 1 is tracked: its re-search is the local one.
+    CameraRefinement seed;
+    seed.used = true;
+    seed.pixel = out0.candidates.empty() ? truth0 : out0.candidates.front().pixel;
+    local->Feedback(seed);
+    whole->Feedback(seed);
+    const CameraOutput out1 = process(1).first;
+    ASSERT_EQ(out1.mode, "tracking") << name;
+    ++tracked_frames;
+    found_tracked += CompareResearch(local.get(), whole.get(), Windows(s, 1, k, &rng),
+                                     name + " tracked frame");
+  }
+  EXPECT_EQ(tracked_frames, n);
+  // Not vacuous: windows around the target and the look-alikes find candidates in most cameras.
+  EXPECT_GE(found_detected, n) << PixelFormatName(format);
+  EXPECT_GE(found_tracked, n) << PixelFormatName(format);
+  std::cout << PixelFormatName(format) << ": " << found_detected << " detected-frame and "
+            << found_tracked << " tracked-frame re-searches found a candidate (compared with the whole frame's above)\n";
+}
+
+TEST(BwbProcessorResearch, LocalEqualsWholeFrameRgb8) { CheckFormat(PixelFormat::kRgb8); }
+TEST(BwbProcessorResearch, LocalEqualsWholeFrameBayerRg8) { CheckFormat(PixelFormat::kBayerRg8); }
+
+}  // namespace
+}  // namespace collinear
