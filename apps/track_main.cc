@@ -62,6 +62,9 @@ DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
+DEFINE_int32(source_queue_sets, collinear::GigeSourceOptions().queue_sets,
+             "gige/virtual: frame sets captured ahead of the tracker, absorbing its transient "
+             "stalls (0: none, a set the tracker is late for is dropped)");
 DEFINE_string(smoother, "none",
               "none, or window: the 3D track re-estimated over the last --window frame sets "
               "with a constant-velocity prior (CSV/JSON carry it, the report compares it)");
@@ -207,6 +210,7 @@ int TrackMain() {
     g.frame_timeout_ms = FLAGS_camera_timeout_ms > 0 ? static_cast<int>(FLAGS_camera_timeout_ms * 2.5)
                                                      : 500;
     g.max_sets = FLAGS_frames;
+    g.queue_sets = FLAGS_source_queue_sets;
     auto s = std::make_unique<GigeFrameSource>(g);
     gige = s.get();
     frames = std::move(s);
@@ -382,11 +386,20 @@ int TrackMain() {
   report << FormatTrackReport(records, has_truth ? &truth : nullptr, tracker.timer(), wall_s)
          << FormatCameraHealth(SummarizeCameraHealth(records));
   if (gige != nullptr) {
-    // Issue 5 "zero frame sets dropped by processing": a set the tracker was not ready for at
-    // the served rate is triggered late (the source's schedule slips, a set of the nominal rate
-    // is lost).
-    report << "served at " << (fps > 0 ? fps : 10.0) << " sets/s: " << gige->LateSets()
-           << " frame sets dropped by processing (triggered more than half a period late)\n";
+    // Issue 5 "zero frame sets dropped by processing": a set of the served schedule the
+    // tracker was not ready for (the source's queue of sets full, or without a queue, the set
+    // asked for late) is lost; a source that itself triggers late limits the rate, not the
+    // tracker.
+    report << "served at " << (fps > 0 ? fps : 10.0) << " sets/s: " << gige->DroppedSets()
+           << " frame sets dropped by processing ("
+           << (FLAGS_source_queue_sets > 0
+                   ? "queue of " + std::to_string(FLAGS_source_queue_sets) + " sets full"
+                   : std::string("no queue: asked for more than half a period late"))
+           << ")";
+    if (FLAGS_source_queue_sets > 0) {
+      report << ", " << gige->LateSets() << " triggered late by the source itself";
+    }
+    report << "\n";
     report << "GigE cameras:\n";
     for (const GigeCameraStats& s : gige->Stats()) {
       report << "  " << s.name << " (" << s.id << "): " << s.ok << " complete, " << s.incomplete

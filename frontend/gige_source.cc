@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "estimation/errors.h"
+#include "frontend/bounded_queue.h"
 
 namespace collinear {
 namespace {
@@ -90,6 +91,8 @@ bool GigeSourceOptions::Check(std::string* error) const {
     *error = "reconnect_interval_ms: must be positive";
   } else if (max_sets < 0) {
     *error = "max_sets: negative";
+  } else if (queue_sets < 0) {
+    *error = "queue_sets: negative";
   } else {
     for (const std::string& id : cameras) {
       if (!IsIpv4Address(id) && !allow_discovery) {
@@ -139,6 +142,52 @@ struct GigeFrameSource::Impl {
   int64_t next_index = 0;
   int64_t schedule_start_ns = 0;
   std::atomic<int64_t> late_sets{0};  // sets asked for more than half a period after they were due
+  std::atomic<int64_t> dropped_sets{0};  // queue mode: sets not triggered, the queue being full
+  // Queue mode (queue_sets > 0 and fps > 0): the capture thread and its sets.
+  std::unique_ptr<BoundedQueue<FrameSet>> queue;
+  std::thread capture;
+  std::mutex stop_mu;
+  std::condition_variable stop_cv;  // wakes the capture thread's pacing for a stop
+
+  bool QueueMode() const { return options.queue_sets > 0 && options.fps > 0.0; }
+
+  // Waits until set `index` is due (fps > 0), counting it late when it is asked for more than
+  // half a period after that; false when a stop was requested meanwhile.
+  bool Pace(int64_t index) {
+    if (options.fps <= 0.0) return true;
+    const int64_t period_ns = static_cast<int64_t>(1e9 / options.fps);
+    const int64_t now = SteadyNs();
+    if (index > 0 && now - (schedule_start_ns + index * period_ns) > period_ns / 2) ++late_sets;
+    if (index == 0 || now - (schedule_start_ns + (index - 1) * period_ns) > 2 * period_ns) {
+      // First set, or fell behind by more than a period: restart the schedule from now.
+      schedule_start_ns = now - index * period_ns;
+    }
+    const int64_t due = schedule_start_ns + index * period_ns;
+    if (due <= now) return !stop_requested;
+    std::unique_lock<std::mutex> lock(stop_mu);
+    stop_cv.wait_for(lock, std::chrono::nanoseconds(due - now),
+                     [&] { return stop_requested.load(); });
+    return !stop_requested;
+  }
+
+  void CaptureLoop() {
+    for (int64_t index = 0; options.max_sets == 0 || index < options.max_sets; ++index) {
+      if (!Pace(index)) break;
+      // Single producer: the queue cannot fill between this test and the push.
+      if (queue->size() >= queue->capacity()) {
+        ++dropped_sets;  // the consumer is still behind by a whole queue: this set is lost
+        continue;
+      }
+      FrameSet set;
+      CaptureSet(index, &set);
+      if (!queue->Push(std::move(set))) break;
+    }
+    queue->Close();
+  }
+
+  // Triggers every free worker for set `index` and collects the frames (missing after the
+  // set's deadline).
+  void CaptureSet(int64_t index, FrameSet* set);
 
   static void OnControlLost(ArvGvDevice* device, gpointer data) {
     static_cast<Worker*>(data)->control_lost = true;
@@ -432,10 +481,19 @@ GigeFrameSource::GigeFrameSource(const GigeSourceOptions& options) : impl_(new I
     Impl::Worker* raw = w.get();
     w->thread = std::thread([&m, raw] { m.WorkerLoop(raw); });
   }
+  if (m.QueueMode()) {
+    m.queue = std::make_unique<BoundedQueue<FrameSet>>(static_cast<size_t>(options.queue_sets));
+    m.capture = std::thread([&m] { m.CaptureLoop(); });
+  }
 }
 
 GigeFrameSource::~GigeFrameSource() {
   Impl& m = *impl_;
+  if (m.capture.joinable()) {
+    RequestStop();
+    m.queue->Close();
+    m.capture.join();
+  }
   {
     std::lock_guard<std::mutex> lock(m.mu);
     m.stop = true;
@@ -453,28 +511,34 @@ std::vector<std::string> GigeFrameSource::CameraNames() const {
   return names;
 }
 
-void GigeFrameSource::RequestStop() { impl_->stop_requested = true; }
+void GigeFrameSource::RequestStop() {
+  {
+    std::lock_guard<std::mutex> lock(impl_->stop_mu);
+    impl_->stop_requested = true;
+  }
+  impl_->stop_cv.notify_all();
+}
 
 bool GigeFrameSource::Next(FrameSet* set) {
   Impl& m = *impl_;
   if (m.stop_requested) return false;
+  if (m.QueueMode()) {
+    std::optional<FrameSet> queued = m.queue->Pop();
+    if (!queued) return false;
+    *set = std::move(*queued);
+    return true;
+  }
   if (m.options.max_sets > 0 && m.next_index >= m.options.max_sets) return false;
   const int64_t index = m.next_index++;
-  if (m.options.fps > 0.0) {
-    const int64_t period_ns = static_cast<int64_t>(1e9 / m.options.fps);
-    const int64_t now = SteadyNs();
-    // The caller (the tracker) was not ready for this set at the served rate: the set is
-    // triggered late, i.e. a frame set of the nominal schedule is lost to processing.
-    if (index > 0 && now - (m.schedule_start_ns + index * period_ns) > period_ns / 2) {
-      ++m.late_sets;
-    }
-    if (index == 0 || now - (m.schedule_start_ns + (index - 1) * period_ns) > 2 * period_ns) {
-      // First set, or fell behind by more than a period: restart the schedule from now.
-      m.schedule_start_ns = now - index * period_ns;
-    }
-    const int64_t due = m.schedule_start_ns + index * period_ns;
-    if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
-  }
+  // The caller (the tracker) was not ready for this set at the served rate: the set is
+  // triggered late, i.e. a frame set of the nominal schedule is lost to processing.
+  m.Pace(index);
+  m.CaptureSet(index, set);
+  return true;
+}
+
+void GigeFrameSource::Impl::CaptureSet(int64_t index, FrameSet* set) {
+  Impl& m = *this;
   set->index = index;
   set->t_ns = g_get_real_time() * 1000;
   set->frames.clear();
@@ -524,11 +588,12 @@ bool GigeFrameSource::Next(FrameSet* set) {
     set->frames.push_back(std::move(f));
   }
   m.current_set = -1;
-  return true;
 }
 
-int64_t GigeFrameSource::LateSets() const {
-  return impl_->late_sets.load();
+int64_t GigeFrameSource::LateSets() const { return impl_->late_sets.load(); }
+
+int64_t GigeFrameSource::DroppedSets() const {
+  return impl_->QueueMode() ? impl_->dropped_sets.load() : impl_->late_sets.load();
 }
 
 std::vector<GigeCameraStats> GigeFrameSource::Stats() const {

@@ -9,7 +9,9 @@
 // answering (GVCP error, heartbeat lost) tears it down and reconnects in its own thread every
 // Options::reconnect_interval_ms until it answers again, re-applying the configuration. A worker
 // still busy when a set is requested is not waited for, and skips that set rather than trigger
-// its camera late (which would give a frame of another scene time).
+// its camera late (which would give a frame of another scene time). With Options::queue_sets,
+// a capture thread does the pacing and triggering, and Next() takes the sets from a bounded
+// queue (frontend/bounded_queue.h).
 #ifndef COLLINEAR_FRONTEND_GIGE_SOURCE_H_
 #define COLLINEAR_FRONTEND_GIGE_SOURCE_H_
 
@@ -51,7 +53,15 @@ struct GigeSourceOptions {
   int frame_retention_ms = 200;  // give up on an incomplete frame after this, ms
   int frame_timeout_ms = 500;   // a camera's frame must arrive this long after the trigger, ms
   int reconnect_interval_ms = 1000;  // between reconnection attempts of a lost camera, ms
-  int64_t max_sets = 0;         // Next() returns false after this many sets; 0 = unlimited
+  int64_t max_sets = 0;         // sets of the schedule (delivered or dropped); 0 = unlimited
+  // Frame sets captured ahead of the consumer (fps > 0): a capture thread keeps the schedule
+  // and queues up to this many sets, so that a consumer's transient stall (a slow frame set,
+  // a wait for a core) delays sets instead of losing them; when the queue is full at a set's
+  // due time, that set is not triggered and counts as dropped by processing (DroppedSets), so
+  // a consumer truly slower than the rate drops sets instead of falling ever further behind
+  // (a delivered set is at most queue_sets periods old). 0: no queue, Next() triggers each set
+  // itself (a set asked for more than half a period late is dropped, as before).
+  int queue_sets = 3;
 
   bool Check(std::string* error) const;
 };
@@ -89,8 +99,13 @@ class GigeFrameSource : public FrameSource {
   // FrameSet::t_ns the host time of the trigger (ns, system clock).
   bool Next(FrameSet* set) override;
   std::vector<GigeCameraStats> Stats() const;
-  // Sets that Next() was called for more than half a period after they were due (fps > 0): the
-  // caller's processing could not keep the served rate, so those sets were triggered late.
+  // Sets of the schedule (fps > 0) lost because the consumer's processing could not keep the
+  // served rate: with queue_sets > 0 the sets not triggered because the queue was full; without,
+  // the sets Next() was called for more than half a period after they were due (LateSets).
+  int64_t DroppedSets() const;
+  // Sets triggered more than half a period after they were due (fps > 0): without a queue, by
+  // the consumer (= DroppedSets); with one, by the capture thread itself, i.e. the cameras'
+  // frames took longer than the period (the source, not the consumer, limits the rate).
   int64_t LateSets() const;
 
   // Stops after the current set: Next() then returns false (safe from another thread).

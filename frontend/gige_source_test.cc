@@ -252,6 +252,7 @@ TEST(GigeFrameSource, LateSetsCountsSetsAskedForAfterTheirDueTime) {
   START_RIG_OR_SKIP(rig);
   GigeSourceOptions o = SourceOptions(rig);
   o.fps = 5.0;  // period 200 ms: a late set is one asked for > 100 ms after it was due
+  o.queue_sets = 0;  // no capture queue: Next() triggers, and a late call drops the set
   GigeFrameSource source(o);
   FrameSet set;
   for (int k = 0; k < 3; ++k) ASSERT_TRUE(source.Next(&set));
@@ -263,7 +264,62 @@ TEST(GigeFrameSource, LateSetsCountsSetsAskedForAfterTheirDueTime) {
   // Back in time for set 4 (due 400 ms after set 2): the schedule was kept, no second count.
   ASSERT_TRUE(source.Next(&set));
   EXPECT_EQ(source.LateSets(), 1);
+  EXPECT_EQ(source.DroppedSets(), 1);
   for (const GigeCameraStats& s : source.Stats()) EXPECT_EQ(s.ok, 5) << s.name;
+}
+
+// With the capture queue (queue_sets) a consumer's transient stall of 2.5 periods loses no set:
+// the capture thread keeps the schedule, the sets wait in the queue, and the consumer gets every
+// set of the schedule in order, each complete.
+TEST(GigeFrameSource, CaptureQueueAbsorbsATransientStall) {
+  VirtualRig rig(RigOptions("127.0.0.46"));
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  o.fps = 10.0;  // period 100 ms
+  o.queue_sets = 3;
+  o.max_sets = 10;
+  GigeFrameSource source(o);
+  FrameSet set;
+  std::vector<int64_t> indices;
+  for (int k = 0; k < 10; ++k) {
+    ASSERT_TRUE(source.Next(&set));
+    indices.push_back(set.index);
+    for (const Frame& f : set.frames) EXPECT_EQ(f.status, FrameStatus::kOk) << "set " << k;
+    // One slow frame set: 250 ms, 2.5 periods (pull mode would drop two sets here).
+    if (k == 3) std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  EXPECT_FALSE(source.Next(&set)) << "max_sets reached";
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(indices[k], k);
+  EXPECT_EQ(source.DroppedSets(), 0);
+  for (const GigeCameraStats& s : source.Stats()) EXPECT_EQ(s.ok, 10) << s.name;
+}
+
+// A consumer steadily slower than the rate (150 ms per set at 20 Hz) drops sets and says so,
+// instead of falling ever further behind: every set it gets is at most the queue's length plus
+// its own processing old, and the schedule's sets it did not get are counted as dropped.
+TEST(GigeFrameSource, SlowConsumerDropsSetsAndStaysCurrent) {
+  VirtualRig rig(RigOptions("127.0.0.48"));
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  o.fps = 20.0;  // period 50 ms
+  o.queue_sets = 2;
+  GigeFrameSource source(o);
+  FrameSet set;
+  int64_t last = -1, gaps = 0;
+  for (int k = 0; k < 10; ++k) {
+    ASSERT_TRUE(source.Next(&set));
+    // The set's age when handed over: trigger time (host clock, ns) to now.
+    const double age_ms = (g_get_real_time() * 1000 - set.t_ns) * 1e-6;
+    EXPECT_LT(age_ms, 2 * 50 + 150 + 150) << "set " << set.index << " (queue 2 x 50 ms + one "
+                                              << "150 ms set + slack for a loaded machine)";
+    EXPECT_GT(set.index, last);
+    if (last >= 0) gaps += set.index - last - 1;
+    last = set.index;
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  }
+  // 10 sets took 1.5 s, 30 of the schedule: about 20 were dropped, all counted.
+  EXPECT_GE(gaps, 12);
+  EXPECT_GE(source.DroppedSets(), gaps);
 }
 
 TEST(GigeFrameSource, LaggingCameraServesThePreviousSceneFrame) {
