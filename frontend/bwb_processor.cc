@@ -8,6 +8,7 @@
 
 #include "estimation/errors.h"
 #include "frontend/bwb_axis.h"
+#include "frontend/window_images.h"
 
 namespace collinear {
 
@@ -106,9 +107,10 @@ class BwbProcessor : public CameraProcessor {
     std::vector<Candidate> c;
     if (!detection_grey_.empty() && options_.local_research) {
       c = detector_->Detect(detection_grey_, detection_mask_, distance_m_, rect);
-    } else if (grey_.empty() && LocalResearchApplies()) {
-      if (!PrepareLocal(rect)) return false;
-      c = detector_->Detect(local_grey_, local_mask_, distance_m_, rect);
+    } else if (grey_.empty() && options_.local_research &&
+               WindowImages::Applies(*detector_, frame_)) {
+      if (!window_.Make(frame_, *detector_, rect)) return false;
+      c = detector_->Detect(window_.grey(), window_.mask(), distance_m_, rect);
     } else {
       if (!Prepare()) return false;
       c = detector_->Detect(grey_, mask_, distance_m_, rect);
@@ -143,157 +145,6 @@ class BwbProcessor : public CameraProcessor {
     if (!FrameGrey(frame_, &grey_, &rgb)) return false;
     if (!rgb.empty()) mask_ = detector_->ColourMask(rgb);
     return true;
-  }
-
-  // Whether the local re-search gives the whole frame's result: the detector reads the grey
-  // image only inside the search window and the mask only through its blobs (blob search, no
-  // handle cue), and the mask's cells tile the frame exactly (Detector::ColourMask's INTER_AREA
-  // then averages whole k x k blocks, as it does on an aligned part of the frame).
-  bool LocalResearchApplies() const {
-    const DetectorOptions& d = detector_->options();
-    const int k = d.segmentation_cell_px;
-    return options_.local_research && d.blob_search && !d.handle_cue && k >= 1 &&
-           frame_.status == FrameStatus::kOk && !frame_.image.empty() &&
-           frame_.image.cols % k == 0 && frame_.image.rows % k == 0;
-  }
-
-  // The frame's RGB pixels of `rect` (even origin for BayerRG8) into *rgb: RGB8 shares the
-  // frame's, BayerRG8 is demosaiced with a margin of 2 px so that the pixels of rect are those
-  // of the whole frame's demosaicing (3 x 3 neighbourhoods; at the frame's border the same
-  // border rule applies to both). False for grey frames.
-  bool RgbOf(const cv::Rect& rect, cv::Mat* rgb) {
-    if (frame_.format == PixelFormat::kRgb8) {
-      if (frame_.image.type() != CV_8UC3) return false;
-      *rgb = frame_.image(rect);
-      return true;
-    }
-    if (frame_.format != PixelFormat::kBayerRg8 || frame_.image.type() != CV_8UC1) return false;
-    const cv::Rect image(0, 0, frame_.image.cols, frame_.image.rows);
-    const int x0 = std::max(0, (rect.x - 2) & ~1), y0 = std::max(0, (rect.y - 2) & ~1);
-    const cv::Rect wide = cv::Rect(x0, y0, rect.br().x + 2 - x0, rect.br().y + 2 - y0) & image;
-    cv::cvtColor(frame_.image(wide), bayer_rgb_, cv::COLOR_BayerBG2RGB);
-    *rgb = bayer_rgb_(cv::Rect(rect.x - wide.x, rect.y - wide.y, rect.width, rect.height));
-    return true;
-  }
-
-  // The body mask (Detector::ColourMask's values) of the cells `cells` into local_mask_.
-  void MaskCells(const cv::Rect& cells) {
-    if (cells.empty()) return;
-    const int k = detector_->options().segmentation_cell_px;
-    const cv::Rect px(cells.x * k, cells.y * k, cells.width * k, cells.height * k);
-    cv::Mat rgb;
-    if (!RgbOf(px, &rgb)) return;
-    cv::Mat mask = local_mask_(cells);
-    if (k > 1) {
-      cv::resize(rgb, cell_small_, cells.size(), 0, 0, cv::INTER_AREA);
-    } else {
-      rgb.copyTo(cell_small_);
-    }
-    cv::cvtColor(cell_small_, cell_hsv_local_, cv::COLOR_RGB2HSV);
-    cv::inRange(cell_hsv_local_, detector_->options().hsv_low, detector_->options().hsv_high,
-                mask);
-  }
-
-  // The re-search's local images (see BwbProcessorOptions::local_research): the grey pixels of
-  // the search window and the body mask around it, in frame-sized buffers kept between frames.
-  bool PrepareLocal(const cv::Rect& search) {
-    const cv::Mat& image = frame_.image;
-    const cv::Rect full(0, 0, image.cols, image.rows);
-    // Grey: the window and a template's side around it (the detector reads no other grey
-    // pixel: the coarse-to-fine search refines a peak at the window's edge with templates
-    // centred within 3 px of it, BestAround).
-    const int margin = MaxTemplateSidePx() + 8;
-    const cv::Rect window = cv::Rect(search.x - margin, search.y - margin,
-                                     search.width + 2 * margin, search.height + 2 * margin) &
-                            full;
-    switch (frame_.format) {
-      case PixelFormat::kMono8:
-        if (image.type() != CV_8UC1) return false;
-        local_grey_ = image;
-        break;
-      case PixelFormat::kRgb8:
-      case PixelFormat::kBayerRg8: {
-        local_grey_buffer_.create(image.rows, image.cols, CV_8UC1);
-        local_grey_ = local_grey_buffer_;
-        cv::Mat rgb;
-        if (window.empty()) break;
-        if (!RgbOf(window, &rgb)) return false;
-        cv::Mat out = local_grey_(window);
-        cv::cvtColor(rgb, out, cv::COLOR_RGB2GRAY);
-        break;
-      }
-    }
-    if (frame_.format == PixelFormat::kMono8) {
-      local_mask_.release();  // grey cameras: no colour segmentation, as the whole frame's
-      return true;
-    }
-    // Mask: the cells within reach of the window, then grown while a body-colour cell lies on
-    // the computed area's edge (inside the frame), so that every blob touching it is whole.
-    const int k = detector_->options().segmentation_cell_px;
-    const cv::Rect all_cells(0, 0, image.cols / k, image.rows / k);
-    local_mask_.create(all_cells.height, all_cells.width, CV_8UC1);
-    local_mask_.setTo(0);
-    const int reach = ResearchReachPx();
-    const cv::Rect wanted(search.x - reach, search.y - reach, search.width + 2 * reach,
-                          search.height + 2 * reach);
-    cv::Rect area(cv::Point(std::max(0, wanted.x) / k, std::max(0, wanted.y) / k),
-                  cv::Point(std::min(image.cols, std::max(0, wanted.br().x) + k - 1) / k,
-                            std::min(image.rows, std::max(0, wanted.br().y) + k - 1) / k));
-    area &= all_cells;
-    MaskCells(area);
-    const int grow = std::max(8, reach / k);
-    while (true) {
-      auto any = [&](const cv::Rect& line) {
-        return !line.empty() && cv::countNonZero(local_mask_(line)) > 0;
-      };
-      const bool left = area.x > 0 && any({area.x, area.y, 1, area.height});
-      const bool top = area.y > 0 && any({area.x, area.y, area.width, 1});
-      const bool right =
-          area.br().x < all_cells.width && any({area.br().x - 1, area.y, 1, area.height});
-      const bool bottom =
-          area.br().y < all_cells.height && any({area.x, area.br().y - 1, area.width, 1});
-      if (!(left || top || right || bottom)) break;
-      const cv::Rect grown =
-          cv::Rect(cv::Point(left ? area.x - grow : area.x, top ? area.y - grow : area.y),
-                   cv::Point(right ? area.br().x + grow : area.br().x,
-                             bottom ? area.br().y + grow : area.br().y)) &
-          all_cells;
-      // The new strips around the old area.
-      MaskCells({grown.x, grown.y, grown.width, area.y - grown.y});
-      MaskCells({grown.x, area.br().y, grown.width, grown.br().y - area.br().y});
-      MaskCells({grown.x, area.y, area.x - grown.x, area.height});
-      MaskCells({area.br().x, area.y, grown.br().x - area.br().x, area.height});
-      area = grown;
-    }
-    return true;
-  }
-
-  int MaxTemplateSidePx() const {
-    int side = 0;
-    for (int s = 0; s < detector_->bank().num_scales(); ++s) {
-      side = std::max(side, detector_->bank().side_px(s));
-    }
-    return side;
-  }
-
-  // How far from the search window a blob's pixels may lie and still put a chuck window
-  // (Detector::DetectAroundBlobs) into it, px: the largest chuck offset beyond a blob's end
-  // (1.5 stripe widths) plus its window's half side and a whole template side (generous: the
-  // window's half side would do for a blob whose end is where its second moments put it), over
-  // the scales. Blobs touching that margin are then grown whole.
-  int ResearchReachPx() const {
-    const DetectorOptions& d = detector_->options();
-    const TemplateBank& bank = detector_->bank();
-    const double stripe_mm = d.templates.bwb.stripe_width_mm;
-    double reach = 0.0;
-    for (int s = 0; s < bank.num_scales(); ++s) {
-      const double ppm = bank.px_per_mm(s);
-      const double offset = 1.5 * stripe_mm * ppm;
-      const double half = std::max<double>(d.blob_window_min_px,
-                                           0.5 * offset + d.blob_window_stripes * stripe_mm * ppm);
-      reach = std::max(reach, offset + half + bank.side_px(s));
-    }
-    return static_cast<int>(std::ceil(reach));
   }
 
   // A point on the bit: along the chuck axis, on the side with less body colour. None for grey
@@ -401,8 +252,7 @@ class BwbProcessor : public CameraProcessor {
   std::vector<Candidate> researched_;
   std::vector<BitCell> cells_;  // BitAlong's buffers, kept between frames
   cv::Mat cell_rgb_, cell_hsv_, cell_mask_;
-  // The local re-search's buffers (PrepareLocal), kept between frames.
-  cv::Mat local_grey_buffer_, local_grey_, local_mask_, bayer_rgb_, cell_small_, cell_hsv_local_;
+  WindowImages window_;  // the local re-search's images, kept between frames
 };
 
 }  // namespace

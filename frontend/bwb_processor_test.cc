@@ -1,9 +1,11 @@
-// BwbProcessor's re-search (refinement steps 3-4) made local: in a frame the stage detected in it
-// reuses detection's images, in a tracked frame it makes the window's grey pixels and the body
-// mask around it only. Both must give exactly the candidates of the whole frame's grey and mask
-// (BwbProcessorOptions::local_research = false, the reference), for every window: around the
-// target, around the drill-coloured distractors of the cluttered room, at random places and at
-// the image's corners, in RGB8 and BayerRG8 frames rendered here.
+// The camera stage's window-restricted detections made local (frontend/window_images.h): the
+// detection around a predicted position (CameraFrontendOptions::local_detection) and
+// BwbProcessor's re-search (refinement steps 3-4, local_research) make the window's grey pixels
+// and the body mask around it only (or reuse a whole-frame detection's). Both must give exactly
+// the whole frame's results (both options false, the reference): the stage's candidates, the
+// tracking that follows, and the re-search in every window: around the target, around the
+// drill-coloured and striped distractors of the cluttered room, at random places and at the
+// image's corners, in RGB8 and BayerRG8 frames rendered here.
 #include "frontend/bwb_processor.h"
 
 #include <gtest/gtest.h>
@@ -14,6 +16,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
+#include "frontend/window_images.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -61,6 +64,7 @@ BwbProcessorOptions Options(const Sequence& s, bool local) {
   bank.focal_length_mm = s.rig.cameras.front().iop().f();
   bank.pixel_size_mm = s.rig.cameras.front().pixel_size_mm();
   p.local_research = local;
+  p.frontend.local_detection = local;
   return p;
 }
 
@@ -120,11 +124,14 @@ int CompareResearch(CameraProcessor* local, CameraProcessor* whole,
   return found;
 }
 
+void CheckWindowImages(const Sequence& s, PixelFormat format);
+
 void CheckFormat(PixelFormat format) {
   const Sequence s = Render(format);
+  CheckWindowImages(s, format);
   const int n = static_cast<int>(s.rig.cameras.size());
   std::mt19937 rng(5);
-  int found_detected = 0, found_tracked = 0, tracked_frames = 0;
+  int found_detected = 0, found_tracked = 0, tracked_frames = 0, tracked_ok = 0;
   for (int k = 0; k < n; ++k) {
     const Camera& cam = s.rig.cameras[k];
     const auto detector =
@@ -138,11 +145,36 @@ void CheckFormat(PixelFormat format) {
       PixelPoint truth;
       if (cam.ProjectToPixel(s.samples[i].pose.position, &truth) == ProjectionStatus::kOk) {
         hint.predicted = truth;
+        // In every other camera frame 0's prediction is 400 px off the target, far outside
+        // the detection window, and the refinement then puts the target at its true
+        // projection (as a re-search around the fix would): the verification there and the
+        // next frame's tracking read grey pixels beyond the window's images (SetRefined adds
+        // them).
+        if (i == 0 && k % 2 == 1) {
+          const double dc = truth.c < cam.image_size().cols / 2.0 ? 400.0 : -400.0;
+          hint.predicted = PixelPoint{truth.c + dc, truth.r};
+        }
       }
       hint.distance_m = (s.samples[i].pose.position - cam.center()).norm();
       const Frame f = MakeFrame(s, i, k, format);
-      whole->Process(f, hint);
-      return std::make_pair(local->Process(f, hint), truth);
+      const CameraOutput a = local->Process(f, hint), b = whole->Process(f, hint);
+      // The stage's own result: detection in the window's images (local_detection) and the
+      // tracking after it give the whole frame's, bit for bit.
+      EXPECT_EQ(a.mode, b.mode) << cam.name() << " frame " << i;
+      EXPECT_EQ(a.status, b.status) << cam.name() << " frame " << i;
+      EXPECT_EQ(a.candidates.size(), b.candidates.size()) << cam.name() << " frame " << i;
+      for (size_t j = 0; j < std::min(a.candidates.size(), b.candidates.size()); ++j) {
+        EXPECT_EQ(a.candidates[j].pixel.c, b.candidates[j].pixel.c) << cam.name() << " " << i;
+        EXPECT_EQ(a.candidates[j].pixel.r, b.candidates[j].pixel.r) << cam.name() << " " << i;
+        EXPECT_EQ(a.candidates[j].score, b.candidates[j].score) << cam.name() << " " << i;
+        EXPECT_EQ(a.candidates[j].sigma_px, b.candidates[j].sigma_px) << cam.name() << " " << i;
+      }
+      EXPECT_EQ(a.bit_along.has_value(), b.bit_along.has_value()) << cam.name() << " " << i;
+      if (a.bit_along && b.bit_along) {
+        EXPECT_EQ(a.bit_along->c, b.bit_along->c) << cam.name() << " " << i;
+        EXPECT_EQ(a.bit_along->r, b.bit_along->r) << cam.name() << " " << i;
+      }
+      return std::make_pair(a, truth);
     };
     // Frame 0 in detection mode around the target's projection.
     const auto [out0, truth0] = process(0);
@@ -155,20 +187,70 @@ void CheckFormat(PixelFormat format) {
     CameraRefinement seed;
     seed.used = true;
     seed.pixel = out0.candidates.empty() ? truth0 : out0.candidates.front().pixel;
+    if (k % 2 == 1) {
+      // The pattern's NCC centre near the truth (a detection of the whole frame around it), so
+      // that frame 1 tracks it.
+      cv::Mat grey, rgb;
+      ASSERT_TRUE(FrameGrey(MakeFrame(s, 0, k, format), &grey, &rgb));
+      const cv::Rect around(static_cast<int>(truth0.c) - 40, static_cast<int>(truth0.r) - 40, 81, 81);
+      const std::vector<Candidate> c = detector->Detect(
+          grey, detector->ColourMask(rgb), (s.samples[0].pose.position - cam.center()).norm(),
+          around);
+      seed.pixel = c.empty() ? truth0 : c.front().point;
+    }
     local->Feedback(seed);
     whole->Feedback(seed);
     const CameraOutput out1 = process(1).first;
     ASSERT_EQ(out1.mode, "tracking") << name;
     ++tracked_frames;
+    tracked_ok += !out1.candidates.empty();
     found_tracked += CompareResearch(local.get(), whole.get(), Windows(s, 1, k, &rng),
                                      name + " tracked frame");
   }
   EXPECT_EQ(tracked_frames, n);
+  EXPECT_GE(tracked_ok, n / 2) << "frame 1 tracked in the cameras seeded from their detection";
   // Not vacuous: windows around the target and the look-alikes find candidates in most cameras.
   EXPECT_GE(found_detected, n) << PixelFormatName(format);
   EXPECT_GE(found_tracked, n) << PixelFormatName(format);
   std::cout << PixelFormatName(format) << ": " << found_detected << " detected-frame and "
             << found_tracked << " tracked-frame re-searches found a candidate (compared with the whole frame's above)\n";
+}
+
+// WindowImages itself: the grey pixels it makes (the window and a template side around it, and
+// AddGrey's) and the mask cells of the area it computed are the whole frame's, bit for bit.
+void CheckWindowImages(const Sequence& s, PixelFormat format) {
+  const auto detector = std::make_shared<const Detector>(Options(s, true).frontend.detector);
+  const int k = detector->options().segmentation_cell_px;
+  std::mt19937 rng(7);
+  for (int cam = 0; cam < static_cast<int>(s.rig.cameras.size()); ++cam) {
+    const Frame f = MakeFrame(s, 0, cam, format);
+    ASSERT_TRUE(WindowImages::Applies(*detector, f));
+    cv::Mat grey, rgb;
+    ASSERT_TRUE(FrameGrey(f, &grey, &rgb));
+    const cv::Mat mask = detector->ColourMask(rgb);
+    WindowImages w;
+    std::vector<PixelPoint> centres = Windows(s, 0, cam, &rng);
+    for (const PixelPoint& p : centres) {
+      const cv::Rect search(static_cast<int>(p.c) - 50, static_cast<int>(p.r) - 50, 101, 101);
+      const cv::Rect window = search & cv::Rect(0, 0, grey.cols, grey.rows);
+      ASSERT_TRUE(w.Make(f, *detector, search));
+      if (window.empty()) continue;
+      EXPECT_EQ(cv::countNonZero(w.grey()(window) != grey(window)), 0) << "camera " << cam;
+      // Every body-colour cell of the window's cells is in the mask (the area holds them).
+      const cv::Rect cells(window.x / k, window.y / k, window.width / k, window.height / k);
+      if (!cells.empty()) {
+        EXPECT_EQ(cv::countNonZero(w.mask()(cells) != mask(cells)), 0) << "camera " << cam;
+      }
+      // A region elsewhere, as SetRefined adds it.
+      const cv::Rect other = cv::Rect(static_cast<int>(p.c) + 200, static_cast<int>(p.r) - 150,
+                                      180, 180) &
+                             cv::Rect(0, 0, grey.cols, grey.rows);
+      ASSERT_TRUE(w.AddGrey(f, other));
+      if (!other.empty()) {
+        EXPECT_EQ(cv::countNonZero(w.grey()(other) != grey(other)), 0) << "camera " << cam;
+      }
+    }
+  }
 }
 
 TEST(BwbProcessorResearch, LocalEqualsWholeFrameRgb8) { CheckFormat(PixelFormat::kRgb8); }

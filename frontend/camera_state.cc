@@ -152,6 +152,8 @@ CameraResult CameraFrontend::Process(const Frame& frame,
   result.t_ns = frame.t_ns;
   result.mode = mode_;
   last_detected_ = false;
+  last_local_ = false;
+  last_frame_ = Frame();
   if (!Usable(frame)) {
     result.status = CameraStatus::kNoImage;
     result.next_mode = mode_;
@@ -166,28 +168,41 @@ CameraResult CameraFrontend::Process(const Frame& frame,
   }
 
   const Clock::time_point t_detect = Clock::now();
-  cv::Mat grey, mask;
-  if (!Prepare(frame, true, &grey, &mask)) {
-    result.status = CameraStatus::kNoImage;
-    result.next_mode = mode_;
-    return result;
-  }
-  last_origin_ = cv::Point(0, 0);  // last_grey_ below is the whole frame
   // Detection (chapter 3.2.2), in a window around the prediction when there is one.
   cv::Rect search;
   if (predicted.has_value()) {
     const int rad = options_.predicted_search_radius_px;
     search = cv::Rect(static_cast<int>(std::lround(predicted->c)) - rad,
                       static_cast<int>(std::lround(predicted->r)) - rad, 2 * rad + 1, 2 * rad + 1);
-    search &= cv::Rect(0, 0, grey.cols, grey.rows);
+    search &= cv::Rect(0, 0, frame.image.cols, frame.image.rows);
   }
-  result.candidates = predicted.has_value() && search.empty()
-                          ? std::vector<Candidate>()
-                          : detector_->Detect(grey, mask, last_distance_m_, search);
+  last_origin_ = cv::Point(0, 0);  // last_grey_ below is frame-sized
+  if (options_.local_detection && !search.empty() && WindowImages::Applies(*detector_, frame)) {
+    // The window's images only: the same candidates as the whole frame's.
+    if (!window_.Make(frame, *detector_, search)) {
+      result.status = CameraStatus::kNoImage;
+      result.next_mode = mode_;
+      return result;
+    }
+    result.candidates = detector_->Detect(window_.grey(), window_.mask(), last_distance_m_, search);
+    last_grey_ = window_.grey();
+    last_frame_ = frame;
+    last_local_ = true;
+  } else {
+    cv::Mat grey, mask;
+    if (!Prepare(frame, true, &grey, &mask)) {
+      result.status = CameraStatus::kNoImage;
+      result.next_mode = mode_;
+      return result;
+    }
+    result.candidates = predicted.has_value() && search.empty()
+                            ? std::vector<Candidate>()
+                            : detector_->Detect(grey, mask, last_distance_m_, search);
+    last_grey_ = grey.data == frame.image.data ? grey.clone() : grey;
+    last_mask_ = mask;
+    last_detected_ = true;
+  }
   last_candidates_ = result.candidates;
-  last_grey_ = grey.data == frame.image.data ? grey.clone() : grey;
-  last_mask_ = mask;
-  last_detected_ = true;
   prev_pyramid_valid_ = false;
   result.status = result.candidates.empty() ? CameraStatus::kNotFound : CameraStatus::kDetected;
   result.score = result.candidates.empty() ? 0.0 : result.candidates[0].score;
@@ -284,6 +299,14 @@ void CameraFrontend::Track(const Frame& frame,
 
 void CameraFrontend::SetRefined(const PixelPoint& point) {
   if (last_grey_.empty()) throw std::logic_error("SetRefined before any good frame");
+  if (last_local_ && mode_ == CameraMode::kDetection) {
+    // Detected in a window's images: the grey pixels the verification below and the next
+    // frame's tracking (its previous pyramid, TrackRoi around point) read, with a margin.
+    const cv::Rect roi = TrackRoi(point, last_frame_.image.size());
+    window_.AddGrey(last_frame_, cv::Rect(roi.x - 8, roi.y - 8, roi.width + 16, roi.height + 16));
+    last_grey_ = window_.grey();
+    last_local_ = false;
+  }
   if (mode_ == CameraMode::kDetection) {
     // The template of the chosen candidate, or the best one at the refined point.
     const Candidate* nearest = nullptr;

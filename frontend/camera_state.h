@@ -34,6 +34,7 @@
 #include "frontend/frame.h"
 #include "frontend/lucas_kanade.h"
 #include "frontend/track_report.h"
+#include "frontend/window_images.h"
 
 namespace collinear {
 
@@ -71,6 +72,10 @@ struct CameraFrontendOptions {
   bool track_roi = true;
   // Half side of the detection window around a predicted position, pixels.
   int predicted_search_radius_px = 40;
+  // Detection around a predicted position in a colour frame makes the window's images only
+  // (frontend/window_images.h: the same candidates as the whole frame's), and SetRefined the
+  // grey pixels tracking needs; false: grey and colour mask of the whole frame (the reference).
+  bool local_detection = true;
   // SetRefined adopts the scale and angle of a candidate within this distance, pixels; farther
   // from every candidate, they are searched at the refined point.
   double refined_match_radius_px = 3.0;
@@ -157,6 +162,12 @@ class CameraFrontend {
   // last_mask_ its body mask (DetectionImages).
   bool last_detected_ = false;
   cv::Mat last_mask_;
+  // The last Process detected in a window's images only (local_detection): last_grey_ is
+  // window_'s grey, valid in the window; SetRefined adds the tracked region's pixels from
+  // last_frame_ (which shares the frame's pixels until the next Process).
+  bool last_local_ = false;
+  Frame last_frame_;
+  WindowImages window_;
   // Tracking's buffers, kept between frames.
   cv::Mat roi_buffer_, roi_grey_, roi_rgb_;
   std::vector<PixelPoint> lk_from_, lk_guess_;

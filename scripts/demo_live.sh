@@ -8,6 +8,8 @@
 #                                         DEMO_SETS (frame sets tracked, default 2 loops),
 #                                         DEMO_TRACK_ARGS (more `collinear track` flags, e.g.
 #                                         --camera_timeout_ms=0 to wait for slow camera stages,
+#                                         --source_queue_sets=0 to drop a set the tracker is late
+#                                         for instead of queueing up to 3,
 #                                         or --lost_packet_ratio=0.02 --stall=CAM1:5s@3s)
 #
 # The virtual rig needs its own network namespace (Aravis binds a discovery socket that could
@@ -30,6 +32,9 @@ if [ ! -f "$DATA/dataset.yaml" ]; then
     --seed=1 --format=RGB8 --output="$DATA"
 fi
 
+# The machine's load next to the result: on a shared machine a dropped set may be another
+# process's doing (the report's "dropped by processing" line counts them).
+echo "make demo: load average before tracking: $(cut -d' ' -f1-3 /proc/loadavg)"
 TRACK_ARGS="--truth=$DATA --frames=$SETS --output=$OUT/track.csv --report=$OUT/track_report.txt --plot=$OUT/trajectory.png ${DEMO_TRACK_ARGS:-}"
 if [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/null; then
   echo "make demo: serving $DATA as 4 GigE cameras (virtual rig, private network namespace) and tracking them live"
@@ -39,4 +44,5 @@ else
   echo "make demo: namespace, so this run tracks the dataset from disk instead (--source=dataset:)"
   "$BIN" track --source=dataset:"$DATA" $TRACK_ARGS
 fi
+echo "make demo: load average after tracking: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "make demo: wrote $OUT/track.csv, $OUT/track_report.txt and $OUT/trajectory.png"
