@@ -69,7 +69,7 @@ const std::vector<Subcommand>& Subcommands() {
         "max_sigma0_px", "good_score", "match_sigma_px", "bwb_model", "bwb_k", "track_fps",
         "first_address", "quiet", "smoother", "window", "smoother_accel_sigma",
         "max_camera_skew_ms", "lost_packet_ratio", "stall", "lag", "geometry_solver",
-        "geometry_window"},
+        "geometry_window", "source_queue_sets"},
        &TrackMain},
       {"compare-trackers", "LK-then-triangulation vs tracking from geometry on a dataset: success rate and 3D RMSE per window size", "collinear compare-trackers --source=dataset:DIR [--truth=DIR] [--windows=2,5,10] [--target=X,Y,Z | --detect_marker] [--success_mm=10] [--frames=N] [--geometry_solver=ceres|less] [--geometry_key_frame=true] [--geometry_rekey_ratio=3] [--output=per_frame.csv] [--report=table.txt]", {"source", "truth", "windows", "target", "detect_marker", "success_mm", "frames", "geometry_solver", "geometry_key_frame", "geometry_rekey_ratio", "output", "report", "quiet"}, &CompareTrackersMain},
       {"bench", "LESS vs Ceres on the same problems: time, iterations, differences in estimates and sigmas", "collinear bench [--bench_problems=all|intersection,resection,room,calibration,network,bal] [--bench_min_time_s=0.2] [--bench_max_photos=300] [--bench_tight] [--threads=2] [--input=BAL.txt] [--seed=1] [--sigma_px=0.5] [--output=table.txt]", {"bench_problems", "bench_min_time_s", "bench_max_photos", "bench_tight", "threads", "input", "seed", "sigma_px", "output", "quiet"}, &BenchMain},

@@ -60,8 +60,10 @@ struct GigeSourceOptions {
   // due time, that set is not triggered and counts as dropped by processing (DroppedSets), so
   // a consumer truly slower than the rate drops sets instead of falling ever further behind
   // (a delivered set is at most queue_sets periods old). 0: no queue, Next() triggers each set
-  // itself (a set asked for more than half a period late is dropped, as before).
-  int queue_sets = 3;
+  // itself (a set asked for more than half a period late is dropped, as before). 5: on the
+  // shared 2-core machine (load 7-10) the live demo at 10 Hz dropped 1-3 of 200 sets with 3 and
+  // none with 5 (benchmarks/README.md, "Live (perf3)").
+  int queue_sets = 5;
 
   bool Check(std::string* error) const;
 };
