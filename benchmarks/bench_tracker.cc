@@ -15,6 +15,11 @@
 //                               by "lost", so every camera detects, in the window around the
 //                               projection of the tracker's previous fix when it has one.
 //   BM_TrackerDetectionFullFrame detection of the whole frame every frame set (no prediction).
+//   BM_Tracker{Tracking,Detection}WholeImages the same as BM_TrackerTracking / BM_TrackerDetection
+//                               with BwbProcessorOptions::local_research and
+//                               CameraFrontendOptions::local_detection off: the re-search and the
+//                               detection around a prediction on the whole frame's grey and mask
+//                               (the reference for frontend/window_images.h; same results).
 //   BM_DatasetSourceDecode      reading /work/scratch/room1022 (PNG decoding), for comparison.
 //
 // The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
@@ -186,13 +191,27 @@ class DetectionOnly : public CameraProcessor {
   bool no_prediction_;
 };
 
-enum class Mode { kTracking, kTrackingWholeFrame, kDetection, kDetectionFullFrame };
+enum class Mode {
+  kTracking,
+  kTrackingWholeFrame,
+  kDetection,
+  kDetectionFullFrame,
+  kTrackingWholeImages,   // kTracking with the re-search and detection on whole-frame images
+  kDetectionWholeImages,  // kDetection likewise
+};
 
 void RunTracker(benchmark::State& state, Mode mode) {
   const World& w = TheWorld();
   const int n_cams = static_cast<int>(w.rig.cameras.size());
-  const bool tracking = mode == Mode::kTracking || mode == Mode::kTrackingWholeFrame;
-  const BwbProcessorOptions popt = StageOptions(w, mode != Mode::kTrackingWholeFrame);
+  const bool tracking = mode == Mode::kTracking || mode == Mode::kTrackingWholeFrame ||
+                        mode == Mode::kTrackingWholeImages;
+  BwbProcessorOptions popt = StageOptions(w, mode != Mode::kTrackingWholeFrame);
+  if (mode == Mode::kTrackingWholeImages || mode == Mode::kDetectionWholeImages) {
+    // The reference: grey and colour mask of the whole frame for every window-restricted
+    // detection (frontend/window_images.h), as before session 3.
+    popt.local_research = false;
+    popt.frontend.local_detection = false;
+  }
   const auto detector = std::make_shared<const Detector>(popt.frontend.detector);
   std::vector<std::unique_ptr<CameraProcessor>> stages;
   for (int k = 0; k < n_cams; ++k) {
@@ -319,8 +338,9 @@ void RunTracker(benchmark::State& state, Mode mode) {
     state.counters[name + "_p99_ms"] = tracker.timer().Percentile(stage, 99);
   }
   if (std::getenv("COLLINEAR_BENCH_TABLE") != nullptr) {
-    static const char* const kModes[] = {"tracking", "tracking whole frame", "detection",
-                                         "detection full frame"};
+    static const char* const kModes[] = {"tracking",           "tracking whole frame",
+                                         "detection",          "detection full frame",
+                                         "tracking whole images", "detection whole images"};
     std::fprintf(stderr, "%s mode (%ld sets):\n%s", kModes[static_cast<int>(mode)], (long)sets,
                  tracker.timer().Table().c_str());
   }
@@ -331,6 +351,12 @@ void BM_TrackerTrackingWholeFrame(benchmark::State& state) {
   RunTracker(state, Mode::kTrackingWholeFrame);
 }
 void BM_TrackerDetection(benchmark::State& state) { RunTracker(state, Mode::kDetection); }
+void BM_TrackerTrackingWholeImages(benchmark::State& state) {
+  RunTracker(state, Mode::kTrackingWholeImages);
+}
+void BM_TrackerDetectionWholeImages(benchmark::State& state) {
+  RunTracker(state, Mode::kDetectionWholeImages);
+}
 void BM_TrackerDetectionFullFrame(benchmark::State& state) {
   RunTracker(state, Mode::kDetectionFullFrame);
 }
@@ -361,6 +387,8 @@ BENCHMARK(BM_TrackerTracking)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseR
 BENCHMARK(BM_TrackerTrackingWholeFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetection)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetectionFullFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerTrackingWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerDetectionWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 
 }  // namespace
 }  // namespace collinear

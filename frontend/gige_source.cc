@@ -188,6 +188,8 @@ struct GigeFrameSource::Impl {
   // Triggers every free worker for set `index` and collects the frames (missing after the
   // set's deadline).
   void CaptureSet(int64_t index, FrameSet* set);
+  // The per-camera frame counters (ok, incomplete, missing, errors) of a delivered set; mu held.
+  void CountDeliveredLocked(const FrameSet& set);
 
   static void OnControlLost(ArvGvDevice* device, gpointer data) {
     static_cast<Worker*>(data)->control_lost = true;
@@ -526,6 +528,10 @@ bool GigeFrameSource::Next(FrameSet* set) {
     std::optional<FrameSet> queued = m.queue->Pop();
     if (!queued) return false;
     *set = std::move(*queued);
+    // Counted when delivered (GigeCameraStats), not when captured: a set still queued when the
+    // consumer stops was never seen.
+    std::lock_guard<std::mutex> lock(m.mu);
+    m.CountDeliveredLocked(*set);
     return true;
   }
   if (m.options.max_sets > 0 && m.next_index >= m.options.max_sets) return false;
@@ -571,23 +577,30 @@ void GigeFrameSource::Impl::CaptureSet(int64_t index, FrameSet* set) {
       f.camera = w->name;
       f.status = FrameStatus::kMissing;
     }
-    switch (f.status) {
-      case FrameStatus::kOk:
-        ++w->stats.ok;
-        break;
-      case FrameStatus::kIncomplete:
-        ++w->stats.incomplete;
-        break;
-      case FrameStatus::kMissing:
-        ++w->stats.missing;
-        break;
-      case FrameStatus::kError:
-        ++w->stats.errors;
-        break;
-    }
     set->frames.push_back(std::move(f));
   }
   m.current_set = -1;
+  if (!m.QueueMode()) m.CountDeliveredLocked(*set);
+}
+
+void GigeFrameSource::Impl::CountDeliveredLocked(const FrameSet& set) {
+  for (size_t k = 0; k < set.frames.size() && k < workers.size(); ++k) {
+    GigeCameraStats& stats = workers[k]->stats;
+    switch (set.frames[k].status) {
+      case FrameStatus::kOk:
+        ++stats.ok;
+        break;
+      case FrameStatus::kIncomplete:
+        ++stats.incomplete;
+        break;
+      case FrameStatus::kMissing:
+        ++stats.missing;
+        break;
+      case FrameStatus::kError:
+        ++stats.errors;
+        break;
+    }
+  }
 }
 
 int64_t GigeFrameSource::LateSets() const { return impl_->late_sets.load(); }

@@ -73,10 +73,14 @@ GigeSourceOptions SourceOptions(const VirtualRig& rig) {
 TEST(GigeFrameSource, DeliversEveryFrameBitForBitAt10HzForTwoCameras) {
   VirtualRig rig(RigOptions("127.0.0.10"));
   START_RIG_OR_SKIP(rig);
-  GigeFrameSource source(SourceOptions(rig));
+  const int kSets = 12;  // loops the 5-frame dataset twice
+  GigeSourceOptions o = SourceOptions(rig);
+  // The capture thread triggers ahead of the consumer (queue_sets): a schedule of kSets sets,
+  // so that the rig serves exactly the sets taken.
+  o.max_sets = kSets;
+  GigeFrameSource source(o);
   EXPECT_EQ(source.CameraNames(), (std::vector<std::string>{"CAM0", "CAM1"}));  // serials
 
-  const int kSets = 12;  // loops the 5-frame dataset twice
   const auto start = std::chrono::steady_clock::now();
   int first = -1;
   std::vector<int64_t> last_id(2, -1);
@@ -485,6 +489,9 @@ TEST(VirtualRigApp, ServesTheDatasetAsASubprocessAndStopsOnSigterm) {
   o.cameras = {address, "127.0.0.41"};
   o.fps = 10.0;
   o.frame_timeout_ms = 1500;
+  // The capture thread triggers ahead of the consumer (queue_sets): a schedule of kSets sets,
+  // so that exactly the sets taken are triggered.
+  o.max_sets = kSets;
   auto source = std::make_unique<GigeFrameSource>(o);
   // The expected images, from an in-process rig on the same dataset (no Start: no network).
   VirtualRig reference(RigOptions(address));
