@@ -8,6 +8,7 @@
 
 #include "estimation/errors.h"
 #include "frontend/bwb_axis.h"
+#include "frontend/window_images.h"
 
 namespace collinear {
 
@@ -46,6 +47,11 @@ class BwbProcessor : public CameraProcessor {
     distance_m_ = hint.distance_m;
     researched_.clear();
     const CameraResult r = frontend_.Process(frame, hint.predicted, hint.distance_m);
+    // A detected frame: detection's whole grey and mask serve the re-search. (Not grey_:
+    // BitAlong's RefineBwbAngle gets an empty grey_ and keeps the template's angle, as before.)
+    detection_grey_.release();
+    detection_mask_.release();
+    frontend_.DetectionImages(&detection_grey_, &detection_mask_);
     CameraOutput out;
     out.mode = CameraModeName(r.mode);
     out.times = r.times;
@@ -86,14 +92,29 @@ class BwbProcessor : public CameraProcessor {
   }
 
   bool Research(const PixelPoint& predicted, CameraMatch* found) override {
-    if (!Prepare()) return false;
     const TemplateBank& bank = detector_->bank();
     const int side = bank.side_px(distance_m_ ? bank.ScaleForDistance(*distance_m_) : 0);
     const int half = options_.research_half_px + side / 2 + 1;
     const cv::Rect rect(static_cast<int>(std::lround(predicted.c)) - half,
                         static_cast<int>(std::lround(predicted.r)) - half, 2 * half + 1,
                         2 * half + 1);
-    const std::vector<Candidate> c = detector_->Detect(grey_, mask_, distance_m_, rect);
+    // A window wholly outside the image holds no candidate (and the detector's search of an
+    // empty region would throw from OpenCV).
+    if (frame_.image.empty() ||
+        (rect & cv::Rect(0, 0, frame_.image.cols, frame_.image.rows)).empty()) {
+      return false;
+    }
+    std::vector<Candidate> c;
+    if (!detection_grey_.empty() && options_.local_research) {
+      c = detector_->Detect(detection_grey_, detection_mask_, distance_m_, rect);
+    } else if (grey_.empty() && options_.local_research &&
+               WindowImages::Applies(*detector_, frame_)) {
+      if (!window_.Make(frame_, *detector_, rect)) return false;
+      c = detector_->Detect(window_.grey(), window_.mask(), distance_m_, rect);
+    } else {
+      if (!Prepare()) return false;
+      c = detector_->Detect(grey_, mask_, distance_m_, rect);
+    }
     if (c.empty()) return false;
     researched_.push_back(c.front());
     *found = Match(c.front().point, c.front().score, false);
@@ -226,10 +247,12 @@ class BwbProcessor : public CameraProcessor {
   CameraFrontend frontend_;
   Frame frame_;
   cv::Mat grey_, mask_;
+  cv::Mat detection_grey_, detection_mask_;  // the stage's own, when it detected in frame_
   std::optional<double> distance_m_;
   std::vector<Candidate> researched_;
   std::vector<BitCell> cells_;  // BitAlong's buffers, kept between frames
   cv::Mat cell_rgb_, cell_hsv_, cell_mask_;
+  WindowImages window_;  // the local re-search's images, kept between frames
 };
 
 }  // namespace
