@@ -56,6 +56,69 @@ std::vector<Eigen::Vector2d> PatchOffsets(int half_px) {
   return offsets;
 }
 
+const char* PhotometricWarpName(PhotometricWarp warp) {
+  return warp == PhotometricWarp::kAffine ? "affine" : "translation";
+}
+
+PhotometricWarp PhotometricWarpFromName(const std::string& name) {
+  if (name == "translation") return PhotometricWarp::kTranslation;
+  if (name == "affine") return PhotometricWarp::kAffine;
+  throw InputError("", 0, "warp", "unknown warp '" + name + "' (translation|affine)");
+}
+
+bool MakePatchPlane(const Camera& camera,
+                    const Eigen::Vector3d& centre,
+                    const Eigen::Vector3d& normal_m,
+                    double half_px0,
+                    PhotometricWarp warp,
+                    PatchPlane* plane) {
+  *plane = PatchPlane();
+  plane->half_px0 = half_px0;
+  if (warp == PhotometricWarp::kTranslation) return true;
+  PixelPoint p;
+  if (ProjectPixelWithJacobian(camera, centre, &p, nullptr) != ProjectionStatus::kOk) return false;
+  const Eigen::Vector3d o = camera.center();
+  const Eigen::Vector3d n = normal_m.squaredNorm() > 0.0 ? normal_m : Eigen::Vector3d(o - centre);
+  // The ray through the pixel p + (dc, dr) meets the plane n.(X - centre) = 0 at o + lambda u.
+  const double dc[4] = {half_px0, -half_px0, 0.0, 0.0};
+  const double dr[4] = {0.0, 0.0, half_px0, -half_px0};
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d u = camera.RayDirection(PixelPoint{p.c + dc[i], p.r + dr[i]});
+    const double nu = n.dot(u);
+    // Seen within ~0.6 degrees of edge-on: no usable plane.
+    if (!(std::abs(nu) > 1e-2 * n.norm())) return false;
+    const double lambda = n.dot(centre - o) / nu;
+    if (!(lambda > 0.0)) return false;
+    plane->offsets_m[i] = o + lambda * u - centre;
+  }
+  plane->affine = true;
+  return true;
+}
+
+ProjectionStatus WarpPatch(const Camera& camera,
+                           const Eigen::Vector3d& centre,
+                           const PatchPlane& plane,
+                           PatchWarp* warp) {
+  const ProjectionStatus status =
+      ProjectPixelWithJacobian(camera, centre, &warp->centre, &warp->d_centre);
+  warp->a.setIdentity();
+  warp->d_a[0].setZero();
+  warp->d_a[1].setZero();
+  if (status != ProjectionStatus::kOk || !plane.affine) return status;
+  PixelPoint q[4];
+  Eigen::Matrix<double, 2, 3> j[4];
+  for (int i = 0; i < 4; ++i) {
+    const ProjectionStatus s = ProjectPixelWithJacobian(camera, centre + plane.offsets_m[i], &q[i], &j[i]);
+    if (s != ProjectionStatus::kOk) return s;
+  }
+  const double w = 0.5 / plane.half_px0;
+  warp->a << (q[0].c - q[1].c) * w, (q[2].c - q[3].c) * w,  //
+      (q[0].r - q[1].r) * w, (q[2].r - q[3].r) * w;
+  warp->d_a[0] = (j[0] - j[1]) * w;
+  warp->d_a[1] = (j[2] - j[3]) * w;
+  return status;
+}
+
 bool PhotometricLessOptions::Check(std::string* error) const {
   auto fail = [&](const char* what) {
     if (error != nullptr) *error = what;
@@ -67,6 +130,7 @@ bool PhotometricLessOptions::Check(std::string* error) const {
   if (!(tolerance_px >= 0.0)) return fail("tolerance_px must be >= 0");
   if (!(min_condition > 0.0)) return fail("min_condition must be > 0");
   if (!(sigma0 > 0.0)) return fail("sigma0 must be > 0");
+  if (!surface_normal.allFinite()) return fail("surface_normal must be finite");
   return true;
 }
 
@@ -76,6 +140,7 @@ struct LevelView {
   int camera = -1;
   const PhotometricImage* next = nullptr;
   std::vector<double> reference;  // prev patch at p(X), grey levels
+  PatchPlane plane;               // the patch's local plane in the previous frame
   bool active = false;
 };
 
@@ -128,6 +193,8 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
       if (!prev.Contains(c0, r0, half)) continue;
       LevelView l;
       l.camera = v.camera;
+      MakePatchPlane(rig.cameras[v.camera], point, options.surface_normal, half / scale,
+                     options.warp, &l.plane);  // a plane seen edge-on falls back to translation
       l.next = &v.next->levels[level];
       const PhotometricSampler sampler(prev);
       l.reference.reserve(offsets.size());
@@ -142,7 +209,7 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
       const Eigen::Vector3d moved = point + result.motion_m;
       Eigen::Matrix3d n = Eigen::Matrix3d::Zero();
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      std::vector<Eigen::Matrix<double, 2, 3>> jac(lv.size());
+      std::vector<Eigen::Matrix<double, 2, 3>> jac(lv.size());  // level px per m, centre
       sum_e2 = 0.0;
       rows = 0;
       std::fill(sum_e2_camera.begin(), sum_e2_camera.end(), 0.0);
@@ -151,23 +218,25 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
       for (size_t k = 0; k < lv.size(); ++k) {
         LevelView& l = lv[k];
         l.active = false;
-        PixelPoint p1;
-        Eigen::Matrix<double, 2, 3> j;
-        if (ProjectPixelWithJacobian(rig.cameras[l.camera], moved, &p1, &j) !=
-            ProjectionStatus::kOk) {
+        PatchWarp w;
+        if (WarpPatch(rig.cameras[l.camera], moved, l.plane, &w) != ProjectionStatus::kOk) {
           continue;
         }
-        const double c1 = p1.c * scale, r1 = p1.r * scale;
-        if (!l.next->Contains(c1, r1, half)) continue;
+        const double c1 = w.centre.c * scale, r1 = w.centre.r * scale;
+        if (!l.next->Contains(c1, r1, w.Extent(half))) continue;
         l.active = true;
-        jac[k] = j * scale;
+        jac[k] = w.d_centre * scale;
         const PhotometricSampler sampler(*l.next);
         for (size_t i = 0; i < offsets.size(); ++i) {
+          const Eigen::Vector2d q = w.a * offsets[i];
           double f, fc, fr;
-          sampler.ValueAndGradient(c1 + offsets[i].x(), r1 + offsets[i].y(), &f, &fc, &fr);
+          sampler.ValueAndGradient(c1 + q.x(), r1 + q.y(), &f, &fc, &fr);
           const double e = f - l.reference[i];
-          // Eq. 4.26: one row per pixel, gradient times the projection Jacobian.
-          const Eigen::RowVector3d a = fc * jac[k].row(0) + fr * jac[k].row(1);
+          // Eq. 4.26: one row per pixel, gradient times the Jacobian of the warped position
+          // (the projection Jacobian, plus the change of the affine map for kAffine).
+          const Eigen::Matrix<double, 2, 3> d =
+              jac[k] + offsets[i].x() * w.d_a[0] + offsets[i].y() * w.d_a[1];
+          const Eigen::RowVector3d a = fc * d.row(0) + fr * d.row(1);
           n.noalias() += a.transpose() * a;
           c.noalias() -= a.transpose() * e;
           sum_e2 += e * e;
@@ -189,8 +258,12 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
       const Eigen::Vector3d ev = eig.eigenvalues();
       const double largest = std::max(ev(2), 0.0);
       result.condition = largest > 0.0 ? std::max(ev(0), 0.0) / largest : 0.0;
+      // One camera: the affine warp constrains the motion along its ray through the patch's
+      // change of scale only, (h / f)^2 ~ 1e-5 weaker than across it; that direction is left out
+      // (minimum norm) as with the translation warp, where N has rank 2.
+      const bool one_camera = used_final.size() == 1;
       Eigen::Vector3d delta = Eigen::Vector3d::Zero();
-      for (int i = 0; i < 3; ++i) {
+      for (int i = one_camera ? 1 : 0; i < 3; ++i) {
         if (largest > 0.0 && ev(i) > options.min_condition * largest) {
           delta += eig.eigenvectors().col(i) * (eig.eigenvectors().col(i).dot(c) / ev(i));
         }
@@ -213,7 +286,7 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
   for (int k : used_final) {
     result.photometric_rms[k] = std::sqrt(sum_e2_camera[k] / std::max(rows_camera[k], 1));
   }
-  result.rank_deficient = !(result.condition > options.min_condition);
+  result.rank_deficient = used_final.size() == 1 || !(result.condition > options.min_condition);
   if (result.rank_deficient) {
     result.why = used_final.size() == 1
                      ? "one camera: the motion along its ray is not observable (N has rank 2)"

@@ -44,6 +44,7 @@ bool PhotometricWindowOptions::Check(std::string* error) const {
   if (!(accel_sigma_m_per_s2 > 0.0)) return fail("accel_sigma_m_per_s2 must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(rekey_rms_ratio > 0.0)) return fail("rekey_rms_ratio must be > 0");
+  if (!surface_normal.allFinite()) return fail("surface_normal must be finite");
   return true;
 }
 
@@ -98,6 +99,7 @@ class PairCost : public ceres::CostFunction {
            const PhotometricImage* prev,
            const PhotometricImage* next,
            std::vector<Eigen::Vector3d> offsets_m,
+           std::vector<PatchPlane> planes,
            const std::vector<Eigen::Vector2d>* pixels,
            double scale,
            double half_px,
@@ -109,6 +111,7 @@ class PairCost : public ceres::CostFunction {
         prev_sampler_(*prev),
         next_sampler_(*next),
         offsets_m_(std::move(offsets_m)),
+        planes_(std::move(planes)),
         pixels_(pixels),
         scale_(scale),
         half_px_(half_px),
@@ -144,40 +147,46 @@ class PairCost : public ceres::CostFunction {
     const bool want_jab = jacobians != nullptr && affine_ && jacobians[2] != nullptr;
     const size_t np = pixels_->size();
     for (size_t j = 0; j < offsets_m_.size(); ++j) {
-      PixelPoint pp, pn;
-      Eigen::Matrix<double, 2, 3> jp, jn;
+      // The earlier frame's patch is the square grid around its centre's projection; the later
+      // frame's is that grid warped (PhotometricWarp) by the plane fixed at construction.
+      PixelPoint pp;
+      Eigen::Matrix<double, 2, 3> jp;
+      PatchWarp w;
       if (ProjectPixelWithJacobian(*camera_, xp + offsets_m_[j], &pp, &jp) !=
               ProjectionStatus::kOk ||
-          ProjectPixelWithJacobian(*camera_, xn + offsets_m_[j], &pn, &jn) !=
-              ProjectionStatus::kOk) {
+          WarpPatch(*camera_, xn + offsets_m_[j], planes_[j], &w) != ProjectionStatus::kOk) {
         return false;
       }
       const double cp = pp.c * scale_, rp = pp.r * scale_;
-      const double cn = pn.c * scale_, rn = pn.r * scale_;
-      if (!prev_->Contains(cp, rp, half_px_) || !next_->Contains(cn, rn, half_px_)) return false;
+      const double cn = w.centre.c * scale_, rn = w.centre.r * scale_;
+      if (!prev_->Contains(cp, rp, half_px_) || !next_->Contains(cn, rn, w.Extent(half_px_))) {
+        return false;
+      }
       jp *= scale_;
-      jn *= scale_;
+      const Eigen::Matrix<double, 2, 3> jn = w.d_centre * scale_;
       for (size_t i = 0; i < np; ++i) {
         const Eigen::Vector2d& o = (*pixels_)[i];
+        const Eigen::Vector2d q = w.a * o;
         double fp, gpc, gpr, fn, gnc, gnr;
         prev_sampler_.ValueAndGradient(cp + o.x(), rp + o.y(), &fp, &gpc, &gpr);
-        next_sampler_.ValueAndGradient(cn + o.x(), rn + o.y(), &fn, &gnc, &gnr);
+        next_sampler_.ValueAndGradient(cn + q.x(), rn + q.y(), &fn, &gnc, &gnr);
         const double e = fn - (a * fp + b);
         const size_t row = j * np + i;
-        double e_out = e, w = 1.0;
-        if (robust) robust_.Apply(e, &e_out, &w);
+        double e_out = e, rw = 1.0;
+        if (robust) robust_.Apply(e, &e_out, &rw);
         residuals[row] = e_out;
         if (want_jp) {
-          const Eigen::RowVector3d d = -a * w * (gpc * jp.row(0) + gpr * jp.row(1));
+          const Eigen::RowVector3d d = -a * rw * (gpc * jp.row(0) + gpr * jp.row(1));
           for (int k = 0; k < 3; ++k) jacobians[0][row * 3 + k] = d[k];
         }
         if (want_jn) {
-          const Eigen::RowVector3d d = w * (gnc * jn.row(0) + gnr * jn.row(1));
+          const Eigen::Matrix<double, 2, 3> jo = jn + o.x() * w.d_a[0] + o.y() * w.d_a[1];
+          const Eigen::RowVector3d d = rw * (gnc * jo.row(0) + gnr * jo.row(1));
           for (int k = 0; k < 3; ++k) jacobians[1][row * 3 + k] = d[k];
         }
         if (want_jab) {
-          jacobians[2][row * 2 + 0] = -w * fp;
-          jacobians[2][row * 2 + 1] = -w;
+          jacobians[2][row * 2 + 0] = -rw * fp;
+          jacobians[2][row * 2 + 1] = -rw;
         }
       }
     }
@@ -189,6 +198,7 @@ class PairCost : public ceres::CostFunction {
   const PhotometricImage* next_;
   PhotometricSampler prev_sampler_, next_sampler_;
   std::vector<Eigen::Vector3d> offsets_m_;
+  std::vector<PatchPlane> planes_;  // per target patch, from the earlier frame's position
   const std::vector<Eigen::Vector2d>* pixels_;
   double scale_, half_px_;
   RobustPixel robust_;
@@ -295,6 +305,7 @@ struct Builder {
     const Camera& camera = rig.cameras[c];
     const Eigen::Map<const Eigen::Vector3d> xp(prev.position.data()), xn(next.position.data());
     std::vector<Eigen::Vector3d> visible;
+    std::vector<PatchPlane> planes;
     for (const Eigen::Vector3d& d : offsets) {
       PixelPoint pp, pn;
       if (ProjectPixelWithJacobian(camera, xp + d, &pp, nullptr) != ProjectionStatus::kOk ||
@@ -306,11 +317,16 @@ struct Builder {
       if (ip.Contains(pp.c * scale, pp.r * scale, margin) &&
           in.Contains(pn.c * scale, pn.r * scale, margin)) {
         visible.push_back(d);
+        planes.emplace_back();
+        // A plane seen edge-on falls back to the translation warp for this patch.
+        MakePatchPlane(camera, xp + d, options.surface_normal, options.patch_half_px / scale,
+                       options.warp, &planes.back());
       }
     }
     if (visible.empty()) return nullptr;
-    return std::make_unique<PairCost>(&camera, &ip, &in, std::move(visible), &pixels, scale,
-                                      options.patch_half_px, robust, options.affine_brightness);
+    return std::make_unique<PairCost>(&camera, &ip, &in, std::move(visible), std::move(planes),
+                                      &pixels, scale, options.patch_half_px, robust,
+                                      options.affine_brightness);
   }
 
   // Pair factors for frames[k-1] -> frames[k], k in [first, size).
@@ -808,14 +824,21 @@ bool PhotometricPairResiduals(const Rig& rig,
                               const Eigen::Vector3d& next,
                               const Eigen::Vector2d& brightness,
                               Eigen::VectorXd* residuals,
-                              Eigen::MatrixXd* jacobian) {
+                              Eigen::MatrixXd* jacobian,
+                              const Eigen::Vector3d* plane_reference) {
   std::vector<Eigen::Vector3d> offsets = patch_offsets_m;
   if (offsets.empty()) offsets.push_back(Eigen::Vector3d::Zero());
   const std::vector<Eigen::Vector2d> pixels = PatchOffsets(options.patch_half_px);
   const double scale = std::ldexp(1.0, -level);
+  std::vector<PatchPlane> planes(offsets.size());
+  for (size_t j = 0; j < offsets.size(); ++j) {
+    const Eigen::Vector3d reference = plane_reference != nullptr ? *plane_reference : prev;
+    MakePatchPlane(rig.cameras.at(camera), reference + offsets[j], options.surface_normal,
+                   options.patch_half_px / scale, options.warp, &planes[j]);
+  }
   PairCost cost(&rig.cameras.at(camera), &prev_images.levels.at(level),
-                &next_images.levels.at(level), offsets, &pixels, scale, options.patch_half_px,
-                MakeRobust(options), true);
+                &next_images.levels.at(level), offsets, std::move(planes), &pixels, scale,
+                options.patch_half_px, MakeRobust(options), true);
   const int m = cost.num_residuals();
   double xp[3] = {prev[0], prev[1], prev[2]}, xn[3] = {next[0], next[1], next[2]};
   double ab[2] = {brightness[0], brightness[1]};

@@ -12,6 +12,10 @@
 // errors can accumulate as a random walk, which the window's joint solve slows but does not stop):
 //   for camera c, target patch j (3D offset d_j from X on the rigid target), pixel offset o:
 //     e = I_k(s p_c(X_k + d_j) + o) - (a I_{k-1}(s p_c(X_{k-1} + d_j) + o) + b)
+//   (shown with the dissertation's translation warp; with the default warp = kAffine the later
+//   frame's sample is at s p_c(X_k + d_j) + A o, A the plane-induced affine map of the patch from
+//   the earlier frame to this one, photometric_motion.h, so a motion in depth or an oblique view
+//   no longer biases the pair and key residuals)
 //   with p_c the level-0 projection *including lens distortion* (camera.h policy), s = 2^-level,
 //   bicubic interpolation (ceres::BiCubicInterpolator) and analytic Jacobians (the projection
 //   Jacobian of photometric_motion.h times the bicubic gradient; tested against ceres::Jet).
@@ -64,6 +68,7 @@
 
 #include "estimation/camera.h"
 #include "estimation/photometric_image.h"
+#include "estimation/photometric_motion.h"
 
 namespace collinear {
 
@@ -84,6 +89,12 @@ struct PhotometricWindowOptions {
   int max_iterations = 10;         // Ceres iterations at level 0 per frame (>= 1; coarse levels <= 4)
   bool key_frame = true;           // residuals against a key frame too (see above)
   double rekey_rms_ratio = 3.0;    // re-key when key rms > this x newest pair rms (> 0)
+  // Patch warp (photometric_motion.h): kAffine warps the earlier frame's patch into the later
+  // frame through the target's local plane (scale and shape change under depth motion and
+  // oblique views); kTranslation is the dissertation's pure 2D shift.
+  PhotometricWarp warp = PhotometricWarp::kAffine;
+  // Normal of the target's local surface (object frame, any length); zero: facing each camera.
+  Eigen::Vector3d surface_normal = Eigen::Vector3d::Zero();
 
   bool Check(std::string* error) const;
 };
@@ -164,7 +175,9 @@ int SolvePhotometricBatch(const Rig& rig,
 // The per-pixel photometric residuals of one camera between two frames, for tests: e at
 // positions prev, next with brightness (a, b) (a = 1, b = 0 without affine_brightness), and the
 // analytic Jacobian d e / d(prev, next, a, b) (rows: residuals, 8 columns). Robust loss applied
-// as in the solver. False when a patch is not fully inside an image.
+// as in the solver. False when a patch is not fully inside an image. The affine warp's plane is
+// built at plane_reference (default: prev) and held constant, as in the solver, where each
+// factor's plane is fixed when the factor is built: the Jacobian does not differentiate it.
 bool PhotometricPairResiduals(const Rig& rig,
                               const PhotometricWindowOptions& options,
                               const std::vector<Eigen::Vector3d>& patch_offsets_m,
@@ -176,7 +189,8 @@ bool PhotometricPairResiduals(const Rig& rig,
                               const Eigen::Vector3d& next,
                               const Eigen::Vector2d& brightness,
                               Eigen::VectorXd* residuals,
-                              Eigen::MatrixXd* jacobian);
+                              Eigen::MatrixXd* jacobian,
+                              const Eigen::Vector3d* plane_reference = nullptr);
 
 }  // namespace collinear
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -96,6 +97,73 @@ TEST(PhotometricProjectionTest, HeavyDistortionMovesThePixelFar) {
   EXPECT_GT((ja - jb).norm(), 0.05 * ja.norm());
 }
 
+// The exact image in the camera, at level-0 pixel q, of the plane point that images at
+// reference pixel ref + o in the reference frame, after the plane moved by t (m): ray-plane
+// intersection and projection, independent of WarpPatch.
+Eigen::Vector2d ExactPlaneImage(const Camera& camera, const Eigen::Vector3d& centre,
+                                const Eigen::Vector3d& normal, const Eigen::Vector2d& o,
+                                const Eigen::Vector3d& t) {
+  PixelPoint p;
+  EXPECT_EQ(camera.ProjectToPixel(centre, &p), ProjectionStatus::kOk);
+  const Eigen::Vector3d u = camera.RayDirection(PixelPoint{p.c + o.x(), p.r + o.y()});
+  const Eigen::Vector3d x =
+      camera.center() + normal.dot(centre - camera.center()) / normal.dot(u) * u;
+  PixelPoint q;
+  EXPECT_EQ(camera.ProjectToPixel(x + t, &q), ProjectionStatus::kOk);
+  return {q.c, q.r};
+}
+
+TEST(PatchWarpTest, AffineMapMatchesJetAndTheExactPlaneImage) {
+  for (const Camera& camera : {Stereo().cameras[0], HeavyDistortion()}) {
+    SCOPED_TRACE(camera.name());
+    const Eigen::Vector3d x = PointInView(camera);
+    const Eigen::Vector3d normal(0.3, -0.5, 1.0);
+    const double h = 7.0;
+    PatchPlane plane;
+    ASSERT_TRUE(MakePatchPlane(camera, x, normal, h, PhotometricWarp::kAffine, &plane));
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(plane.offsets_m[i].dot(normal), 0.0, 1e-12);
+    // At the reference position the map is the identity.
+    PatchWarp w;
+    ASSERT_EQ(WarpPatch(camera, x, plane, &w), ProjectionStatus::kOk);
+    EXPECT_LT((w.a - Eigen::Matrix2d::Identity()).cwiseAbs().maxCoeff(), 1e-9);
+    // 5 cm towards the camera plus a sideways shift.
+    const Eigen::Vector3d t = Eigen::Vector3d(0.004, -0.003, 0.002) +
+                              0.05 * (camera.center() - x).normalized();
+    ASSERT_EQ(WarpPatch(camera, x + t, plane, &w), ProjectionStatus::kOk);
+    // Jet: centre, A and their derivatives.
+    using Jet = ceres::Jet<double, 3>;
+    Jet xj[3] = {Jet(x[0] + t[0], 0), Jet(x[1] + t[1], 1), Jet(x[2] + t[2], 2)};
+    Jet cr[2], a[4];
+    ASSERT_TRUE(WarpPatchT(camera, plane, xj, cr, a));
+    EXPECT_NEAR(cr[0].a, w.centre.c, 1e-9);
+    EXPECT_NEAR(cr[1].a, w.centre.r, 1e-9);
+    for (int r = 0; r < 2; ++r) {
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(cr[r].v[k], w.d_centre(r, k), 1e-7 * w.d_centre.cwiseAbs().maxCoeff());
+        for (int col = 0; col < 2; ++col) {
+          EXPECT_NEAR(a[r * 2 + col].a, w.a(r, col), 1e-12);
+          EXPECT_NEAR(a[r * 2 + col].v[k], w.d_a[col](r, k), 1e-7 * w.d_a[col].cwiseAbs().maxCoeff());
+        }
+      }
+    }
+    ASSERT_GT(w.d_a[0].cwiseAbs().maxCoeff(), 0.0);
+    // The affine form against the exact plane-induced image over the 15 x 15 patch, and the
+    // translation model's error for comparison.
+    double worst_affine = 0.0, worst_translation = 0.0;
+    for (const Eigen::Vector2d& o : PatchOffsets(7)) {
+      const Eigen::Vector2d exact = ExactPlaneImage(camera, x, normal, o, t);
+      const Eigen::Vector2d centre(w.centre.c, w.centre.r);
+      worst_affine = std::max(worst_affine, (centre + w.a * o - exact).norm());
+      worst_translation = std::max(worst_translation, (centre + o - exact).norm());
+    }
+    std::printf("%s, 5 cm depth motion: affine warp %.2e px, translation %.3f px from the exact "
+                "plane image\n", camera.name().c_str(), worst_affine, worst_translation);
+    // The homography's non-affine part: ~5e-3 px at the patch corners for 2 % scale change.
+    EXPECT_LT(worst_affine, 1e-2);
+    EXPECT_GT(worst_translation, 0.1);
+  }
+}
+
 class PairResidualTest : public ::testing::TestWithParam<PhotometricLoss> {};
 
 TEST_P(PairResidualTest, AnalyticJacobianMatchesNumericAndJet) {
@@ -112,8 +180,15 @@ TEST_P(PairResidualTest, AnalyticJacobianMatchesNumericAndJet) {
   const std::vector<Eigen::Vector3d> offsets = {Eigen::Vector3d::Zero(),
                                                 Eigen::Vector3d(0.0, 0.02, -0.01)};
   const Eigen::Vector3d xp = PointInView(camera);
-  const Eigen::Vector3d xn = xp + Eigen::Vector3d(0.001, -0.002, 0.0015);
+  // A large depth motion (5 cm), so that the affine map is far from the identity.
+  const Eigen::Vector3d xn = xp + Eigen::Vector3d(0.001, -0.002, 0.0015) +
+                             0.05 * (xp - camera.center()).normalized();
   const Eigen::Vector2d ab(1.05, -3.0);
+  for (const PhotometricWarp warp : {PhotometricWarp::kTranslation, PhotometricWarp::kAffine}) {
+  o.warp = warp;
+  // An oblique plane for the affine warp (not facing the camera).
+  o.surface_normal = Eigen::Vector3d(0.3, -0.5, 1.0);
+  SCOPED_TRACE(PhotometricWarpName(warp));
   for (int level = 0; level < 2; ++level) {
     Eigen::VectorXd r;
     Eigen::MatrixXd j;
@@ -125,7 +200,7 @@ TEST_P(PairResidualTest, AnalyticJacobianMatchesNumericAndJet) {
         [&](const Eigen::VectorXd& w) {
           Eigen::VectorXd rr;
           PhotometricPairResiduals(rig, o, offsets, 0, level, prev, next, w.head<3>(),
-                                   w.segment<3>(3), w.tail<2>(), &rr, nullptr);
+                                   w.segment<3>(3), w.tail<2>(), &rr, nullptr, &xp);
           return rr;
         },
         // Huber's sqrt(rho) has a curvature jump at |e| = loss_scale: smaller steps there.
@@ -149,17 +224,25 @@ TEST_P(PairResidualTest, AnalyticJacobianMatchesNumericAndJet) {
     const std::vector<Eigen::Vector2d> pix = PatchOffsets(o.patch_half_px);
     int row = 0;
     for (const Eigen::Vector3d& d : offsets) {
+      PatchPlane plane;
+      ASSERT_TRUE(MakePatchPlane(camera, xp + d, o.surface_normal, o.patch_half_px / s, warp, &plane));
+      EXPECT_EQ(plane.affine, warp == PhotometricWarp::kAffine);
       Jet jp[3], jn[3];
       for (int k = 0; k < 3; ++k) {
         jp[k] = Jet(xp[k] + d[k], k);
         jn[k] = Jet(xn[k] + d[k], 3 + k);
       }
       const Jet a(ab[0], 6), b(ab[1], 7);
-      Jet pp[2], pn[2];
+      Jet pp[2], pn[2], am[4];
       ASSERT_TRUE(ProjectPixelT(camera, jp, pp));
-      ASSERT_TRUE(ProjectPixelT(camera, jn, pn));
+      ASSERT_TRUE(WarpPatchT(camera, plane, jn, pn, am));
+      if (warp == PhotometricWarp::kAffine) {
+        // 5 cm nearer at 2.3 m: the patch grows by ~2 %.
+        EXPECT_GT(std::abs(am[0].a - 1.0) + std::abs(am[3].a - 1.0), 0.01);
+      }
       for (const Eigen::Vector2d& q : pix) {
-        const Jet e = sn.Value(pn[0] * s + q.x(), pn[1] * s + q.y()) -
+        const Jet e = sn.Value(pn[0] * s + am[0] * q.x() + am[1] * q.y(),
+                               pn[1] * s + am[2] * q.x() + am[3] * q.y()) -
                       (a * sp.Value(pp[0] * s + q.x(), pp[1] * s + q.y()) + b);
         EXPECT_NEAR(e.a, r[row], 1e-9);
         for (int k = 0; k < 8; ++k) {
@@ -168,6 +251,7 @@ TEST_P(PairResidualTest, AnalyticJacobianMatchesNumericAndJet) {
         ++row;
       }
     }
+  }
   }
 }
 
@@ -231,6 +315,7 @@ TEST(PhotometricSolversTest, ExactWarpRecoversTheMotionBelow0_005Px) {
   };
   PhotometricLessOptions lo;
   lo.pyramid_levels = 2;
+  lo.warp = PhotometricWarp::kTranslation;  // the images follow the translation model exactly
   const PhotometricLessResult less = SolvePhotometricMotionLess(
       rig, x, {{0, prev[0].get(), next[0].get()}, {1, prev[1].get(), next[1].get()}}, lo,
       Eigen::Vector3d::Zero());
@@ -245,6 +330,7 @@ TEST(PhotometricSolversTest, ExactWarpRecoversTheMotionBelow0_005Px) {
   PhotometricWindowOptions wo;
   wo.window = 2;
   wo.pyramid_levels = 2;
+  wo.warp = PhotometricWarp::kTranslation;
   PhotometricWindow window(rig, wo);
   window.Start({prev[0], prev[1]}, x, 0);
   const PhotometricWindowStep step = window.Add({next[0], next[1]}, 100000000);
@@ -261,6 +347,95 @@ TEST(PhotometricSolversTest, ExactWarpRecoversTheMotionBelow0_005Px) {
   EXPECT_TRUE(one.rank_deficient);
   EXPECT_NE(one.why.find("one camera"), std::string::npos);
   EXPECT_LT((jac[0] * (one.motion_m - motion)).norm(), 5e-3);
+}
+
+// The smooth texture of Texture() (level-0 pixel coordinates of the reference image).
+double TextureValue(double x, double y) {
+  return 120.0 + 50.0 * std::sin(0.21 * x + 0.05 * y) + 40.0 * std::cos(0.17 * y - 0.03 * x) +
+         15.0 * std::sin(0.5 * x) * std::cos(0.43 * y);
+}
+
+// A two-level pyramid of a textured plane (through `centre`, normal `normal`) seen by `camera`
+// after the plane moved by t: each pixel back-projects onto the moved plane, moves back by t and
+// projects into the reference image, whose texture value it takes (the exact plane-induced
+// homography with the lens model). Filled within 40 level px of the centre's image, 120 elsewhere.
+PhotometricPyramid PlaneImages(const Camera& camera, const Eigen::Vector3d& centre,
+                               const Eigen::Vector3d& normal, const Eigen::Vector3d& t) {
+  PixelPoint p;
+  EXPECT_EQ(camera.ProjectToPixel(centre + t, &p), ProjectionStatus::kOk);
+  PhotometricPyramid pyr;
+  pyr.levels.resize(2);
+  for (int l = 0; l < 2; ++l) {
+    const double s = std::ldexp(1.0, l);
+    PhotometricImage& im = pyr.levels[l];
+    im.Resize(camera.image_size().rows / static_cast<int>(s), camera.image_size().cols / static_cast<int>(s));
+    std::fill(im.data.begin(), im.data.end(), 120.0f);
+    const int c0 = static_cast<int>(p.c / s), r0 = static_cast<int>(p.r / s);
+    for (int r = r0 - 40; r <= r0 + 40; ++r) {
+      for (int c = c0 - 40; c <= c0 + 40; ++c) {
+        const Eigen::Vector3d u = camera.RayDirection(PixelPoint{c * s, r * s});
+        const Eigen::Vector3d x = camera.center() +
+                                  normal.dot(centre + t - camera.center()) / normal.dot(u) * u;
+        PixelPoint q;
+        EXPECT_EQ(camera.ProjectToPixel(x - t, &q), ProjectionStatus::kOk);
+        im.data[static_cast<size_t>(r) * im.cols + c] = static_cast<float>(TextureValue(q.c, q.r));
+      }
+    }
+  }
+  return pyr;
+}
+
+// Images related exactly by the plane-induced homography of a 3 cm motion, mostly in depth (a
+// ~1.3 % change of scale), of an oblique textured plane: the affine warp recovers the motion to
+// well below 0.01 px-equivalent in both solvers; the translation warp is biased.
+TEST(PhotometricSolversTest, AffineWarpRecoversADepthMotionOfAnObliquePlane) {
+  const Rig rig = Stereo();
+  const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
+  const Eigen::Vector3d normal(1.0, 0.4, 0.3);
+  const Eigen::Vector3d toward =
+      (0.5 * (rig.cameras[0].center() + rig.cameras[1].center()) - x).normalized();
+  const Eigen::Vector3d motion = 0.03 * toward + Eigen::Vector3d(0.0, 0.002, -0.001);
+  std::vector<std::shared_ptr<const PhotometricPyramid>> prev, next;
+  for (const Camera& c : rig.cameras) {
+    prev.push_back(std::make_shared<PhotometricPyramid>(PlaneImages(c, x, normal, Eigen::Vector3d::Zero())));
+    next.push_back(std::make_shared<PhotometricPyramid>(PlaneImages(c, x, normal, motion)));
+  }
+  // Start 1.5 px-equivalent off, as a constant-velocity prediction would.
+  const Eigen::Vector3d start = motion + Eigen::Vector3d(0.002, -0.001, 0.001);
+  std::printf("motion %.1f px-equivalent, start %.2f px-equivalent off\n", PxEquivalent(rig, x, motion),
+              PxEquivalent(rig, x, start - motion));
+  double error_px[2][2];  // [warp][solver]
+  for (const PhotometricWarp warp : {PhotometricWarp::kTranslation, PhotometricWarp::kAffine}) {
+    const int w = warp == PhotometricWarp::kAffine ? 1 : 0;
+    PhotometricLessOptions lo;
+    lo.pyramid_levels = 2;
+    lo.warp = warp;
+    lo.surface_normal = normal;
+    const PhotometricLessResult less = SolvePhotometricMotionLess(
+        rig, x, {{0, prev[0].get(), next[0].get()}, {1, prev[1].get(), next[1].get()}}, lo, start);
+    ASSERT_TRUE(less.ok) << less.why;
+    error_px[w][0] = PxEquivalent(rig, x, less.motion_m - motion);
+    PhotometricWindowOptions wo;
+    wo.window = 2;
+    wo.pyramid_levels = 2;
+    wo.warp = warp;
+    wo.surface_normal = normal;
+    wo.loss = PhotometricLoss::kNone;
+    PhotometricWindow window(rig, wo);
+    window.Start({prev[0], prev[1]}, x, 0);
+    // With one earlier frame Add() predicts no motion: it starts 3.8 px-equivalent off.
+    const PhotometricWindowStep step = window.Add({next[0], next[1]}, 100000000);
+    ASSERT_TRUE(step.ok) << step.why;
+    error_px[w][1] = PxEquivalent(rig, x, step.position - x - motion);
+    std::printf("%s warp: LESS %.2e px-equivalent (rms %.2f %.2f), Ceres %.2e px-equivalent\n",
+                PhotometricWarpName(warp), error_px[w][0], less.photometric_rms[0],
+                less.photometric_rms[1], error_px[w][1]);
+  }
+  EXPECT_LT(error_px[1][0], 5e-3);
+  EXPECT_LT(error_px[1][1], 5e-3);
+  // The translation warp cannot match a 1.3 % scale change: several times worse.
+  EXPECT_GT(error_px[0][0], 3.0 * error_px[1][0]);
+  EXPECT_GT(error_px[0][1], 3.0 * error_px[1][1]);
 }
 
 TEST(PhotometricOptionsTest, CheckNamesTheField) {
