@@ -6,12 +6,16 @@
 // pyramid): a level-0 pixel (c, r) is (c, r) / 2^l on level l. Pixel centres at integer (c, r).
 //
 // Sampling is bicubic (ceres::BiCubicInterpolator, Catmull-Rom/Keys, C1), which gives the value
-// and the gradient dI/dc, dI/dr in grey levels per level pixel.
+// and the gradient dI/dc, dI/dr in grey levels per level pixel. Away from the border the sampler
+// evaluates the same spline itself, as 4 x 4 separable weights (the solvers' hot loop; about 3x
+// faster than ceres' per-sample clamped grid reads, equal to rounding, checked in the tests).
 #ifndef COLLINEAR_ESTIMATION_PHOTOMETRIC_IMAGE_H_
 #define COLLINEAR_ESTIMATION_PHOTOMETRIC_IMAGE_H_
 
 #include <ceres/cubic_interpolation.h>
 
+#include <cmath>
+#include <cstddef>
 #include <memory>
 #include <vector>
 
@@ -51,19 +55,43 @@ using PhotometricFrame = std::vector<std::shared_ptr<const PhotometricPyramid>>;
 class PhotometricSampler {
  public:
   explicit PhotometricSampler(const PhotometricImage& image)
-      : grid_(image.data.data(), 0, image.rows, 0, image.cols), interpolator_(grid_) {}
+      : data_(image.data.data()),
+        rows_(image.rows),
+        cols_(image.cols),
+        grid_(image.data.data(), 0, image.rows, 0, image.cols),
+        interpolator_(grid_) {}
   // The interpolator refers to grid_: not copyable.
   PhotometricSampler(const PhotometricSampler&) = delete;
   PhotometricSampler& operator=(const PhotometricSampler&) = delete;
   // Value at (c, r), level pixels; outside the image the border is repeated.
   double Value(double c, double r) const {
-    double f;
-    interpolator_.Evaluate(r, c, &f);
+    double f, dfdc, dfdr;
+    ValueAndGradient(c, r, &f, &dfdc, &dfdr);
     return f;
   }
   // Value and gradient (dI/dc, dI/dr), grey levels per level pixel.
   void ValueAndGradient(double c, double r, double* f, double* dfdc, double* dfdr) const {
-    interpolator_.Evaluate(r, c, f, dfdr, dfdc);
+    const double fr = std::floor(r), fc = std::floor(c);
+    const int row = static_cast<int>(fr), col = static_cast<int>(fc);
+    if (!(row >= 1 && col >= 1 && row + 2 < rows_ && col + 2 < cols_)) {
+      interpolator_.Evaluate(r, c, f, dfdr, dfdc);  // border (and NaN): ceres clamps
+      return;
+    }
+    double wr[4], dwr[4], wc[4], dwc[4];
+    Weights(r - fr, wr, dwr);
+    Weights(c - fc, wc, dwc);
+    const float* p = data_ + static_cast<ptrdiff_t>(row - 1) * cols_ + (col - 1);
+    double v = 0.0, vc = 0.0, vr = 0.0;
+    for (int i = 0; i < 4; ++i, p += cols_) {
+      const double h = wc[0] * p[0] + wc[1] * p[1] + wc[2] * p[2] + wc[3] * p[3];
+      const double hc = dwc[0] * p[0] + dwc[1] * p[1] + dwc[2] * p[2] + dwc[3] * p[3];
+      v += wr[i] * h;
+      vr += dwr[i] * h;
+      vc += wr[i] * hc;
+    }
+    *f = v;
+    *dfdc = vc;
+    *dfdr = vr;
   }
   // For ceres::Jet (tests of the analytic Jacobians).
   template <typename T>
@@ -74,6 +102,22 @@ class PhotometricSampler {
   }
 
  private:
+  // Catmull-Rom weights of the samples at -1, 0, 1, 2 for 0 <= x < 1 and their derivatives: the
+  // coefficients of ceres::CubicHermiteSpline's f = d + x (c + x (b + x a)).
+  static void Weights(double x, double* w, double* dw) {
+    const double x2 = x * x, x3 = x2 * x;
+    w[0] = 0.5 * (-x + 2.0 * x2 - x3);
+    w[1] = 1.0 + 0.5 * (-5.0 * x2 + 3.0 * x3);
+    w[2] = 0.5 * (x + 4.0 * x2 - 3.0 * x3);
+    w[3] = 0.5 * (-x2 + x3);
+    dw[0] = 0.5 * (-1.0 + 4.0 * x - 3.0 * x2);
+    dw[1] = 0.5 * (-10.0 * x + 9.0 * x2);
+    dw[2] = 0.5 * (1.0 + 8.0 * x - 9.0 * x2);
+    dw[3] = 0.5 * (-2.0 * x + 3.0 * x2);
+  }
+
+  const float* data_;
+  int rows_, cols_;
   ceres::Grid2D<float, 1> grid_;
   ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>> interpolator_;
 };

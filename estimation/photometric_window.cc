@@ -135,59 +135,93 @@ class PairCost : public ceres::CostFunction {
   }
 
  private:
+  // The samples of one side of the pair at one position: per pixel row (patch j, pixel i) the
+  // value and the derivative of the value with respect to that side's position (grey levels per
+  // m: the bicubic gradient times the Jacobian of the sampled position).
+  struct Side {
+    bool valid = false;  // filled for `x`
+    bool ok = false;     // every patch projects and lies inside the image
+    std::array<double, 3> x{};
+    std::vector<double> f;
+    std::vector<Eigen::RowVector3d> d;
+  };
+
+  // Samples the earlier frame (square grid) or the later one (warped grid) at x, unless cached:
+  // Ceres evaluates a point's residuals, then its Jacobians; the key frame's and, on the coarse
+  // levels, the held frames' positions do not change at all. Not thread-safe: the solvers run
+  // Ceres with one thread.
+  const Side& Sample(const double* x, bool later) const {
+    Side& side = later ? next_cache_ : prev_cache_;
+    if (side.valid && side.x[0] == x[0] && side.x[1] == x[1] && side.x[2] == x[2]) return side;
+    side.valid = true;
+    side.ok = false;
+    for (int k = 0; k < 3; ++k) side.x[k] = x[k];
+    const size_t np = pixels_->size();
+    side.f.resize(offsets_m_.size() * np);
+    side.d.resize(offsets_m_.size() * np);
+    const Eigen::Map<const Eigen::Vector3d> xm(x);
+    const PhotometricImage& image = later ? *next_ : *prev_;
+    const PhotometricSampler& sampler = later ? next_sampler_ : prev_sampler_;
+    for (size_t j = 0; j < offsets_m_.size(); ++j) {
+      PatchWarp w;
+      if (later) {
+        if (WarpPatch(*camera_, xm + offsets_m_[j], planes_[j], &w) != ProjectionStatus::kOk) {
+          return side;
+        }
+      } else if (ProjectPixelWithJacobian(*camera_, xm + offsets_m_[j], &w.centre, &w.d_centre) !=
+                 ProjectionStatus::kOk) {
+        return side;
+      }
+      const double c0 = w.centre.c * scale_, r0 = w.centre.r * scale_;
+      if (!image.Contains(c0, r0, w.Extent(half_px_))) return side;
+      const Eigen::Matrix<double, 2, 3> jc = w.d_centre * scale_;
+      for (size_t i = 0; i < np; ++i) {
+        const Eigen::Vector2d& o = (*pixels_)[i];
+        const Eigen::Vector2d q = w.a * o;
+        double g_c, g_r;
+        const size_t row = j * np + i;
+        sampler.ValueAndGradient(c0 + q.x(), r0 + q.y(), &side.f[row], &g_c, &g_r);
+        const Eigen::Matrix<double, 2, 3> jo = jc + o.x() * w.d_a[0] + o.y() * w.d_a[1];
+        side.d[row] = g_c * jo.row(0) + g_r * jo.row(1);
+      }
+    }
+    side.ok = true;
+    return side;
+  }
+
   bool Compute(double const* const* parameters,
                double* residuals,
                double** jacobians,
                bool robust) const {
-    const Eigen::Map<const Eigen::Vector3d> xp(parameters[0]), xn(parameters[1]);
     const double a = affine_ ? parameters[2][0] : 1.0;
     const double b = affine_ ? parameters[2][1] : 0.0;
     const bool want_jp = jacobians != nullptr && jacobians[0] != nullptr;
     const bool want_jn = jacobians != nullptr && jacobians[1] != nullptr;
     const bool want_jab = jacobians != nullptr && affine_ && jacobians[2] != nullptr;
-    const size_t np = pixels_->size();
-    for (size_t j = 0; j < offsets_m_.size(); ++j) {
-      // The earlier frame's patch is the square grid around its centre's projection; the later
-      // frame's is that grid warped (PhotometricWarp) by the plane fixed at construction.
-      PixelPoint pp;
-      Eigen::Matrix<double, 2, 3> jp;
-      PatchWarp w;
-      if (ProjectPixelWithJacobian(*camera_, xp + offsets_m_[j], &pp, &jp) !=
-              ProjectionStatus::kOk ||
-          WarpPatch(*camera_, xn + offsets_m_[j], planes_[j], &w) != ProjectionStatus::kOk) {
-        return false;
+    // The earlier frame's patch is the square grid around its centre's projection; the later
+    // frame's is that grid warped (PhotometricWarp) by the plane fixed at construction.
+    const Side& sp = Sample(parameters[0], false);
+    if (!sp.ok) return false;
+    const Side& sn = Sample(parameters[1], true);
+    if (!sn.ok) return false;
+    const int m = num_residuals();
+    for (int row = 0; row < m; ++row) {
+      const double fp = sp.f[row];
+      const double e = sn.f[row] - (a * fp + b);
+      double e_out = e, rw = 1.0;
+      if (robust) robust_.Apply(e, &e_out, &rw);
+      residuals[row] = e_out;
+      if (want_jp) {
+        const Eigen::RowVector3d& d = sp.d[row];
+        for (int k = 0; k < 3; ++k) jacobians[0][row * 3 + k] = -a * rw * d[k];
       }
-      const double cp = pp.c * scale_, rp = pp.r * scale_;
-      const double cn = w.centre.c * scale_, rn = w.centre.r * scale_;
-      if (!prev_->Contains(cp, rp, half_px_) || !next_->Contains(cn, rn, w.Extent(half_px_))) {
-        return false;
+      if (want_jn) {
+        const Eigen::RowVector3d& d = sn.d[row];
+        for (int k = 0; k < 3; ++k) jacobians[1][row * 3 + k] = rw * d[k];
       }
-      jp *= scale_;
-      const Eigen::Matrix<double, 2, 3> jn = w.d_centre * scale_;
-      for (size_t i = 0; i < np; ++i) {
-        const Eigen::Vector2d& o = (*pixels_)[i];
-        const Eigen::Vector2d q = w.a * o;
-        double fp, gpc, gpr, fn, gnc, gnr;
-        prev_sampler_.ValueAndGradient(cp + o.x(), rp + o.y(), &fp, &gpc, &gpr);
-        next_sampler_.ValueAndGradient(cn + q.x(), rn + q.y(), &fn, &gnc, &gnr);
-        const double e = fn - (a * fp + b);
-        const size_t row = j * np + i;
-        double e_out = e, rw = 1.0;
-        if (robust) robust_.Apply(e, &e_out, &rw);
-        residuals[row] = e_out;
-        if (want_jp) {
-          const Eigen::RowVector3d d = -a * rw * (gpc * jp.row(0) + gpr * jp.row(1));
-          for (int k = 0; k < 3; ++k) jacobians[0][row * 3 + k] = d[k];
-        }
-        if (want_jn) {
-          const Eigen::Matrix<double, 2, 3> jo = jn + o.x() * w.d_a[0] + o.y() * w.d_a[1];
-          const Eigen::RowVector3d d = rw * (gnc * jo.row(0) + gnr * jo.row(1));
-          for (int k = 0; k < 3; ++k) jacobians[1][row * 3 + k] = d[k];
-        }
-        if (want_jab) {
-          jacobians[2][row * 2 + 0] = -rw * fp;
-          jacobians[2][row * 2 + 1] = -rw;
-        }
+      if (want_jab) {
+        jacobians[2][row * 2 + 0] = -rw * fp;
+        jacobians[2][row * 2 + 1] = -rw;
       }
     }
     return true;
@@ -203,6 +237,7 @@ class PairCost : public ceres::CostFunction {
   double scale_, half_px_;
   RobustPixel robust_;
   bool affine_;
+  mutable Side prev_cache_, next_cache_;
 };
 
 // Constant-velocity prior over three consecutive positions (see the header).

@@ -82,6 +82,29 @@ TEST(PhotometricProjectionTest, JacobianMatchesJetAndNumericWithDistortion) {
   }
 }
 
+TEST(PhotometricSamplerTest, FastBicubicEqualsCeresInterpolatorInsideAndAtTheBorder) {
+  const PhotometricPyramid p = Texture(120, 160, 0.3, -0.2);
+  const PhotometricImage& im = p.levels[0];
+  const PhotometricSampler sampler(im);
+  const ceres::Grid2D<float, 1> grid(im.data.data(), 0, im.rows, 0, im.cols);
+  const ceres::BiCubicInterpolator<ceres::Grid2D<float, 1>> reference(grid);
+  int interior = 0;
+  for (int k = 0; k < 4000; ++k) {
+    // A deterministic scatter over the image and 3 px beyond its border.
+    const double c = -3.0 + std::fmod(k * 0.61803398875 * 37.0, im.cols + 6.0);
+    const double r = -3.0 + std::fmod(k * 0.41421356237 * 53.0, im.rows + 6.0);
+    double f, fc, fr, g, gc, gr;
+    sampler.ValueAndGradient(c, r, &f, &fc, &fr);
+    reference.Evaluate(r, c, &g, &gr, &gc);
+    EXPECT_NEAR(f, g, 1e-10 * (1.0 + std::abs(g)));
+    EXPECT_NEAR(fc, gc, 1e-10 * (1.0 + std::abs(gc)));
+    EXPECT_NEAR(fr, gr, 1e-10 * (1.0 + std::abs(gr)));
+    EXPECT_NEAR(sampler.Value(c, r), g, 1e-10 * (1.0 + std::abs(g)));
+    if (c >= 1 && r >= 1 && c < im.cols - 3 && r < im.rows - 3) ++interior;
+  }
+  EXPECT_GT(interior, 3000);  // the fast path was exercised
+}
+
 TEST(PhotometricProjectionTest, HeavyDistortionMovesThePixelFar) {
   // The variant used in the tests is really heavy: 30 px from the nominal camera at a third of the half-diagonal, and
   // the Jacobian differs accordingly (the chain rule through the lens correction matters).
