@@ -4,8 +4,9 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SparseCore>
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 
 #include "estimation/errors.h"
@@ -434,32 +435,14 @@ struct Builder {
 // convergence basin of the next finer level.
 constexpr int kCoarseIterations = 4;
 
-ceres::Solver::Options SolverOptions(int max_iterations) {
-  ceres::Solver::Options o;
-  o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  o.max_num_iterations = max_iterations;
-  // Positions are ~500 m in norm: a relative step of 1e-9 is 0.5 um, 3e-4 px at 2.3 m, far below
-  // the accuracy; tighter tolerances only spend iterations (measured in bench_geometry).
-  o.function_tolerance = 1e-6;  // Ceres' default: relative cost change
-  o.parameter_tolerance = 1e-9;
-  o.gradient_tolerance = 1e-12;
-  o.num_threads = 1;
-  o.logging_type = ceres::SILENT;
-  o.minimizer_progress_to_stdout = false;
-  return o;
-}
-
-// Adds the factors to a problem that does not own them (they stay in `factors`).
-void AddToProblem(std::vector<Factor>& factors, ceres::Problem* problem) {
-  for (Factor& f : factors) problem->AddResidualBlock(f.cost.get(), nullptr, f.blocks);
-}
-
-ceres::Problem::Options NotOwning() {
-  ceres::Problem::Options o;
-  o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  return o;
-}
+// The solver's tolerances (Ceres' defaults where they apply). Positions are ~500 m in norm: a
+// relative step of 1e-9 is 0.5 um, 3e-4 px at 2.3 m, far below the accuracy; tighter
+// tolerances only spend iterations.
+struct SolverOptionsLite {
+  double function_tolerance = 1e-6;   // relative cost decrease
+  double parameter_tolerance = 1e-9;  // step relative to the parameters' norm
+  double initial_lambda = 1e-4;       // Levenberg-Marquardt damping (Ceres: 1 / radius 1e4)
+};
 
 // The dense normal equations H = J^T J, g = J^T r of the factors over the given blocks (3 or 2
 // columns each, in order); factors' other blocks are held.
@@ -535,18 +518,225 @@ std::vector<Eigen::Vector3d> PhotometricWindow::positions() const {
 
 namespace {
 
-// Solves the factors; returns Ceres' iteration count.
-int Solve(std::vector<Factor>& factors,
-          const std::vector<double*>& constant,
-          int max_iterations,
-          ceres::Problem* problem) {
-  AddToProblem(factors, problem);
-  for (double* c : constant) {
-    if (problem->HasParameterBlock(c)) problem->SetParameterBlockConstant(c);
+// The window's least-squares solve. The problem is tiny and has one structure: position blocks
+// (3) shared by the factors, and a brightness block (2) private to each pair or key factor. So
+// instead of a general sparse solver (Ceres, measured: its per-evaluation overhead of zeroing,
+// validating and scaling the block-sparse Jacobian cost as much as the residuals), each
+// iteration forms every factor's small normal block once, eliminates its brightness block
+// locally (Schur complement) and solves the dense 3K x 3K system of the positions:
+// Levenberg-Marquardt with Marquardt's diagonal scaling, accepting a step when the cost
+// decreases. Stops like Ceres with its tolerances (SolverOptions): relative cost decrease below
+// 1e-6, step below 1e-9 of the parameters' norm, or max_iterations steps tried.
+struct FactorNormal {
+  std::vector<int> columns;  // per position block of the factor: its first global column, or -1
+  double* brightness = nullptr;  // the factor's free brightness block (2), or null
+  Eigen::MatrixXd h;         // J^T J over [free positions..., brightness]
+  Eigen::VectorXd g;         // J^T r
+};
+
+struct Linearization {
+  bool ok = false;
+  double cost = 0.0;  // 0.5 sum r^2
+  int rows = 0;
+  std::vector<FactorNormal> normals;
+};
+
+struct SolveResult {
+  int iterations = 0;
+  double cost = 0.0;  // at the solution
+  int rows = 0;       // residuals
+  int unknowns = 0;   // free parameters, positions and brightness
+  std::vector<double*> positions;  // the free position blocks, in the order of s's columns
+  Eigen::MatrixXd s;  // J^T J of the positions with the brightness eliminated, at the solution
+  bool linearized = false;
+};
+
+Linearization Linearize(std::vector<Factor>& factors,
+                        const std::vector<double*>& positions,
+                        const std::vector<double*>& constant) {
+  Linearization lin;
+  lin.normals.resize(factors.size());
+  auto is_constant = [&](const double* b) {
+    return std::find(constant.begin(), constant.end(), b) != constant.end();
+  };
+  for (size_t fi = 0; fi < factors.size(); ++fi) {
+    Factor& f = factors[fi];
+    FactorNormal& fn = lin.normals[fi];
+    const std::vector<int32_t>& sizes = f.cost->parameter_block_sizes();
+    const int m = f.cost->num_residuals();
+    int width = 0;
+    std::vector<int> local(f.blocks.size(), -1);  // first local column of each free block
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (is_constant(f.blocks[b])) continue;
+      local[b] = width;
+      width += sizes[b];
+    }
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> j(m, width);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jb(f.blocks.size());
+    std::vector<double*> jp(f.blocks.size(), nullptr);
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (local[b] < 0) continue;
+      jb[b].resize(m, sizes[b]);
+      jp[b] = jb[b].data();
+    }
+    Eigen::VectorXd r(m);
+    if (!f.cost->Evaluate(f.blocks.data(), r.data(), jp.data())) return lin;
+    // Columns: free positions first (in block order), then the brightness block.
+    int col = 0;
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (local[b] < 0 || sizes[b] != 3) continue;
+      j.middleCols(col, 3) = jb[b];
+      col += 3;
+      const auto it = std::find(positions.begin(), positions.end(), f.blocks[b]);
+      fn.columns.push_back(static_cast<int>(it - positions.begin()) * 3);
+    }
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (local[b] < 0 || sizes[b] != 2) continue;
+      j.middleCols(col, 2) = jb[b];
+      col += 2;
+      fn.brightness = f.blocks[b];
+    }
+    fn.h.noalias() = j.transpose() * j;
+    fn.g.noalias() = j.transpose() * r;
+    lin.cost += 0.5 * r.squaredNorm();
+    lin.rows += m;
   }
-  ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(max_iterations), problem, &summary);
-  return static_cast<int>(summary.iterations.size()) - 1;
+  lin.ok = true;
+  return lin;
+}
+
+// The reduced system of the positions with damping lambda (Marquardt: lambda diag(H)); fills
+// the per-factor pieces needed to recover the brightness steps.
+void Reduce(const Linearization& lin, int n, double lambda, Eigen::MatrixXd* s, Eigen::VectorXd* g,
+            std::vector<Eigen::Matrix2d>* hbb_inv) {
+  s->setZero(n, n);
+  g->setZero(n);
+  hbb_inv->assign(lin.normals.size(), Eigen::Matrix2d::Zero());
+  for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
+    const FactorNormal& fn = lin.normals[fi];
+    const int np = static_cast<int>(fn.columns.size()) * 3;
+    Eigen::MatrixXd hxx = fn.h.topLeftCorner(np, np);
+    Eigen::VectorXd gx = fn.g.head(np);
+    if (fn.brightness != nullptr) {
+      Eigen::Matrix2d hbb = fn.h.bottomRightCorner<2, 2>();
+      hbb.diagonal() *= 1.0 + lambda;
+      // A flat patch makes (a, b) degenerate: a tiny ridge keeps the elimination finite.
+      hbb.diagonal().array() += 1e-12 * (1.0 + hbb.diagonal().cwiseAbs().maxCoeff());
+      const Eigen::Matrix2d inv = hbb.inverse();
+      (*hbb_inv)[fi] = inv;
+      const Eigen::MatrixXd hxb = fn.h.topRightCorner(np, 2);
+      hxx.noalias() -= hxb * inv * hxb.transpose();
+      gx.noalias() -= hxb * (inv * fn.g.tail<2>());
+    }
+    for (size_t a = 0; a < fn.columns.size(); ++a) {
+      g->segment<3>(fn.columns[a]) += gx.segment<3>(3 * a);
+      for (size_t b = 0; b < fn.columns.size(); ++b) {
+        s->block<3, 3>(fn.columns[a], fn.columns[b]) += hxx.block<3, 3>(3 * a, 3 * b);
+      }
+    }
+  }
+}
+
+Eigen::VectorXd PositionDiagonal(const Linearization& lin, int n) {
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
+  for (const FactorNormal& fn : lin.normals) {
+    for (size_t a = 0; a < fn.columns.size(); ++a) {
+      d.segment<3>(fn.columns[a]) += fn.h.diagonal().segment<3>(3 * a);
+    }
+  }
+  return d;
+}
+
+SolveResult Solve(std::vector<Factor>& factors,
+                  const std::vector<double*>& constant,
+                  int max_iterations) {
+  SolveResult out;
+  // The free blocks.
+  std::vector<double*> brightness;
+  for (const Factor& f : factors) {
+    const std::vector<int32_t>& sizes = f.cost->parameter_block_sizes();
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      double* p = f.blocks[b];
+      if (std::find(constant.begin(), constant.end(), p) != constant.end()) continue;
+      std::vector<double*>& list = sizes[b] == 3 ? out.positions : brightness;
+      if (std::find(list.begin(), list.end(), p) == list.end()) list.push_back(p);
+    }
+  }
+  const int n = static_cast<int>(out.positions.size()) * 3;
+  out.unknowns = n + 2 * static_cast<int>(brightness.size());
+  Linearization lin = Linearize(factors, out.positions, constant);
+  if (!lin.ok || n == 0) return out;
+  const SolverOptionsLite tol;
+  double lambda = tol.initial_lambda;
+  Eigen::MatrixXd s;
+  Eigen::VectorXd g;
+  std::vector<Eigen::Matrix2d> hbb_inv;
+  for (int it = 0; it < max_iterations; ++it) {
+    ++out.iterations;
+    Reduce(lin, n, lambda, &s, &g, &hbb_inv);
+    const Eigen::VectorXd diag = PositionDiagonal(lin, n);
+    s.diagonal() += lambda * diag;
+    const Eigen::VectorXd dx = s.ldlt().solve(-g);
+    if (!dx.allFinite()) {
+      lambda *= 10.0;
+      continue;
+    }
+    // Save, step, evaluate.
+    std::vector<std::array<double, 3>> saved_x(out.positions.size());
+    double x_norm2 = 0.0;
+    for (size_t k = 0; k < out.positions.size(); ++k) {
+      for (int d = 0; d < 3; ++d) {
+        saved_x[k][d] = out.positions[k][d];
+        x_norm2 += out.positions[k][d] * out.positions[k][d];
+        out.positions[k][d] += dx[3 * k + d];
+      }
+    }
+    std::vector<std::pair<double*, std::array<double, 2>>> saved_b;
+    double step_norm2 = dx.squaredNorm();
+    for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
+      const FactorNormal& fn = lin.normals[fi];
+      if (fn.brightness == nullptr) continue;
+      const int np = static_cast<int>(fn.columns.size()) * 3;
+      Eigen::VectorXd dxf(np);
+      for (size_t a = 0; a < fn.columns.size(); ++a) dxf.segment<3>(3 * a) = dx.segment<3>(fn.columns[a]);
+      const Eigen::Vector2d db =
+          -hbb_inv[fi] * (fn.g.tail<2>() + fn.h.bottomLeftCorner(2, np) * dxf);
+      saved_b.push_back({fn.brightness, {fn.brightness[0], fn.brightness[1]}});
+      x_norm2 += fn.brightness[0] * fn.brightness[0] + fn.brightness[1] * fn.brightness[1];
+      fn.brightness[0] += db[0];
+      fn.brightness[1] += db[1];
+      step_norm2 += db.squaredNorm();
+    }
+    Linearization trial = Linearize(factors, out.positions, constant);
+    if (trial.ok && trial.cost < lin.cost) {
+      const double decrease = (lin.cost - trial.cost) / std::max(lin.cost, 1e-300);
+      lin = std::move(trial);
+      lambda = std::max(lambda / 3.0, 1e-12);
+      if (decrease < tol.function_tolerance ||
+          std::sqrt(step_norm2) <= tol.parameter_tolerance * (std::sqrt(x_norm2) + tol.parameter_tolerance)) {
+        break;
+      }
+      continue;
+    }
+    // Rejected: restore and damp more.
+    for (size_t k = 0; k < out.positions.size(); ++k) {
+      for (int d = 0; d < 3; ++d) out.positions[k][d] = saved_x[k][d];
+    }
+    for (auto& [p, v] : saved_b) {
+      p[0] = v[0];
+      p[1] = v[1];
+    }
+    if (std::sqrt(step_norm2) <= tol.parameter_tolerance * (std::sqrt(x_norm2) + tol.parameter_tolerance)) {
+      break;  // no smaller step can help
+    }
+    lambda *= 10.0;
+  }
+  // The undamped reduced system at the solution, for the covariance.
+  Reduce(lin, n, 0.0, &out.s, &g, &hbb_inv);
+  out.cost = lin.cost;
+  out.rows = lin.rows;
+  out.linearized = true;
+  return out;
 }
 
 }  // namespace
@@ -602,9 +792,8 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     builder.Velocity(all, newest, &factors);
     std::vector<double*> constant = {key_.position.data()};
     for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
-    ceres::Problem problem(NotOwning());
     step.iterations +=
-        Solve(factors, constant, std::min(options_.max_iterations, kCoarseIterations), &problem);
+        Solve(factors, constant, std::min(options_.max_iterations, kCoarseIterations)).iterations;
   }
   // Level 0: the whole window.
   std::vector<Factor> factors;
@@ -625,9 +814,10 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
-  ceres::Problem problem(NotOwning());
+  SolveResult solved;
   if (newest_cameras > 0) {
-    step.iterations += Solve(factors, constant, options_.max_iterations, &problem);
+    solved = Solve(factors, constant, options_.max_iterations);
+    step.iterations += solved.iterations;
   }
   PhotometricFrameState& last = *all[newest];
   step.position = Eigen::Vector3d(last.position[0], last.position[1], last.position[2]);
@@ -641,34 +831,18 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
       step.photometric_rms[f.camera] = std::sqrt(r.squaredNorm() / r.size());
     }
   }
-  // Covariance of the newest position: sigma0_hat^2 (J^T J)^-1 over the free blocks.
-  if (newest_cameras > 0) {
-    std::vector<double*> blocks;
-    problem.GetParameterBlocks(&blocks);
-    std::vector<double*> free;
-    int newest_column = -1, n = 0;
-    for (double* b : blocks) {
-      if (problem.IsParameterBlockConstant(b)) continue;
-      if (b == last.position.data()) newest_column = n;
-      free.push_back(b);
-      n += problem.ParameterBlockSize(b);
-    }
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = free;
-    eo.num_threads = 1;
-    double cost = 0.0;
-    ceres::CRSMatrix crs;
-    if (newest_column >= 0 && problem.Evaluate(eo, &cost, nullptr, nullptr, &crs)) {
-      Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> j(
-          crs.num_rows, crs.num_cols, static_cast<int>(crs.values.size()), crs.rows.data(),
-          crs.cols.data(), crs.values.data());
-      const Eigen::MatrixXd h = Eigen::MatrixXd(j.transpose() * j);
-      const int redundancy = crs.num_rows - n;
-      step.sigma0 = redundancy > 0 ? std::sqrt(2.0 * cost / redundancy) : 0.0;
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+  // Covariance of the newest position: sigma0_hat^2 (J^T J)^-1 over the free blocks, whose
+  // positions' block is the inverse of the brightness-reduced system (Schur complement).
+  if (newest_cameras > 0 && solved.linearized) {
+    const auto it = std::find(solved.positions.begin(), solved.positions.end(), last.position.data());
+    if (it != solved.positions.end()) {
+      const int newest_column = static_cast<int>(it - solved.positions.begin()) * 3;
+      const int redundancy = solved.rows - solved.unknowns;
+      step.sigma0 = redundancy > 0 ? std::sqrt(2.0 * solved.cost / redundancy) : 0.0;
+      const int n = static_cast<int>(solved.s.rows());
       Eigen::MatrixXd e = Eigen::MatrixXd::Zero(n, 3);
       for (int k = 0; k < 3; ++k) e(newest_column + k, k) = 1.0;
-      const Eigen::MatrixXd inv = ldlt.solve(e);
+      const Eigen::MatrixXd inv = solved.s.ldlt().solve(e);
       step.covariance = step.sigma0 * step.sigma0 * inv.middleRows(newest_column, 3);
     }
   }
@@ -823,8 +997,7 @@ int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& i
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
-  ceres::Problem problem(NotOwning());
-  return Solve(factors, constant, options_.max_iterations, &problem);
+  return Solve(factors, constant, options_.max_iterations).iterations;
 }
 
 int SolvePhotometricBatch(const Rig& rig,
@@ -844,8 +1017,7 @@ int SolvePhotometricBatch(const Rig& rig,
   all[0]->is_key = true;
   builder.Keys(*all[0], all, 1, 0, &factors);
   builder.Velocity(all, 2, &factors);
-  ceres::Problem problem(NotOwning());
-  return Solve(factors, {all[0]->position.data()}, 10 * options.max_iterations, &problem);
+  return Solve(factors, {all[0]->position.data()}, 10 * options.max_iterations).iterations;
 }
 
 bool PhotometricPairResiduals(const Rig& rig,

@@ -27,6 +27,9 @@
 //   r = (2 / (dt1 + dt2)) ((X_k+1 - X_k)/dt2 - (X_k - X_k-1)/dt1) / accel_sigma   (an
 //   acceleration in units of its standard deviation).
 //
+// Solver: Levenberg-Marquardt on the brightness-reduced normal equations of the positions (each
+// factor's brightness block is private to it and eliminated locally), not Ceres' general sparse
+// solver, whose per-evaluation overhead cost as much as the residuals (bench_geometry).
 // Pyramids: on the coarse levels only the newest position (and its brightness) is solved, from
 // the newest pair, the older ones held; level 0 solves the whole window. The coarse levels are
 // there to catch a motion larger than the patch from the constant-velocity prediction; the
