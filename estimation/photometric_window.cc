@@ -532,13 +532,16 @@ struct FactorNormal {
   double* brightness = nullptr;  // the factor's free brightness block (2), or null
   Eigen::MatrixXd h;         // J^T J over [free positions..., brightness]
   Eigen::VectorXd g;         // J^T r
+  double cost = 0.0;         // 0.5 |r|^2
+  int rows = 0;
 };
 
 struct Linearization {
   bool ok = false;
   double cost = 0.0;  // 0.5 sum r^2
   int rows = 0;
-  std::vector<FactorNormal> normals;
+  // Shared, so that an iteration reuses the blocks of factors whose parameters did not move.
+  std::vector<std::shared_ptr<const FactorNormal>> normals;
 };
 
 struct SolveResult {
@@ -551,9 +554,13 @@ struct SolveResult {
   bool linearized = false;
 };
 
+// unchanged (optional): per factor, true when none of its parameters moved since `previous`,
+// whose normal block is then reused.
 Linearization Linearize(std::vector<Factor>& factors,
                         const std::vector<double*>& positions,
-                        const std::vector<double*>& constant) {
+                        const std::vector<double*>& constant,
+                        const Linearization* previous = nullptr,
+                        const std::vector<char>* unchanged = nullptr) {
   Linearization lin;
   lin.normals.resize(factors.size());
   auto is_constant = [&](const double* b) {
@@ -561,7 +568,15 @@ Linearization Linearize(std::vector<Factor>& factors,
   };
   for (size_t fi = 0; fi < factors.size(); ++fi) {
     Factor& f = factors[fi];
-    FactorNormal& fn = lin.normals[fi];
+    if (previous != nullptr && (*unchanged)[fi]) {
+      lin.normals[fi] = previous->normals[fi];
+      lin.cost += lin.normals[fi]->cost;
+      lin.rows += lin.normals[fi]->rows;
+      continue;
+    }
+    auto normal = std::make_shared<FactorNormal>();
+    FactorNormal& fn = *normal;
+    lin.normals[fi] = normal;
     const std::vector<int32_t>& sizes = f.cost->parameter_block_sizes();
     const int m = f.cost->num_residuals();
     int width = 0;
@@ -598,7 +613,9 @@ Linearization Linearize(std::vector<Factor>& factors,
     }
     fn.h.noalias() = j.transpose() * j;
     fn.g.noalias() = j.transpose() * r;
-    lin.cost += 0.5 * r.squaredNorm();
+    fn.cost = 0.5 * r.squaredNorm();
+    fn.rows = m;
+    lin.cost += fn.cost;
     lin.rows += m;
   }
   lin.ok = true;
@@ -613,10 +630,12 @@ void Reduce(const Linearization& lin, int n, double lambda, Eigen::MatrixXd* s, 
   g->setZero(n);
   hbb_inv->assign(lin.normals.size(), Eigen::Matrix2d::Zero());
   for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
-    const FactorNormal& fn = lin.normals[fi];
+    const FactorNormal& fn = *lin.normals[fi];
     const int np = static_cast<int>(fn.columns.size()) * 3;
-    Eigen::MatrixXd hxx = fn.h.topLeftCorner(np, np);
-    Eigen::VectorXd gx = fn.g.head(np);
+    // At most three positions per factor (the constant-velocity triple): no heap allocation.
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 9, 9>;
+    Small hxx = fn.h.topLeftCorner(np, np);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 9, 1> gx = fn.g.head(np);
     if (fn.brightness != nullptr) {
       Eigen::Matrix2d hbb = fn.h.bottomRightCorner<2, 2>();
       hbb.diagonal() *= 1.0 + lambda;
@@ -624,7 +643,7 @@ void Reduce(const Linearization& lin, int n, double lambda, Eigen::MatrixXd* s, 
       hbb.diagonal().array() += 1e-12 * (1.0 + hbb.diagonal().cwiseAbs().maxCoeff());
       const Eigen::Matrix2d inv = hbb.inverse();
       (*hbb_inv)[fi] = inv;
-      const Eigen::MatrixXd hxb = fn.h.topRightCorner(np, 2);
+      const Eigen::Matrix<double, Eigen::Dynamic, 2, 0, 9, 2> hxb = fn.h.topRightCorner(np, 2);
       hxx.noalias() -= hxb * inv * hxb.transpose();
       gx.noalias() -= hxb * (inv * fn.g.tail<2>());
     }
@@ -639,9 +658,9 @@ void Reduce(const Linearization& lin, int n, double lambda, Eigen::MatrixXd* s, 
 
 Eigen::VectorXd PositionDiagonal(const Linearization& lin, int n) {
   Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
-  for (const FactorNormal& fn : lin.normals) {
-    for (size_t a = 0; a < fn.columns.size(); ++a) {
-      d.segment<3>(fn.columns[a]) += fn.h.diagonal().segment<3>(3 * a);
+  for (const auto& fn : lin.normals) {
+    for (size_t a = 0; a < fn->columns.size(); ++a) {
+      d.segment<3>(fn->columns[a]) += fn->h.diagonal().segment<3>(3 * a);
     }
   }
   return d;
@@ -671,15 +690,35 @@ SolveResult Solve(std::vector<Factor>& factors,
   Eigen::MatrixXd s;
   Eigen::VectorXd g;
   std::vector<Eigen::Matrix2d> hbb_inv;
+  // Warm start: the older frames of a window come converged from the previous solve, so after a
+  // step a position that moved less than kSettleM is held for the rest of this solve (with the
+  // brightness of factors that touch only held positions): its factors are not re-sampled.
+  constexpr double kSettleM = 1e-6;  // 1 um, ~5e-4 px at 2.3 m
+  std::vector<char> active(out.positions.size(), 1);
   for (int it = 0; it < max_iterations; ++it) {
     ++out.iterations;
     Reduce(lin, n, lambda, &s, &g, &hbb_inv);
     const Eigen::VectorXd diag = PositionDiagonal(lin, n);
     s.diagonal() += lambda * diag;
+    // Held positions: their rows and columns become the identity with a zero right-hand side.
+    for (size_t k = 0; k < active.size(); ++k) {
+      if (active[k]) continue;
+      s.middleRows(3 * k, 3).setZero();
+      s.middleCols(3 * k, 3).setZero();
+      s.block<3, 3>(3 * k, 3 * k).setIdentity();
+      g.segment<3>(3 * k).setZero();
+    }
     const Eigen::VectorXd dx = s.ldlt().solve(-g);
     if (!dx.allFinite()) {
       lambda *= 10.0;
       continue;
+    }
+    // Factors whose positions are all held keep their parameters and their normal block.
+    std::vector<char> unchanged(lin.normals.size(), 0);
+    for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
+      bool moving = false;
+      for (int c : lin.normals[fi]->columns) moving = moving || (c >= 0 && active[c / 3]);
+      unchanged[fi] = moving ? 0 : 1;
     }
     // Save, step, evaluate.
     std::vector<std::array<double, 3>> saved_x(out.positions.size());
@@ -694,8 +733,8 @@ SolveResult Solve(std::vector<Factor>& factors,
     std::vector<std::pair<double*, std::array<double, 2>>> saved_b;
     double step_norm2 = dx.squaredNorm();
     for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
-      const FactorNormal& fn = lin.normals[fi];
-      if (fn.brightness == nullptr) continue;
+      const FactorNormal& fn = *lin.normals[fi];
+      if (fn.brightness == nullptr || unchanged[fi]) continue;
       const int np = static_cast<int>(fn.columns.size()) * 3;
       Eigen::VectorXd dxf(np);
       for (size_t a = 0; a < fn.columns.size(); ++a) dxf.segment<3>(3 * a) = dx.segment<3>(fn.columns[a]);
@@ -707,10 +746,16 @@ SolveResult Solve(std::vector<Factor>& factors,
       fn.brightness[1] += db[1];
       step_norm2 += db.squaredNorm();
     }
-    Linearization trial = Linearize(factors, out.positions, constant);
+    Linearization trial = Linearize(factors, out.positions, constant, &lin, &unchanged);
     if (trial.ok && trial.cost < lin.cost) {
       const double decrease = (lin.cost - trial.cost) / std::max(lin.cost, 1e-300);
       lin = std::move(trial);
+      bool any_active = false;
+      for (size_t k = 0; k < active.size(); ++k) {
+        if (dx.segment<3>(3 * k).norm() < kSettleM) active[k] = 0;
+        any_active = any_active || active[k];
+      }
+      if (!any_active) break;  // every position settled
       lambda = std::max(lambda / 3.0, 1e-12);
       if (decrease < tol.function_tolerance ||
           std::sqrt(step_norm2) <= tol.parameter_tolerance * (std::sqrt(x_norm2) + tol.parameter_tolerance)) {
