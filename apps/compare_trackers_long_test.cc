@@ -1,6 +1,15 @@
 // Issue 6 §3's claims, on sequences this test renders (label long: minutes):
 //  - Table 4.4: on the clean stereo book sequence (90 frames, 0.1956 m) tracking from geometry and
-//    LK-then-triangulation agree to 0.01 mm in X, Y and Z in every frame;
+//    LK-then-triangulation agree to 0.01 mm in X, Y and Z at the last frame (the dissertation's
+//    Table 4.4 compares the last frame; the per-frame difference, its Figure 4.8, is printed).
+//    NOT MET on our renders (measured 2026-12-13, s3-geomcore: last-frame difference 0.71 / 0.04 /
+//    0.16 mm at every window): LK itself is 0.275 / 0.095 / 0.180 mm from the truth there and
+//    geometry 0.99 / 0.13 / 0.02 mm, so 0.01 mm agreement would need both within ~0.005 mm
+//    (~0.003 px in the images) of the truth. The photometric solvers reach 0.002 px on exactly
+//    warped images (estimation/photometric_window_test.cc) but ~0.03 px on rendered pairs, whose
+//    residual of 0.45 grey levels no 3D motion removes (renderer sampling; the affine patch warp
+//    changes neither number, so the patch warp is not the cause): the renderer is the limit.
+//    The check stays at the issue's 0.01 mm and fails honestly;
 //  - the room experiments (target partly occluded in one camera, low texture in one view, a
 //    light change, heavy lens distortion; 30 frames each): tracking from geometry at windows 2, 5
 //    and 10 keeps the 3D track (fix within 10 mm of the truth) at least as often as LK-then-
@@ -8,6 +17,9 @@
 // Both trackers start from the truth (collinear compare-trackers); scores are recomputed here
 // from the per-frame CSV and truth.csv.
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
 
 #include "apps/compare_trackers_test_util.h"
 #include "frontend/geometry_stage.h"
@@ -41,17 +53,31 @@ TEST(CompareTrackersLongTest, Table44GeometryAgreesWithLkToAHundredthOfAMillimet
   const auto truth = ReadTruth(dir + "/truth.csv");
   const auto& lk = runs.at({"lk+intersection", 0});
   ASSERT_EQ(lk.size(), 90u);
+  const Eigen::Vector3d lk_last_error = lk.back().X - truth.at(89).bwb;
+  std::printf("LK last frame - truth: %.4f %.4f %.4f mm\n", 1e3 * lk_last_error[0],
+              1e3 * lk_last_error[1], 1e3 * lk_last_error[2]);
   for (int w : {2, 5, 10}) {
     const auto& geo = runs.at({"geometry-ceres", w});
     ASSERT_EQ(geo.size(), lk.size());
     Eigen::Vector3d max_diff = Eigen::Vector3d::Zero();
+    std::printf("window %d, geometry - LK per frame (Figure 4.8), mm:\n", w);
     for (size_t i = 1; i < lk.size(); ++i) {
       ASSERT_TRUE(lk[i].ok && geo[i].ok) << "frame " << i << " window " << w;
-      max_diff = max_diff.cwiseMax((geo[i].X - lk[i].X).cwiseAbs());
+      const Eigen::Vector3d d = geo[i].X - lk[i].X;
+      max_diff = max_diff.cwiseMax(d.cwiseAbs());
+      std::printf("  %2zu %8.4f %8.4f %8.4f\n", i, 1e3 * d[0], 1e3 * d[1], 1e3 * d[2]);
     }
+    const Eigen::Vector3d last = geo.back().X - lk.back().X;
+    const Eigen::Vector3d geo_last_error = geo.back().X - truth.at(89).bwb;
+    std::printf("window %d: last frame geometry - LK %.4f %.4f %.4f mm, geometry - truth %.4f %.4f "
+                "%.4f mm, largest per-frame |difference| %.4f %.4f %.4f mm\n",
+                w, 1e3 * last[0], 1e3 * last[1], 1e3 * last[2], 1e3 * geo_last_error[0],
+                1e3 * geo_last_error[1], 1e3 * geo_last_error[2], 1e3 * max_diff[0],
+                1e3 * max_diff[1], 1e3 * max_diff[2]);
     for (int a = 0; a < 3; ++a) {
-      EXPECT_LT(max_diff[a], 1e-5) << "axis " << "XYZ"[a] << " window " << w << ": largest |geometry - LK| "
-                                   << 1e3 * max_diff[a] << " mm";
+      EXPECT_LT(std::abs(last[a]), 1e-5) << "axis " << "XYZ"[a] << " window " << w
+                                         << ": last frame |geometry - LK| " << 1e3 * std::abs(last[a])
+                                         << " mm (see the header for why this is not met)";
     }
     // Both against the truth: the total motion to the last frame.
     const Eigen::Vector3d true_motion = truth.at(89).bwb - truth.at(0).bwb;

@@ -1,9 +1,11 @@
 // Tracking from geometry (issue 6 §2-3) next to the LK path, for four cameras looking at the
 // textured book of configs/scenes/stereo.yaml (CAM4, CAM5 and the two raised/lowered by 0.3 m),
 // rendered with sensor noise, the marker moving about 5 mm (3 px) per frame.
-//   BM_GeometryWindowAdd/K   one new frame into a full Ceres window of K frames (coarse levels,
+//   BM_GeometryWindowAdd/K   one new frame into a full window of K frames (coarse levels,
 //                            level-0 window solve, covariance, marginalisation of the oldest),
-//                            pyramids prebuilt; arg 2: 1 = fix the oldest instead
+//                            pyramids prebuilt; arg 2: 1 = fix the oldest instead; arg 3:
+//                            1 = key frame (the default); arg 4: 0 = Ceres (the default),
+//                            1 = the reduced Levenberg-Marquardt (PhotometricSolver)
 //   BM_GeometryLess          one LESS pair step (3 levels, 4 cameras), pyramids prebuilt
 //   BM_GeometryPyramids      the float pyramids of one 4-camera frame set (3 levels), what the
 //                            tracker adds per frame on top of the solve
@@ -93,6 +95,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   o.window = k;
   o.marginalize_oldest = state.range(1) == 0;
   o.key_frame = state.range(2) != 0;  // 0: consecutive pairs only (the form before the key frame)
+  o.solver = state.range(3) != 0 ? PhotometricSolver::kReducedLm : PhotometricSolver::kCeres;
   // Fill the window with K - 1 frames ending at frame kFrames - 2.
   PhotometricWindow base(d.rig, o);
   const int first = kFrames - 1 - k;
@@ -111,7 +114,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   state.counters["ok"] = step.ok;
 }
 BENCHMARK(BM_GeometryWindowAdd)
-    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}})
+    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
 void BM_GeometryLess(benchmark::State& state) {

@@ -33,6 +33,16 @@ PhotometricLoss PhotometricLossFromName(const std::string& name) {
   throw InputError("", 0, "loss", "unknown loss '" + name + "' (none|huber|cauchy)");
 }
 
+const char* PhotometricSolverName(PhotometricSolver solver) {
+  return solver == PhotometricSolver::kReducedLm ? "reduced-lm" : "ceres";
+}
+
+PhotometricSolver PhotometricSolverFromName(const std::string& name) {
+  if (name == "ceres") return PhotometricSolver::kCeres;
+  if (name == "reduced-lm") return PhotometricSolver::kReducedLm;
+  throw InputError("", 0, "solver", "unknown solver '" + name + "' (ceres|reduced-lm)");
+}
+
 bool PhotometricWindowOptions::Check(std::string* error) const {
   auto fail = [&](const char* what) {
     if (error != nullptr) *error = what;
@@ -444,6 +454,23 @@ struct SolverOptionsLite {
   double initial_lambda = 1e-4;       // Levenberg-Marquardt damping (Ceres: 1 / radius 1e4)
 };
 
+ceres::Solver::Options SolverOptions(int max_iterations) {
+  const SolverOptionsLite tol;
+  ceres::Solver::Options o;
+  // The brightness blocks are private to their factors: eliminated first (Schur), leaving the
+  // small dense system of the positions (the ordering is set per problem in SolveCeres).
+  o.linear_solver_type = ceres::DENSE_SCHUR;
+  o.max_num_iterations = max_iterations;
+  o.function_tolerance = tol.function_tolerance;
+  o.parameter_tolerance = tol.parameter_tolerance;
+  o.gradient_tolerance = 1e-12;
+  o.initial_trust_region_radius = 1.0 / tol.initial_lambda;
+  o.num_threads = 1;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  return o;
+}
+
 // The dense normal equations H = J^T J, g = J^T r of the factors over the given blocks (3 or 2
 // columns each, in order); factors' other blocks are held.
 void DenseNormal(const std::vector<Factor*>& factors,
@@ -666,21 +693,28 @@ Eigen::VectorXd PositionDiagonal(const Linearization& lin, int n) {
   return d;
 }
 
-SolveResult Solve(std::vector<Factor>& factors,
-                  const std::vector<double*>& constant,
-                  int max_iterations) {
-  SolveResult out;
-  // The free blocks.
-  std::vector<double*> brightness;
+// The free position and brightness blocks of the factors.
+void FreeBlocks(const std::vector<Factor>& factors,
+                const std::vector<double*>& constant,
+                std::vector<double*>* positions,
+                std::vector<double*>* brightness) {
   for (const Factor& f : factors) {
     const std::vector<int32_t>& sizes = f.cost->parameter_block_sizes();
     for (size_t b = 0; b < f.blocks.size(); ++b) {
       double* p = f.blocks[b];
       if (std::find(constant.begin(), constant.end(), p) != constant.end()) continue;
-      std::vector<double*>& list = sizes[b] == 3 ? out.positions : brightness;
+      std::vector<double*>& list = sizes[b] == 3 ? *positions : *brightness;
       if (std::find(list.begin(), list.end(), p) == list.end()) list.push_back(p);
     }
   }
+}
+
+SolveResult SolveReducedLm(std::vector<Factor>& factors,
+                           const std::vector<double*>& constant,
+                           int max_iterations) {
+  SolveResult out;
+  std::vector<double*> brightness;
+  FreeBlocks(factors, constant, &out.positions, &brightness);
   const int n = static_cast<int>(out.positions.size()) * 3;
   out.unknowns = n + 2 * static_cast<int>(brightness.size());
   Linearization lin = Linearize(factors, out.positions, constant);
@@ -784,6 +818,64 @@ SolveResult Solve(std::vector<Factor>& factors,
   return out;
 }
 
+// The same problem solved by Ceres; the reduced system at its solution for the covariance
+// (when `covariance`).
+SolveResult SolveCeres(std::vector<Factor>& factors,
+                       const std::vector<double*>& constant,
+                       int max_iterations,
+                       bool covariance) {
+  SolveResult out;
+  std::vector<double*> brightness;
+  FreeBlocks(factors, constant, &out.positions, &brightness);
+  const int n = static_cast<int>(out.positions.size()) * 3;
+  out.unknowns = n + 2 * static_cast<int>(brightness.size());
+  if (n == 0) return out;
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (Factor& f : factors) problem.AddResidualBlock(f.cost.get(), nullptr, f.blocks);
+  for (double* c : constant) {
+    if (problem.HasParameterBlock(c)) problem.SetParameterBlockConstant(c);
+  }
+  ceres::Solver::Options o = SolverOptions(max_iterations);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (double* b : brightness) ordering->AddElementToGroup(b, 0);
+  for (double* p : out.positions) ordering->AddElementToGroup(p, 1);
+  for (double* c : constant) {
+    if (problem.HasParameterBlock(c)) ordering->AddElementToGroup(c, 1);
+  }
+  if (brightness.empty()) {
+    o.linear_solver_type = ceres::DENSE_QR;  // nothing to eliminate
+  } else {
+    o.linear_solver_ordering = ordering;
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, &problem, &summary);
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  if (covariance) {
+    std::vector<Eigen::Matrix2d> hbb_inv;
+    Eigen::VectorXd g;
+    const Linearization lin = Linearize(factors, out.positions, constant);
+    if (lin.ok) {
+      Reduce(lin, n, 0.0, &out.s, &g, &hbb_inv);
+      out.cost = lin.cost;
+      out.rows = lin.rows;
+      out.linearized = true;
+    }
+  }
+  return out;
+}
+
+SolveResult Solve(PhotometricSolver solver,
+                  std::vector<Factor>& factors,
+                  const std::vector<double*>& constant,
+                  int max_iterations,
+                  bool covariance = false) {
+  return solver == PhotometricSolver::kReducedLm
+             ? SolveReducedLm(factors, constant, max_iterations)
+             : SolveCeres(factors, constant, max_iterations, covariance);
+}
+
 }  // namespace
 
 PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int64_t t_ns) {
@@ -838,7 +930,8 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     std::vector<double*> constant = {key_.position.data()};
     for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
     step.iterations +=
-        Solve(factors, constant, std::min(options_.max_iterations, kCoarseIterations)).iterations;
+        Solve(options_.solver, factors, constant, std::min(options_.max_iterations, kCoarseIterations))
+            .iterations;
   }
   // Level 0: the whole window.
   std::vector<Factor> factors;
@@ -861,7 +954,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   }
   SolveResult solved;
   if (newest_cameras > 0) {
-    solved = Solve(factors, constant, options_.max_iterations);
+    solved = Solve(options_.solver, factors, constant, options_.max_iterations, true);
     step.iterations += solved.iterations;
   }
   PhotometricFrameState& last = *all[newest];
@@ -1042,7 +1135,7 @@ int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& i
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
-  return Solve(factors, constant, options_.max_iterations).iterations;
+  return Solve(options_.solver, factors, constant, options_.max_iterations).iterations;
 }
 
 int SolvePhotometricBatch(const Rig& rig,
@@ -1062,7 +1155,9 @@ int SolvePhotometricBatch(const Rig& rig,
   all[0]->is_key = true;
   builder.Keys(*all[0], all, 1, 0, &factors);
   builder.Velocity(all, 2, &factors);
-  return Solve(factors, {all[0]->position.data()}, 10 * options.max_iterations).iterations;
+  // The reference the window is tested against: always Ceres.
+  return SolveCeres(factors, {all[0]->position.data()}, 10 * options.max_iterations, false)
+      .iterations;
 }
 
 bool PhotometricPairResiduals(const Rig& rig,

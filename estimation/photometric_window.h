@@ -27,9 +27,9 @@
 //   r = (2 / (dt1 + dt2)) ((X_k+1 - X_k)/dt2 - (X_k - X_k-1)/dt1) / accel_sigma   (an
 //   acceleration in units of its standard deviation).
 //
-// Solver: Levenberg-Marquardt on the brightness-reduced normal equations of the positions (each
-// factor's brightness block is private to it and eliminated locally), not Ceres' general sparse
-// solver, whose per-evaluation overhead cost as much as the residuals (bench_geometry).
+// Solver: Ceres by default; optionally the same Levenberg-Marquardt on the brightness-reduced
+// normal equations (PhotometricSolver). The covariance of the newest position comes from one
+// linearisation at the solution, brightness eliminated (Schur complement), either way.
 // Pyramids: on the coarse levels only the newest position (and its brightness) is solved, from
 // the newest pair, the older ones held; level 0 solves the whole window. The coarse levels are
 // there to catch a motion larger than the patch from the constant-velocity prediction; the
@@ -76,6 +76,17 @@
 namespace collinear {
 
 enum class PhotometricLoss { kNone, kHuber, kCauchy };
+// The least-squares solver of the window (the batch always uses Ceres):
+//   kCeres      Ceres (Levenberg-Marquardt, DENSE_SCHUR with the brightness blocks eliminated
+//               first: each is private to one pair or key factor);
+//   kReducedLm  the same Levenberg-Marquardt written out on the brightness-reduced 3K x 3K
+//               system, reusing the normal blocks of factors whose positions have settled
+//               (moved < 1 um) for the rest of the solve: no per-evaluation overhead of a
+//               general sparse solver. Tested equal to kCeres; faster (bench_geometry).
+enum class PhotometricSolver { kCeres, kReducedLm };
+const char* PhotometricSolverName(PhotometricSolver solver);  // "ceres", "reduced-lm"
+// Throws InputError for an unknown name.
+PhotometricSolver PhotometricSolverFromName(const std::string& name);
 const char* PhotometricLossName(PhotometricLoss loss);  // "none", "huber", "cauchy"
 // Throws InputError for an unknown name.
 PhotometricLoss PhotometricLossFromName(const std::string& name);
@@ -98,6 +109,7 @@ struct PhotometricWindowOptions {
   PhotometricWarp warp = PhotometricWarp::kAffine;
   // Normal of the target's local surface (object frame, any length); zero: facing each camera.
   Eigen::Vector3d surface_normal = Eigen::Vector3d::Zero();
+  PhotometricSolver solver = PhotometricSolver::kCeres;  // see PhotometricSolver
 
   bool Check(std::string* error) const;
 };

@@ -461,6 +461,52 @@ TEST(PhotometricSolversTest, AffineWarpRecoversADepthMotionOfAnObliquePlane) {
   EXPECT_GT(error_px[0][1], 3.0 * error_px[1][1]);
 }
 
+// The reduced Levenberg-Marquardt solves the same problem as Ceres: five frames of exactly
+// shifted textures (a constant-velocity motion), windows of 3 and 5 frames, marginalising.
+TEST(PhotometricSolversTest, ReducedLmAgreesWithCeres) {
+  const Rig rig = Stereo();
+  const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
+  const Eigen::Vector3d velocity(0.0012, -0.0042, 0.0029);  // m per frame
+  std::vector<PhotometricFrame> frames;
+  for (int k = 0; k < 6; ++k) {
+    // A small wobble, so that the constant-velocity prior is not exact.
+    const Eigen::Vector3d xk = x + k * velocity + 0.0004 * std::sin(1.7 * k) * Eigen::Vector3d(1, 0, 1);
+    PhotometricFrame f;
+    for (const Camera& c : rig.cameras) {
+      PixelPoint p0, p1;
+      EXPECT_EQ(c.ProjectToPixel(x, &p0), ProjectionStatus::kOk);
+      EXPECT_EQ(c.ProjectToPixel(xk, &p1), ProjectionStatus::kOk);
+      f.push_back(std::make_shared<PhotometricPyramid>(Texture(964, 1292, p1.c - p0.c, p1.r - p0.r)));
+    }
+    frames.push_back(f);
+  }
+  for (const int window : {3, 5}) {
+    std::vector<Eigen::Vector3d> result[2];
+    for (const PhotometricSolver solver : {PhotometricSolver::kCeres, PhotometricSolver::kReducedLm}) {
+      PhotometricWindowOptions o;
+      o.window = window;
+      o.pyramid_levels = 2;
+      o.solver = solver;
+      PhotometricWindow w(rig, o);
+      w.Start(frames[0], x, 0);
+      for (int k = 1; k < 6; ++k) {
+        const PhotometricWindowStep step = w.Add(frames[k], k * 100000000LL);
+        ASSERT_TRUE(step.ok) << step.why;
+        result[solver == PhotometricSolver::kReducedLm ? 1 : 0].push_back(step.position);
+      }
+    }
+    double worst = 0.0;
+    for (size_t k = 0; k < result[0].size(); ++k) {
+      worst = std::max(worst, PxEquivalent(rig, result[0][k], result[1][k] - result[0][k]));
+    }
+    std::printf("K=%d: reduced LM vs Ceres, worst frame %.2e px-equivalent\n", window, worst);
+    EXPECT_LT(worst, 5e-4) << "K=" << window;  // the settle bound, 1 um
+  }
+  EXPECT_EQ(PhotometricSolverFromName("reduced-lm"), PhotometricSolver::kReducedLm);
+  EXPECT_STREQ(PhotometricSolverName(PhotometricSolver::kCeres), "ceres");
+  EXPECT_THROW(PhotometricSolverFromName("gauss"), InputError);
+}
+
 TEST(PhotometricOptionsTest, CheckNamesTheField) {
   PhotometricWindowOptions o;
   std::string error;
