@@ -4,8 +4,9 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SparseCore>
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 
 #include "estimation/errors.h"
@@ -32,6 +33,16 @@ PhotometricLoss PhotometricLossFromName(const std::string& name) {
   throw InputError("", 0, "loss", "unknown loss '" + name + "' (none|huber|cauchy)");
 }
 
+const char* PhotometricSolverName(PhotometricSolver solver) {
+  return solver == PhotometricSolver::kReducedLm ? "reduced-lm" : "ceres";
+}
+
+PhotometricSolver PhotometricSolverFromName(const std::string& name) {
+  if (name == "ceres") return PhotometricSolver::kCeres;
+  if (name == "reduced-lm") return PhotometricSolver::kReducedLm;
+  throw InputError("", 0, "solver", "unknown solver '" + name + "' (ceres|reduced-lm)");
+}
+
 bool PhotometricWindowOptions::Check(std::string* error) const {
   auto fail = [&](const char* what) {
     if (error != nullptr) *error = what;
@@ -44,6 +55,7 @@ bool PhotometricWindowOptions::Check(std::string* error) const {
   if (!(accel_sigma_m_per_s2 > 0.0)) return fail("accel_sigma_m_per_s2 must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(rekey_rms_ratio > 0.0)) return fail("rekey_rms_ratio must be > 0");
+  if (!surface_normal.allFinite()) return fail("surface_normal must be finite");
   return true;
 }
 
@@ -98,6 +110,7 @@ class PairCost : public ceres::CostFunction {
            const PhotometricImage* prev,
            const PhotometricImage* next,
            std::vector<Eigen::Vector3d> offsets_m,
+           std::vector<PatchPlane> planes,
            const std::vector<Eigen::Vector2d>* pixels,
            double scale,
            double half_px,
@@ -109,6 +122,7 @@ class PairCost : public ceres::CostFunction {
         prev_sampler_(*prev),
         next_sampler_(*next),
         offsets_m_(std::move(offsets_m)),
+        planes_(std::move(planes)),
         pixels_(pixels),
         scale_(scale),
         half_px_(half_px),
@@ -132,53 +146,93 @@ class PairCost : public ceres::CostFunction {
   }
 
  private:
+  // The samples of one side of the pair at one position: per pixel row (patch j, pixel i) the
+  // value and the derivative of the value with respect to that side's position (grey levels per
+  // m: the bicubic gradient times the Jacobian of the sampled position).
+  struct Side {
+    bool valid = false;  // filled for `x`
+    bool ok = false;     // every patch projects and lies inside the image
+    std::array<double, 3> x{};
+    std::vector<double> f;
+    std::vector<Eigen::RowVector3d> d;
+  };
+
+  // Samples the earlier frame (square grid) or the later one (warped grid) at x, unless cached:
+  // Ceres evaluates a point's residuals, then its Jacobians; the key frame's and, on the coarse
+  // levels, the held frames' positions do not change at all. Not thread-safe: the solvers run
+  // Ceres with one thread.
+  const Side& Sample(const double* x, bool later) const {
+    Side& side = later ? next_cache_ : prev_cache_;
+    if (side.valid && side.x[0] == x[0] && side.x[1] == x[1] && side.x[2] == x[2]) return side;
+    side.valid = true;
+    side.ok = false;
+    for (int k = 0; k < 3; ++k) side.x[k] = x[k];
+    const size_t np = pixels_->size();
+    side.f.resize(offsets_m_.size() * np);
+    side.d.resize(offsets_m_.size() * np);
+    const Eigen::Map<const Eigen::Vector3d> xm(x);
+    const PhotometricImage& image = later ? *next_ : *prev_;
+    const PhotometricSampler& sampler = later ? next_sampler_ : prev_sampler_;
+    for (size_t j = 0; j < offsets_m_.size(); ++j) {
+      PatchWarp w;
+      if (later) {
+        if (WarpPatch(*camera_, xm + offsets_m_[j], planes_[j], &w) != ProjectionStatus::kOk) {
+          return side;
+        }
+      } else if (ProjectPixelWithJacobian(*camera_, xm + offsets_m_[j], &w.centre, &w.d_centre) !=
+                 ProjectionStatus::kOk) {
+        return side;
+      }
+      const double c0 = w.centre.c * scale_, r0 = w.centre.r * scale_;
+      if (!image.Contains(c0, r0, w.Extent(half_px_))) return side;
+      const Eigen::Matrix<double, 2, 3> jc = w.d_centre * scale_;
+      for (size_t i = 0; i < np; ++i) {
+        const Eigen::Vector2d& o = (*pixels_)[i];
+        const Eigen::Vector2d q = w.a * o;
+        double g_c, g_r;
+        const size_t row = j * np + i;
+        sampler.ValueAndGradient(c0 + q.x(), r0 + q.y(), &side.f[row], &g_c, &g_r);
+        const Eigen::Matrix<double, 2, 3> jo = jc + o.x() * w.d_a[0] + o.y() * w.d_a[1];
+        side.d[row] = g_c * jo.row(0) + g_r * jo.row(1);
+      }
+    }
+    side.ok = true;
+    return side;
+  }
+
   bool Compute(double const* const* parameters,
                double* residuals,
                double** jacobians,
                bool robust) const {
-    const Eigen::Map<const Eigen::Vector3d> xp(parameters[0]), xn(parameters[1]);
     const double a = affine_ ? parameters[2][0] : 1.0;
     const double b = affine_ ? parameters[2][1] : 0.0;
     const bool want_jp = jacobians != nullptr && jacobians[0] != nullptr;
     const bool want_jn = jacobians != nullptr && jacobians[1] != nullptr;
     const bool want_jab = jacobians != nullptr && affine_ && jacobians[2] != nullptr;
-    const size_t np = pixels_->size();
-    for (size_t j = 0; j < offsets_m_.size(); ++j) {
-      PixelPoint pp, pn;
-      Eigen::Matrix<double, 2, 3> jp, jn;
-      if (ProjectPixelWithJacobian(*camera_, xp + offsets_m_[j], &pp, &jp) !=
-              ProjectionStatus::kOk ||
-          ProjectPixelWithJacobian(*camera_, xn + offsets_m_[j], &pn, &jn) !=
-              ProjectionStatus::kOk) {
-        return false;
+    // The earlier frame's patch is the square grid around its centre's projection; the later
+    // frame's is that grid warped (PhotometricWarp) by the plane fixed at construction.
+    const Side& sp = Sample(parameters[0], false);
+    if (!sp.ok) return false;
+    const Side& sn = Sample(parameters[1], true);
+    if (!sn.ok) return false;
+    const int m = num_residuals();
+    for (int row = 0; row < m; ++row) {
+      const double fp = sp.f[row];
+      const double e = sn.f[row] - (a * fp + b);
+      double e_out = e, rw = 1.0;
+      if (robust) robust_.Apply(e, &e_out, &rw);
+      residuals[row] = e_out;
+      if (want_jp) {
+        const Eigen::RowVector3d& d = sp.d[row];
+        for (int k = 0; k < 3; ++k) jacobians[0][row * 3 + k] = -a * rw * d[k];
       }
-      const double cp = pp.c * scale_, rp = pp.r * scale_;
-      const double cn = pn.c * scale_, rn = pn.r * scale_;
-      if (!prev_->Contains(cp, rp, half_px_) || !next_->Contains(cn, rn, half_px_)) return false;
-      jp *= scale_;
-      jn *= scale_;
-      for (size_t i = 0; i < np; ++i) {
-        const Eigen::Vector2d& o = (*pixels_)[i];
-        double fp, gpc, gpr, fn, gnc, gnr;
-        prev_sampler_.ValueAndGradient(cp + o.x(), rp + o.y(), &fp, &gpc, &gpr);
-        next_sampler_.ValueAndGradient(cn + o.x(), rn + o.y(), &fn, &gnc, &gnr);
-        const double e = fn - (a * fp + b);
-        const size_t row = j * np + i;
-        double e_out = e, w = 1.0;
-        if (robust) robust_.Apply(e, &e_out, &w);
-        residuals[row] = e_out;
-        if (want_jp) {
-          const Eigen::RowVector3d d = -a * w * (gpc * jp.row(0) + gpr * jp.row(1));
-          for (int k = 0; k < 3; ++k) jacobians[0][row * 3 + k] = d[k];
-        }
-        if (want_jn) {
-          const Eigen::RowVector3d d = w * (gnc * jn.row(0) + gnr * jn.row(1));
-          for (int k = 0; k < 3; ++k) jacobians[1][row * 3 + k] = d[k];
-        }
-        if (want_jab) {
-          jacobians[2][row * 2 + 0] = -w * fp;
-          jacobians[2][row * 2 + 1] = -w;
-        }
+      if (want_jn) {
+        const Eigen::RowVector3d& d = sn.d[row];
+        for (int k = 0; k < 3; ++k) jacobians[1][row * 3 + k] = rw * d[k];
+      }
+      if (want_jab) {
+        jacobians[2][row * 2 + 0] = -rw * fp;
+        jacobians[2][row * 2 + 1] = -rw;
       }
     }
     return true;
@@ -189,10 +243,12 @@ class PairCost : public ceres::CostFunction {
   const PhotometricImage* next_;
   PhotometricSampler prev_sampler_, next_sampler_;
   std::vector<Eigen::Vector3d> offsets_m_;
+  std::vector<PatchPlane> planes_;  // per target patch, from the earlier frame's position
   const std::vector<Eigen::Vector2d>* pixels_;
   double scale_, half_px_;
   RobustPixel robust_;
   bool affine_;
+  mutable Side prev_cache_, next_cache_;
 };
 
 // Constant-velocity prior over three consecutive positions (see the header).
@@ -295,6 +351,7 @@ struct Builder {
     const Camera& camera = rig.cameras[c];
     const Eigen::Map<const Eigen::Vector3d> xp(prev.position.data()), xn(next.position.data());
     std::vector<Eigen::Vector3d> visible;
+    std::vector<PatchPlane> planes;
     for (const Eigen::Vector3d& d : offsets) {
       PixelPoint pp, pn;
       if (ProjectPixelWithJacobian(camera, xp + d, &pp, nullptr) != ProjectionStatus::kOk ||
@@ -306,11 +363,16 @@ struct Builder {
       if (ip.Contains(pp.c * scale, pp.r * scale, margin) &&
           in.Contains(pn.c * scale, pn.r * scale, margin)) {
         visible.push_back(d);
+        planes.emplace_back();
+        // A plane seen edge-on falls back to the translation warp for this patch.
+        MakePatchPlane(camera, xp + d, options.surface_normal, options.patch_half_px / scale,
+                       options.warp, &planes.back());
       }
     }
     if (visible.empty()) return nullptr;
-    return std::make_unique<PairCost>(&camera, &ip, &in, std::move(visible), &pixels, scale,
-                                      options.patch_half_px, robust, options.affine_brightness);
+    return std::make_unique<PairCost>(&camera, &ip, &in, std::move(visible), std::move(planes),
+                                      &pixels, scale, options.patch_half_px, robust,
+                                      options.affine_brightness);
   }
 
   // Pair factors for frames[k-1] -> frames[k], k in [first, size).
@@ -383,30 +445,29 @@ struct Builder {
 // convergence basin of the next finer level.
 constexpr int kCoarseIterations = 4;
 
+// The solver's tolerances (Ceres' defaults where they apply). Positions are ~500 m in norm: a
+// relative step of 1e-9 is 0.5 um, 3e-4 px at 2.3 m, far below the accuracy; tighter
+// tolerances only spend iterations.
+struct SolverOptionsLite {
+  double function_tolerance = 1e-6;   // relative cost decrease
+  double parameter_tolerance = 1e-9;  // step relative to the parameters' norm
+  double initial_lambda = 1e-4;       // Levenberg-Marquardt damping (Ceres: 1 / radius 1e4)
+};
+
 ceres::Solver::Options SolverOptions(int max_iterations) {
+  const SolverOptionsLite tol;
   ceres::Solver::Options o;
-  o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // The brightness blocks are private to their factors: eliminated first (Schur), leaving the
+  // small dense system of the positions (the ordering is set per problem in SolveCeres).
+  o.linear_solver_type = ceres::DENSE_SCHUR;
   o.max_num_iterations = max_iterations;
-  // Positions are ~500 m in norm: a relative step of 1e-9 is 0.5 um, 3e-4 px at 2.3 m, far below
-  // the accuracy; tighter tolerances only spend iterations (measured in bench_geometry).
-  o.function_tolerance = 1e-6;  // Ceres' default: relative cost change
-  o.parameter_tolerance = 1e-9;
+  o.function_tolerance = tol.function_tolerance;
+  o.parameter_tolerance = tol.parameter_tolerance;
   o.gradient_tolerance = 1e-12;
+  o.initial_trust_region_radius = 1.0 / tol.initial_lambda;
   o.num_threads = 1;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
-  return o;
-}
-
-// Adds the factors to a problem that does not own them (they stay in `factors`).
-void AddToProblem(std::vector<Factor>& factors, ceres::Problem* problem) {
-  for (Factor& f : factors) problem->AddResidualBlock(f.cost.get(), nullptr, f.blocks);
-}
-
-ceres::Problem::Options NotOwning() {
-  ceres::Problem::Options o;
-  o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   return o;
 }
 
@@ -484,18 +545,335 @@ std::vector<Eigen::Vector3d> PhotometricWindow::positions() const {
 
 namespace {
 
-// Solves the factors; returns Ceres' iteration count.
-int Solve(std::vector<Factor>& factors,
-          const std::vector<double*>& constant,
-          int max_iterations,
-          ceres::Problem* problem) {
-  AddToProblem(factors, problem);
+// The window's least-squares solve. The problem is tiny and has one structure: position blocks
+// (3) shared by the factors, and a brightness block (2) private to each pair or key factor. So
+// instead of a general sparse solver (Ceres, measured: its per-evaluation overhead of zeroing,
+// validating and scaling the block-sparse Jacobian cost as much as the residuals), each
+// iteration forms every factor's small normal block once, eliminates its brightness block
+// locally (Schur complement) and solves the dense 3K x 3K system of the positions:
+// Levenberg-Marquardt with Marquardt's diagonal scaling, accepting a step when the cost
+// decreases. Stops like Ceres with its tolerances (SolverOptions): relative cost decrease below
+// 1e-6, step below 1e-9 of the parameters' norm, or max_iterations steps tried.
+struct FactorNormal {
+  std::vector<int> columns;  // per position block of the factor: its first global column, or -1
+  double* brightness = nullptr;  // the factor's free brightness block (2), or null
+  Eigen::MatrixXd h;         // J^T J over [free positions..., brightness]
+  Eigen::VectorXd g;         // J^T r
+  double cost = 0.0;         // 0.5 |r|^2
+  int rows = 0;
+};
+
+struct Linearization {
+  bool ok = false;
+  double cost = 0.0;  // 0.5 sum r^2
+  int rows = 0;
+  // Shared, so that an iteration reuses the blocks of factors whose parameters did not move.
+  std::vector<std::shared_ptr<const FactorNormal>> normals;
+};
+
+struct SolveResult {
+  int iterations = 0;
+  double cost = 0.0;  // at the solution
+  int rows = 0;       // residuals
+  int unknowns = 0;   // free parameters, positions and brightness
+  std::vector<double*> positions;  // the free position blocks, in the order of s's columns
+  Eigen::MatrixXd s;  // J^T J of the positions with the brightness eliminated, at the solution
+  bool linearized = false;
+};
+
+// unchanged (optional): per factor, true when none of its parameters moved since `previous`,
+// whose normal block is then reused.
+Linearization Linearize(std::vector<Factor>& factors,
+                        const std::vector<double*>& positions,
+                        const std::vector<double*>& constant,
+                        const Linearization* previous = nullptr,
+                        const std::vector<char>* unchanged = nullptr) {
+  Linearization lin;
+  lin.normals.resize(factors.size());
+  auto is_constant = [&](const double* b) {
+    return std::find(constant.begin(), constant.end(), b) != constant.end();
+  };
+  for (size_t fi = 0; fi < factors.size(); ++fi) {
+    Factor& f = factors[fi];
+    if (previous != nullptr && (*unchanged)[fi]) {
+      lin.normals[fi] = previous->normals[fi];
+      lin.cost += lin.normals[fi]->cost;
+      lin.rows += lin.normals[fi]->rows;
+      continue;
+    }
+    auto normal = std::make_shared<FactorNormal>();
+    FactorNormal& fn = *normal;
+    lin.normals[fi] = normal;
+    const std::vector<int32_t>& sizes = f.cost->parameter_block_sizes();
+    const int m = f.cost->num_residuals();
+    int width = 0;
+    std::vector<int> local(f.blocks.size(), -1);  // first local column of each free block
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (is_constant(f.blocks[b])) continue;
+      local[b] = width;
+      width += sizes[b];
+    }
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> j(m, width);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jb(f.blocks.size());
+    std::vector<double*> jp(f.blocks.size(), nullptr);
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (local[b] < 0) continue;
+      jb[b].resize(m, sizes[b]);
+      jp[b] = jb[b].data();
+    }
+    Eigen::VectorXd r(m);
+    if (!f.cost->Evaluate(f.blocks.data(), r.data(), jp.data())) return lin;
+    // Columns: free positions first (in block order), then the brightness block.
+    int col = 0;
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (local[b] < 0 || sizes[b] != 3) continue;
+      j.middleCols(col, 3) = jb[b];
+      col += 3;
+      const auto it = std::find(positions.begin(), positions.end(), f.blocks[b]);
+      fn.columns.push_back(static_cast<int>(it - positions.begin()) * 3);
+    }
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (local[b] < 0 || sizes[b] != 2) continue;
+      j.middleCols(col, 2) = jb[b];
+      col += 2;
+      fn.brightness = f.blocks[b];
+    }
+    fn.h.noalias() = j.transpose() * j;
+    fn.g.noalias() = j.transpose() * r;
+    fn.cost = 0.5 * r.squaredNorm();
+    fn.rows = m;
+    lin.cost += fn.cost;
+    lin.rows += m;
+  }
+  lin.ok = true;
+  return lin;
+}
+
+// The reduced system of the positions with damping lambda (Marquardt: lambda diag(H)); fills
+// the per-factor pieces needed to recover the brightness steps.
+void Reduce(const Linearization& lin, int n, double lambda, Eigen::MatrixXd* s, Eigen::VectorXd* g,
+            std::vector<Eigen::Matrix2d>* hbb_inv) {
+  s->setZero(n, n);
+  g->setZero(n);
+  hbb_inv->assign(lin.normals.size(), Eigen::Matrix2d::Zero());
+  for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
+    const FactorNormal& fn = *lin.normals[fi];
+    const int np = static_cast<int>(fn.columns.size()) * 3;
+    // At most three positions per factor (the constant-velocity triple): no heap allocation.
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 9, 9>;
+    Small hxx = fn.h.topLeftCorner(np, np);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 9, 1> gx = fn.g.head(np);
+    if (fn.brightness != nullptr) {
+      Eigen::Matrix2d hbb = fn.h.bottomRightCorner<2, 2>();
+      hbb.diagonal() *= 1.0 + lambda;
+      // A flat patch makes (a, b) degenerate: a tiny ridge keeps the elimination finite.
+      hbb.diagonal().array() += 1e-12 * (1.0 + hbb.diagonal().cwiseAbs().maxCoeff());
+      const Eigen::Matrix2d inv = hbb.inverse();
+      (*hbb_inv)[fi] = inv;
+      const Eigen::Matrix<double, Eigen::Dynamic, 2, 0, 9, 2> hxb = fn.h.topRightCorner(np, 2);
+      hxx.noalias() -= hxb * inv * hxb.transpose();
+      gx.noalias() -= hxb * (inv * fn.g.tail<2>());
+    }
+    for (size_t a = 0; a < fn.columns.size(); ++a) {
+      g->segment<3>(fn.columns[a]) += gx.segment<3>(3 * a);
+      for (size_t b = 0; b < fn.columns.size(); ++b) {
+        s->block<3, 3>(fn.columns[a], fn.columns[b]) += hxx.block<3, 3>(3 * a, 3 * b);
+      }
+    }
+  }
+}
+
+Eigen::VectorXd PositionDiagonal(const Linearization& lin, int n) {
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
+  for (const auto& fn : lin.normals) {
+    for (size_t a = 0; a < fn->columns.size(); ++a) {
+      d.segment<3>(fn->columns[a]) += fn->h.diagonal().segment<3>(3 * a);
+    }
+  }
+  return d;
+}
+
+// The free position and brightness blocks of the factors.
+void FreeBlocks(const std::vector<Factor>& factors,
+                const std::vector<double*>& constant,
+                std::vector<double*>* positions,
+                std::vector<double*>* brightness) {
+  for (const Factor& f : factors) {
+    const std::vector<int32_t>& sizes = f.cost->parameter_block_sizes();
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      double* p = f.blocks[b];
+      if (std::find(constant.begin(), constant.end(), p) != constant.end()) continue;
+      std::vector<double*>& list = sizes[b] == 3 ? *positions : *brightness;
+      if (std::find(list.begin(), list.end(), p) == list.end()) list.push_back(p);
+    }
+  }
+}
+
+SolveResult SolveReducedLm(std::vector<Factor>& factors,
+                           const std::vector<double*>& constant,
+                           int max_iterations) {
+  SolveResult out;
+  std::vector<double*> brightness;
+  FreeBlocks(factors, constant, &out.positions, &brightness);
+  const int n = static_cast<int>(out.positions.size()) * 3;
+  out.unknowns = n + 2 * static_cast<int>(brightness.size());
+  Linearization lin = Linearize(factors, out.positions, constant);
+  if (!lin.ok || n == 0) return out;
+  const SolverOptionsLite tol;
+  double lambda = tol.initial_lambda;
+  Eigen::MatrixXd s;
+  Eigen::VectorXd g;
+  std::vector<Eigen::Matrix2d> hbb_inv;
+  // Warm start: the older frames of a window come converged from the previous solve, so after a
+  // step a position that moved less than kSettleM is held for the rest of this solve (with the
+  // brightness of factors that touch only held positions): its factors are not re-sampled.
+  constexpr double kSettleM = 1e-6;  // 1 um, ~5e-4 px at 2.3 m
+  std::vector<char> active(out.positions.size(), 1);
+  for (int it = 0; it < max_iterations; ++it) {
+    ++out.iterations;
+    Reduce(lin, n, lambda, &s, &g, &hbb_inv);
+    const Eigen::VectorXd diag = PositionDiagonal(lin, n);
+    s.diagonal() += lambda * diag;
+    // Held positions: their rows and columns become the identity with a zero right-hand side.
+    for (size_t k = 0; k < active.size(); ++k) {
+      if (active[k]) continue;
+      s.middleRows(3 * k, 3).setZero();
+      s.middleCols(3 * k, 3).setZero();
+      s.block<3, 3>(3 * k, 3 * k).setIdentity();
+      g.segment<3>(3 * k).setZero();
+    }
+    const Eigen::VectorXd dx = s.ldlt().solve(-g);
+    if (!dx.allFinite()) {
+      lambda *= 10.0;
+      continue;
+    }
+    // Factors whose positions are all held keep their parameters and their normal block.
+    std::vector<char> unchanged(lin.normals.size(), 0);
+    for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
+      bool moving = false;
+      for (int c : lin.normals[fi]->columns) moving = moving || (c >= 0 && active[c / 3]);
+      unchanged[fi] = moving ? 0 : 1;
+    }
+    // Save, step, evaluate.
+    std::vector<std::array<double, 3>> saved_x(out.positions.size());
+    double x_norm2 = 0.0;
+    for (size_t k = 0; k < out.positions.size(); ++k) {
+      for (int d = 0; d < 3; ++d) {
+        saved_x[k][d] = out.positions[k][d];
+        x_norm2 += out.positions[k][d] * out.positions[k][d];
+        out.positions[k][d] += dx[3 * k + d];
+      }
+    }
+    std::vector<std::pair<double*, std::array<double, 2>>> saved_b;
+    double step_norm2 = dx.squaredNorm();
+    for (size_t fi = 0; fi < lin.normals.size(); ++fi) {
+      const FactorNormal& fn = *lin.normals[fi];
+      if (fn.brightness == nullptr || unchanged[fi]) continue;
+      const int np = static_cast<int>(fn.columns.size()) * 3;
+      Eigen::VectorXd dxf(np);
+      for (size_t a = 0; a < fn.columns.size(); ++a) dxf.segment<3>(3 * a) = dx.segment<3>(fn.columns[a]);
+      const Eigen::Vector2d db =
+          -hbb_inv[fi] * (fn.g.tail<2>() + fn.h.bottomLeftCorner(2, np) * dxf);
+      saved_b.push_back({fn.brightness, {fn.brightness[0], fn.brightness[1]}});
+      x_norm2 += fn.brightness[0] * fn.brightness[0] + fn.brightness[1] * fn.brightness[1];
+      fn.brightness[0] += db[0];
+      fn.brightness[1] += db[1];
+      step_norm2 += db.squaredNorm();
+    }
+    Linearization trial = Linearize(factors, out.positions, constant, &lin, &unchanged);
+    if (trial.ok && trial.cost < lin.cost) {
+      const double decrease = (lin.cost - trial.cost) / std::max(lin.cost, 1e-300);
+      lin = std::move(trial);
+      bool any_active = false;
+      for (size_t k = 0; k < active.size(); ++k) {
+        if (dx.segment<3>(3 * k).norm() < kSettleM) active[k] = 0;
+        any_active = any_active || active[k];
+      }
+      if (!any_active) break;  // every position settled
+      lambda = std::max(lambda / 3.0, 1e-12);
+      if (decrease < tol.function_tolerance ||
+          std::sqrt(step_norm2) <= tol.parameter_tolerance * (std::sqrt(x_norm2) + tol.parameter_tolerance)) {
+        break;
+      }
+      continue;
+    }
+    // Rejected: restore and damp more.
+    for (size_t k = 0; k < out.positions.size(); ++k) {
+      for (int d = 0; d < 3; ++d) out.positions[k][d] = saved_x[k][d];
+    }
+    for (auto& [p, v] : saved_b) {
+      p[0] = v[0];
+      p[1] = v[1];
+    }
+    if (std::sqrt(step_norm2) <= tol.parameter_tolerance * (std::sqrt(x_norm2) + tol.parameter_tolerance)) {
+      break;  // no smaller step can help
+    }
+    lambda *= 10.0;
+  }
+  // The undamped reduced system at the solution, for the covariance.
+  Reduce(lin, n, 0.0, &out.s, &g, &hbb_inv);
+  out.cost = lin.cost;
+  out.rows = lin.rows;
+  out.linearized = true;
+  return out;
+}
+
+// The same problem solved by Ceres; the reduced system at its solution for the covariance
+// (when `covariance`).
+SolveResult SolveCeres(std::vector<Factor>& factors,
+                       const std::vector<double*>& constant,
+                       int max_iterations,
+                       bool covariance) {
+  SolveResult out;
+  std::vector<double*> brightness;
+  FreeBlocks(factors, constant, &out.positions, &brightness);
+  const int n = static_cast<int>(out.positions.size()) * 3;
+  out.unknowns = n + 2 * static_cast<int>(brightness.size());
+  if (n == 0) return out;
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (Factor& f : factors) problem.AddResidualBlock(f.cost.get(), nullptr, f.blocks);
   for (double* c : constant) {
-    if (problem->HasParameterBlock(c)) problem->SetParameterBlockConstant(c);
+    if (problem.HasParameterBlock(c)) problem.SetParameterBlockConstant(c);
+  }
+  ceres::Solver::Options o = SolverOptions(max_iterations);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (double* b : brightness) ordering->AddElementToGroup(b, 0);
+  for (double* p : out.positions) ordering->AddElementToGroup(p, 1);
+  for (double* c : constant) {
+    if (problem.HasParameterBlock(c)) ordering->AddElementToGroup(c, 1);
+  }
+  if (brightness.empty()) {
+    o.linear_solver_type = ceres::DENSE_QR;  // nothing to eliminate
+  } else {
+    o.linear_solver_ordering = ordering;
   }
   ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(max_iterations), problem, &summary);
-  return static_cast<int>(summary.iterations.size()) - 1;
+  ceres::Solve(o, &problem, &summary);
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  if (covariance) {
+    std::vector<Eigen::Matrix2d> hbb_inv;
+    Eigen::VectorXd g;
+    const Linearization lin = Linearize(factors, out.positions, constant);
+    if (lin.ok) {
+      Reduce(lin, n, 0.0, &out.s, &g, &hbb_inv);
+      out.cost = lin.cost;
+      out.rows = lin.rows;
+      out.linearized = true;
+    }
+  }
+  return out;
+}
+
+SolveResult Solve(PhotometricSolver solver,
+                  std::vector<Factor>& factors,
+                  const std::vector<double*>& constant,
+                  int max_iterations,
+                  bool covariance = false) {
+  return solver == PhotometricSolver::kReducedLm
+             ? SolveReducedLm(factors, constant, max_iterations)
+             : SolveCeres(factors, constant, max_iterations, covariance);
 }
 
 }  // namespace
@@ -551,9 +929,9 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     builder.Velocity(all, newest, &factors);
     std::vector<double*> constant = {key_.position.data()};
     for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
-    ceres::Problem problem(NotOwning());
     step.iterations +=
-        Solve(factors, constant, std::min(options_.max_iterations, kCoarseIterations), &problem);
+        Solve(options_.solver, factors, constant, std::min(options_.max_iterations, kCoarseIterations))
+            .iterations;
   }
   // Level 0: the whole window.
   std::vector<Factor> factors;
@@ -574,9 +952,10 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
-  ceres::Problem problem(NotOwning());
+  SolveResult solved;
   if (newest_cameras > 0) {
-    step.iterations += Solve(factors, constant, options_.max_iterations, &problem);
+    solved = Solve(options_.solver, factors, constant, options_.max_iterations, true);
+    step.iterations += solved.iterations;
   }
   PhotometricFrameState& last = *all[newest];
   step.position = Eigen::Vector3d(last.position[0], last.position[1], last.position[2]);
@@ -590,34 +969,18 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
       step.photometric_rms[f.camera] = std::sqrt(r.squaredNorm() / r.size());
     }
   }
-  // Covariance of the newest position: sigma0_hat^2 (J^T J)^-1 over the free blocks.
-  if (newest_cameras > 0) {
-    std::vector<double*> blocks;
-    problem.GetParameterBlocks(&blocks);
-    std::vector<double*> free;
-    int newest_column = -1, n = 0;
-    for (double* b : blocks) {
-      if (problem.IsParameterBlockConstant(b)) continue;
-      if (b == last.position.data()) newest_column = n;
-      free.push_back(b);
-      n += problem.ParameterBlockSize(b);
-    }
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = free;
-    eo.num_threads = 1;
-    double cost = 0.0;
-    ceres::CRSMatrix crs;
-    if (newest_column >= 0 && problem.Evaluate(eo, &cost, nullptr, nullptr, &crs)) {
-      Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> j(
-          crs.num_rows, crs.num_cols, static_cast<int>(crs.values.size()), crs.rows.data(),
-          crs.cols.data(), crs.values.data());
-      const Eigen::MatrixXd h = Eigen::MatrixXd(j.transpose() * j);
-      const int redundancy = crs.num_rows - n;
-      step.sigma0 = redundancy > 0 ? std::sqrt(2.0 * cost / redundancy) : 0.0;
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+  // Covariance of the newest position: sigma0_hat^2 (J^T J)^-1 over the free blocks, whose
+  // positions' block is the inverse of the brightness-reduced system (Schur complement).
+  if (newest_cameras > 0 && solved.linearized) {
+    const auto it = std::find(solved.positions.begin(), solved.positions.end(), last.position.data());
+    if (it != solved.positions.end()) {
+      const int newest_column = static_cast<int>(it - solved.positions.begin()) * 3;
+      const int redundancy = solved.rows - solved.unknowns;
+      step.sigma0 = redundancy > 0 ? std::sqrt(2.0 * solved.cost / redundancy) : 0.0;
+      const int n = static_cast<int>(solved.s.rows());
       Eigen::MatrixXd e = Eigen::MatrixXd::Zero(n, 3);
       for (int k = 0; k < 3; ++k) e(newest_column + k, k) = 1.0;
-      const Eigen::MatrixXd inv = ldlt.solve(e);
+      const Eigen::MatrixXd inv = solved.s.ldlt().solve(e);
       step.covariance = step.sigma0 * step.sigma0 * inv.middleRows(newest_column, 3);
     }
   }
@@ -772,8 +1135,7 @@ int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& i
   for (PhotometricFrameState* f : all) {
     if (f->fixed) constant.push_back(f->position.data());
   }
-  ceres::Problem problem(NotOwning());
-  return Solve(factors, constant, options_.max_iterations, &problem);
+  return Solve(options_.solver, factors, constant, options_.max_iterations).iterations;
 }
 
 int SolvePhotometricBatch(const Rig& rig,
@@ -793,8 +1155,9 @@ int SolvePhotometricBatch(const Rig& rig,
   all[0]->is_key = true;
   builder.Keys(*all[0], all, 1, 0, &factors);
   builder.Velocity(all, 2, &factors);
-  ceres::Problem problem(NotOwning());
-  return Solve(factors, {all[0]->position.data()}, 10 * options.max_iterations, &problem);
+  // The reference the window is tested against: always Ceres.
+  return SolveCeres(factors, {all[0]->position.data()}, 10 * options.max_iterations, false)
+      .iterations;
 }
 
 bool PhotometricPairResiduals(const Rig& rig,
@@ -808,14 +1171,21 @@ bool PhotometricPairResiduals(const Rig& rig,
                               const Eigen::Vector3d& next,
                               const Eigen::Vector2d& brightness,
                               Eigen::VectorXd* residuals,
-                              Eigen::MatrixXd* jacobian) {
+                              Eigen::MatrixXd* jacobian,
+                              const Eigen::Vector3d* plane_reference) {
   std::vector<Eigen::Vector3d> offsets = patch_offsets_m;
   if (offsets.empty()) offsets.push_back(Eigen::Vector3d::Zero());
   const std::vector<Eigen::Vector2d> pixels = PatchOffsets(options.patch_half_px);
   const double scale = std::ldexp(1.0, -level);
+  std::vector<PatchPlane> planes(offsets.size());
+  for (size_t j = 0; j < offsets.size(); ++j) {
+    const Eigen::Vector3d reference = plane_reference != nullptr ? *plane_reference : prev;
+    MakePatchPlane(rig.cameras.at(camera), reference + offsets[j], options.surface_normal,
+                   options.patch_half_px / scale, options.warp, &planes[j]);
+  }
   PairCost cost(&rig.cameras.at(camera), &prev_images.levels.at(level),
-                &next_images.levels.at(level), offsets, &pixels, scale, options.patch_half_px,
-                MakeRobust(options), true);
+                &next_images.levels.at(level), offsets, std::move(planes), &pixels, scale,
+                options.patch_half_px, MakeRobust(options), true);
   const int m = cost.num_residuals();
   double xp[3] = {prev[0], prev[1], prev[2]}, xn[3] = {next[0], next[1], next[2]};
   double ab[2] = {brightness[0], brightness[1]};
