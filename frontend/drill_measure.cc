@@ -594,11 +594,11 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     const double curve = edges12.ok ? edges12.gamma : best_cos * R;
     const double width_error = options.max_width_error;
     auto add_station = [&](double s, double radius, double band, DrillPart part,
-                           double bend = 0.0) {
+                           double bend = 0.0, double station_search = -1.0) {
       Profile p;
       if (!frame_at(s, &p)) return;
       const SilhouetteFit fit =
-          FitSilhouette(image, p, radius, search, band,
+          FitSilhouette(image, p, radius, station_search > 0 ? station_search : search, band,
                         part == DrillPart::kChuck ? width_error : options.max_width_error,
                         bend);
       if (!fit.ok) return;
@@ -635,13 +635,31 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       const double bit_from = 1.5 * drill.stripe_width_m + drill.nose_length_m + 0.015;
       const double bit_to = drill.bit_length_m - 0.03 - 0.015;
       const double bit_r = drill.bit_radius_m * k;
-      // The near half of the bit first: the chuck's direction is good to ~0.5 deg only.
-      const double reach_m = iter == 1 ? bit_from + 0.5 * (bit_to - bit_from) : bit_to;
       if (bit_to > bit_from && bit_r >= 1.5) {
+        // First round on the bit: walk out from the chuck, each station predicted by the line
+        // through the samples so far, the search growing with the distance from the last one
+        // (the chuck's direction alone is good to a degree or two in oblique views).
+        double s_last = 0.0;
         for (int i = 0; i < options.num_bit_profiles; ++i) {
           const double sm = bit_from + (bit_to - bit_from) * (i + 0.5) / options.num_bit_profiles;
-          if (sm > reach_m) break;
-          add_station(f * k * sm, bit_r, 1.0, DrillPart::kBit);
+          const double s_px = f * k * sm;
+          if (iter > 1) {
+            add_station(s_px, bit_r, 1.0, DrillPart::kBit);
+            continue;
+          }
+          const size_t before = points.size();
+          add_station(s_px, bit_r, 1.0, DrillPart::kBit, 0.0,
+                      std::min(6.0, 1.5 + options.walk_search_per_px * (s_px - s_last)));
+          if (points.size() == before) continue;
+          s_last = s_px;
+          std::vector<AxisPoint> walk = points;
+          for (AxisPoint& a : walk) a.weight = 1.0;
+          Vec2 m, uw = u;
+          double rms_w;
+          if (walk.size() >= 2 && FitLine(&walk, &m, &uw, &rms_w)) {
+            u = uw;
+            p0 = m + (p0 - m).dot(u) * u;
+          }
         }
       }
     }
@@ -691,9 +709,9 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       const double xs[2] = {-0.5 * sw, 0.5 * sw};
       const int polarity[2] = {+1, -1};
       for (int j = 0; j < 2; ++j) {
-        const double shift = edges12.ok ? edges12.gamma * (1 - std::sqrt(1 - ln[i] * ln[i])) +
-                                              edges12.beta * ln[i]
-                                        : 0.0;
+        const double sag = 1 - std::sqrt(1 - ln[i] * ln[i]);
+        const double shift =
+            edges12.ok ? edges12.gamma * sag + edges12.beta * ln[i] : best_cos * R * sag;
         const double xg = edges12.ok ? edges12.e0[j] + shift : xs[j];
         const EdgeFit e = FitEdge(image, p, xg, half, half, polarity[j], options.min_contrast_dn);
         if (!e.ok) continue;
@@ -722,6 +740,19 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       return Fail(why, s.str());
     }
     if (f > 1.3) return Fail(why, "white stripe wider than the chuck allows (not the drill?)");
+    if (fit.rms > options.max_edge_rms_px) {
+      std::ostringstream s;
+      s << "white stripe edges not on their ellipses (rms " << fit.rms << " px; occluded?)";
+      return Fail(why, s.str());
+    }
+    // The stripe's foreshortening (sin) and its ellipse (cos) must describe one view angle.
+    const double c_view = fit.gamma / R_img;
+    if (std::abs(f * f + c_view * c_view - 1.0) > options.max_view_inconsistency) {
+      std::ostringstream s;
+      s << "stripe width (sin " << f << ") and curvature (cos " << c_view
+        << ") disagree (occluded?)";
+      return Fail(why, s.str());
+    }
     p0 += (centre_shift / along_scale) * u;
     edges12 = fit;
     // In the new frame the edges sit at -+ width / 2.
@@ -730,11 +761,16 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
   }
   // Final frame at the re-centred chuck.
   if (!chuck_frame()) return Fail(why, "chuck centre outside the distortion domain");
-  // Check the chuck samples against the line.
+  // Check the chuck samples against the line; drop any sample the robust fit kept that is
+  // still far from it.
   {
     const Vec2 nline = Perp(u);
     int rejected = 0;
-    for (const AxisPoint& a : points) {
+    for (AxisPoint& a : points) {
+      const double r = std::abs(nline.dot(a.ideal - p0));
+      if (a.part != DrillPart::kChuck && r > std::max(5 * a.sigma, options.max_bit_offset_px)) {
+        a.weight = 0;
+      }
       if (a.weight <= 0) ++rejected;
       if (a.part == DrillPart::kChuck && a.output &&
           std::abs(nline.dot(a.ideal - p0)) > options.max_line_residual_px) {

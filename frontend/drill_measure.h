@@ -70,6 +70,12 @@ struct DrillMeasureOptions {
   // The black stripes' silhouettes (next to the body's face and the chuck's cap) steer the line
   // with their sigma times this, and are not output.
   double black_stripe_deweight = 4.0;
+  // The first walk along the bit: search half range 1.5 px + this x the distance (px) from the
+  // last bit sample found.
+  double walk_search_per_px = 0.05;
+  double max_edge_rms_px = 0.3;  // the white stripe's edges about their ellipses, px
+  // |sin^2 + cos^2 - 1| of the stripe's width and its ellipse's curvature above this rejects.
+  double max_view_inconsistency = 0.35;
   // Sigma calibration (measured on rendered images, see drill_measure_test) and floors, px.
   double axis_sigma_scale = 1.0;
   double edge_sigma_scale = 1.0;
