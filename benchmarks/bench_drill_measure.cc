@@ -1,0 +1,105 @@
+// CPU of MeasureDrill per camera image: the room's drill rendered once (Mono8, default sensor
+// noise, the clean room without occluders), every camera that sees its stripes, from the true
+// pose's guess moved by 8 px and turned by 10 deg. Argument: 1 = the guess knows sin(view)
+// (a 3D prior, GuessFromPose), 0 = unknown (searched over three foreshortenings).
+// Counters: ok = share of calls that measured, axis / edges = samples per call.
+// Run from the source folder, or set COLLINEAR_SOURCE_DIR.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "estimation/rig_io.h"
+#include "frontend/drill_measure.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+
+namespace collinear {
+namespace {
+
+std::string ConfigPath(const std::string& name) {
+  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
+  return std::string(root ? root : ".") + "/configs/" + name;
+}
+
+struct View {
+  const Camera* camera;
+  int index;
+  cv::Mat image;
+  DrillImageGuess guess;
+};
+
+struct Fixture {
+  Scene scene;
+  Rig rig;
+  std::vector<View> views;
+};
+
+const Fixture& TheFixture() {
+  static const Fixture* fixture = [] {
+    auto* f = new Fixture;
+    f->scene = ReadScene(ConfigPath("scenes/room.yaml"));
+    f->scene.occluders.clear();
+    f->rig = ReadRig(ConfigPath("room_rig.yaml"));
+    Renderer renderer(f->scene, f->rig, RenderOptions());
+    SceneState state;
+    state.target.position = Eigen::Vector3d(149.85, 246.75, 351.4);
+    state.target.direction = Eigen::Vector3d(0.55, 0.6, -0.58).normalized();
+    state.target_end = state.target;
+    std::vector<cv::Mat> images;
+    renderer.Render(state, 0, &images);
+    for (int k = 0; k < static_cast<int>(f->rig.cameras.size()); ++k) {
+      View v;
+      v.camera = &f->rig.cameras[k];
+      v.index = k;
+      v.image = images[k];
+      if (!GuessFromPose(*v.camera, state.target.position, state.target.direction, &v.guess)) {
+        continue;
+      }
+      const double phi = 0.7 + k;
+      v.guess.centre.c += 8.0 * std::cos(phi);
+      v.guess.centre.r += 8.0 * std::sin(phi);
+      const double turn = (k % 2 ? 10.0 : -10.0) * M_PI / 180.0;
+      const double dc = v.guess.dir_c, dr = v.guess.dir_r;
+      v.guess.dir_c = std::cos(turn) * dc - std::sin(turn) * dr;
+      v.guess.dir_r = std::sin(turn) * dc + std::cos(turn) * dr;
+      f->views.push_back(v);
+    }
+    return f;
+  }();
+  return *fixture;
+}
+
+void BM_MeasureDrill(benchmark::State& state) {
+  const Fixture& f = TheFixture();
+  const bool known_sin = state.range(0) != 0;
+  const DrillMeasureOptions options;
+  int64_t calls = 0, ok = 0, axis = 0, edges = 0;
+  size_t i = 0;
+  for (auto _ : state) {
+    const View& v = f.views[i++ % f.views.size()];
+    DrillImageGuess guess = v.guess;
+    if (!known_sin) guess.sin_view = -1;
+    DrillImageObservation obs;
+    std::string why;
+    const bool measured =
+        MeasureDrill(v.image, *v.camera, v.index, f.scene.drill, guess, options, &obs, &why);
+    benchmark::DoNotOptimize(measured);
+    ++calls;
+    ok += measured;
+    axis += obs.axis.size();
+    edges += obs.edges.size();
+  }
+  state.counters["ok"] = static_cast<double>(ok) / std::max<int64_t>(1, calls);
+  state.counters["axis"] = static_cast<double>(axis) / std::max<int64_t>(1, calls);
+  state.counters["edges"] = static_cast<double>(edges) / std::max<int64_t>(1, calls);
+  state.counters["views"] = static_cast<double>(f.views.size());
+}
+BENCHMARK(BM_MeasureDrill)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace collinear
+
+BENCHMARK_MAIN();
