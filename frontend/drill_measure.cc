@@ -41,7 +41,7 @@ class Sampler {
   }
   // Nearest pixel, for the coarse search; 0 outside.
   double Nearest(const Vec2& p) const {
-    const int c = static_cast<int>(std::lround(p.x())), r = static_cast<int>(std::lround(p.y()));
+    const int c = static_cast<int>(std::floor(p.x() + 0.5)), r = static_cast<int>(std::floor(p.y() + 0.5));
     if (c < 0 || r < 0 || c >= image_.cols || r >= image_.rows) return 0.0;
     return is_float_ ? image_.ptr<float>(r)[c] : image_.ptr<uint8_t>(r)[c];
   }
@@ -94,41 +94,61 @@ struct SilhouetteFit {
   double rms = 0.0;
 };
 
-double SqrtAntiderivative(double u) { return 0.5 * (u * std::sqrt(std::max(0.0, 1 - u * u)) + std::asin(u)); }
+// The antiderivative of sqrt(1 - u^2) on [-1, 1], tabulated (the profile fit evaluates it a few
+// hundred thousand times per image; linear interpolation is good to 1e-5).
+double SqrtAntiderivative(double u) {
+  constexpr int kSize = 4096;
+  static const std::vector<double> table = [] {
+    std::vector<double> t(kSize + 1);
+    for (int i = 0; i <= kSize; ++i) {
+      const double v = -1.0 + 2.0 * i / kSize;
+      t[i] = 0.5 * (v * std::sqrt(std::max(0.0, 1 - v * v)) + std::asin(v));
+    }
+    return t;
+  }();
+  const double x = (std::clamp(u, -1.0, 1.0) + 1.0) * (0.5 * kSize);
+  const int i = std::min(kSize - 1, static_cast<int>(x));
+  const double f = x - i;
+  return table[i] + f * (table[i + 1] - table[i]);
+}
 
 class SilhouetteModel {
  public:
   SilhouetteModel(const std::vector<double>& t, const std::vector<double>& y, double half_box)
-      : t_(t), y_(y), h_(half_box) {}
+      : t_(t), y_(y), h_(half_box), rows_(t.size()) {}
 
   // Residuals after the linear solve; coef = (P, Q, BL, BR).
   void Evaluate(double t0, double radius, Eigen::VectorXd* res, Eigen::Vector4d* coef) const {
     const int n = static_cast<int>(t_.size());
-    Eigen::MatrixXd A(n, 4);
-    const double inv_box = 1.0 / (2 * h_);
+    const double inv_box = 1.0 / (2 * h_), lo = t0 - radius, hi = t0 + radius;
+    Eigen::Matrix4d N = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d b = Eigen::Vector4d::Zero();
     for (int i = 0; i < n; ++i) {
-      const double a = t_[i] - h_, b = t_[i] + h_;
+      const double a = t_[i] - h_, e = t_[i] + h_;
       const double ua = std::clamp((a - t0) / radius, -1.0, 1.0);
-      const double ub = std::clamp((b - t0) / radius, -1.0, 1.0);
-      A(i, 0) = (ub - ua) * radius * inv_box;
-      A(i, 1) = (SqrtAntiderivative(ub) - SqrtAntiderivative(ua)) * radius * inv_box;
-      A(i, 2) = std::clamp(std::min(b, t0 - radius) - a, 0.0, 2 * h_) * inv_box;
-      A(i, 3) = std::clamp(b - std::max(a, t0 + radius), 0.0, 2 * h_) * inv_box;
+      const double ub = std::clamp((e - t0) / radius, -1.0, 1.0);
+      Eigen::Vector4d& row = rows_[i];
+      row(0) = (ub - ua) * radius * inv_box;
+      row(1) = ua == ub ? 0.0
+                        : (SqrtAntiderivative(ub) - SqrtAntiderivative(ua)) * radius * inv_box;
+      row(2) = std::clamp(std::min(e, lo) - a, 0.0, 2 * h_) * inv_box;
+      row(3) = std::clamp(e - std::max(a, hi), 0.0, 2 * h_) * inv_box;
+      N.noalias() += row * row.transpose();
+      b.noalias() += y_[i] * row;
     }
-    Eigen::Map<const Eigen::VectorXd> y(y_.data(), n);
-    Eigen::Matrix4d N = A.transpose() * A;
     N.diagonal().array() += 1e-9 * (N.trace() + 1.0);
-    *coef = N.ldlt().solve(A.transpose() * y);
-    *res = y - A * *coef;
+    *coef = N.ldlt().solve(b);
+    res->resize(n);
+    for (int i = 0; i < n; ++i) (*res)(i) = y_[i] - rows_[i].dot(*coef);
   }
 
  private:
   const std::vector<double>& t_;
   const std::vector<double>& y_;
   double h_;
+  mutable std::vector<Eigen::Vector4d> rows_;
 };
 
-// curve_px: the profile follows the ellipse of a stripe edge through its base, along offset
 // curve_px (1 - sqrt(1 - (t / radius_px)^2)), so it stays inside one stripe in oblique views.
 SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radius_px,
                             double search_px, double band_px, double max_width_error,
@@ -162,16 +182,18 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   // Start at the best of a coarse scan: Gauss-Newton from the search's centre can lock on one
   // silhouette when the part is low-contrast against its background.
   double cost = std::numeric_limits<double>::infinity();
-  for (double ts = -search_px; ts <= search_px + 1e-9; ts += 0.5) {
-    model.Evaluate(ts, radius_px, &res, &coef);
-    if (res.squaredNorm() < cost) cost = res.squaredNorm(), t0 = ts;
+  if (search_px > 2.0) {
+    for (double ts = -search_px; ts <= search_px + 1e-9; ts += 0.5) {
+      model.Evaluate(ts, radius_px, &res, &coef);
+      if (res.squaredNorm() < cost) cost = res.squaredNorm(), t0 = ts;
+    }
   }
   model.Evaluate(t0, radius, &res, &coef);
   cost = res.squaredNorm();
   double lambda = 1e-3;
   const double eps = 1e-3;
   Eigen::Matrix<double, Eigen::Dynamic, 2> J(t.size(), 2);
-  for (int iter = 0; iter < 20; ++iter) {
+  for (int iter = 0; iter < 10; ++iter) {
     Eigen::Vector4d c2;
     model.Evaluate(t0 + eps, radius, &res_t, &c2);
     model.Evaluate(t0, radius + eps, &res_r, &c2);
@@ -190,7 +212,7 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
       model.Evaluate(nt0, nr, &nres, &ncoef);
       const double ncost = nres.squaredNorm();
       if (ncost < cost) {
-        const bool small = std::abs(delta(0)) < 1e-4 && std::abs(delta(1)) < 1e-4;
+        const bool small = std::abs(delta(0)) < 2e-3 && std::abs(delta(1)) < 2e-3;
         t0 = nt0, radius = nr, res = nres, coef = ncoef, cost = ncost;
         lambda = std::max(1e-6, lambda * 0.3);
         improved = true;
@@ -242,6 +264,19 @@ EdgeFit FitEdge(const Sampler& image, const Profile& p, double x_guess, double b
   EdgeFit fit;
   const double step = 0.25;
   double x = x_guess;
+  {
+    // Start at the steepest step of the right polarity within the window (central differences
+    // over 1 px).
+    double best = 0.0;
+    const double reach = 0.5 * std::min(before_px, after_px);
+    for (double xi = x_guess - reach; xi <= x_guess + reach + 1e-9; xi += step) {
+      double a, b;
+      if (!image.At(p.base + (xi - 0.5) * p.dir, &a) || !image.At(p.base + (xi + 0.5) * p.dir, &b)) {
+        return fit;
+      }
+      if (polarity * (b - a) > best) best = polarity * (b - a), x = xi;
+    }
+  }
   for (int round = 0; round < 3; ++round) {
     const double A = x - before_px, B = x + after_px;
     const int n = static_cast<int>(std::ceil((B - A) / step));
@@ -525,8 +560,9 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
   }
   for (const auto& [f, cv] : fc_list) {
     const double sw = f * W;
-    const double along[3] = {-0.3 * sw, 0.0, 0.3 * sw};
-    const double across[5] = {-0.6 * R, -0.3 * R, 0.0, 0.3 * R, 0.6 * R};
+    // Narrow boxes: a 10 deg error of the guessed direction shifts their ends by 0.07 R.
+    const double along[3] = {-0.25 * sw, 0.0, 0.25 * sw};
+    const double across[5] = {-0.4 * R, -0.2 * R, 0.0, 0.2 * R, 0.4 * R};
     double bend[5];
     for (int i = 0; i < 5; ++i) {
       bend[i] = cv * R * (1.0 - std::sqrt(1.0 - (across[i] / R) * (across[i] / R)));
@@ -538,13 +574,15 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       }
       return sum / 15.0;
     };
-    for (int i = -ng; i <= ng; ++i) {
+    const double grid_along = std::min(1.0, 0.25 * sw);
+    const int ng_along = static_cast<int>(std::ceil(options.search_px / grid_along));
+    for (int i = -ng_along; i <= ng_along; ++i) {
       for (int j = -ng; j <= ng; ++j) {
-        const Vec2 c = g + (i * grid) * d + (j * grid) * n;
+        const Vec2 c = g + (i * grid_along) * d + (j * grid) * n;
         const double w = box(c), b1 = box(c - sw * d), b2 = box(c + sw * d);
         const double score = w - 0.5 * (b1 + b2) - std::abs(b1 - b2);
         if (score > best) {
-          best = score, best_s = i * grid, best_t = j * grid, best_f = f, best_cos = cv;
+          best = score, best_s = i * grid_along, best_t = j * grid, best_f = f, best_cos = cv;
         }
       }
     }
@@ -563,10 +601,18 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
   double R_img = R;
   std::vector<AxisPoint> points;
   EllipseFit edges12;
+  // Lateral offsets of the along-profiles, in chuck radii: narrower in oblique views, where the
+  // edges' ellipses bend by up to R |cos| and the stripes are narrow.
   std::vector<double> ln;
-  for (int i = 0; i < options.num_lateral_profiles; ++i) {
-    ln.push_back(options.lateral_extent * (2.0 * i / (options.num_lateral_profiles - 1) - 1.0));
-  }
+  auto set_lateral = [&](double cos_view) {
+    const double extent =
+        options.lateral_extent * std::min(1.0, 0.5 / std::max(std::abs(cos_view), 1e-3));
+    ln.clear();
+    for (int i = 0; i < options.num_lateral_profiles; ++i) {
+      ln.push_back(extent * (2.0 * i / (options.num_lateral_profiles - 1) - 1.0));
+    }
+  };
+  set_lateral(best_cos);
   Vec2 cd, ud;  // the chuck centre's distorted pixel and the along direction there
   double along_scale = 1.0;  // distorted px per ideal px along the axis at the chuck
   double contrast = 0.0;
@@ -601,7 +647,7 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
           FitSilhouette(image, p, radius, station_search > 0 ? station_search : search, band,
                         part == DrillPart::kChuck ? width_error : options.max_width_error,
                         bend);
-      if (!fit.ok) return;
+      if (!fit.ok || fit.sigma_t0 > options.max_sample_sigma_px) return;
       AxisPoint a;
       a.pixel = p.base + fit.t0 * p.dir;
       a.ideal = lens.ToIdeal(a.pixel);
@@ -755,6 +801,7 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     }
     p0 += (centre_shift / along_scale) * u;
     edges12 = fit;
+    set_lateral(c_view);
     // In the new frame the edges sit at -+ width / 2.
     edges12.e0[0] -= centre_shift;
     edges12.e0[1] -= centre_shift;
@@ -768,7 +815,7 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     int rejected = 0;
     for (AxisPoint& a : points) {
       const double r = std::abs(nline.dot(a.ideal - p0));
-      if (a.part != DrillPart::kChuck && r > std::max(5 * a.sigma, options.max_bit_offset_px)) {
+      if (a.part != DrillPart::kChuck && r > options.max_bit_offset_px) {
         a.weight = 0;
       }
       if (a.weight <= 0) ++rejected;

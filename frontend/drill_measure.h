@@ -75,10 +75,12 @@ struct DrillMeasureOptions {
   double walk_search_per_px = 0.05;
   double max_edge_rms_px = 0.3;  // the white stripe's edges about their ellipses, px
   // |sin^2 + cos^2 - 1| of the stripe's width and its ellipse's curvature above this rejects.
-  double max_view_inconsistency = 0.35;
+  // (Loose: in close oblique views perspective makes the orthographic relation off by ~0.5.)
+  double max_view_inconsistency = 0.8;
+  double max_sample_sigma_px = 0.5;  // an axis profile fit less precise than this is dropped
   // Sigma calibration (measured on rendered images, see drill_measure_test) and floors, px.
-  double axis_sigma_scale = 1.0;
-  double edge_sigma_scale = 1.0;
+  double axis_sigma_scale = 1.5;
+  double edge_sigma_scale = 1.4;
   double axis_sigma_floor_px = 0.02;
   double edge_sigma_floor_px = 0.02;
   double edge_across_sigma_px = 1.0;  // DrillEdgeSample::across_sigma_px
