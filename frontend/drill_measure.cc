@@ -901,6 +901,11 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     s.part = a.part;
     obs.axis.push_back(s);
   }
+  if (static_cast<int>(obs.axis.size()) < options.min_axis_samples) {
+    std::ostringstream s;
+    s << "only " << obs.axis.size() << " axis samples (bit hidden or outside the image?)";
+    return Fail(why, s.str());
+  }
   auto edge_pixel = [&](double e_distorted, PixelPoint* px) {
     Vec2 q;
     if (!lens.ToDistorted(p0 + (e_distorted / along_scale) * u, &q)) return false;

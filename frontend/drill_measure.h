@@ -78,6 +78,7 @@ struct DrillMeasureOptions {
   // (Loose: in close oblique views perspective makes the orthographic relation off by ~0.5.)
   double max_view_inconsistency = 0.8;
   double max_sample_sigma_px = 0.5;  // an axis profile fit less precise than this is dropped
+  int min_axis_samples = 5;  // fewer (white stripe, nose, bit) reject the view
   // Sigma calibration (measured on rendered images, see drill_measure_test) and floors, px.
   double axis_sigma_scale = 1.5;
   double edge_sigma_scale = 1.4;

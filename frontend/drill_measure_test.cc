@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -267,11 +269,150 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
             << " / " << view_side_known << "\n";
   ASSERT_GE(views, 20);
   EXPECT_GE(err.measured, 0.9 * views);
-  // Measured (12 poses, seed 5): axis 0.054 px, edges 0.041 px along the axis.
+  // Measured (12 poses, seed 5): 21 of 22 views, axis 0.054 px, edges 0.037 px along the axis,
+  // rms(err/sigma) 1.03 and 0.97 with the calibrated sigma scales.
   EXPECT_LT(err.AxisRms(), 0.08);
   EXPECT_LT(err.EdgeRms(), 0.07);
   EXPECT_LT(err.EdgeAcrossRms(), 0.1);
+  EXPECT_GT(err.AxisZ(), 0.7);
+  EXPECT_LT(err.AxisZ(), 1.4);
+  EXPECT_GT(err.EdgeZ(), 0.7);
+  EXPECT_LT(err.EdgeZ(), 1.4);
   EXPECT_EQ(view_side_right, view_side_known);
+}
+
+// A pose of the drill seen by camera k from a chosen angle: centre at distance_m along the ray
+// through pixel, axis at view_deg from the direction towards the camera, turned about that
+// direction by spin_deg.
+SceneState PoseForCamera(const Camera& cam, const PixelPoint& pixel, double distance_m,
+                         double view_deg, double spin_deg) {
+  SceneState state;
+  const Eigen::Vector3d ray = cam.RayDirection(pixel);
+  state.target.position = cam.center() + distance_m * ray;
+  const Eigen::Vector3d to_cam = -ray;
+  Eigen::Vector3d side = to_cam.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d up = to_cam.cross(side);
+  const double spin = spin_deg * M_PI / 180.0, view = view_deg * M_PI / 180.0;
+  side = std::cos(spin) * side + std::sin(spin) * up;
+  state.target.direction = (std::cos(view) * to_cam + std::sin(view) * side).normalized();
+  state.target_end = state.target;
+  return state;
+}
+
+TEST_F(DrillMeasureTest, RejectsEndOnAndBodyHiddenViewsAndSaysWhy) {
+  const int k = 1;
+  const Camera& cam = rig_->cameras[k];
+  const PixelPoint centre{646, 482};
+  const DrillMeasureOptions options;
+  struct Case {
+    const char* name;
+    double view_deg;
+  };
+  // Bit towards the camera, 12 deg off (stripes 0.2 of their width), and the body towards it,
+  // 25 deg off (the chuck hidden behind the body).
+  for (const Case& c : {Case{"end-on", 12.0}, Case{"behind the body", 155.0}}) {
+    const SceneState state = PoseForCamera(cam, centre, 3.0, c.view_deg, 30.0);
+    std::vector<cv::Mat> images;
+    renderer_->Render(state, 1, &images);
+    DrillImageGuess guess;
+    ASSERT_TRUE(GuessFromPose(cam, state.target.position, state.target.direction, &guess));
+    guess.sin_view = -1;  // unknown: the image must tell
+    DrillImageObservation obs;
+    std::string why;
+    EXPECT_FALSE(MeasureDrill(images[k], cam, k, scene_->drill, guess, options, &obs, &why))
+        << c.name;
+    EXPECT_FALSE(why.empty()) << c.name;
+    std::cout << c.name << ": " << why << "\n";
+    // With the 3D guess's sin(view) the end-on view is refused before looking.
+    if (c.view_deg < 90) {
+      ASSERT_TRUE(GuessFromPose(cam, state.target.position, state.target.direction, &guess));
+      EXPECT_FALSE(MeasureDrill(images[k], cam, k, scene_->drill, guess, options, &obs, &why));
+      EXPECT_NE(why.find("end-on"), std::string::npos) << why;
+    }
+  }
+}
+
+TEST_F(DrillMeasureTest, RejectsAChuckHiddenByAnOccluder) {
+  const int k = 1;
+  Rig one;
+  one.cameras = {rig_->cameras[k]};
+  const Camera& cam = one.cameras[0];
+  const SceneState state = PoseForCamera(cam, {700, 450}, 3.0, 80.0, 20.0);
+  Scene scene = *scene_;
+  Occluder ball;
+  ball.shape.kind = ShapeKind::kSphere;
+  ball.shape.name = "ball";
+  // Between the camera and the chuck, 0.4 m in front of it: ~15 px radius over a 10 px chuck.
+  ball.shape.origin = state.target.position + 0.4 * (cam.center() - state.target.position).normalized();
+  ball.shape.size = {0.04, 0, 0};
+  ball.shape.material.albedo = {0.5, 0.45, 0.4};
+  ball.offset = Eigen::Vector3d::Zero();
+  scene.occluders = {ball};
+  Renderer renderer(scene, one, RenderOptions());
+  std::vector<cv::Mat> images;
+  renderer.Render(state, 2, &images);
+  DrillImageGuess guess;
+  ASSERT_TRUE(GuessFromPose(cam, state.target.position, state.target.direction, &guess));
+  DrillImageObservation obs;
+  std::string why;
+  EXPECT_FALSE(MeasureDrill(images[0], cam, 0, scene.drill, guess, DrillMeasureOptions(), &obs,
+                            &why));
+  EXPECT_FALSE(why.empty());
+  std::cout << "occluded: " << why << "\n";
+}
+
+// A camera with heavy lens distortion (tests/test_support WithHeavyDistortion), the drill near
+// the corners and the edges of the image, near (2 m) and far (4.5 m), from perturbed guesses.
+TEST_F(DrillMeasureTest, HeavilyDistortedCameraNearTheCornersFarAndNear) {
+  Rig one;
+  one.cameras = {testing::WithHeavyDistortion(rig_->cameras[2])};
+  const Camera& cam = one.cameras[0];
+  Renderer renderer(*scene_, one, RenderOptions());
+  std::mt19937 rng(9);
+  Errors err;
+  int views = 0;
+  // Towards the corners (the correction there is ~60 px), the top edge and the centre.
+  const PixelPoint places[] = {{330, 250}, {960, 250}, {330, 720}, {960, 720}, {646, 150},
+                               {646, 482}};
+  int frame = 0;
+  for (const PixelPoint& place : places) {
+    for (double distance : {2.0, 4.5}) {
+      const SceneState state = PoseForCamera(cam, place, distance, 70.0 + 10 * (frame % 3),
+                                             40.0 * frame);
+      std::vector<cv::Mat> images;
+      renderer.Render(state, frame++, &images);
+      const TrueView t = Truth(cam, scene_->drill, state.target.position, state.target.direction);
+      ++views;
+      const DrillImageGuess guess = Perturbed(cam, state, &rng, frame % 2 == 0);
+      DrillImageObservation obs;
+      std::string why;
+      if (!MeasureDrill(images[0], cam, 0, scene_->drill, guess, DrillMeasureOptions(), &obs,
+                        &why)) {
+        ++err.rejected;
+        std::cout << "place " << place.c << "," << place.r << " at " << distance
+                  << " m rejected: " << why << "\n";
+        continue;
+      }
+      if (std::getenv("DRILL_DEBUG")) {
+        Errors one;
+        one.Add(cam, t, obs);
+        std::cout << "place " << place.c << "," << place.r << " at " << distance << " m: axis "
+                  << one.AxisRms() << " (n " << one.n_axis << ") edges " << one.EdgeRms() << "\n";
+      }
+      err.Add(cam, t, obs);
+    }
+  }
+  std::cout << "distorted: views " << views << " measured " << err.measured << "\naxis samples "
+            << err.n_axis << " rms " << err.AxisRms() << " px max " << err.max_axis
+            << " rms(err/sigma) " << err.AxisZ() << "\nedge samples " << err.n_edge
+            << " rms along " << err.EdgeRms() << " px max " << err.max_edge << " across "
+            << err.EdgeAcrossRms() << " rms(err/sigma) " << err.EdgeZ() << "\n";
+  // Measured: 9 of 12 views (three lose the bit's profiles near the corners and are rejected
+  // for too few axis samples), axis 0.085 px, edges 0.040 px.
+  EXPECT_GE(err.measured, views - 3);
+  EXPECT_LT(err.AxisRms(), 0.12);
+  EXPECT_LT(err.EdgeRms(), 0.08);
+  EXPECT_LT(err.EdgeAcrossRms(), 0.1);
 }
 
 }  // namespace
