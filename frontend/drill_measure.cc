@@ -648,6 +648,12 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
                         part == DrillPart::kChuck ? width_error : options.max_width_error,
                         bend);
       if (!fit.ok || fit.sigma_t0 > options.max_sample_sigma_px) return;
+      // A part stands out from the background on both sides (texture makes fake cylinders).
+      if (part != DrillPart::kChuck &&
+          std::min(std::abs(fit.inside - fit.left), std::abs(fit.inside - fit.right)) <
+              options.min_part_contrast_dn) {
+        return;
+      }
       AxisPoint a;
       a.pixel = p.base + fit.t0 * p.dir;
       a.ideal = lens.ToIdeal(a.pixel);
@@ -695,7 +701,7 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
           }
           const size_t before = points.size();
           add_station(s_px, bit_r, 1.0, DrillPart::kBit, 0.0,
-                      std::min(6.0, 1.5 + options.walk_search_per_px * (s_px - s_last)));
+                      std::min(8.0, 1.5 + options.walk_search_per_px * (s_px - s_last)));
           if (points.size() == before) continue;
           s_last = s_px;
           std::vector<AxisPoint> walk = points;

@@ -72,13 +72,16 @@ struct DrillMeasureOptions {
   double black_stripe_deweight = 4.0;
   // The first walk along the bit: search half range 1.5 px + this x the distance (px) from the
   // last bit sample found.
-  double walk_search_per_px = 0.05;
+  double walk_search_per_px = 0.2;
   double max_edge_rms_px = 0.3;  // the white stripe's edges about their ellipses, px
   // |sin^2 + cos^2 - 1| of the stripe's width and its ellipse's curvature above this rejects.
   // (Loose: in close oblique views perspective makes the orthographic relation off by ~0.5.)
   double max_view_inconsistency = 0.8;
   double max_sample_sigma_px = 0.5;  // an axis profile fit less precise than this is dropped
   int min_axis_samples = 5;  // fewer (white stripe, nose, bit) reject the view
+  // A nose or bit profile whose part differs from the background by less than this on either
+  // side is dropped, grey levels.
+  double min_part_contrast_dn = 4.0;
   // Sigma calibration (measured on rendered images, see drill_measure_test) and floors, px.
   double axis_sigma_scale = 1.5;
   double edge_sigma_scale = 1.4;
