@@ -183,7 +183,9 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   // silhouette when the part is low-contrast against its background.
   double cost = std::numeric_limits<double>::infinity();
   if (search_px > 2.0) {
-    for (double ts = -search_px; ts <= search_px + 1e-9; ts += 0.5) {
+    // Steps of a quarter of the radius (at most 0.75 px): within the fit's basin.
+    const double scan_step = std::clamp(0.25 * radius_px, 0.5, 0.75);
+    for (double ts = -search_px; ts <= search_px + 1e-9; ts += scan_step) {
       model.Evaluate(ts, radius_px, &res, &coef);
       if (res.squaredNorm() < cost) cost = res.squaredNorm(), t0 = ts;
     }

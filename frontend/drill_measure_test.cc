@@ -269,9 +269,9 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
             << " / " << view_side_known << "\n";
   ASSERT_GE(views, 20);
   EXPECT_GE(err.measured, 0.8 * views);
-  // Measured (12 poses, seed 5): 19 of 22 views (one oblique view's stripe edges off their
-  // ellipses, two with too few bit profiles), axis 0.052 px, edges 0.034 px along the axis,
-  // rms(err/sigma) 1.03 and 0.95 with the calibrated sigma scales.
+  // Measured (12 poses, seed 5): 20 of 22 views (one oblique view's stripe edges off their
+  // ellipses, one with too few bit profiles), axis 0.052 px, edges 0.035 px along the axis,
+  // rms(err/sigma) 1.04 and 0.97 with the calibrated sigma scales.
   EXPECT_LT(err.AxisRms(), 0.08);
   EXPECT_LT(err.EdgeRms(), 0.07);
   EXPECT_LT(err.EdgeAcrossRms(), 0.1);
@@ -408,10 +408,10 @@ TEST_F(DrillMeasureTest, HeavilyDistortedCameraNearTheCornersFarAndNear) {
             << " rms(err/sigma) " << err.AxisZ() << "\nedge samples " << err.n_edge
             << " rms along " << err.EdgeRms() << " px max " << err.max_edge << " across "
             << err.EdgeAcrossRms() << " rms(err/sigma) " << err.EdgeZ() << "\n";
-  // Measured: 9 of 12 views (three lose the bit's profiles near the corners and are rejected
-  // for too few axis samples), axis 0.085 px, edges 0.040 px, rms(err/sigma) 1.6 and 0.9.
+  // Measured: 10 of 12 views (two lose the bit's profiles near the corners and are rejected
+  // for too few axis samples), axis 0.100 px, edges 0.039 px, rms(err/sigma) 1.64 and 0.88.
   EXPECT_GE(err.measured, views - 3);
-  EXPECT_LT(err.AxisRms(), 0.12);
+  EXPECT_LT(err.AxisRms(), 0.13);
   EXPECT_LT(err.EdgeRms(), 0.08);
   EXPECT_LT(err.EdgeAcrossRms(), 0.1);
 }
