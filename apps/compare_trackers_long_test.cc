@@ -4,7 +4,9 @@
 //  - the room experiments (target partly occluded in one camera, low texture in one view, a
 //    light change, heavy lens distortion; 30 frames each): tracking from geometry at windows 2, 5
 //    and 10 keeps the 3D track (fix within 10 mm of the truth) at least as often as LK-then-
-//    triangulation, with an RMSE no larger.
+//    triangulation, with an RMSE no larger. On the drill the geometry tracker is the chuck model
+//    (frontend/chuck_tracker.h, compare-trackers' --geometry_model=auto), which also starts from
+//    the truth's bit direction; both are scored on the BWB centre C it tracks.
 // Both trackers start from the truth (collinear compare-trackers); scores are recomputed here
 // from the per-frame CSV and truth.csv.
 #include <gtest/gtest.h>
@@ -74,9 +76,13 @@ TEST_P(RoomExperiment, GeometryKeepsTheTrackAtLeastAsOftenAndAsAccuratelyAsLk) {
   const auto truth = ReadTruth(dir + "/truth.csv");
   const testing::Score lk = testing::ScoreRun(runs.at({"lk+intersection", 0}), truth, 0.01);
   for (int w : {2, 5, 10}) {
-    const testing::Score geo = testing::ScoreRun(runs.at({"geometry-ceres", w}), truth, 0.01);
+    const testing::Score geo = testing::ScoreRun(runs.at({"geometry-chuck", w}), truth, 0.01);
     EXPECT_GE(geo.success, lk.success) << scene << " window " << w;
     EXPECT_LE(geo.rmse_m, lk.rmse_m) << scene << " window " << w;
+    // What was measured (benchmarks/README.md, geomroom): every frame within 10 mm, RMSE about
+    // 0.5 mm, against LK's 10-14 of 29 frames and 12-19 mm.
+    EXPECT_EQ(geo.success, geo.frames) << scene << " window " << w;
+    EXPECT_LT(geo.rmse_m, 2e-3) << scene << " window " << w;
   }
 }
 

@@ -5,6 +5,10 @@
 // Every tracker starts from the truth at the first frame (the 3D point of truth.csv, or --target;
 // the 2D starts are its projections): the job compares tracking, not detection. After that no
 // tracker sees the truth again; a tracker that loses the point keeps trying from its own state.
+// Tracking from geometry follows (--geometry_model) either one point with a patch per camera
+// (frontend/geometry_tracker.h: the book's marker) or, on a drill dataset, the drill's chuck as a
+// rigid 3D model (frontend/chuck_tracker.h, which also starts from the truth's bit direction; the
+// tracked point is the BWB centre C either way).
 // A frame counts as a success when the tracker has a 3D fix within --success_mm of the truth;
 // the RMSE is over every frame with a fix (a fix far off counts with its full error).
 //
@@ -32,9 +36,11 @@
 #include "frontend/point_tracker.h"
 #include "frontend/track_report.h"
 #if __has_include("frontend/geometry_tracker.h")
+#include "frontend/chuck_tracker.h"
 #include "frontend/geometry_tracker.h"
 #define COLLINEAR_HAVE_GEOMETRY_TRACKER 1
 #endif
+#include <yaml-cpp/yaml.h>
 
 // --source and --truth are the track subcommand's flags (apps/track_main.cc).
 DECLARE_string(source);
@@ -55,6 +61,12 @@ DEFINE_double(geometry_rekey_ratio, 3.0,
               "this times the newest pair's");
 DEFINE_double(success_mm, 10.0,
               "compare-trackers: a frame succeeds with a 3D fix within this of the truth, mm");
+DEFINE_string(geometry_model, "auto",
+              "compare-trackers: what tracking from geometry follows: point (one patch per camera "
+              "at the point's image, frontend/geometry_tracker.h), chuck (the drill's striped "
+              "chuck, nose and body front as a rigid 3D model, frontend/chuck_tracker.h; needs a "
+              "drill dataset, starts from the truth's centre and axis), both, or auto (chuck for "
+              "a drill dataset, else point)");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
 DECLARE_string(geometry_solver);
 
@@ -193,13 +205,58 @@ int CompareTrackersMain() {
   const std::map<int64_t, TruthRecord> truth = ReadTruth(truth_path);
 
   std::vector<Contender> contenders;
+  Eigen::Vector3d truth_axis = Eigen::Vector3d::UnitZ();  // the truth's bit direction at frame 0
   contenders.push_back(MakeContender(
       "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, PointTrackerOptions{})));
 #ifdef COLLINEAR_HAVE_GEOMETRY_TRACKER
   if (FLAGS_geometry_solver != "ceres" && FLAGS_geometry_solver != "less") {
     throw InputError("", 0, "geometry_solver", "ceres or less, got '" + FLAGS_geometry_solver + "'");
   }
-  for (int w : windows) {
+  // The dataset's target (dataset.yaml: target, bwb_radius_m, stripe_width_m).
+  bool drill = false;
+  ChuckTrackerOptions chuck;
+  {
+    const std::string yaml_path = dir + "/dataset.yaml";
+    if (std::filesystem::exists(yaml_path)) {
+      const YAML::Node y = YAML::LoadFile(yaml_path);
+      drill = y["target"] && y["target"].as<std::string>() == "drill";
+      if (y["bwb_radius_m"]) chuck.radius_m = y["bwb_radius_m"].as<double>();
+      if (y["stripe_width_m"]) chuck.stripe_width_m = y["stripe_width_m"].as<double>();
+    }
+  }
+  const std::string model = FLAGS_geometry_model;
+  if (model != "auto" && model != "point" && model != "chuck" && model != "both") {
+    throw InputError("", 0, "geometry_model", "auto, point, chuck or both, got '" + model + "'");
+  }
+  if ((model == "chuck" || model == "both") && !drill) {
+    throw InputError(dir + "/dataset.yaml", 0, "target",
+                     "--geometry_model=" + model + " needs a drill dataset");
+  }
+  const bool use_chuck = model == "chuck" || model == "both" || (model == "auto" && drill);
+  const bool use_point = model == "point" || model == "both" || (model == "auto" && !drill);
+  for (int w : use_chuck ? windows : std::vector<int>{}) {
+    ChuckTrackerOptions o = chuck;
+    o.window = w;
+    o.key_frame = FLAGS_geometry_key_frame;
+    o.rekey_rms_ratio = FLAGS_geometry_rekey_ratio;
+    std::string error;
+    if (!o.Check(&error)) throw InputError("", 0, "windows", error);
+    auto tracker = std::make_shared<ChuckTracker>(rig, o);
+    Contender c;
+    c.name = "geometry-chuck";
+    c.window = w;
+    // The chuck model starts from the truth's pose: centre and bit direction.
+    c.start = [tracker, &truth_axis](const std::vector<cv::Mat>& g, const Eigen::Vector3d& X,
+                                     const std::vector<std::optional<PixelPoint>>&, int64_t t) {
+      tracker->Start(g, X, truth_axis, t);
+    };
+    c.track = [tracker](const std::vector<cv::Mat>& g, int64_t t) {
+      const GeometryStep s = tracker->Track(g, t);
+      return Fix{s.ok, s.X, s.solve_ms};
+    };
+    contenders.push_back(std::move(c));
+  }
+  for (int w : use_point ? windows : std::vector<int>{}) {
     GeometryTrackerOptions o;
     o.window = w;
     o.key_frame = FLAGS_geometry_key_frame;
@@ -236,6 +293,7 @@ int CompareTrackersMain() {
     if (i == 0) {
       start_X = FLAGS_target.empty() ? truths[0] : ParseXyz(FLAGS_target);
       if (FLAGS_detect_marker) start_X = DetectStart(rig, grey, &start_pixels, &start_note);
+      truth_axis = it->second.direction;
     }
     for (Contender& c : contenders) {
       if (i == 0) {

@@ -74,6 +74,13 @@ TEST(CompareTrackersTest, BadFlagsAreInputErrors) {
   EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir + " --target=1,2", &out), 2) << out;
   EXPECT_NE(out.find("target"), std::string::npos) << out;
   EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers", &out), 2) << out;
+  // The chuck model needs a drill dataset; an unknown model is named.
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                    " --geometry_model=chuck", &out), 2) << out;
+  EXPECT_NE(out.find("drill"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                    " --geometry_model=patch", &out), 2) << out;
+  EXPECT_NE(out.find("geometry_model"), std::string::npos) << out;
 }
 
 }  // namespace
