@@ -67,6 +67,9 @@ DEFINE_string(geometry_model, "auto",
               "chuck, nose and body front as a rigid 3D model, frontend/chuck_tracker.h; needs a "
               "drill dataset, starts from the truth's centre and axis), both, or auto (chuck for "
               "a drill dataset, else point)");
+DEFINE_int32(geometry_sample_step, 1,
+             "compare-trackers: chuck model: sample every n-th pixel of the model's image (speed "
+             "against accuracy)");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
 DECLARE_string(geometry_solver);
 
@@ -237,10 +240,11 @@ int CompareTrackersMain() {
   for (int w : use_chuck ? windows : std::vector<int>{}) {
     ChuckTrackerOptions o = chuck;
     o.window = w;
+    o.sample_step_px = FLAGS_geometry_sample_step;
     o.key_frame = FLAGS_geometry_key_frame;
     o.rekey_rms_ratio = FLAGS_geometry_rekey_ratio;
     std::string error;
-    if (!o.Check(&error)) throw InputError("", 0, "windows", error);
+    if (!o.Check(&error)) throw InputError("", 0, "geometry (chuck) options", error);
     auto tracker = std::make_shared<ChuckTracker>(rig, o);
     Contender c;
     c.name = "geometry-chuck";

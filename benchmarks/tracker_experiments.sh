@@ -1,12 +1,18 @@
 #!/bin/sh
 # Tracking from geometry: experiments (issue 6 §3; benchmarks/README.md has the results).
-# Renders the clean stereo book sequence (Table 4.4) and the room variants (30 frames each, seed 3)
-# into $OUT, then runs collinear compare-trackers on each. Run from the source folder:
+# Renders the clean stereo book sequence (Table 4.4) and the room variants (FRAMES frames each,
+# seed 3) into $OUT, then runs collinear compare-trackers on each. On the room variants
+# MODEL=auto compares LK with the chuck model (frontend/chuck_tracker.h); MODEL=point gives the
+# single-patch point tracker of the session-2 table, MODEL=both all three. Run from the source
+# folder:
 #   sh benchmarks/tracker_experiments.sh [OUT=/work/scratch/geomapp] [BIN=build/bin/collinear]
+#     [FRAMES=30] [MODEL=auto] [WINDOWS=2,5,10]
 set -e
 OUT=${OUT:-/work/scratch/geomapp}
 BIN=${BIN:-build/bin/collinear}
 FRAMES=${FRAMES:-30}
+MODEL=${MODEL:-auto}
+WINDOWS=${WINDOWS:-2,5,10}
 mkdir -p "$OUT"
 if [ ! -d "$OUT/book90_clean" ]; then
   "$BIN" render --quiet --scene=configs/scenes/stereo.yaml --trajectory=book --noise_dn=0 \
@@ -18,8 +24,11 @@ for v in room room_occluded room_low_texture room_light_change room_distorted; d
       --frames="$FRAMES" --seed=3 --output="$OUT/$v"
   fi
 done
-for d in book90_clean room room_occluded room_low_texture room_light_change room_distorted; do
-  "$BIN" compare-trackers --quiet --source=dataset:"$OUT/$d" --windows=2,5,10 \
-    --output="$OUT/$d.csv" --report="$OUT/$d.txt"
-  cat "$OUT/$d.txt"
+"$BIN" compare-trackers --quiet --source=dataset:"$OUT/book90_clean" --windows="$WINDOWS" \
+  --output="$OUT/book90_clean.csv" --report="$OUT/book90_clean.txt"
+cat "$OUT/book90_clean.txt"
+for d in room room_occluded room_low_texture room_light_change room_distorted; do
+  "$BIN" compare-trackers --quiet --source=dataset:"$OUT/$d" --windows="$WINDOWS" \
+    --geometry_model="$MODEL" --output="$OUT/$d.$MODEL.csv" --report="$OUT/$d.$MODEL.txt"
+  cat "$OUT/$d.$MODEL.txt"
 done

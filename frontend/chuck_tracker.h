@@ -35,7 +35,11 @@
 // (accelerations over their sigmas), the roll.
 // Window: the oldest frame of the window is held at its estimate (the photometric_window.h
 // "fixed" choice), the start frame too; on a coarse pyramid level only the newest pose is solved
-// from the constant-velocity prediction, then the whole window at level 0.
+// from the constant-velocity prediction, then the whole window at level 0 (4 levels by default:
+// with 2 the room sequences' jumps of 6 mm = 2 px against the prediction lost the track).
+// Measured (benchmarks/README.md, geomroom): on the five 30-frame room variants every frame within
+// 10 mm at K = 2, 5, 10, RMSE 0.43-0.54 mm, against LK-then-triangulation's 10-14 of 29 frames and
+// 12-19 mm; about 0.25-0.8 s CPU per frame (K = 2..10, ~1000 samples per camera): not real time.
 #ifndef COLLINEAR_FRONTEND_CHUCK_TRACKER_H_
 #define COLLINEAR_FRONTEND_CHUCK_TRACKER_H_
 

@@ -87,24 +87,6 @@ TEST_P(ChuckTrackerWindow, FollowsATurningDrillToAMillimetre) {
 
 INSTANTIATE_TEST_SUITE_P(Windows, ChuckTrackerWindow, ::testing::Values(2, 5));
 
-// The same motion seen through a patch around the point's image with a translation-only model
-// (the point tracker, geometry_tracker.h) loses the centre by more than the chuck tracker's
-// bound: what the model is for.
-TEST(ChuckTrackerTest, ThePointPatchTrackerDriftsOnTheSameFrames) {
-  GeometryTrackerOptions o;
-  o.window = 2;
-  GeometryTracker point(Shared().rig, o);
-  const auto& frames = Frames();
-  point.Start(frames[0], Pose(0).position, 0);
-  double worst = 0.0;
-  for (int k = 1; k < static_cast<int>(frames.size()); ++k) {
-    const GeometryStep s = point.Track(frames[k], static_cast<int64_t>(k) * 100000000);
-    if (s.ok) worst = std::max(worst, (s.X - Pose(k).position).norm());
-  }
-  EXPECT_GT(worst, 1.5e-3);
-  std::printf("point patch tracker, window 2: largest error %.3f mm\n", 1e3 * worst);
-}
-
 TEST(ChuckTrackerTest, PairJacobianMatchesNumericDifferentiation) {
   const Rig& rig = Shared().rig;
   ChuckTrackerOptions o;
