@@ -431,6 +431,7 @@ void ChuckTracker::Start(const std::vector<cv::Mat>& grey, const Eigen::Vector3d
     throw InputError("", 0, "axis", "chuck tracker needs a finite centre and a non-zero axis");
   }
   frames_.clear();
+  dropped_.reset();
   rekeys_ = 0;
   auto f = std::make_shared<FrameState>();
   f->images.assign(rig_.cameras.size(), nullptr);
@@ -526,8 +527,13 @@ int ChuckTracker::Solve(int level, bool newest_only, std::vector<double>* rms_pa
   }
   if (free_blocks == 0) return 0;
   // Priors.
-  for (size_t i = 2; i < frames_.size(); ++i) {
-    FrameState *a = frames_[i - 2].get(), *b = frames_[i - 1].get(), *c = frames_[i].get();
+  // Over the window and the frame that left it last (held: the prior still ties the oldest
+  // motion to the one before, so that K = 2 has a constant-velocity prior too).
+  std::vector<FrameState*> seq;
+  if (dropped_ != nullptr) seq.push_back(dropped_.get());
+  for (auto& f : frames_) seq.push_back(f.get());
+  for (size_t i = 2; i < seq.size(); ++i) {
+    FrameState *a = seq[i - 2], *b = seq[i - 1], *c = seq[i];
     if (!is_free(a) && !is_free(b) && !is_free(c)) continue;
     const double dt1 = 1e-9 * (b->t_ns - a->t_ns), dt2 = 1e-9 * (c->t_ns - b->t_ns);
     if (!(dt1 > 0.0) || !(dt2 > 0.0)) continue;
@@ -595,8 +601,11 @@ GeometryStep ChuckTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_ns)
   const FrameState& last = *frames_.back();
   Eigen::Vector3d C(last.C[0], last.C[1], last.C[2]);
   Eigen::Matrix3d R = Rotation(last);
-  if (frames_.size() >= 2) {
-    const FrameState& prev = *frames_[frames_.size() - 2];
+  // The frame before the newest: in the window, or (K = 2) the one that just left it.
+  const FrameState* before = frames_.size() >= 2 ? frames_[frames_.size() - 2].get()
+                                                 : dropped_.get();
+  if (before != nullptr) {
+    const FrameState& prev = *before;
     const double dt_prev = 1e-9 * (last.t_ns - prev.t_ns), dt = 1e-9 * (t_ns - last.t_ns);
     if (dt_prev > 0.0 && dt > 0.0) {
       const double k = dt / dt_prev;
@@ -637,6 +646,8 @@ GeometryStep ChuckTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_ns)
     }
   }
   if (static_cast<int>(frames_.size()) >= options_.window) {
+    dropped_ = frames_.front();
+    dropped_->fixed = true;
     frames_.pop_front();
     frames_.front()->fixed = true;
   }

@@ -124,6 +124,7 @@ class ChuckTracker {
   ChuckTrackerOptions options_;
   std::deque<std::shared_ptr<FrameState>> frames_;
   std::shared_ptr<FrameState> key_;
+  std::shared_ptr<FrameState> dropped_;  // the frame that left the window last (for the prior)
   int rekeys_ = 0;
 };
 
