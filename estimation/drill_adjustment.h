@@ -1,0 +1,214 @@
+// The 3D drill adjustment: the BWB centre C and the unit chuck axis a (body -> bit) from the
+// model-based image measurements of one or more cameras (estimation/drill_observation.h), and
+// the tip C + bit_length a. Gauss-Markov (LESS, Eq. 2.1-2.8) iterated on 5 unknowns: dC (3) and
+// the axis' update (u1, u2) in its tangent plane, a <- (a + u1 b1 + u2 b2) / |...| with (b1, b2)
+// an orthonormal basis of the plane perpendicular to the current a.
+//
+// Observations, residuals in ideal (lens-corrected) photo coordinates, mm (Eq. 2.18), whitened
+// with the a priori sigma of the *measured* pixel propagated through the lens correction as in
+// network.h (WeightModel):
+//   axis sample   the signed distance of its corrected ray from the plane through the camera's
+//                 perspective centre O and the axis line: with m' = M ((C - O) x a) (M the
+//                 camera's rotation, Eq. 2.9) and d = (x - xo, y - yo, -f),
+//                     h = m'.d / |(m'_1, m'_2)|   (mm in the photo plane, 0 on the imaged axis).
+//                 One scalar, sigma = sigma_px across the imaged axis.
+//   edge sample   ideal - collinearity(E_j),  E_j = C + s_j a + r n(C, a, O)
+//                 (drill_observation.h: the near crossing of stripe edge j with the plane of O
+//                 and the axis), split along and across the imaged axis with sigma_px and
+//                 across_sigma_px. Two scalars.
+//   priors        optional: C ~ N(C0, D_C) (3 scalars) and a ~ a0 with sigma_rad per tangent
+//                 component (2 scalars), e.g. the previous frame's fix.
+//
+// Robustness: samples whose normalised residual exceeds huber_k are down-weighted (iteratively
+// reweighted, Huber); a camera whose (clipped) normalised residual rms exceeds max_camera_rms is dropped
+// and the solve repeated while enough cameras remain (the worst first).
+//
+// Which covariance is reported: DrillAdjustmentOptions::covariance (default the a priori
+// sigma0 = 1 one, N^-1, because with the calibrated sample sigmas it agrees with the measured
+// scatter and, unlike sigma0_hat^2 N^-1, it does not shrink when a frame's samples happen to
+// fit well: the per-image errors are correlated along the chuck's silhouette, which sigma0_hat
+// from one image cannot see). Both are available (cofactor, sigma0_hat).
+#ifndef COLLINEAR_ESTIMATION_DRILL_ADJUSTMENT_H_
+#define COLLINEAR_ESTIMATION_DRILL_ADJUSTMENT_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "estimation/camera.h"
+#include "estimation/drill_observation.h"
+#include "estimation/network.h"
+
+namespace collinear {
+
+// The drill's dimensions the adjustment needs (frontend/scene.h DrillParams).
+struct DrillGeometry {
+  double radius_m = 0.025;        // chuck (stripe) radius r, m
+  double stripe_width_m = 0.02;   // width w of each of the three stripes, m
+  double bit_length_m = 0.30;     // BWB centre to tip along a, m
+
+  // s_j of stripe edge j (0..3): (-1.5, -0.5, 0.5, 1.5) w, m.
+  double EdgeOffset(int edge) const { return (edge - 1.5) * stripe_width_m; }
+  bool Check(std::string* error) const;
+};
+
+// How the reported covariances are scaled.
+enum class DrillCovariance {
+  kAPriori,    // N^-1 (sigma0 = 1): from the samples' a priori sigmas
+  kEstimated,  // sigma0_hat^2 N^-1
+  kLarger,     // max(1, sigma0_hat^2) N^-1: never below the a priori one
+};
+const char* DrillCovarianceName(DrillCovariance c);  // "a_priori", "estimated", "larger"
+// Throws InputError for an unknown name.
+DrillCovariance DrillCovarianceFromName(const std::string& name);
+
+struct DrillAdjustmentOptions {
+  DrillGeometry geometry;
+  WeightModel weight_model = WeightModel::kPropagated;
+  // Upper bound on Gauss-Markov iterations per solve; reaching it is a GeometryError.
+  int max_iterations = 20;
+  // Converged when sqrt(dx^T N dx) is below this (in a priori sigmas, less.h), dimensionless.
+  double tolerance_sigma = 1e-6;
+  // Huber threshold on a sample's normalised residual (whitened, dimensionless); 0: no
+  // down-weighting.
+  double huber_k = 3.0;
+  // Reweighting passes after the first solve (each solve to convergence).
+  int max_reweightings = 3;
+  // A camera whose normalised residual rms (dimensionless, 1 expected), each residual clipped at
+  // huber_k (when > 0: a few gross samples do not condemn a camera, most of them must misfit),
+  // exceeds this is dropped (the worst first) and the rest re-solved, while enough remain;
+  // 0: never drop. With huber_k = 3 the clipped rms is at most 3.
+  double max_camera_rms = 2.0;
+  // Without an axis prior, the axis planes of the cameras (through O and the measured imaged
+  // axis) must be at least this far apart (the largest angle between two of them), rad.
+  double min_plane_angle_rad = 0.035;  // 2 deg
+  DrillCovariance covariance = DrillCovariance::kAPriori;
+
+  bool Check(std::string* error) const;
+};
+
+// Optional prior knowledge (e.g. the previous frame's fix, widened by the motion since).
+struct DrillPrior {
+  std::optional<Eigen::Vector3d> centre;  // C0, m
+  Eigen::Matrix3d centre_covariance = Eigen::Matrix3d::Identity() * 1e-4;  // D_C, m^2
+  std::optional<Eigen::Vector3d> axis;    // a0, unit (its sign is taken from the measurement)
+  double axis_sigma_rad = 0.02;           // sigma of each tangent component of a - a0, rad
+};
+
+// One camera's share of the adjustment.
+struct DrillCameraFit {
+  int camera = -1;
+  int num_axis = 0;    // axis samples given
+  int num_edges = 0;   // edge samples given
+  bool used = false;   // in the final solve
+  // Normalised (whitened) residual rms over its scalar residuals at the final estimate (a
+  // dropped camera: at the estimate without it), dimensionless.
+  double rms = 0.0;
+  std::string why;     // why it was dropped, "" when used
+};
+
+struct DrillAdjustmentResult {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // C, m
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();   // a, unit, body -> bit
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();     // C + bit_length a, m
+  // Reported covariances (DrillAdjustmentOptions::covariance), m^2 and rad^2 (the axis': of a's
+  // components, rank 2).
+  Eigen::Matrix3d centre_covariance = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d axis_covariance = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d tip_covariance = Eigen::Matrix3d::Zero();
+  // N^-1 of (C, u1, u2) at the solution (a priori sigma0 = 1), with the tangent basis used.
+  Eigen::Matrix<double, 5, 5> cofactor = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Matrix<double, 3, 2> tangent = Eigen::Matrix<double, 3, 2>::Zero();
+  double sigma0_hat = 0.0;  // estimated, from the (robustly weighted) residuals; NaN if r == 0
+  double covariance_scale = 1.0;  // the factor applied to N^-1 in the reported covariances
+  int redundancy = 0;       // scalar observations (incl. priors) - 5
+  int num_observations = 0;
+  int iterations = 0;       // over all solves
+  int num_downweighted = 0;  // samples with a Huber weight below 1 in the final solve
+  std::vector<DrillCameraFit> cameras;  // one per input observation, in input order
+  int num_cameras_used() const;
+};
+
+// Throws InputError for bad options, camera indices, sigmas or non-finite samples (naming the
+// camera); GeometryError for degenerate geometry: no camera with axis samples, a single camera
+// without an axis prior, no edge samples without a centre prior, axis planes nearly parallel
+// without an axis prior (naming the cameras), the axis seen end-on, the model behind a camera,
+// divergence. centre_guess and axis_guess start the iteration (the axis' sign is taken from the
+// measured image directions when they are given, else from axis_guess).
+DrillAdjustmentResult AdjustDrill(const Rig& rig,
+                                  const std::vector<DrillImageObservation>& obs,
+                                  const Eigen::Vector3d& centre_guess,
+                                  const Eigen::Vector3d& axis_guess,
+                                  const DrillAdjustmentOptions& options = {},
+                                  const DrillPrior& prior = {});
+
+// --- The model, for the tests, the tracker's feedback and the smoother. ---
+
+// E_j = C + s a + r n(C, a, O), n the unit component of O - C perpendicular to a. When the camera
+// looks along the axis (|P (O - C)| ~ 0) n is undefined: returns C + s a.
+template <typename T>
+Eigen::Matrix<T, 3, 1> DrillEdgePoint(const Eigen::Matrix<T, 3, 1>& centre,
+                                      const Eigen::Matrix<T, 3, 1>& axis,
+                                      const Eigen::Vector3d& camera_centre,
+                                      double s_m,
+                                      double radius_m) {
+  using std::sqrt;
+  const Eigen::Matrix<T, 3, 1> v = camera_centre.cast<T>() - centre;
+  const Eigen::Matrix<T, 3, 1> p = v - axis * axis.dot(v);
+  const T norm2 = p.squaredNorm();
+  if (!(norm2 > T(1e-18))) return centre + axis * T(s_m);
+  return centre + axis * T(s_m) + p * (T(radius_m) / sqrt(norm2));
+}
+
+// The axis sample's residual h (mm, see above) of an ideal photo point for a camera with the
+// given iop/eop. False when the axis plane passes through the camera's optical axis direction
+// degenerately (|(m'_1, m'_2)| ~ 0: the axis is seen end-on).
+template <typename T>
+bool DrillAxisDistance(const T* iop,
+                       const T* eop,
+                       const Eigen::Matrix<T, 3, 1>& centre,
+                       const Eigen::Matrix<T, 3, 1>& axis,
+                       const T* ideal_xy,
+                       T* h_mm) {
+  using std::sqrt;
+  const Eigen::Matrix<T, 3, 3> m = RotationMatrix(eop[kEopOmega], eop[kEopPhi], eop[kEopKappa]);
+  const Eigen::Matrix<T, 3, 1> w(centre[0] - eop[kEopXL], centre[1] - eop[kEopYL],
+                                 centre[2] - eop[kEopZL]);
+  const Eigen::Matrix<T, 3, 1> mp = m * w.cross(axis);
+  const T s2 = mp[0] * mp[0] + mp[1] * mp[1];
+  if (!(internal::ScalarPart(s2) > 1e-30)) return false;
+  const T g = mp[0] * (ideal_xy[0] - iop[kIopXo]) + mp[1] * (ideal_xy[1] - iop[kIopYo]) -
+              iop[kIopF] * mp[2];
+  *h_mm = g / sqrt(s2);
+  return true;
+}
+
+// The same for a Camera, with the analytic derivatives (1x3 each) with respect to C and to the
+// components of a (ambient, not the tangent update).
+bool DrillAxisDistance(const Camera& camera,
+                       const Eigen::Vector3d& centre,
+                       const Eigen::Vector3d& axis,
+                       const Eigen::Vector2d& ideal_mm,
+                       double* h_mm,
+                       Eigen::RowVector3d* d_centre,
+                       Eigen::RowVector3d* d_axis);
+
+// The ideal photo coordinates (mm) of E (s_m along the axis) in a camera, with the analytic
+// 2x3 derivatives with respect to C and to a's components. False when E is behind the camera.
+bool DrillEdgeIdealPhoto(const Camera& camera,
+                         const Eigen::Vector3d& centre,
+                         const Eigen::Vector3d& axis,
+                         double s_m,
+                         double radius_m,
+                         Eigen::Vector2d* ideal_mm,
+                         Eigen::Matrix<double, 2, 3>* d_centre,
+                         Eigen::Matrix<double, 2, 3>* d_axis);
+
+// An orthonormal basis (columns) of the plane perpendicular to the unit vector a.
+Eigen::Matrix<double, 3, 2> TangentBasis(const Eigen::Vector3d& a);
+
+}  // namespace collinear
+
+#endif  // COLLINEAR_ESTIMATION_DRILL_ADJUSTMENT_H_

@@ -1,0 +1,460 @@
+// The 3D drill adjustment (drill_adjustment.h) on the room rig (configs/room_rig.yaml):
+// observations generated from the exact model (axis points projected, stripe-edge points built
+// independently from the viewing angle) plus Gaussian noise; recovery, Monte Carlo sigma vs
+// scatter, Jacobians against ceres::Jet and central differences, degeneracy, a wrong camera
+// rejected, a gross sample down-weighted, the prior path, the axis' sign.
+#include "estimation/drill_adjustment.h"
+
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "estimation/errors.h"
+#include "estimation/rig_io.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+const Eigen::Vector3d kCentre(149.8, 246.7, 351.3);
+Eigen::Vector3d Axis() { return Eigen::Vector3d(0.66, 0.74, -0.15).normalized(); }
+
+Rig RoomRig() { return ReadRig(testing::ConfigPath("room_rig.yaml")); }
+
+// E_j built from the angle theta between the axis and the viewing direction (independent of
+// DrillEdgePoint): v = cos(theta) a + sin(theta) n.
+Eigen::Vector3d EdgeByAngles(const Eigen::Vector3d& c, const Eigen::Vector3d& a,
+                             const Eigen::Vector3d& o, double s, double r) {
+  const Eigen::Vector3d v = (o - c).normalized();
+  const double theta = std::acos(v.dot(a));
+  const Eigen::Vector3d n = (v - std::cos(theta) * a) / std::sin(theta);
+  return c + s * a + r * n;
+}
+
+struct Noise {
+  double axis_px = 0.0;    // across the imaged axis
+  double along_px = 0.0;   // edges along the imaged axis
+  double across_px = 0.0;  // edges across it
+};
+
+// One camera's observation of the drill (centre c, axis a): 12 axis samples over chuck, nose and
+// bit, the four stripe edges; sigmas as given, noise drawn with those sigmas when noisy.
+DrillImageObservation Simulate(const Rig& rig, int k, const Eigen::Vector3d& c,
+                               const Eigen::Vector3d& a, const DrillGeometry& g,
+                               const Noise& sigma, std::mt19937* rng, bool noisy) {
+  const Camera& cam = rig.cameras[k];
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto n = [&] { return noisy ? gauss(*rng) : 0.0; };
+  PixelPoint p0, p1;
+  EXPECT_EQ(cam.ProjectToPixel(c, &p0), ProjectionStatus::kOk);
+  EXPECT_EQ(cam.ProjectToPixel(c + 0.01 * a, &p1), ProjectionStatus::kOk);
+  const Eigen::Vector2d u = Eigen::Vector2d(p1.c - p0.c, p1.r - p0.r).normalized();
+  const Eigen::Vector2d v(-u.y(), u.x());
+  DrillImageObservation o;
+  o.camera = k;
+  o.axis_dc = u.x();
+  o.axis_dr = u.y();
+  for (int i = 0; i < 12; ++i) {
+    const double t = -0.025 + i * 0.022;
+    PixelPoint p;
+    EXPECT_EQ(cam.ProjectToPixel(c + t * a, &p), ProjectionStatus::kOk);
+    // The local direction of the imaged axis (distortion bends it slightly).
+    PixelPoint q;
+    cam.ProjectToPixel(c + (t + 0.001) * a, &q);
+    const Eigen::Vector2d ul = Eigen::Vector2d(q.c - p.c, q.r - p.r).normalized();
+    const Eigen::Vector2d vl(-ul.y(), ul.x());
+    // Noise along the axis too: it must not matter.
+    const Eigen::Vector2d d = vl * (sigma.axis_px * n()) + ul * (0.5 * n());
+    DrillAxisSample s;
+    s.pixel = {p.c + d.x(), p.r + d.y()};
+    s.sigma_px = sigma.axis_px > 0.0 ? sigma.axis_px : 0.2;
+    o.axis.push_back(s);
+  }
+  for (int j = 0; j < 4; ++j) {
+    PixelPoint p;
+    EXPECT_EQ(cam.ProjectToPixel(EdgeByAngles(c, a, cam.center(), g.EdgeOffset(j), g.radius_m),
+                                 &p),
+              ProjectionStatus::kOk);
+    const Eigen::Vector2d d = u * (sigma.along_px * n()) + v * (sigma.across_px * n());
+    DrillEdgeSample e;
+    e.edge = j;
+    e.pixel = {p.c + d.x(), p.r + d.y()};
+    e.sigma_px = sigma.along_px > 0.0 ? sigma.along_px : 0.1;
+    e.across_sigma_px = sigma.across_px > 0.0 ? sigma.across_px : 1.0;
+    o.edges.push_back(e);
+  }
+  return o;
+}
+
+std::vector<DrillImageObservation> SimulateAll(const Rig& rig, const std::vector<int>& cameras,
+                                               const Noise& sigma, std::mt19937* rng,
+                                               bool noisy,
+                                               const Eigen::Vector3d& c = kCentre,
+                                               const Eigen::Vector3d& a = Axis()) {
+  std::vector<DrillImageObservation> obs;
+  for (int k : cameras) obs.push_back(Simulate(rig, k, c, a, DrillGeometry(), sigma, rng, noisy));
+  return obs;
+}
+
+// A perturbed start: 2 cm off, the axis 5 deg off.
+Eigen::Vector3d GuessCentre() { return kCentre + Eigen::Vector3d(0.012, -0.01, 0.013); }
+Eigen::Vector3d GuessAxis() {
+  return (Axis() + 0.09 * TangentBasis(Axis()).col(0)).normalized();
+}
+
+const Noise kNoise{0.2, 0.1, 1.0};
+
+TEST(DrillAdjustmentTest, EdgePointMatchesTheConstructionByAngles) {
+  const Rig rig = RoomRig();
+  for (const Camera& cam : rig.cameras) {
+    for (int j = 0; j < 4; ++j) {
+      const double s = DrillGeometry().EdgeOffset(j);
+      const Eigen::Vector3d e = DrillEdgePoint<double>(kCentre, Axis(), cam.center(), s, 0.025);
+      EXPECT_LT((e - EdgeByAngles(kCentre, Axis(), cam.center(), s, 0.025)).norm(), 1e-12);
+    }
+  }
+  EXPECT_DOUBLE_EQ(DrillGeometry().EdgeOffset(0), -0.03);
+  EXPECT_DOUBLE_EQ(DrillGeometry().EdgeOffset(3), 0.03);
+}
+
+// h is the distance, in the ideal photo plane, from the line through the ideal projections of
+// two axis points.
+TEST(DrillAdjustmentTest, AxisDistanceIsTheDistanceFromTheProjectedAxis) {
+  const Rig rig = RoomRig();
+  for (const Camera& cam : rig.cameras) {
+    Eigen::Vector2d x0, x1;
+    const Eigen::Vector3d p0 = kCentre - 0.1 * Axis(), p1 = kCentre + 0.2 * Axis();
+    ASSERT_TRUE(ProjectIdeal(cam.iop().data(), cam.eop().data(), p0.data(), x0.data()));
+    ASSERT_TRUE(ProjectIdeal(cam.iop().data(), cam.eop().data(), p1.data(), x1.data()));
+    const Eigen::Vector2d u = (x1 - x0).normalized();
+    const Eigen::Vector2d nrm(-u.y(), u.x());
+    for (double off_mm : {0.0, 0.0035, -0.01, 0.05}) {
+      const Eigen::Vector2d q = x0 + 0.3 * (x1 - x0) + off_mm * nrm;
+      double h;
+      ASSERT_TRUE(DrillAxisDistance(cam, kCentre, Axis(), q, &h, nullptr, nullptr));
+      EXPECT_NEAR(std::abs(h), std::abs(off_mm), 1e-12) << cam.name();
+      double ht;
+      ASSERT_TRUE(DrillAxisDistance<double>(cam.iop().data(), cam.eop().data(), kCentre, Axis(),
+                                            q.data(), &ht));
+      EXPECT_DOUBLE_EQ(h, ht);
+    }
+  }
+}
+
+TEST(DrillAdjustmentTest, AnalyticJacobiansMatchJetAndNumeric) {
+  const Rig rig = RoomRig();
+  using Jet6 = ceres::Jet<double, 6>;
+  for (const Camera& cam : rig.cameras) {
+    // Axis distance at a point 3 px off the axis.
+    Eigen::Vector2d x0;
+    ASSERT_TRUE(ProjectIdeal(cam.iop().data(), cam.eop().data(), kCentre.data(), x0.data()));
+    const Eigen::Vector2d q = x0 + Eigen::Vector2d(0.007, -0.004);
+    double h;
+    Eigen::RowVector3d dc, da;
+    ASSERT_TRUE(DrillAxisDistance(cam, kCentre, Axis(), q, &h, &dc, &da));
+    Eigen::Matrix<Jet6, 3, 1> cj, aj;
+    for (int i = 0; i < 3; ++i) {
+      cj[i] = Jet6(kCentre[i], i);
+      aj[i] = Jet6(Axis()[i], 3 + i);
+    }
+    std::array<Jet6, kNumIop> iop;
+    std::array<Jet6, kNumEop> eop;
+    for (int i = 0; i < kNumIop; ++i) iop[i] = Jet6(cam.iop()[i]);
+    for (int i = 0; i < kNumEop; ++i) eop[i] = Jet6(cam.eop()[i]);
+    const Jet6 qj[2] = {Jet6(q.x()), Jet6(q.y())};
+    Jet6 hj;
+    ASSERT_TRUE(DrillAxisDistance<Jet6>(iop.data(), eop.data(), cj, aj, qj, &hj));
+    EXPECT_NEAR(hj.a, h, 1e-14);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(dc[i], hj.v[i], 1e-9 * std::max(1.0, std::abs(hj.v[i]))) << cam.name();
+      EXPECT_NEAR(da[i], hj.v[3 + i], 1e-9 * std::max(1.0, std::abs(hj.v[3 + i]))) << cam.name();
+    }
+    Eigen::VectorXd x(6);
+    x << kCentre, Axis();
+    const Eigen::MatrixXd num = testing::NumericJacobian(
+        [&](const Eigen::VectorXd& p) {
+          double hv;
+          DrillAxisDistance(cam, Eigen::Vector3d(p.head<3>()), Eigen::Vector3d(p.tail<3>()), q,
+                            &hv, nullptr, nullptr);
+          return Eigen::VectorXd::Constant(1, hv);
+        },
+        x);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(dc[i], num(0, i), 1e-5 * std::max(1.0, std::abs(dc[i])));
+      EXPECT_NEAR(da[i], num(0, 3 + i), 1e-5 * std::max(1.0, std::abs(da[i])));
+    }
+
+    // Edge projection, for every edge.
+    for (int j = 0; j < 4; ++j) {
+      const double s = DrillGeometry().EdgeOffset(j);
+      Eigen::Vector2d xy;
+      Eigen::Matrix<double, 2, 3> ec, ea;
+      ASSERT_TRUE(DrillEdgeIdealPhoto(cam, kCentre, Axis(), s, 0.025, &xy, &ec, &ea));
+      const Eigen::Matrix<Jet6, 3, 1> ej = DrillEdgePoint<Jet6>(cj, aj, cam.center(), s, 0.025);
+      Jet6 xyj[2];
+      ASSERT_TRUE(ProjectIdeal(iop.data(), eop.data(), ej.data(), xyj));
+      for (int r = 0; r < 2; ++r) {
+        EXPECT_NEAR(xyj[r].a, xy[r], 1e-12);
+        for (int i = 0; i < 3; ++i) {
+          EXPECT_NEAR(ec(r, i), xyj[r].v[i], 1e-9 * std::max(1.0, std::abs(ec(r, i))));
+          EXPECT_NEAR(ea(r, i), xyj[r].v[3 + i], 1e-9 * std::max(1.0, std::abs(ea(r, i))));
+        }
+      }
+      const Eigen::MatrixXd en = testing::NumericJacobian(
+          [&](const Eigen::VectorXd& p) {
+            Eigen::Vector2d out;
+            DrillEdgeIdealPhoto(cam, Eigen::Vector3d(p.head<3>()), Eigen::Vector3d(p.tail<3>()),
+                                s, 0.025, &out, nullptr, nullptr);
+            return Eigen::VectorXd(out);
+          },
+          x);
+      EXPECT_LT((en.leftCols(3) - ec).norm(), 1e-5 * ec.norm()) << cam.name();
+      EXPECT_LT((en.rightCols(3) - ea).norm(), 1e-5 * ea.norm()) << cam.name();
+    }
+  }
+}
+
+TEST(DrillAdjustmentTest, TangentBasisIsOrthonormal) {
+  for (const Eigen::Vector3d& a : {Axis(), Eigen::Vector3d(Eigen::Vector3d::UnitZ()),
+                                   Eigen::Vector3d(Eigen::Vector3d(1, 1e-9, 0).normalized())}) {
+    const Eigen::Matrix<double, 3, 2> b = TangentBasis(a);
+    EXPECT_NEAR((b.transpose() * b - Eigen::Matrix2d::Identity()).norm(), 0.0, 1e-14);
+    EXPECT_NEAR((b.transpose() * a).norm(), 0.0, 1e-14);
+  }
+}
+
+TEST(DrillAdjustmentTest, RecoversTheExactModel) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(1);
+  for (const std::vector<int>& cams :
+       {std::vector<int>{0, 1, 2, 3}, std::vector<int>{0, 2}, std::vector<int>{1, 3}}) {
+    const auto obs = SimulateAll(rig, cams, kNoise, &rng, false);
+    const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+    EXPECT_LT((r.centre - kCentre).norm(), 1e-8);
+    EXPECT_LT((r.axis - Axis()).norm(), 1e-8);
+    EXPECT_LT((r.tip - (kCentre + 0.30 * Axis())).norm(), 1e-8);
+    EXPECT_EQ(r.num_cameras_used(), static_cast<int>(cams.size()));
+    EXPECT_EQ(r.num_observations, static_cast<int>(cams.size()) * (12 + 8));
+    EXPECT_EQ(r.redundancy, r.num_observations - 5);
+    EXPECT_LT(r.sigma0_hat, 1e-5);
+    EXPECT_EQ(r.num_downweighted, 0);
+  }
+}
+
+// The a priori covariance against the scatter of 400 noisy solves (within 10 %), and sigma0_hat
+// around 1.
+void MonteCarlo(const std::vector<int>& cams) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(7);
+  const int trials = 400;
+  std::vector<Eigen::Vector3d> dc, dt;
+  Eigen::Vector3d var_c = Eigen::Vector3d::Zero(), var_t = Eigen::Vector3d::Zero();
+  double s0 = 0.0;
+  for (int t = 0; t < trials; ++t) {
+    const auto obs = SimulateAll(rig, cams, kNoise, &rng, true);
+    const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+    dc.push_back(r.centre - kCentre);
+    dt.push_back(r.tip - (kCentre + 0.30 * Axis()));
+    var_c += r.centre_covariance.diagonal();
+    var_t += r.tip_covariance.diagonal();
+    s0 += r.sigma0_hat;
+  }
+  var_c /= trials;
+  var_t /= trials;
+  Eigen::Vector3d sc = Eigen::Vector3d::Zero(), st = Eigen::Vector3d::Zero();
+  for (int t = 0; t < trials; ++t) {
+    sc += dc[t].cwiseAbs2();
+    st += dt[t].cwiseAbs2();
+  }
+  sc = (sc / trials).cwiseSqrt();
+  st = (st / trials).cwiseSqrt();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(sc[i] / std::sqrt(var_c[i]), 1.0, 0.10) << "centre axis " << i;
+    EXPECT_NEAR(st[i] / std::sqrt(var_t[i]), 1.0, 0.10) << "tip axis " << i;
+  }
+  EXPECT_NEAR(s0 / trials, 1.0, 0.05);
+  // The scale of the result: sub-millimetre for 0.2 / 0.1 px samples at 2-3 m.
+  EXPECT_LT(sc.norm(), 1e-3);
+}
+
+TEST(DrillAdjustmentTest, MonteCarloSigmaMatchesScatterFourCameras) { MonteCarlo({0, 1, 2, 3}); }
+TEST(DrillAdjustmentTest, MonteCarloSigmaMatchesScatterTwoCameras) { MonteCarlo({0, 2}); }
+
+TEST(DrillAdjustmentTest, TakesTheAxisSignFromTheImageDirections) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(2);
+  const auto obs = SimulateAll(rig, {0, 1, 2, 3}, kNoise, &rng, false);
+  const DrillAdjustmentResult r =
+      AdjustDrill(rig, obs, GuessCentre(), Eigen::Vector3d(-GuessAxis()));
+  EXPECT_LT((r.axis - Axis()).norm(), 1e-8);
+  EXPECT_LT((r.tip - (kCentre + 0.30 * Axis())).norm(), 1e-8);
+}
+
+TEST(DrillAdjustmentTest, RejectsAWrongCamera) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(3);
+  auto obs = SimulateAll(rig, {0, 1, 2, 3}, kNoise, &rng, true);
+  // CAM2 saw something 4 px off (a mismatch): every sample shifted across and along.
+  for (DrillAxisSample& s : obs[2].axis) s.pixel.c += 4.0, s.pixel.r -= 2.0;
+  for (DrillEdgeSample& e : obs[2].edges) e.pixel.c += 4.0, e.pixel.r -= 2.0;
+  const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+  ASSERT_EQ(r.cameras.size(), 4u);
+  EXPECT_FALSE(r.cameras[2].used);
+  EXPECT_NE(r.cameras[2].why.find("do not fit"), std::string::npos);
+  EXPECT_GT(r.cameras[2].rms, 4.0);
+  for (int k : {0, 1, 3}) {
+    EXPECT_TRUE(r.cameras[k].used);
+    EXPECT_LT(r.cameras[k].rms, 2.0);
+  }
+  EXPECT_LT((r.centre - kCentre).norm(), 4.0 * std::sqrt(r.centre_covariance.trace()));
+  EXPECT_LT(r.sigma0_hat, 1.5);
+}
+
+TEST(DrillAdjustmentTest, DownWeightsAGrossSample) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(4);
+  auto obs = SimulateAll(rig, {0, 1, 2, 3}, kNoise, &rng, true);
+  obs[1].axis[5].pixel.c += 15.0;
+  obs[3].edges[2].pixel.r += 8.0;
+  const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+  EXPECT_EQ(r.num_cameras_used(), 4);
+  EXPECT_GE(r.num_downweighted, 2);
+  EXPECT_LT((r.centre - kCentre).norm(), 4.0 * std::sqrt(r.centre_covariance.trace()));
+  // Without the robust weights the gross samples pull the centre much further.
+  DrillAdjustmentOptions plain;
+  plain.huber_k = 0.0;
+  plain.max_camera_rms = 0.0;
+  const DrillAdjustmentResult p = AdjustDrill(rig, obs, GuessCentre(), GuessAxis(), plain);
+  EXPECT_GT((p.centre - kCentre).norm(), 2.0 * (r.centre - kCentre).norm());
+}
+
+TEST(DrillAdjustmentTest, SingleCameraNeedsAnAxisPrior) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(5);
+  const auto obs = SimulateAll(rig, {1}, kNoise, &rng, true);
+  try {
+    AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+    FAIL() << "a single camera without a prior must throw";
+  } catch (const GeometryError& e) {
+    EXPECT_NE(std::string(e.what()).find("single camera (CAM1)"), std::string::npos) << e.what();
+  }
+  // With the previous frame as a prior (2 mm, 0.01 rad), the fix is made and consistent.
+  DrillPrior prior;
+  prior.centre = kCentre + Eigen::Vector3d(0.001, -0.001, 0.0005);
+  prior.centre_covariance = Eigen::Matrix3d::Identity() * 4e-6;
+  prior.axis = (Axis() + 0.01 * TangentBasis(Axis()).col(1)).normalized();
+  prior.axis_sigma_rad = 0.01;
+  const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis(), {}, prior);
+  EXPECT_EQ(r.num_observations, 20 + 5);
+  const Eigen::Vector3d e = r.centre - kCentre;
+  EXPECT_LT(e.dot(r.centre_covariance.inverse() * e), 16.0);  // chi^2(3) far tail
+  // The image sharpens the prior.
+  EXPECT_LT(r.centre_covariance.trace(), prior.centre_covariance.trace());
+  EXPECT_LT(r.axis_covariance.trace(), 2.0 * 1e-4);
+}
+
+TEST(DrillAdjustmentTest, ParallelAxisPlanesAreDegenerateWithoutAPrior) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(6);
+  // The axis along the baseline of CAM0 and CAM1: both planes contain both centres.
+  const Eigen::Vector3d a = (rig.cameras[1].center() - rig.cameras[0].center()).normalized();
+  const Eigen::Vector3d c(149.6, 246.2, 351.2);
+  const auto obs = SimulateAll(rig, {0, 1}, kNoise, &rng, false, c, a);
+  try {
+    AdjustDrill(rig, obs, c + Eigen::Vector3d(0.01, 0, 0), a);
+    FAIL() << "parallel axis planes must throw";
+  } catch (const GeometryError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("nearly parallel"), std::string::npos) << what;
+    EXPECT_NE(what.find("CAM0, CAM1"), std::string::npos) << what;
+  }
+  DrillPrior prior;
+  prior.axis = a;
+  prior.axis_sigma_rad = 0.01;
+  const DrillAdjustmentResult r =
+      AdjustDrill(rig, obs, c + Eigen::Vector3d(0.01, 0, 0), a, {}, prior);
+  EXPECT_LT((r.centre - c).norm(), 1e-6);
+}
+
+TEST(DrillAdjustmentTest, BadInputIsReported) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(8);
+  auto obs = SimulateAll(rig, {0, 3}, kNoise, &rng, true);
+  {
+    auto bad = obs;
+    for (auto& o : bad) o.edges.clear();
+    EXPECT_THROW(
+        {
+          try {
+            AdjustDrill(rig, bad, GuessCentre(), GuessAxis());
+          } catch (const GeometryError& e) {
+            EXPECT_NE(std::string(e.what()).find("no stripe-edge samples"), std::string::npos);
+            throw;
+          }
+        },
+        GeometryError);
+  }
+  {
+    auto bad = obs;
+    bad[1].axis[3].pixel.r = std::nan("");
+    try {
+      AdjustDrill(rig, bad, GuessCentre(), GuessAxis());
+      FAIL();
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("CAM3"), std::string::npos) << e.what();
+    }
+  }
+  {
+    auto bad = obs;
+    bad[0].camera = 7;
+    EXPECT_THROW(AdjustDrill(rig, bad, GuessCentre(), GuessAxis()), InputError);
+  }
+  {
+    auto bad = obs;
+    bad[0].edges[0].sigma_px = 0.0;
+    EXPECT_THROW(AdjustDrill(rig, bad, GuessCentre(), GuessAxis()), InputError);
+  }
+  {
+    auto bad = obs;
+    bad[1].camera = 0;
+    EXPECT_THROW(AdjustDrill(rig, bad, GuessCentre(), GuessAxis()), InputError);
+  }
+  EXPECT_THROW(AdjustDrill(rig, {}, GuessCentre(), GuessAxis()), GeometryError);
+  DrillAdjustmentOptions o;
+  o.geometry.radius_m = 0.0;
+  EXPECT_THROW(AdjustDrill(rig, obs, GuessCentre(), GuessAxis(), o), InputError);
+  EXPECT_EQ(DrillCovarianceFromName("larger"), DrillCovariance::kLarger);
+  EXPECT_THROW(DrillCovarianceFromName("big"), InputError);
+}
+
+TEST(DrillAdjustmentTest, CovarianceScalingOptions) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(9);
+  const auto obs = SimulateAll(rig, {0, 1, 2, 3}, Noise{0.4, 0.2, 2.0}, &rng, true);
+  // The samples claim half their real noise: sigma0_hat ~ 2.
+  auto claimed = obs;
+  for (auto& o : claimed) {
+    for (auto& s : o.axis) s.sigma_px = 0.2;
+    for (auto& e : o.edges) e.sigma_px = 0.1, e.across_sigma_px = 1.0;
+  }
+  DrillAdjustmentOptions a, est, larger;
+  est.covariance = DrillCovariance::kEstimated;
+  larger.covariance = DrillCovariance::kLarger;
+  a.huber_k = est.huber_k = larger.huber_k = 0.0;
+  a.max_camera_rms = est.max_camera_rms = larger.max_camera_rms = 0.0;
+  const auto ra = AdjustDrill(rig, claimed, GuessCentre(), GuessAxis(), a);
+  const auto re = AdjustDrill(rig, claimed, GuessCentre(), GuessAxis(), est);
+  const auto rl = AdjustDrill(rig, claimed, GuessCentre(), GuessAxis(), larger);
+  EXPECT_GT(ra.sigma0_hat, 1.6);
+  EXPECT_LT(ra.sigma0_hat, 2.4);
+  EXPECT_NEAR(re.centre_covariance(0, 0), ra.sigma0_hat * ra.sigma0_hat * ra.centre_covariance(0, 0),
+              1e-15);
+  EXPECT_NEAR(rl.centre_covariance(0, 0), re.centre_covariance(0, 0), 1e-15);
+  EXPECT_DOUBLE_EQ(ra.covariance_scale, 1.0);
+}
+
+}  // namespace
+}  // namespace collinear
