@@ -57,6 +57,10 @@ DEFINE_double(match_sigma_px, 0.45, "a priori sigma of a measured BWB centre, px
 DEFINE_bool(bwb_model, true,
             "intersect the BWB centre with the chuck model (matches are images of C + k r n_i, "
             "estimation/bwb_model.h); false: the plain intersection of the template centres");
+DEFINE_bool(drill_model, true,
+            "measure the drill's silhouettes and stripe edges in every camera around a fix and "
+            "adjust the BWB centre, axis and tip from them (estimation/drill_adjustment.h); "
+            "false: the BWB-model / intersection fix");
 DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
               "BWB model: offset of the matched centre towards the camera, in chuck radii");
 DEFINE_double(track_fps, 0.0,
@@ -276,6 +280,9 @@ int TrackMain() {
   bank.focal_length_mm = rig.cameras.front().iop().f();
   bank.pixel_size_mm = rig.cameras.front().pixel_size_mm();
   popt.sigma_px = FLAGS_match_sigma_px;
+  popt.drill.stripe_width_m = target.stripe_mm * 1e-3;
+  popt.drill.bwb_radius_m = target.radius_mm * 1e-3;
+  popt.drill.bit_length_m = target.bit_length_m;
   std::string error;
   if (!popt.Check(&error)) throw InputError("", 0, "tracker", error);
   const auto detector = std::make_shared<const Detector>(popt.frontend.detector);
@@ -286,6 +293,10 @@ int TrackMain() {
   topt.bwb_model = FLAGS_bwb_model;
   topt.bwb.radius_m = target.radius_mm * 1e-3;
   topt.bwb.k = FLAGS_bwb_k;
+  topt.drill_model = FLAGS_drill_model;
+  topt.drill.geometry.radius_m = popt.drill.bwb_radius_m;
+  topt.drill.geometry.stripe_width_m = popt.drill.stripe_width_m;
+  topt.drill.geometry.bit_length_m = popt.drill.bit_length_m;
   topt.camera_timeout_ms = FLAGS_camera_timeout_ms >= 0.0 ? FLAGS_camera_timeout_ms
                           : source.rfind("dataset:", 0) == 0 ? 0.0
                                                              : 200.0;

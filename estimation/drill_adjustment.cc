@@ -34,6 +34,7 @@ struct Sample {
   double sigma_mm = 0.0;         // axis: across the axis; edge: along it (measured photo mm)
   double across_sigma_mm = 0.0;  // edge: across the axis
   double s_m = 0.0;              // edge: offset along the axis
+  double radius_m = 0.0;         // edge: radius of its circle (a BWB centre: the model offset)
   double huber = 1.0;            // robust weight factor (on the weight, not the sigma)
   double normalized = 0.0;       // |whitened residual| at the last evaluation (before huber)
 };
@@ -43,6 +44,7 @@ struct CameraData {
   std::vector<Sample> samples;
   int num_axis = 0;
   int num_edges = 0;
+  int num_centres = 0;  // a BWB centre observation (DrillCentreObservation)
   bool active = true;
   std::string why;
   Eigen::Vector3d plane_normal = Eigen::Vector3d::Zero();  // of the measured axis plane
@@ -127,7 +129,6 @@ class DrillSolver {
     *ssr = 0.0;
     *num_obs = 0;
     const Eigen::Matrix<double, 3, 2> b = TangentBasis(a);
-    const double r = options_.geometry.radius_m;
     const bool propagated = options_.weight_model == WeightModel::kPropagated;
     for (CameraData& cd : cams_) {
       if (!cd.active) continue;
@@ -162,7 +163,7 @@ class DrillSolver {
         } else {
           Eigen::Vector2d model;
           Eigen::Matrix<double, 2, 3> dc, da;
-          if (!DrillEdgeIdealPhoto(cam, c, a, sm.s_m, r, &model, &dc, &da)) {
+          if (!DrillEdgeIdealPhoto(cam, c, a, sm.s_m, sm.radius_m, &model, &dc, &da)) {
             throw GeometryError("drill adjustment: a stripe edge is behind camera " + cam.name());
           }
           // Along/across the imaged axis in measured coordinates, propagated to the ideal ones.
@@ -272,6 +273,20 @@ double CameraRms(const CameraData& cd, double clip = 0.0) {
 
 // The geometry checks for the active cameras; throws GeometryError when the solve is not
 // determined. Returns the axis from the planes when they determine it (sign arbitrary).
+// The largest angle between the measured axis planes of the active cameras, rad (0 for fewer
+// than two planes).
+double LargestPlaneAngle(const std::vector<CameraData>& cams) {
+  double best = 0.0;
+  for (size_t i = 0; i < cams.size(); ++i) {
+    if (!cams[i].active || !cams[i].has_plane) continue;
+    for (size_t j = i + 1; j < cams.size(); ++j) {
+      if (!cams[j].active || !cams[j].has_plane) continue;
+      best = std::max(best, cams[i].plane_normal.cross(cams[j].plane_normal).norm());
+    }
+  }
+  return std::asin(std::min(1.0, best));
+}
+
 std::optional<Eigen::Vector3d> CheckGeometry(const Rig& rig,
                                              const std::vector<CameraData>& cams,
                                              const DrillAdjustmentOptions& options,
@@ -281,7 +296,7 @@ std::optional<Eigen::Vector3d> CheckGeometry(const Rig& rig,
   for (const CameraData& cd : cams) {
     if (!cd.active) continue;
     if (cd.has_plane) planes.push_back(&cd);
-    edges += cd.num_edges;
+    edges += cd.num_edges + cd.num_centres;
   }
   if (planes.empty()) {
     throw GeometryError("drill adjustment: no camera with at least two axis samples (cameras " +
@@ -300,13 +315,7 @@ std::optional<Eigen::Vector3d> CheckGeometry(const Rig& rig,
     }
     return std::nullopt;
   }
-  double best = 0.0;
-  for (size_t i = 0; i < planes.size(); ++i) {
-    for (size_t j = i + 1; j < planes.size(); ++j) {
-      best = std::max(best, planes[i]->plane_normal.cross(planes[j]->plane_normal).norm());
-    }
-  }
-  const double angle = std::asin(std::min(1.0, best));
+  const double angle = LargestPlaneAngle(cams);
   if (angle < options.min_plane_angle_rad) {
     if (!prior.axis) {
       std::ostringstream msg;
@@ -333,6 +342,9 @@ bool CanDrop(const Rig& rig,
   bool ok = true;
   try {
     CheckGeometry(rig, *cams, options, prior);
+    // Without an axis prior the rest must determine the axis well: with nearly parallel
+    // planes a wrong camera among them would fit as well as a right one.
+    if (!prior.axis && LargestPlaneAngle(*cams) < options.min_drop_plane_angle_rad) ok = false;
   } catch (const GeometryError&) {
     ok = false;
   }
@@ -406,6 +418,10 @@ bool DrillAdjustmentOptions::Check(std::string* error) const {
   }
   if (!(min_plane_angle_rad > 0.0 && min_plane_angle_rad < M_PI / 2)) {
     *error = "min_plane_angle_rad must be in (0, pi/2)";
+    return false;
+  }
+  if (!(min_drop_plane_angle_rad >= 0.0 && min_drop_plane_angle_rad < M_PI / 2)) {
+    *error = "min_drop_plane_angle_rad must be in [0, pi/2)";
     return false;
   }
   return true;
@@ -482,7 +498,8 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
                                   const Eigen::Vector3d& centre_guess,
                                   const Eigen::Vector3d& axis_guess,
                                   const DrillAdjustmentOptions& options,
-                                  const DrillPrior& prior) {
+                                  const DrillPrior& prior,
+                                  const std::vector<DrillCentreObservation>& centres) {
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "drill adjustment options", error);
   if (!centre_guess.allFinite() || !axis_guess.allFinite() || !(axis_guess.norm() > 0.0)) {
@@ -501,7 +518,7 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
                                            "axis_sigma_rad > 0");
   }
   // Prepare: corrected samples and the measured axis planes.
-  std::vector<CameraData> cams(obs.size());
+  std::vector<CameraData> cams(obs.size() + centres.size());
   for (size_t i = 0; i < obs.size(); ++i) {
     const DrillImageObservation& o = obs[i];
     if (o.camera < 0 || o.camera >= static_cast<int>(rig.cameras.size())) {
@@ -560,6 +577,7 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
       s.sigma_mm = e.sigma_px * ps;
       s.across_sigma_mm = e.across_sigma_px * ps;
       s.s_m = options.geometry.EdgeOffset(e.edge);
+      s.radius_m = options.geometry.radius_m;
       cd.samples.push_back(s);
       ++cd.num_edges;
     }
@@ -570,6 +588,42 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
       // Two axis samples must be apart for a plane (a spread below 1e-12 rad^2 is one ray).
       cd.has_plane = eig.eigenvalues()(1) > 1e-12;
     }
+  }
+  for (size_t i = 0; i < centres.size(); ++i) {
+    const DrillCentreObservation& o = centres[i];
+    if (o.camera < 0 || o.camera >= static_cast<int>(rig.cameras.size())) {
+      throw InputError("", 0, "camera", "BWB centre observation " + std::to_string(i) +
+                                            ": camera index " + std::to_string(o.camera) +
+                                            " is not in the rig");
+    }
+    const Camera& cam = rig.cameras[o.camera];
+    for (size_t j = 0; j < obs.size() + i; ++j) {
+      if (cams[j].camera == o.camera) {
+        throw InputError("", 0, "camera", "camera " + cam.name() + " is observed twice");
+      }
+    }
+    if (!cam.has_image_geometry() || !std::isfinite(o.pixel.c) || !std::isfinite(o.pixel.r) ||
+        !(o.along_sigma_px > 0.0) || !(o.across_sigma_px > 0.0) || !(o.offset_m >= 0.0) ||
+        !std::isfinite(o.along_sigma_px + o.across_sigma_px + o.offset_m)) {
+      throw InputError("", 0, "BWB centre", "camera " + cam.name() +
+                                                ": the BWB centre observation needs image "
+                                                "geometry, a finite pixel, sigmas > 0 and an "
+                                                "offset >= 0");
+    }
+    CameraData& cd = cams[obs.size() + i];
+    cd.camera = o.camera;
+    Sample s;
+    s.edge = true;
+    const PhotoPoint meas = cam.PixelToPhoto(o.pixel);
+    const PhotoPoint ideal = cam.CorrectPhoto(meas);
+    s.ideal = {ideal.x, ideal.y};
+    s.correction = cam.CorrectPhotoJacobian(meas);
+    s.sigma_mm = o.along_sigma_px * cam.pixel_size_mm();
+    s.across_sigma_mm = o.across_sigma_px * cam.pixel_size_mm();
+    s.s_m = 0.0;  // the apparent centre C + k r n is the edge construction at s = 0
+    s.radius_m = o.offset_m;
+    cd.samples.push_back(s);
+    cd.num_centres = 1;
   }
   const std::optional<Eigen::Vector3d> plane_axis = CheckGeometry(rig, cams, options, prior);
 
@@ -748,6 +802,7 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
     f.camera = cd.camera;
     f.num_axis = cd.num_axis;
     f.num_edges = cd.num_edges;
+    f.centre_only = cd.num_centres > 0;
     f.used = cd.active;
     f.rms = CameraRms(cd);
     f.why = cd.why;

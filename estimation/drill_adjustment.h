@@ -84,9 +84,25 @@ struct DrillAdjustmentOptions {
   // Without an axis prior, the axis planes of the cameras (through O and the measured imaged
   // axis) must be at least this far apart (the largest angle between two of them), rad.
   double min_plane_angle_rad = 0.035;  // 2 deg
+  // A camera is dropped only when, without an axis prior, the remaining cameras' axis planes are
+  // at least this far apart, rad: with nearly parallel planes the rest cannot tell a wrong
+  // camera from a right one.
+  double min_drop_plane_angle_rad = 0.26;  // 15 deg
   DrillCovariance covariance = DrillCovariance::kAPriori;
 
   bool Check(std::string* error) const;
+};
+
+// A camera that has no drill measurement but a matched BWB centre (the tracker's template match,
+// refined by the refinement): the image of the apparent centre C + offset n(C, a, O)
+// (estimation/bwb_model.h), with its sigmas along and across the imaged axis. Two scalars, like
+// an edge sample at s = 0 with radius offset_m.
+struct DrillCentreObservation {
+  int camera = -1;               // index into the rig
+  PixelPoint pixel;              // measured (distorted) pixel, px
+  double along_sigma_px = 0.2;   // px
+  double across_sigma_px = 0.6;  // px
+  double offset_m = 0.022;       // k r of BwbModelOptions, m
 };
 
 // Optional prior knowledge (e.g. the previous frame's fix, widened by the motion since).
@@ -102,6 +118,7 @@ struct DrillCameraFit {
   int camera = -1;
   int num_axis = 0;    // axis samples given
   int num_edges = 0;   // edge samples given
+  bool centre_only = false;  // a DrillCentreObservation's camera
   bool used = false;   // in the final solve
   // Normalised (whitened) residual rms over its scalar residuals at the final estimate (a
   // dropped camera: at the estimate without it), dimensionless.
@@ -127,7 +144,8 @@ struct DrillAdjustmentResult {
   int num_observations = 0;
   int iterations = 0;       // over all solves
   int num_downweighted = 0;  // samples with a Huber weight below 1 in the final solve
-  std::vector<DrillCameraFit> cameras;  // one per input observation, in input order
+  // One per input observation, in input order: the drill observations, then the BWB centres.
+  std::vector<DrillCameraFit> cameras;
   int num_cameras_used() const;
 };
 
@@ -135,14 +153,16 @@ struct DrillAdjustmentResult {
 // camera); GeometryError for degenerate geometry: no camera with axis samples, a single camera
 // without an axis prior, no edge samples without a centre prior, axis planes nearly parallel
 // without an axis prior (naming the cameras), the axis seen end-on, the model behind a camera,
-// divergence. centre_guess and axis_guess start the iteration (the axis' sign is taken from the
+// divergence. `centres` adds cameras seen only as matched BWB centres (they constrain C and, a
+// little, a; they give no axis plane). centre_guess and axis_guess start the iteration (the axis' sign is taken from the
 // measured image directions when they are given, else from axis_guess).
 DrillAdjustmentResult AdjustDrill(const Rig& rig,
                                   const std::vector<DrillImageObservation>& obs,
                                   const Eigen::Vector3d& centre_guess,
                                   const Eigen::Vector3d& axis_guess,
                                   const DrillAdjustmentOptions& options = {},
-                                  const DrillPrior& prior = {});
+                                  const DrillPrior& prior = {},
+                                  const std::vector<DrillCentreObservation>& centres = {});
 
 // --- The model, for the tests, the tracker's feedback and the smoother. ---
 

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <random>
 
+#include "estimation/bwb_model.h"
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
 #include "tests/drill_fixtures.h"
@@ -296,6 +297,41 @@ TEST(DrillAdjustmentTest, SingleCameraNeedsAnAxisPrior) {
   // The image sharpens the prior.
   EXPECT_LT(r.centre_covariance.trace(), prior.centre_covariance.trace());
   EXPECT_LT(r.axis_covariance.trace(), 2.0 * 1e-4);
+}
+
+// Cameras seen only as matched BWB centres: the apparent centre C + k r n (bwb_model.h) built by
+// ApparentBwbCentre, projected.
+TEST(DrillAdjustmentTest, BwbCentreObservationsJoinTheAdjustment) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(10);
+  const auto obs = SimulateAll(rig, {1}, kNoise, &rng, false);
+  std::vector<DrillCentreObservation> centres;
+  for (int k : {0, 2, 3}) {
+    DrillCentreObservation c;
+    c.camera = k;
+    c.offset_m = 0.022;
+    const Eigen::Vector3d x = ApparentBwbCentre(kCentre, Axis(), rig.cameras[k].center(), 0.022,
+                                                nullptr);
+    ASSERT_EQ(rig.cameras[k].ProjectToPixel(x, &c.pixel), ProjectionStatus::kOk);
+    centres.push_back(c);
+  }
+  DrillPrior prior;
+  prior.axis = (Axis() + 0.02 * TangentBasis(Axis()).col(0)).normalized();
+  prior.axis_sigma_rad = 0.05;
+  const DrillAdjustmentResult r =
+      AdjustDrill(rig, obs, GuessCentre(), GuessAxis(), {}, prior, centres);
+  ASSERT_EQ(r.cameras.size(), 4u);
+  EXPECT_EQ(r.num_cameras_used(), 4);
+  EXPECT_TRUE(r.cameras[1].centre_only && r.cameras[3].centre_only);
+  EXPECT_FALSE(r.cameras[0].centre_only);
+  EXPECT_EQ(r.num_observations, 20 + 3 * 2 + 2);
+  // The centres fix C (the prior's axis pull is a fraction of its 0.02 rad offset).
+  EXPECT_LT((r.centre - kCentre).norm(), 2e-4);
+  // Without the prior and with one drill camera: a single camera.
+  EXPECT_THROW(AdjustDrill(rig, obs, GuessCentre(), GuessAxis(), {}, {}, centres), GeometryError);
+  auto twice = centres;
+  twice[0].camera = 1;
+  EXPECT_THROW(AdjustDrill(rig, obs, GuessCentre(), GuessAxis(), {}, prior, twice), InputError);
 }
 
 TEST(DrillAdjustmentTest, ParallelAxisPlanesAreDegenerateWithoutAPrior) {

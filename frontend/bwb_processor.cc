@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include "estimation/errors.h"
@@ -25,6 +26,10 @@ bool BwbProcessorOptions::Check(std::string* error) const {
     *error = "bit_along_stripes must be > 0";
     return false;
   }
+  if (!drill_measure.Check(error)) {
+    *error = "drill_measure: " + *error;
+    return false;
+  }
   return true;
 }
 
@@ -36,6 +41,7 @@ class BwbProcessor : public CameraProcessor {
                const BwbProcessorOptions& options,
                std::shared_ptr<const Detector> detector)
       : options_(options),
+        camera_(camera),
         detector_(std::move(detector)),
         frontend_(camera.name(), options.frontend, detector_) {}
 
@@ -100,6 +106,23 @@ class BwbProcessor : public CameraProcessor {
     return true;
   }
 
+  bool MeasureDrill(const Eigen::Vector3d& centre,
+                    const Eigen::Vector3d& axis,
+                    DrillImageObservation* out,
+                    std::string* why) override {
+    DrillImageGuess guess;
+    if (!GuessFromPose(camera_, centre, axis, &guess)) {
+      *why = "the chuck does not project into the image";
+      return false;
+    }
+    if (!DrillGrey(centre, axis)) {
+      *why = "unusable image";
+      return false;
+    }
+    return collinear::MeasureDrill(drill_grey_, camera_, -1, options_.drill, guess,
+                                   options_.drill_measure, out, why);
+  }
+
   void Feedback(const CameraRefinement& r) override {
     if (r.used && r.pixel && !frame_.image.empty()) {
       frontend_.SetRefined(*r.pixel);
@@ -123,6 +146,62 @@ class BwbProcessor : public CameraProcessor {
     cv::Mat rgb;
     if (!FrameGrey(frame_, &grey_, &rgb)) return false;
     if (!rgb.empty()) mask_ = detector_->ColourMask(rgb);
+    return true;
+  }
+
+  // The grey pixels MeasureDrill may read, in a frame-sized buffer kept between frames: only the
+  // box around the drill's image from behind the chuck to beyond the tip, with a margin of a few
+  // chuck radii and the measurement's search range, is converted (in tracking mode the frame
+  // has no whole-frame grey image). A Mono8 frame is used as it is.
+  bool DrillGrey(const Eigen::Vector3d& centre, const Eigen::Vector3d& axis) {
+    if (frame_.status != FrameStatus::kOk || frame_.image.empty()) return false;
+    if (frame_.format == PixelFormat::kMono8) {
+      if (frame_.image.type() != CV_8UC1) return false;
+      drill_grey_ = frame_.image;
+      return true;
+    }
+    if (!grey_.empty()) {
+      drill_grey_ = grey_;  // a detection frame's whole grey image, already made
+      return true;
+    }
+    const int cols = frame_.image.cols, rows = frame_.image.rows;
+    double c0 = cols, c1 = -1, r0 = rows, r1 = -1;
+    const double body = options_.drill.body_radius_m;
+    for (double t = -0.06; t <= options_.drill.bit_length_m + 0.021; t += 0.03) {
+      PixelPoint p, q;
+      const Eigen::Vector3d x = centre + t * axis;
+      if (camera_.ProjectToPixel(x, &p) != ProjectionStatus::kOk) continue;
+      // The margin: the body's radius at that point, seen across the view.
+      const Eigen::Vector3d side = axis.cross(camera_.center() - x).normalized();
+      double m = 0.0;
+      if (camera_.ProjectToPixel(x + 2.0 * body * side, &q) == ProjectionStatus::kOk) {
+        m = std::hypot(q.c - p.c, q.r - p.r);
+      }
+      m += options_.drill_measure.search_px + 8.0;
+      c0 = std::min(c0, p.c - m), c1 = std::max(c1, p.c + m);
+      r0 = std::min(r0, p.r - m), r1 = std::max(r1, p.r + m);
+    }
+    // Even origin: the Bayer phase of the whole frame.
+    const int x0 = std::max(0, static_cast<int>(std::floor(c0)) & ~1);
+    const int y0 = std::max(0, static_cast<int>(std::floor(r0)) & ~1);
+    const int x1 = std::min(cols, static_cast<int>(std::ceil(c1)) + 1);
+    const int y1 = std::min(rows, static_cast<int>(std::ceil(r1)) + 1);
+    if (x1 <= x0 || y1 <= y0) return false;
+    const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
+    if (drill_buffer_.rows != rows || drill_buffer_.cols != cols) {
+      drill_buffer_.create(rows, cols, CV_8UC1);
+      drill_buffer_.setTo(0);
+    }
+    cv::Mat dst = drill_buffer_(roi);
+    if (frame_.format == PixelFormat::kRgb8) {
+      if (frame_.image.type() != CV_8UC3) return false;
+      cv::cvtColor(frame_.image(roi), dst, cv::COLOR_RGB2GRAY);
+    } else {
+      if (frame_.image.type() != CV_8UC1) return false;
+      cv::cvtColor(frame_.image(roi), drill_rgb_, cv::COLOR_BayerBG2RGB);
+      cv::cvtColor(drill_rgb_, dst, cv::COLOR_RGB2GRAY);
+    }
+    drill_grey_ = drill_buffer_;
     return true;
   }
 
@@ -222,6 +301,7 @@ class BwbProcessor : public CameraProcessor {
     int samples;  // samples on this side in the cell
   };
   BwbProcessorOptions options_;
+  Camera camera_;
   std::shared_ptr<const Detector> detector_;
   CameraFrontend frontend_;
   Frame frame_;
@@ -230,6 +310,7 @@ class BwbProcessor : public CameraProcessor {
   std::vector<Candidate> researched_;
   std::vector<BitCell> cells_;  // BitAlong's buffers, kept between frames
   cv::Mat cell_rgb_, cell_hsv_, cell_mask_;
+  cv::Mat drill_buffer_, drill_rgb_, drill_grey_;  // DrillGrey's
 };
 
 }  // namespace

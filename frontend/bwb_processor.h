@@ -11,6 +11,8 @@
 
 #include "estimation/camera.h"
 #include "frontend/camera_state.h"
+#include "frontend/drill_measure.h"
+#include "frontend/scene.h"
 #include "frontend/tracker.h"
 
 namespace collinear {
@@ -29,6 +31,10 @@ struct BwbProcessorOptions {
   // Distance from the BWB centre to the point given as `bit_along`, in stripe widths (it only
   // fixes a direction).
   double bit_along_stripes = 3.0;
+  // The drill's dimensions and the model-based measurement (MeasureDrill,
+  // frontend/drill_measure.h).
+  DrillParams drill;
+  DrillMeasureOptions drill_measure;
 
   bool Check(std::string* error) const;
 };

@@ -79,6 +79,15 @@ std::string TrackJsonLine(const TrackRecord& r) {
           << Fmt(r.tip->z(), 6) << "]";
     }
     out << ",\"sigma0_px\":" << Fmt(r.sigma0_px, 3);
+    if (r.bwb_axis) {
+      out << ",\"axis\":[" << Fmt(r.bwb_axis->x(), 6) << "," << Fmt(r.bwb_axis->y(), 6) << ","
+          << Fmt(r.bwb_axis->z(), 6) << "]";
+    }
+  }
+  if (!r.method.empty()) out << ",\"method\":" << JsonString(r.method);
+  if (r.drill_measured > 0) {
+    out << ",\"drill_measured\":" << r.drill_measured << ",\"drill_cameras\":" << r.drill_cameras;
+    if (r.method == "drill" && std::isfinite(r.drill_sigma0)) out << ",\"drill_sigma0\":" << Fmt(r.drill_sigma0, 3);
   }
   out << ",\"geometry\":" << JsonString(r.geometry) << ",\"n_cameras\":" << r.n_cameras
       << ",\"latency_ms\":" << Fmt(r.latency_ms, 3);
@@ -100,6 +109,7 @@ std::string TrackJsonLine(const TrackRecord& r) {
         << (c.used ? "true" : "false");
     if (c.c && c.r) out << ",\"c\":" << Fmt(*c.c, 3) << ",\"r\":" << Fmt(*c.r, 3);
     if (!c.status.empty()) out << ",\"status\":" << JsonString(c.status);
+    if (!c.drill.empty()) out << ",\"drill\":" << JsonString(c.drill);
     out << "}";
   }
   out << "]}";

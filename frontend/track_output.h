@@ -27,6 +27,9 @@ struct CameraTrackState {
   bool used = false;       // in the 3D adjustment
   std::optional<double> c, r;  // the match, px
   std::string status;      // frame status / degradation reason, "" when ok
+  // The drill measurement (TrackerOptions::drill_model): "" not tried, "used", "dropped: why",
+  // "not measured: why", ...
+  std::string drill;
 };
 
 // One 2D observation the refinement used in the frame's 3D adjustment (the smoother's input).
@@ -47,6 +50,12 @@ struct TrackRecord {
   // applied: with the cameras' c, r it gives the per-camera observation model (not in the CSV).
   std::optional<Eigen::Vector3d> bwb_axis;
   int n_cameras = 0;                                 // cameras in the adjustment
+  // How xyz was made: "drill" (the drill adjustment, estimation/drill_adjustment.h), else ""
+  // (the refinement with the BWB model or the plain intersection).
+  std::string method;
+  int drill_measured = 0;  // cameras whose drill measurement succeeded
+  int drill_cameras = 0;   // of those, in the drill fix (n_cameras adds the BWB-centre cameras)
+  double drill_sigma0 = 0.0;  // the drill adjustment's sigma0_hat
   double sigma0_px = 0.0;
   std::string geometry;                              // "current", "previous", "none"
   double latency_ms = 0.0;                           // frame set complete -> result, ms

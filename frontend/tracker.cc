@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "estimation/errors.h"
 
@@ -37,6 +38,17 @@ bool TrackerOptions::Check(std::string* error) const {
   }
   if (!(bwb_min_axis_ratio > 0.0 && bwb_min_axis_ratio < 1.0)) {
     *error = "bwb_min_axis_ratio must be in (0, 1)";
+    return false;
+  }
+  if (!drill.Check(error)) {
+    *error = "drill: " + *error;
+    return false;
+  }
+  if (drill_axis_max_age < 0 || drill_prior_max_age < 0 || !(drill_prior_sigma_m > 0.0) ||
+      !(drill_prior_axis_sigma_rad > 0.0) || !(drill_max_shift_m > 0.0) ||
+      !(drill_sigma_scale > 0.0)) {
+    *error = "drill_axis_max_age, drill_prior_max_age must be >= 0; drill_prior_sigma_m, "
+             "drill_prior_axis_sigma_rad, drill_max_shift_m, drill_sigma_scale > 0";
     return false;
   }
   if (!(camera_timeout_ms >= 0.0)) {
@@ -258,14 +270,155 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     timer_.Add("bwb model", MsSince(t2));
   }
 
+  // The model-based drill measurement and adjustment (estimation/drill_adjustment.h): the
+  // guess is the fix's centre and the best axis available (the last drill axis when recent,
+  // else the bit lines').
+  std::optional<DrillAdjustmentResult> drill;
+  std::vector<std::string> drill_status(n);
+  int drill_measured = 0;
+  // Without a fix from the refinement (no camera's match agreed), a recent drill fix carried
+  // forward is the guess, and the drill adjustment alone may make the fix.
+  const bool drill_recent = last_drill_ && sets_ - last_drill_set_ <= options_.drill_axis_max_age;
+  if (options_.drill_model && (ref.has_fix || drill_recent)) {
+    const Clock::time_point t3 = Clock::now();
+    std::optional<Eigen::Vector3d> axis;
+    if (drill_recent) {
+      axis = last_drill_->axis;
+    } else if (previous_axis_) {
+      axis = previous_axis_;
+    } else if (bits.size() >= 2 && ref.has_fix) {
+      // No well-conditioned axis yet (the first frames): the bit lines' direction however
+      // conditioned, only as the measurement's guess (it copes with ~10 deg).
+      try {
+        axis = EstimateBitDirection(rig_, ref.point, bits, options_.tip);
+      } catch (const GeometryError&) {
+      }
+    }
+    // The last drill fix, carried to this frame set at constant velocity when the one before
+    // it is recent too: the measurement's guess when the refinement's point is far from it
+    // (the refinement followed something else), and a second reference for the result.
+    std::optional<Eigen::Vector3d> predicted;
+    if (drill_recent) {
+      predicted = last_drill_->centre;
+      if (previous_drill_set_ >= 0 && last_drill_set_ - previous_drill_set_ <= 2) {
+        *predicted += (last_drill_->centre - previous_drill_centre_) *
+                      static_cast<double>(sets_ - last_drill_set_) /
+                      static_cast<double>(last_drill_set_ - previous_drill_set_);
+      }
+    }
+    Eigen::Vector3d guess = ref.has_fix ? ref.point : *predicted;
+    if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
+      guess = *predicted;
+    }
+    if (axis) {
+      std::vector<DrillImageObservation> obs;
+      for (int k = 0; k < n; ++k) {
+        if (!answered[k]) continue;
+        DrillImageObservation o;
+        std::string why;
+        if (workers_[k].processor->MeasureDrill(guess, *axis, &o, &why)) {
+          o.camera = k;
+          obs.push_back(std::move(o));
+          drill_status[k] = "measured";
+        } else {
+          drill_status[k] = "not measured: " + why;
+        }
+      }
+      drill_measured = static_cast<int>(obs.size());
+      // The previous drill fix as a prior when it is recent. One camera: its centre carried to
+      // this set at constant velocity, widened by the motion since, and its axis.
+      // Two or more: the previous axis alone (it settles the axis when the cameras' planes are
+      // nearly parallel, and lets a wrong camera among them be found).
+      DrillPrior prior;
+      if (predicted && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
+        prior.axis = last_drill_->axis;
+        prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
+        if (obs.size() == 1) {
+          const double s = options_.drill_prior_sigma_m;
+          prior.centre = *predicted;
+          prior.centre_covariance =
+              last_drill_->centre_covariance + Eigen::Matrix3d::Identity() * (s * s);
+        }
+      }
+      // The refinement's other cameras join with their matched BWB centres (the images of the
+      // apparent centre, bwb_model.h).
+      std::vector<DrillCentreObservation> centres;
+      for (int k = 0; k < n && !obs.empty() && options_.drill_bwb_centres; ++k) {
+        const CameraRefinement& cr = ref.cameras[k];
+        if (!cr.used || !cr.pixel || drill_status[k] == "measured") continue;
+        const double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
+        DrillCentreObservation c;
+        c.camera = k;
+        c.pixel = *cr.pixel;
+        c.along_sigma_px = sigma_px * options_.bwb.along_sigma_scale;
+        c.across_sigma_px = sigma_px * options_.bwb.across_sigma_scale;
+        c.offset_m = options_.bwb.offset_m();
+        centres.push_back(c);
+      }
+      if (!obs.empty()) {
+        try {
+          DrillAdjustmentResult r =
+              AdjustDrill(rig_, obs, guess, *axis, options_.drill, prior, centres);
+          // Off by at most drill_max_shift_m from the refinement's point, or from the prediction
+          // per frame set since the last drill fix.
+          double shift_m = ref.has_fix ? (r.centre - ref.point).norm()
+                                       : std::numeric_limits<double>::infinity();
+          if (predicted) {
+            shift_m = std::min(shift_m, (r.centre - *predicted).norm() /
+                                            static_cast<double>(sets_ - last_drill_set_));
+          }
+          if (shift_m > options_.drill_max_shift_m) {
+            char why[128];
+            std::snprintf(why, sizeof(why),
+                          "drill fix %.0f mm from the refinement's and the predicted: not used",
+                          shift_m * 1e3);
+            for (const DrillImageObservation& o : obs) drill_status[o.camera] = why;
+            for (const DrillCentreObservation& c : centres) drill_status[c.camera] = why;
+          } else {
+            for (const DrillCameraFit& f : r.cameras) {
+              const std::string what = f.centre_only ? " (BWB centre)" : "";
+              drill_status[f.camera] = f.used ? "used" + what : "dropped" + what + ": " + f.why;
+            }
+            drill = std::move(r);
+          }
+        } catch (const GeometryError& e) {
+          for (const DrillImageObservation& o : obs) {
+            drill_status[o.camera] = std::string("adjustment failed: ") + e.what();
+          }
+          for (const DrillCentreObservation& c : centres) {
+            drill_status[c.camera] = std::string("adjustment failed: ") + e.what();
+          }
+        }
+      }
+    }
+    timer_.Add("drill", MsSince(t3));
+  }
+
   // Tip, from the (corrected) centre.
-  rec.has_fix = ref.has_fix;
-  rec.geometry = GeometrySourceName(ref.geometry);
-  if (ref.has_fix) {
+  rec.has_fix = ref.has_fix || drill.has_value();
+  rec.geometry = ref.has_fix ? GeometrySourceName(ref.geometry) : "drill prediction";
+  if (rec.has_fix) {
     rec.xyz = ref.point;
     rec.covariance = ref.covariance;
     rec.sigma0_px = ref.sigma0_px;
-    if (options_.estimate_tip) {
+    if (drill) {
+      rec.method = "drill";
+      rec.xyz = drill->centre;
+      rec.covariance = options_.drill_sigma_scale * options_.drill_sigma_scale *
+                       drill->centre_covariance;
+      rec.tip = drill->tip;
+      rec.bwb_axis = drill->axis;
+      rec.drill_sigma0 = drill->sigma0_hat;
+      rec.drill_cameras = static_cast<int>(
+          std::count_if(drill->cameras.begin(), drill->cameras.end(),
+                        [](const DrillCameraFit& f) { return f.used && !f.centre_only; }));
+    } else if (options_.estimate_tip && last_drill_ &&
+               sets_ - last_drill_set_ <= options_.drill_axis_max_age) {
+      // No drill fix this time, a recent one: its axis is a better bit direction than this
+      // frame's bit lines (on the rendered room sequence, the bit lines' tip misses by ~0.1 m
+      // when the drill measurement fails; the axis turns ~4 deg per frame).
+      rec.tip = ref.point + options_.drill.geometry.bit_length_m * last_drill_->axis;
+    } else if (options_.estimate_tip) {
       const Clock::time_point t2 = Clock::now();
       try {
         if (bits.size() >= 2) {
@@ -327,11 +480,41 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       }
       rec.observations.push_back({k, cr.pixel->c, cr.pixel->r, sigma_px});
     }
-    if (answered[k]) workers_[k].processor->Feedback(cr);
+    cs.drill = drill_status[k];
+    if (!answered[k]) continue;
+    if (drill && drill_status[k].rfind("used", 0) == 0) {
+      // Re-anchor the camera on the adjusted model: its tracked point is the apparent centre
+      // (bwb_model.h) of the drill fix, so that LK does not drift along the stripes.
+      PixelPoint p;
+      if (PredictBwbPixel(rig_.cameras[k], drill->centre, drill->axis, options_.bwb, &p) ==
+              ProjectionStatus::kOk &&
+          rig_.cameras[k].InImage(p)) {
+        CameraRefinement anchored = cr;
+        anchored.used = true;
+        anchored.pixel = p;
+        workers_[k].processor->Feedback(anchored);
+        continue;
+      }
+    }
+    workers_[k].processor->Feedback(cr);
   }
+  rec.drill_measured = drill_measured;
+  if (drill) {
+    rec.n_cameras = drill->num_cameras_used();
+    if (last_drill_) {
+      previous_drill_centre_ = last_drill_->centre;
+      previous_drill_set_ = last_drill_set_;
+    }
+    last_drill_ = drill;
+    last_drill_set_ = sets_;
+  }
+  ++sets_;
   // The refinement's own point: its projections are where the matches are (the apparent
   // centres), for the next frame's hints and re-search.
+  // Without one, the drill fix's centre (its projections are a few pixels from the apparent
+  // centres: close enough for the hints).
   previous_ = refined.has_fix ? std::optional<Eigen::Vector3d>(refined.point) : std::nullopt;
+  if (!previous_ && drill) previous_ = drill->centre;
   if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);

@@ -23,6 +23,8 @@
 #include "estimation/bwb_model.h"
 #include "estimation/camera.h"
 #include "estimation/correspondence.h"
+#include "estimation/drill_adjustment.h"
+#include "estimation/drill_observation.h"
 #include "estimation/refinement.h"
 #include "estimation/tip.h"
 #include "frontend/bounded_queue.h"
@@ -62,6 +64,20 @@ class CameraProcessor {
   // The refinement's verdict for this camera: the state for the next frame (tracking from the
   // final pixel when there is one, else detection).
   virtual void Feedback(const CameraRefinement& refinement) = 0;
+  // The model-based measurement of the drill (frontend/drill_measure.h) in the frame last
+  // processed, from a 3D guess of the BWB centre and the unit axis (body -> bit), m. False with
+  // *why when the view is rejected or the stage cannot measure. Runs on the tracker's thread
+  // after Process returned (before Feedback). The default: no such measurement.
+  virtual bool MeasureDrill(const Eigen::Vector3d& centre,
+                            const Eigen::Vector3d& axis,
+                            DrillImageObservation* out,
+                            std::string* why) {
+    (void)centre;
+    (void)axis;
+    (void)out;
+    *why = "this camera stage has no drill measurement";
+    return false;
+  }
 };
 
 struct TrackerOptions {
@@ -80,6 +96,41 @@ struct TrackerOptions {
   // apart), because an axis error of a degree moves the centre by ~0.4 mm; otherwise the last
   // well-conditioned axis is used, and without one the centre is the plain intersection.
   double bwb_min_axis_ratio = 0.3;
+  // The model-based drill measurement and 3D adjustment (CameraProcessor::MeasureDrill,
+  // estimation/drill_adjustment.h): when a fix is made, every camera whose image holds the
+  // chuck measures the drill's silhouettes and stripe edges around the fix, and the drill
+  // adjustment replaces the fix's centre, covariance and tip; the cameras' tracked points are
+  // then re-anchored on the adjusted model's projection. When it fails, the BWB-model /
+  // intersection fix above stands.
+  bool drill_model = true;
+  DrillAdjustmentOptions drill;
+  // The last drill axis is the measurement's guess while it is at most this many frame sets
+  // old; older, the axis from the bit lines is used.
+  int drill_axis_max_age = 3;
+  // The previous drill fix is a prior of the adjustment when it is this recent (frame sets): its
+  // axis with drill_prior_axis_sigma_rad per component (rad), and for a single measured camera
+  // also its centre, carried forward at constant velocity, with drill_prior_sigma_m per axis
+  // added (m); else one camera gives no drill fix. Defaults from the rendered room sequence's
+  // motion at 10 Hz: the axis turns 4 deg per frame (median, 8 at p90), the centre's
+  // constant-velocity prediction misses by 11 mm rms.
+  // The refinement's cameras without a drill measurement join the drill adjustment with their
+  // matched BWB centres (DrillCentreObservation). Off: on the rendered room sequence (300
+  // frames) they made the BWB RMSE worse (2.1 vs 1.6 mm on drill fixes), the matches of the
+  // cameras the measurement rejects being the unreliable ones.
+  bool drill_bwb_centres = false;
+  int drill_prior_max_age = 1;
+  double drill_prior_sigma_m = 0.015;
+  double drill_prior_axis_sigma_rad = 0.08;
+  // A drill fix farther than this from the refinement's point is not used (a measurement of
+  // something else), m.
+  double drill_max_shift_m = 0.05;
+  // The reported sigmas of a drill fix are the adjustment's (a priori, from the measurement's
+  // sample sigmas) times this (dimensionless): the calibration against the measured scatter.
+  // The robust thresholds of the adjustment stay on the measurement's own sigmas. Measured on
+  // the rendered room sequence (room1022, first 300 frames, drill fixes with 2-3 cameras):
+  // rms(error / sigma) 1.85 per axis, while sigma0_hat is 1.25 (median): the samples' errors
+  // are correlated within an image, which their scatter does not show.
+  double drill_sigma_scale = 1.85;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
@@ -133,6 +184,13 @@ class Tracker {
   std::vector<Worker> workers_;
   std::optional<Eigen::Vector3d> previous_;  // the refinement's (plain) point of the last fix
   std::optional<Eigen::Vector3d> previous_axis_;  // the last chuck axis measured, unit
+  // The last drill adjustment: its centre, axis (body -> bit) and covariance, and the frame set
+  // count it was made at.
+  std::optional<DrillAdjustmentResult> last_drill_;
+  int64_t last_drill_set_ = -1;
+  Eigen::Vector3d previous_drill_centre_ = Eigen::Vector3d::Zero();  // the drill fix before it
+  int64_t previous_drill_set_ = -1;
+  int64_t sets_ = 0;  // frame sets processed
   StageTimer timer_;
 };
 
