@@ -333,6 +333,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (predicted && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
         prior.axis = last_drill_->axis;
         prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
+        // Chains of single-camera fixes drift along their depth (on the cluttered room
+        // sequence, where 65 of 300 frames show the drill to one camera only, they are ~30 mm
+        // off); their covariance grows with the chain, and stays conservative there
+        // (rms(error / sigma) ~0.5).
         if (obs.size() == 1) {
           const double s = options_.drill_prior_sigma_m;
           prior.centre = *predicted;
@@ -355,7 +359,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         c.offset_m = options_.bwb.offset_m();
         centres.push_back(c);
       }
-      if (!obs.empty()) {
+      if (obs.size() == 1 && !prior.centre) {
+        // Without a recent drill fix one camera's depth rests on the stripes' scale alone.
+        drill_status[obs.front().camera] = "measured, but one camera without a centre prior";
+      } else if (!obs.empty()) {
         try {
           DrillAdjustmentResult r =
               AdjustDrill(rig_, obs, guess, *axis, options_.drill, prior, centres);

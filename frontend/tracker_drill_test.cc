@@ -202,6 +202,7 @@ TEST(TrackerDrill, OneMeasuredCameraUsesThePreviousDrillFixAsItsPrior) {
     EXPECT_TRUE(r.has_fix);
     EXPECT_EQ(r.method, "");
     EXPECT_EQ(r.drill_measured, 1);
+    EXPECT_EQ(r.cameras[1].drill, "measured, but one camera without a centre prior");
   }
 }
 
