@@ -311,17 +311,43 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       guess = *predicted;
     }
     if (axis) {
+      // The cameras' measurements in parallel (each stage has its own frame and buffers; the
+      // workers are idle until the next set), collected in camera order.
+      std::vector<DrillImageObservation> measured(n);
+      std::vector<std::string> why(n);
+      std::vector<char> ok(n, 0);
+      std::vector<std::future<void>> jobs;
+      const Eigen::Vector3d axis_guess = *axis;
+      std::vector<int> to_measure;
+      for (int k = 0; k < n; ++k) {
+        if (answered[k]) to_measure.push_back(k);
+      }
+      for (size_t i = 0; i < to_measure.size(); ++i) {
+        const int k = to_measure[i];
+        auto measure = [this, k, &guess, &axis_guess, &measured, &why, &ok] {
+          try {
+            ok[k] = workers_[k].processor->MeasureDrill(guess, axis_guess, &measured[k], &why[k]);
+          } catch (const std::exception& e) {
+            ok[k] = 0;
+            why[k] = e.what();
+          }
+        };
+        if (i + 1 < to_measure.size()) {
+          jobs.push_back(std::async(std::launch::async, measure));
+        } else {
+          measure();  // the last one on this thread
+        }
+      }
+      for (std::future<void>& j : jobs) j.get();
       std::vector<DrillImageObservation> obs;
       for (int k = 0; k < n; ++k) {
         if (!answered[k]) continue;
-        DrillImageObservation o;
-        std::string why;
-        if (workers_[k].processor->MeasureDrill(guess, *axis, &o, &why)) {
-          o.camera = k;
-          obs.push_back(std::move(o));
+        if (ok[k]) {
+          measured[k].camera = k;
+          obs.push_back(std::move(measured[k]));
           drill_status[k] = "measured";
         } else {
-          drill_status[k] = "not measured: " + why;
+          drill_status[k] = "not measured: " + why[k];
         }
       }
       drill_measured = static_cast<int>(obs.size());
