@@ -48,6 +48,28 @@ TEST(TrackOutput, CsvLinesFollowTheHeaderWithEmptyFieldsWithoutAFix) {
   EXPECT_EQ(json.back(), '}');
 }
 
+TEST(TrackOutput, JsonCarriesTheDrillFieldsAndEscapesControlCharacters) {
+  TrackRecord r = Fix(5, {1, 2, 3}, 0.001);
+  r.method = "drill";
+  r.drill_measured = 3;
+  r.drill_cameras = 2;
+  r.drill_sigma0 = 1.25;
+  r.bwb_axis = Eigen::Vector3d(0, 0.6, 0.8);
+  r.cameras.resize(1);
+  r.cameras[0].camera = "CAM0";
+  r.cameras[0].status = "OpenCV(4.6.0) error:\nline two";
+  r.cameras[0].drill = "used";
+  const std::string json = TrackJsonLine(r);
+  EXPECT_EQ(json.find('\n'), std::string::npos) << json;
+  EXPECT_NE(json.find("error:\\u000aline two"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"method\":\"drill\",\"drill_measured\":3,\"drill_cameras\":2,"
+                      "\"drill_sigma0\":1.250"),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\"axis\":[0.000000,0.600000,0.800000]"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"drill\":\"used\""), std::string::npos) << json;
+}
+
 TEST(TrackOutput, EveryRecordIsOnDiskAsSoonAsItIsWritten) {
   const std::string dir = testing::MakeTempDir("track");
   TrackWriter::Options opt;
