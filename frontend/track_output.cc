@@ -27,13 +27,6 @@ std::string Fmt(double v, int decimals) {
 std::string JsonString(const std::string& s) {
   std::string out = "\"";
   for (char ch : s) {
-    if (static_cast<unsigned char>(ch) < 0x20) {
-      // Control characters (an OpenCV exception's message has newlines) as \u00XX.
-      char esc[8];
-      std::snprintf(esc, sizeof(esc), "\\u%04x", static_cast<unsigned char>(ch));
-      out += esc;
-      continue;
-    }
     if (ch == '"' || ch == '\\') out += '\\';
     out += ch;
   }
