@@ -359,11 +359,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (predicted && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
         prior.axis = last_drill_->axis;
         prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
-        // Chains of single-camera fixes drift along their depth (on the cluttered room
-        // sequence, where 65 of 300 frames show the drill to one camera only, they are ~30 mm
-        // off); their covariance grows with the chain, and stays conservative there
-        // (rms(error / sigma) ~0.5).
-        if (obs.size() == 1) {
+        // Only after a fix of two or more cameras: chains of single-camera fixes drift along
+        // their depth and, carried at constant velocity, run away (on the whole room1022
+        // sequence 33 chained fixes ended 0.5 m off with rms(error / sigma) 5).
+        if (obs.size() == 1 && last_drill_->num_cameras_used() >= 2) {
           const double s = options_.drill_prior_sigma_m;
           prior.centre = *predicted;
           prior.centre_covariance =

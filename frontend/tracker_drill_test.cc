@@ -183,10 +183,18 @@ TEST(TrackerDrill, OneMeasuredCameraUsesThePreviousDrillFixAsItsPrior) {
   // Only CAM1 measures from frame 6 on.
   std::vector<StandInSettings> s(4);
   for (int k : {0, 2, 3}) s[k].measure_until = 5;
-  const DrillRun run = RunTracker(Options(), s, 10);
+  const DrillRun run = RunTracker(Options(), s, 8);
   for (size_t i = 0; i < run.records.size(); ++i) {
     const TrackRecord& r = run.records[i];
     const int64_t f = static_cast<int64_t>(i) + 1;
+    ASSERT_TRUE(r.has_fix) << f;
+    // Frame 6 leans on frame 5's four-camera fix; frame 7's prior would be frame 6's
+    // single-camera fix, which gives none (such chains run away in depth): the old path's fix.
+    if (f >= 7) {
+      EXPECT_EQ(r.method, "") << f;
+      EXPECT_EQ(r.cameras[1].drill, "measured, but one camera without a centre prior") << f;
+      continue;
+    }
     ASSERT_EQ(r.method, "drill") << f;
     EXPECT_EQ(r.drill_cameras, f <= 5 ? 4 : 1) << f;
     const Eigen::Vector3d e = r.xyz - TruthAt(f);
