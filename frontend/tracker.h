@@ -132,10 +132,13 @@ struct TrackerOptions {
   // The reported sigmas of a drill fix are the adjustment's (a priori, from the measurement's
   // sample sigmas) times this (dimensionless): the calibration against the measured scatter.
   // The robust thresholds of the adjustment stay on the measurement's own sigmas. Measured on
-  // the rendered room sequence (room1022, first 300 frames, drill fixes with 2-3 cameras):
-  // rms(error / sigma) 1.85 per axis, while sigma0_hat is 1.25 (median): the samples' errors
-  // are correlated within an image, which their scatter does not show.
-  double drill_sigma_scale = 1.85;
+  // the rendered room sequence (room1022, first 300 frames, drill fixes with 2-3 cameras), with
+  // drill_measure's calibrated sample sigmas (DrillMeasureOptions axis/edge_sigma_scale 1.5 /
+  // 1.4): rms(error / sigma) 1.42 / 1.46 / 1.30 in X / Y / Z with this at 1, while sigma0_hat
+  // is 0.93 (median): the samples' errors are correlated within an image (and across the
+  // cameras' shared truth), which their scatter does not show. (1.85 before drill_measure
+  // calibrated its own sample sigmas.) Checked on cluttered300 in benchmarks/README.md.
+  double drill_sigma_scale = 1.4;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
