@@ -12,6 +12,7 @@
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
 #include "frontend/tracker.h"
+#include "tests/frame_set_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -83,19 +84,6 @@ class TruthStage : public MotionStage {
   std::vector<std::pair<int64_t, std::optional<Eigen::Vector3d>>> fed_;
 };
 
-FrameSet MakeSet(const Rig& rig, int64_t i) {
-  FrameSet set;
-  set.index = i;
-  set.t_ns = i * 100000000;
-  for (const Camera& cam : rig.cameras) {
-    Frame f;
-    f.camera = cam.name();
-    f.frame_id = i;
-    set.frames.push_back(f);
-  }
-  return set;
-}
-
 TEST(GeometryStageTest, TheTrackerGivesTheCamerasTheJointPrediction) {
   const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
   std::vector<std::unique_ptr<CameraProcessor>> stages;
@@ -112,7 +100,7 @@ TEST(GeometryStageTest, TheTrackerGivesTheCamerasTheJointPrediction) {
   opt.motion_stage = stage;
   Tracker tracker(rig, std::move(stages), opt);
   for (int64_t i = 0; i < 6; ++i) {
-    const TrackRecord r = tracker.Process(MakeSet(rig, i));
+    const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, i));
     ASSERT_TRUE(r.has_fix) << i;
     // Frame 3's joint solve "failed": the cameras started from the previous fix (frame 2's
     // point), which the echo cameras report, so the fix is frame 2's point; otherwise the truth.

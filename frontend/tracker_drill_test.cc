@@ -12,6 +12,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/tracker.h"
 #include "tests/drill_fixtures.h"
+#include "tests/frame_set_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -86,19 +87,6 @@ class DrillStandIn : public CameraProcessor {
   int64_t frame_ = 0;
 };
 
-FrameSet MakeSet(const Rig& rig, int64_t i) {
-  FrameSet set;
-  set.index = i;
-  set.t_ns = i * 100000000;
-  for (const Camera& cam : rig.cameras) {
-    Frame f;
-    f.camera = cam.name();
-    f.frame_id = i;
-    set.frames.push_back(f);
-  }
-  return set;
-}
-
 struct DrillRun {
   std::vector<TrackRecord> records;
   std::vector<std::vector<std::optional<PixelPoint>>> fed_back;  // per frame, per camera
@@ -117,7 +105,7 @@ DrillRun RunTracker(const TrackerOptions& opt, const std::vector<StandInSettings
   Tracker tracker(rig, std::move(stages), opt);
   DrillRun run;
   for (int64_t i = 1; i <= frames; ++i) {
-    run.records.push_back(tracker.Process(MakeSet(rig, i)));
+    run.records.push_back(tracker.Process(testing::ImagelessFrameSet(rig, i)));
     run.fed_back.emplace_back();
     for (DrillStandIn* in : ins) run.fed_back.back().push_back(in->fed_back);
   }

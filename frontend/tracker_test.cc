@@ -9,6 +9,7 @@
 
 #include "estimation/rig_io.h"
 #include "frontend/tracker.h"
+#include "tests/frame_set_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -80,20 +81,6 @@ class StandIn : public CameraProcessor {
   bool tracking_ = false;
 };
 
-FrameSet MakeSet(const Rig& rig, int64_t i, int missing_camera = -1) {
-  FrameSet set;
-  set.index = i;
-  set.t_ns = i * 100000000;
-  for (int k = 0; k < static_cast<int>(rig.cameras.size()); ++k) {
-    Frame f;
-    f.camera = rig.cameras[k].name();
-    f.frame_id = i;
-    f.status = k == missing_camera ? FrameStatus::kMissing : FrameStatus::kOk;
-    set.frames.push_back(f);
-  }
-  return set;
-}
-
 struct RunSummary {
   int fixes = 0, late_seen = 0, with_tip = 0;
   double max_err_m = 0.0, max_tip_err_m = 0.0, mean_err_m = 0.0;
@@ -109,7 +96,8 @@ RunSummary RunTracker(const Rig& rig, const TrackerOptions& opt, StageTimer* tim
   Tracker tracker(rig, std::move(stages), opt);
   RunSummary s;
   for (int64_t i = 1; i <= 60; ++i) {
-    const TrackRecord r = tracker.Process(MakeSet(rig, i, i % 10 == 5 ? 1 : -1));
+    const TrackRecord r =
+        tracker.Process(testing::ImagelessFrameSet(rig, i, i % 10 == 5 ? 1 : -1));
     if (i % 10 == 5) {
       EXPECT_EQ(r.cameras[1].mode, "missing");
     }
