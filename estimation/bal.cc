@@ -14,6 +14,7 @@
 
 #include "estimation/ceres_progress.h"
 #include "estimation/errors.h"
+#include "estimation/skew.h"
 
 namespace collinear {
 namespace {
@@ -106,12 +107,6 @@ std::string Nth(const char* what, long i) {
   std::ostringstream s;
   s << what << " " << i;
   return s.str();
-}
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
 }
 
 }  // namespace

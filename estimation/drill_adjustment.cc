@@ -11,6 +11,7 @@
 #include "estimation/camera_model.h"
 #include "estimation/errors.h"
 #include "estimation/less.h"
+#include "estimation/skew.h"
 
 namespace collinear {
 
@@ -19,12 +20,6 @@ namespace {
 constexpr int kNumUnknowns = 5;  // dX, dY, dZ, u1, u2
 using Matrix5d = Eigen::Matrix<double, 5, 5>;
 using Vector5d = Eigen::Matrix<double, 5, 1>;
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d s;
-  s << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return s;
-}
 
 // One prepared sample: its corrected (ideal) photo point and the data its weight needs.
 struct Sample {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "estimation/errors.h"
+#include "estimation/skew.h"
 
 namespace collinear {
 
@@ -291,12 +292,6 @@ EpipolarDistance DistanceToCurve(const EpipolarCurve& curve, const PixelPoint& p
 }
 
 namespace {
-Eigen::Matrix3d Skew(const Eigen::Vector3d& t) {
-  Eigen::Matrix3d s;
-  s << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-  return s;
-}
-
 // Homogeneous ideal photo (x, y, 1) -> photo-frame ray direction (x - xo, y - yo, -f).
 Eigen::Matrix3d PhotoToRay(const Camera& c) {
   Eigen::Matrix3d k;

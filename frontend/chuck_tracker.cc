@@ -10,6 +10,7 @@
 
 #include "estimation/errors.h"
 #include "estimation/photometric_motion.h"
+#include "estimation/skew.h"
 
 namespace collinear {
 
@@ -46,12 +47,6 @@ namespace {
 
 using FrameState = ChuckTracker::FrameState;
 using Sample = ChuckTracker::Sample;
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d s;
-  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return s;
-}
 
 Eigen::Matrix3d Exp(const Eigen::Vector3d& w) {
   const double t = w.norm();
