@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cmath>
 
@@ -56,6 +57,7 @@ bool PhotometricWindowOptions::Check(std::string* error) const {
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(rekey_rms_ratio > 0.0)) return fail("rekey_rms_ratio must be > 0");
   if (!surface_normal.allFinite()) return fail("surface_normal must be finite");
+  if (!(relinearize_px >= 0.0)) return fail("relinearize_px must be >= 0 px");
   return true;
 }
 
@@ -279,19 +281,48 @@ class ConstantVelocityCost : public ceres::SizedCostFunction<3, 3, 3, 3> {
 
 // The Gaussian left by marginalising the dropped frames: r = S (x - lin) + r0 on the positions
 // of frames_[0 .. frames-1], cost 0.5 |r|^2.
+// The same form carries the linearised older factors of the Ceres window solve (see
+// SolveCeresLinearizedOlder), whose cost keeps its constant part as one more residual.
 struct PhotometricWindow::MarginalPrior {
   int frames = 0;
   Eigen::MatrixXd s;
   Eigen::VectorXd r0;
   Eigen::VectorXd lin;
+  double constant_residual = -1.0;  // >= 0: one more residual of this value (zero Jacobian)
 };
 
 namespace {
 
+// The Gaussian 0.5 dx^T H dx + g^T dx (+ const), dx = x - lin over `frames` positions, as
+// residuals r = S dx + r0 with H = S^T S and r0 = S^-T g on the range of H (eigenvalues above
+// 1e-12 of the largest); null when H is zero.
+std::shared_ptr<PhotometricWindow::MarginalPrior> GaussianPrior(const Eigen::MatrixXd& h,
+                                                                const Eigen::VectorXd& g,
+                                                                const Eigen::VectorXd& lin) {
+  const int n = static_cast<int>(h.rows());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(h);
+  const double top = std::max(eig.eigenvalues().maxCoeff(), 0.0);
+  int rank = 0;
+  for (int i = 0; i < n; ++i) rank += eig.eigenvalues()[i] > 1e-12 * top ? 1 : 0;
+  if (rank == 0) return nullptr;
+  auto prior = std::make_shared<PhotometricWindow::MarginalPrior>();
+  prior->frames = n / 3;
+  prior->s.resize(rank, n);
+  prior->r0.resize(rank);
+  prior->lin = lin;
+  for (int i = n - rank, row = 0; i < n; ++i, ++row) {
+    const double l = eig.eigenvalues()[i];
+    prior->s.row(row) = std::sqrt(l) * eig.eigenvectors().col(i).transpose();
+    prior->r0[row] = eig.eigenvectors().col(i).dot(g) / std::sqrt(l);
+  }
+  return prior;
+}
+
 class MarginalPriorCost : public ceres::CostFunction {
  public:
   explicit MarginalPriorCost(const PhotometricWindow::MarginalPrior* prior) : prior_(prior) {
-    set_num_residuals(static_cast<int>(prior->s.rows()));
+    rows_ = static_cast<int>(prior->s.rows());
+    set_num_residuals(rows_ + (prior->constant_residual >= 0.0 ? 1 : 0));
     for (int f = 0; f < prior->frames; ++f) mutable_parameter_block_sizes()->push_back(3);
   }
   bool Evaluate(double const* const* p, double* r, double** j) const override {
@@ -300,12 +331,15 @@ class MarginalPriorCost : public ceres::CostFunction {
     for (int f = 0; f < prior_->frames; ++f) {
       for (int k = 0; k < 3; ++k) dx[f * 3 + k] = p[f][k] - prior_->lin[f * 3 + k];
     }
-    Eigen::Map<Eigen::VectorXd>(r, num_residuals()) = prior_->s * dx + prior_->r0;
+    Eigen::Map<Eigen::VectorXd>(r, rows_) = prior_->s * dx + prior_->r0;
+    if (num_residuals() > rows_) r[rows_] = prior_->constant_residual;
     if (j != nullptr) {
       for (int f = 0; f < prior_->frames; ++f) {
         if (j[f] == nullptr) continue;
-        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
-            j[f], num_residuals(), 3) = prior_->s.middleCols(f * 3, 3);
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> jf(
+            j[f], num_residuals(), 3);
+        jf.topRows(rows_) = prior_->s.middleCols(f * 3, 3);
+        if (num_residuals() > rows_) jf.row(rows_).setZero();
       }
     }
     return true;
@@ -313,6 +347,7 @@ class MarginalPriorCost : public ceres::CostFunction {
 
  private:
   const PhotometricWindow::MarginalPrior* prior_;
+  int rows_ = 0;
 };
 
 // A factor with its parameter blocks, for the problem and for the marginalisation.
@@ -581,9 +616,15 @@ struct SolveResult {
   bool linearized = false;
 };
 
+std::vector<Factor*> Pointers(std::vector<Factor>& factors) {
+  std::vector<Factor*> out;
+  for (Factor& f : factors) out.push_back(&f);
+  return out;
+}
+
 // unchanged (optional): per factor, true when none of its parameters moved since `previous`,
 // whose normal block is then reused.
-Linearization Linearize(std::vector<Factor>& factors,
+Linearization Linearize(const std::vector<Factor*>& factors,
                         const std::vector<double*>& positions,
                         const std::vector<double*>& constant,
                         const Linearization* previous = nullptr,
@@ -594,7 +635,7 @@ Linearization Linearize(std::vector<Factor>& factors,
     return std::find(constant.begin(), constant.end(), b) != constant.end();
   };
   for (size_t fi = 0; fi < factors.size(); ++fi) {
-    Factor& f = factors[fi];
+    Factor& f = *factors[fi];
     if (previous != nullptr && (*unchanged)[fi]) {
       lin.normals[fi] = previous->normals[fi];
       lin.cost += lin.normals[fi]->cost;
@@ -717,7 +758,8 @@ SolveResult SolveReducedLm(std::vector<Factor>& factors,
   FreeBlocks(factors, constant, &out.positions, &brightness);
   const int n = static_cast<int>(out.positions.size()) * 3;
   out.unknowns = n + 2 * static_cast<int>(brightness.size());
-  Linearization lin = Linearize(factors, out.positions, constant);
+  const std::vector<Factor*> all = Pointers(factors);
+  Linearization lin = Linearize(all, out.positions, constant);
   if (!lin.ok || n == 0) return out;
   const SolverOptionsLite tol;
   double lambda = tol.initial_lambda;
@@ -780,7 +822,7 @@ SolveResult SolveReducedLm(std::vector<Factor>& factors,
       fn.brightness[1] += db[1];
       step_norm2 += db.squaredNorm();
     }
-    Linearization trial = Linearize(factors, out.positions, constant, &lin, &unchanged);
+    Linearization trial = Linearize(all, out.positions, constant, &lin, &unchanged);
     if (trial.ok && trial.cost < lin.cost) {
       const double decrease = (lin.cost - trial.cost) / std::max(lin.cost, 1e-300);
       lin = std::move(trial);
@@ -850,18 +892,178 @@ SolveResult SolveCeres(std::vector<Factor>& factors,
     o.linear_solver_ordering = ordering;
   }
   ceres::Solver::Summary summary;
+  const auto tq0 = std::chrono::steady_clock::now();
   ceres::Solve(o, &problem, &summary);
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  if (std::getenv("WSPEED_DEBUG")) {
+    fprintf(stderr, "ceres: blocks %d rows %d it %d total %.3f (wall incl problem %.3f) pre %.3f res %.3f jac %.3f lin %.3f min %.3f post %.3f term %s\n",
+            (int)factors.size(), summary.num_residuals, out.iterations, 1e3*summary.total_time_in_seconds,
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq0).count(),
+            1e3*summary.preprocessor_time_in_seconds, 1e3*summary.residual_evaluation_time_in_seconds,
+            1e3*summary.jacobian_evaluation_time_in_seconds, 1e3*summary.linear_solver_time_in_seconds,
+            1e3*summary.minimizer_time_in_seconds, 1e3*summary.postprocessor_time_in_seconds,
+            ceres::TerminationTypeToString(summary.termination_type));
+  }
   if (covariance) {
+    const auto tc0 = std::chrono::steady_clock::now();
+    struct Done { std::chrono::steady_clock::time_point t; ~Done() { if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "cov %.3f\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count()); } } done{tc0};
     std::vector<Eigen::Matrix2d> hbb_inv;
     Eigen::VectorXd g;
-    const Linearization lin = Linearize(factors, out.positions, constant);
+    const Linearization lin = Linearize(Pointers(factors), out.positions, constant);
     if (lin.ok) {
       Reduce(lin, n, 0.0, &out.s, &g, &hbb_inv);
       out.cost = lin.cost;
       out.rows = lin.rows;
       out.linearized = true;
     }
+  }
+  return out;
+}
+
+// The level-0 window solve by Ceres with the factors that do not touch the newest frame
+// linearised (relinearize_px > 0). Those are the pairs, key residuals and velocity triples of the
+// older frames and the marginal prior: they were solved with the previous frame, and the new
+// frame moves their positions by a small fraction of a pixel. Their Gauss-Newton model at the
+// current positions x0, brightness eliminated (Schur complement, exact for the model), enters
+// Ceres as one dense Gaussian factor on the older positions (MarginalPriorCost with the model's
+// constant as one more residual, so Ceres' cost is the model's cost); Ceres then iterates only
+// the newest frame's pair, key and velocity factors, over all free positions. After the solve the
+// older brightness blocks follow by the same elimination, and when an older position moved more
+// than relinearize_px (px-equivalent, PxEquivalent) from x0 the older factors are re-linearised there and Ceres re-solves (warm,
+// at most kRelinearizeRounds rounds). A window of K frames thus costs one linearisation of its
+// older factors (our own loop, no per-iteration Ceres overhead) plus a Ceres solve of the size of
+// K = 2. The reduced system for the covariance is formed from the same pieces. Falls back to the
+// full Ceres solve when an older factor cannot be linearised (a patch left the image).
+constexpr int kRelinearizeRounds = 3;
+
+SolveResult SolveCeresLinearizedOlder(const Rig& rig,
+                                      std::vector<Factor>& factors,
+                                      const std::vector<double*>& constant,
+                                      double* newest,
+                                      int max_iterations,
+                                      double relinearize_px) {
+  SolveResult out;
+  std::vector<double*> brightness;
+  FreeBlocks(factors, constant, &out.positions, &brightness);
+  const auto it = std::find(out.positions.begin(), out.positions.end(), newest);
+  if (it == out.positions.end() || out.positions.size() < 2) {
+    return SolveCeres(factors, constant, max_iterations, true);
+  }
+  // The newest position last: the older ones are then the first columns of the reduced system.
+  std::rotate(it, it + 1, out.positions.end());
+  const int n = static_cast<int>(out.positions.size()) * 3;
+  const int n_old = n - 3;
+  out.unknowns = n + 2 * static_cast<int>(brightness.size());
+  const std::vector<double*> older_positions(out.positions.begin(), out.positions.end() - 1);
+  std::vector<Factor*> older, active;
+  for (Factor& f : factors) {
+    const bool touches = std::find(f.blocks.begin(), f.blocks.end(), newest) != f.blocks.end();
+    (touches ? active : older).push_back(&f);
+  }
+  std::vector<double*> active_brightness;
+  for (Factor* f : active) {
+    const std::vector<int32_t>& sizes = f->cost->parameter_block_sizes();
+    for (size_t b = 0; b < f->blocks.size(); ++b) {
+      if (sizes[b] == 2) active_brightness.push_back(f->blocks[b]);
+    }
+  }
+  Linearization lin_old;
+  double final_cost = 0.0;
+  for (int round = 0; round < kRelinearizeRounds; ++round) {
+    lin_old = Linearize(older, older_positions, constant);
+    if (!lin_old.ok) return SolveCeres(factors, constant, max_iterations, true);
+    Eigen::MatrixXd h;
+    Eigen::VectorXd g;
+    std::vector<Eigen::Matrix2d> hbb_inv;
+    Reduce(lin_old, n_old, 0.0, &h, &g, &hbb_inv);
+    // The model's constant: the cost at x0 with the brightness at its conditional minimum.
+    double constant_cost = lin_old.cost;
+    for (size_t fi = 0; fi < lin_old.normals.size(); ++fi) {
+      const FactorNormal& fn = *lin_old.normals[fi];
+      if (fn.brightness == nullptr) continue;
+      const Eigen::Vector2d gb = fn.g.tail<2>();
+      constant_cost -= 0.5 * gb.dot(hbb_inv[fi] * gb);
+    }
+    Eigen::VectorXd x0(n_old);
+    for (int k = 0; k < n_old / 3; ++k) {
+      for (int d = 0; d < 3; ++d) x0[3 * k + d] = older_positions[k][d];
+    }
+    std::shared_ptr<PhotometricWindow::MarginalPrior> model = GaussianPrior(h, g, x0);
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    for (Factor* f : active) problem.AddResidualBlock(f->cost.get(), nullptr, f->blocks);
+    std::unique_ptr<MarginalPriorCost> model_cost;
+    if (model != nullptr) {
+      model->constant_residual = std::sqrt(std::max(0.0, 2.0 * constant_cost - model->r0.squaredNorm()));
+      model_cost = std::make_unique<MarginalPriorCost>(model.get());
+      problem.AddResidualBlock(model_cost.get(), nullptr, older_positions);
+    }
+    for (double* c : constant) {
+      if (problem.HasParameterBlock(c)) problem.SetParameterBlockConstant(c);
+    }
+    ceres::Solver::Options o = SolverOptions(max_iterations);
+    if (active_brightness.empty()) {
+      o.linear_solver_type = ceres::DENSE_QR;
+    } else {
+      auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+      for (double* b : active_brightness) ordering->AddElementToGroup(b, 0);
+      for (double* p : out.positions) {
+        if (problem.HasParameterBlock(p)) ordering->AddElementToGroup(p, 1);
+      }
+      for (double* c : constant) {
+        if (problem.HasParameterBlock(c)) ordering->AddElementToGroup(c, 1);
+      }
+      o.linear_solver_ordering = ordering;
+    }
+    ceres::Solver::Summary summary;
+    const Eigen::Vector3d newest_before(newest[0], newest[1], newest[2]);
+    const auto tq0 = std::chrono::steady_clock::now();
+    ceres::Solve(o, &problem, &summary);
+    out.iterations += static_cast<int>(summary.iterations.size()) - 1;
+    final_cost = summary.final_cost;
+    if (std::getenv("WSPEED_DEBUG")) {
+      fprintf(stderr, "lin-older round %d: older %d active %d it %d ceres %.3f ms\n", round,
+              (int)older.size(), (int)active.size(), (int)summary.iterations.size() - 1,
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq0).count());
+    }
+    // The older brightness at its conditional minimum given the position step (as the reduced
+    // LM), and how far the older positions moved from the linearisation point.
+    double moved = 0.0;
+    for (int k = 0; k < n_old / 3; ++k) {
+      const Eigen::Map<const Eigen::Vector3d> x(older_positions[k]);
+      moved = std::max(moved, PxEquivalent(rig, x, x - x0.segment<3>(3 * k)));
+    }
+    for (size_t fi = 0; fi < lin_old.normals.size(); ++fi) {
+      const FactorNormal& fn = *lin_old.normals[fi];
+      if (fn.brightness == nullptr) continue;
+      const int np = static_cast<int>(fn.columns.size()) * 3;
+      Eigen::VectorXd dxf(np);
+      for (size_t a = 0; a < fn.columns.size(); ++a) {
+        for (int d = 0; d < 3; ++d) {
+          dxf[3 * a + d] = out.positions[fn.columns[a] / 3][d] - x0[fn.columns[a] + d];
+        }
+      }
+      const Eigen::Vector2d db = -hbb_inv[fi] * (fn.g.tail<2>() + fn.h.bottomLeftCorner(2, np) * dxf);
+      fn.brightness[0] += db[0];
+      fn.brightness[1] += db[1];
+    }
+    if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "  moved %.3g px, newest %.3g px, cost %.6f -> %.6f %s\n", moved, PxEquivalent(rig, newest_before, Eigen::Map<const Eigen::Vector3d>(newest) - newest_before), summary.initial_cost, summary.final_cost, summary.message.c_str());
+    if (moved < relinearize_px) break;
+  }
+  // The reduced system at the solution for the covariance: the newest factors linearised there,
+  // the older ones at their last linearisation point (within relinearize_px of the solution).
+  const Linearization lin_active = Linearize(active, out.positions, constant);
+  if (lin_active.ok) {
+    Linearization all = lin_old;
+    all.normals.insert(all.normals.end(), lin_active.normals.begin(), lin_active.normals.end());
+    all.rows += lin_active.rows;
+    std::vector<Eigen::Matrix2d> hbb_inv;
+    Eigen::VectorXd g;
+    Reduce(all, n, 0.0, &out.s, &g, &hbb_inv);
+    out.cost = final_cost;
+    out.rows = all.rows;
+    out.linearized = true;
   }
   return out;
 }
@@ -953,7 +1155,12 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     if (f->fixed) constant.push_back(f->position.data());
   }
   SolveResult solved;
-  if (newest_cameras > 0) {
+  if (newest_cameras > 0 && options_.solver == PhotometricSolver::kCeres &&
+      options_.relinearize_px > 0.0) {
+    solved = SolveCeresLinearizedOlder(rig_, factors, constant, all[newest]->position.data(),
+                                       options_.max_iterations, options_.relinearize_px);
+    step.iterations += solved.iterations;
+  } else if (newest_cameras > 0) {
     solved = Solve(options_.solver, factors, constant, options_.max_iterations, true);
     step.iterations += solved.iterations;
   }
@@ -1022,6 +1229,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   } else {
     step.ok = true;
   }
+  if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "before slide %.3f\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   if (static_cast<int>(frames_.size()) >= options_.window) {
     if (options_.marginalize_oldest) {
       Marginalize();
@@ -1033,6 +1241,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   }
   step.solve_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "add total %.3f\n", step.solve_ms);
   return step;
 }
 
@@ -1099,25 +1308,12 @@ void PhotometricWindow::Marginalize() {
     gk -= hkm * hmm_inv * g.head(nm);
   }
   // H = S^T S, r0 = S^-T g: 0.5 |S dx + r0|^2 = 0.5 dx^T H dx + g^T dx + const.
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hk);
-  const double top = std::max(eig.eigenvalues().maxCoeff(), 0.0);
-  int rank = 0;
-  for (int i = 0; i < nk; ++i) rank += eig.eigenvalues()[i] > 1e-12 * top ? 1 : 0;
-  auto prior = std::make_shared<MarginalPrior>();
-  prior->frames = kept_frames;
-  prior->s.resize(rank, nk);
-  prior->r0.resize(rank);
-  prior->lin.resize(nk);
-  for (int i = nk - rank, row = 0; i < nk; ++i, ++row) {
-    const double l = eig.eigenvalues()[i];
-    prior->s.row(row) = std::sqrt(l) * eig.eigenvectors().col(i).transpose();
-    prior->r0[row] = eig.eigenvectors().col(i).dot(gk) / std::sqrt(l);
-  }
+  Eigen::VectorXd lin(nk);
   for (int k = 1; k <= kept_frames; ++k) {
-    for (int d = 0; d < 3; ++d) prior->lin[(k - 1) * 3 + d] = all[k]->position[d];
+    for (int d = 0; d < 3; ++d) lin[(k - 1) * 3 + d] = all[k]->position[d];
   }
+  prior_ = GaussianPrior(hk, gk, lin);
   frames_.pop_front();
-  prior_ = rank > 0 ? prior : nullptr;
 }
 
 int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& initial) {

@@ -110,6 +110,11 @@ struct PhotometricWindowOptions {
   // Normal of the target's local surface (object frame, any length); zero: facing each camera.
   Eigen::Vector3d surface_normal = Eigen::Vector3d::Zero();
   PhotometricSolver solver = PhotometricSolver::kCeres;  // see PhotometricSolver
+  // Ceres at level 0: the factors that do not touch the newest frame enter the solve as one
+  // linearised (Gauss-Newton) factor, re-linearised while an older position moves more than this
+  // from its linearisation point (px-equivalent, PxEquivalent; >= 0). 0: Ceres evaluates every
+  // factor at every iteration (the form before session 4).
+  double relinearize_px = 1e-3;
 
   bool Check(std::string* error) const;
 };
