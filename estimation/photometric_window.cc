@@ -6,7 +6,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
 #include <cmath>
 
@@ -476,6 +475,10 @@ struct Builder {
   }
 };
 
+// Level 0 with relinearize_px > 0: Ceres stops when a step moves no position by more than this
+// (px-equivalent, PxStepCallback), besides its relative cost decrease of 1e-6.
+constexpr double kStopStepPx = 1e-3;
+
 // Iterations on each coarse level: they only need to bring the newest position within the
 // convergence basin of the next finer level.
 constexpr int kCoarseIterations = 4;
@@ -504,6 +507,59 @@ ceres::Solver::Options SolverOptions(int max_iterations) {
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
   return o;
+}
+
+// Stops Ceres when an accepted step moves no free position by more than tolerance_px
+// (px-equivalent, the largest image motion over the cameras seeing it): the photometric cost on
+// noisy images converges linearly (Gauss-Newton leaves out the residual times the image's second
+// derivatives; ~0.3 per iteration on the benchmark's images), so the relative cost decrease is
+// a poor measure of how far the positions still are from the minimum. The remaining error is
+// about 0.4 times the last step.
+class PxStepCallback : public ceres::IterationCallback {
+ public:
+  PxStepCallback(const Rig& rig, const std::vector<double*>& positions, double tolerance_px)
+      : positions_(positions), tolerance_px_(tolerance_px) {
+    for (double* p : positions_) {
+      const Eigen::Map<const Eigen::Vector3d> x(p);
+      last_.push_back(x);
+      jacobians_.emplace_back();
+      for (const Camera& camera : rig.cameras) {
+        PixelPoint q;
+        Eigen::Matrix<double, 2, 3> j;
+        if (ProjectPixelWithJacobian(camera, x, &q, &j) == ProjectionStatus::kOk) {
+          jacobians_.back().push_back(j);
+        }
+      }
+    }
+  }
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.iteration == 0 || !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
+    double moved = 0.0;
+    for (size_t k = 0; k < positions_.size(); ++k) {
+      const Eigen::Map<const Eigen::Vector3d> x(positions_[k]);
+      for (const auto& j : jacobians_[k]) moved = std::max(moved, (j * (x - last_[k])).norm());
+      last_[k] = x;
+    }
+    return moved < tolerance_px_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  std::vector<double*> positions_;
+  double tolerance_px_;
+  std::vector<Eigen::Vector3d> last_;
+  std::vector<std::vector<Eigen::Matrix<double, 2, 3>>> jacobians_;
+};
+
+// Sets the px step stop on o (tolerance_px > 0); the callback must outlive the solve.
+void AddPxStepStop(const Rig* rig,
+                   const std::vector<double*>& positions,
+                   double tolerance_px,
+                   ceres::Solver::Options* o,
+                   std::unique_ptr<PxStepCallback>* callback) {
+  if (rig == nullptr || !(tolerance_px > 0.0)) return;
+  *callback = std::make_unique<PxStepCallback>(*rig, positions, tolerance_px);
+  o->update_state_every_iteration = true;
+  o->callbacks.push_back(callback->get());
 }
 
 // The dense normal equations H = J^T J, g = J^T r of the factors over the given blocks (3 or 2
@@ -865,7 +921,9 @@ SolveResult SolveReducedLm(std::vector<Factor>& factors,
 SolveResult SolveCeres(std::vector<Factor>& factors,
                        const std::vector<double*>& constant,
                        int max_iterations,
-                       bool covariance) {
+                       bool covariance,
+                       const Rig* rig = nullptr,
+                       double stop_step_px = 0.0) {
   SolveResult out;
   std::vector<double*> brightness;
   FreeBlocks(factors, constant, &out.positions, &brightness);
@@ -891,22 +949,12 @@ SolveResult SolveCeres(std::vector<Factor>& factors,
   } else {
     o.linear_solver_ordering = ordering;
   }
+  std::unique_ptr<PxStepCallback> stop;
+  AddPxStepStop(rig, out.positions, stop_step_px, &o, &stop);
   ceres::Solver::Summary summary;
-  const auto tq0 = std::chrono::steady_clock::now();
   ceres::Solve(o, &problem, &summary);
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  if (std::getenv("WSPEED_DEBUG")) {
-    fprintf(stderr, "ceres: blocks %d rows %d it %d total %.3f (wall incl problem %.3f) pre %.3f res %.3f jac %.3f lin %.3f min %.3f post %.3f term %s\n",
-            (int)factors.size(), summary.num_residuals, out.iterations, 1e3*summary.total_time_in_seconds,
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq0).count(),
-            1e3*summary.preprocessor_time_in_seconds, 1e3*summary.residual_evaluation_time_in_seconds,
-            1e3*summary.jacobian_evaluation_time_in_seconds, 1e3*summary.linear_solver_time_in_seconds,
-            1e3*summary.minimizer_time_in_seconds, 1e3*summary.postprocessor_time_in_seconds,
-            ceres::TerminationTypeToString(summary.termination_type));
-  }
   if (covariance) {
-    const auto tc0 = std::chrono::steady_clock::now();
-    struct Done { std::chrono::steady_clock::time_point t; ~Done() { if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "cov %.3f\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count()); } } done{tc0};
     std::vector<Eigen::Matrix2d> hbb_inv;
     Eigen::VectorXd g;
     const Linearization lin = Linearize(Pointers(factors), out.positions, constant);
@@ -941,14 +989,23 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
                                       const std::vector<double*>& constant,
                                       double* newest,
                                       int max_iterations,
-                                      double relinearize_px) {
+                                      double relinearize_px,
+                                      double stop_step_px) {
   SolveResult out;
   std::vector<double*> brightness;
   FreeBlocks(factors, constant, &out.positions, &brightness);
   const auto it = std::find(out.positions.begin(), out.positions.end(), newest);
   if (it == out.positions.end() || out.positions.size() < 2) {
-    return SolveCeres(factors, constant, max_iterations, true);
+    return SolveCeres(factors, constant, max_iterations, true, &rig, stop_step_px);
   }
+  // A small window (K = 2: the older part is the previous frame's key residuals) has fewer older
+  // residuals than newest ones: linearising them saves less than the extra rounds cost.
+  int older_rows = 0, active_rows = 0;
+  for (const Factor& f : factors) {
+    const bool touches = std::find(f.blocks.begin(), f.blocks.end(), newest) != f.blocks.end();
+    (touches ? active_rows : older_rows) += f.cost->num_residuals();
+  }
+  if (older_rows < active_rows) return SolveCeres(factors, constant, max_iterations, true, &rig, stop_step_px);
   // The newest position last: the older ones are then the first columns of the reduced system.
   std::rotate(it, it + 1, out.positions.end());
   const int n = static_cast<int>(out.positions.size()) * 3;
@@ -967,11 +1024,64 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
       if (sizes[b] == 2) active_brightness.push_back(f->blocks[b]);
     }
   }
+  // Per older factor: its Gauss-Newton model (normal block) and the point it was formed at, its
+  // free positions then its brightness. A factor whose positions all stayed within
+  // relinearize_px of that point keeps its model, re-expanded at the current point (exact for
+  // the quadratic: g' = g + H d, cost' = cost + g^T d + d^T H d / 2); the others are
+  // re-linearised. After the first round these are the few frames next to the newest.
+  std::vector<std::shared_ptr<const FactorNormal>> base(older.size());
+  std::vector<Eigen::VectorXd> base_at(older.size());
+  auto point_of = [&](const FactorNormal& fn) {
+    const int np = static_cast<int>(fn.columns.size()) * 3;
+    Eigen::VectorXd v(np + (fn.brightness != nullptr ? 2 : 0));
+    for (size_t a = 0; a < fn.columns.size(); ++a) {
+      for (int d = 0; d < 3; ++d) v[3 * a + d] = out.positions[fn.columns[a] / 3][d];
+    }
+    if (fn.brightness != nullptr) v.tail<2>() = Eigen::Vector2d(fn.brightness[0], fn.brightness[1]);
+    return v;
+  };
+  // Per older position and camera seeing it: d pixel / d X, for the px-equivalent of a move.
+  std::vector<std::vector<Eigen::Matrix<double, 2, 3>>> px_jacobians(older_positions.size());
+  for (size_t k = 0; k < older_positions.size(); ++k) {
+    const Eigen::Map<const Eigen::Vector3d> x(older_positions[k]);
+    for (const Camera& camera : rig.cameras) {
+      PixelPoint p;
+      Eigen::Matrix<double, 2, 3> j;
+      if (ProjectPixelWithJacobian(camera, x, &p, &j) == ProjectionStatus::kOk) px_jacobians[k].push_back(j);
+    }
+  }
+  auto px_moved = [&](size_t k, const Eigen::Vector3d& d) {
+    double m = 0.0;
+    for (const auto& j : px_jacobians[k]) m = std::max(m, (j * d).norm());
+    return m;
+  };
+  std::vector<char> stale(older.size(), 1);
   Linearization lin_old;
   double final_cost = 0.0;
   for (int round = 0; round < kRelinearizeRounds; ++round) {
-    lin_old = Linearize(older, older_positions, constant);
-    if (!lin_old.ok) return SolveCeres(factors, constant, max_iterations, true);
+    std::vector<Factor*> redo;
+    for (size_t fi = 0; fi < older.size(); ++fi) {
+      if (stale[fi]) redo.push_back(older[fi]);
+    }
+    const Linearization fresh = Linearize(redo, older_positions, constant);
+    if (!fresh.ok) return SolveCeres(factors, constant, max_iterations, true, &rig, stop_step_px);
+    lin_old = Linearization();
+    lin_old.ok = true;
+    for (size_t fi = 0, ri = 0; fi < older.size(); ++fi) {
+      if (stale[fi]) {
+        base[fi] = fresh.normals[ri++];
+        base_at[fi] = point_of(*base[fi]);
+        lin_old.normals.push_back(base[fi]);
+      } else {
+        auto shifted = std::make_shared<FactorNormal>(*base[fi]);
+        const Eigen::VectorXd d = point_of(*base[fi]) - base_at[fi];
+        shifted->cost += base[fi]->g.dot(d) + 0.5 * d.dot(base[fi]->h * d);
+        shifted->g += base[fi]->h * d;
+        lin_old.normals.push_back(shifted);
+      }
+      lin_old.cost += lin_old.normals.back()->cost;
+      lin_old.rows += lin_old.normals.back()->rows;
+    }
     Eigen::MatrixXd h;
     Eigen::VectorXd g;
     std::vector<Eigen::Matrix2d> hbb_inv;
@@ -1016,23 +1126,18 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
       }
       o.linear_solver_ordering = ordering;
     }
+    std::unique_ptr<PxStepCallback> stop;
+    AddPxStepStop(&rig, out.positions, stop_step_px, &o, &stop);
     ceres::Solver::Summary summary;
-    const Eigen::Vector3d newest_before(newest[0], newest[1], newest[2]);
-    const auto tq0 = std::chrono::steady_clock::now();
     ceres::Solve(o, &problem, &summary);
     out.iterations += static_cast<int>(summary.iterations.size()) - 1;
     final_cost = summary.final_cost;
-    if (std::getenv("WSPEED_DEBUG")) {
-      fprintf(stderr, "lin-older round %d: older %d active %d it %d ceres %.3f ms\n", round,
-              (int)older.size(), (int)active.size(), (int)summary.iterations.size() - 1,
-              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq0).count());
-    }
     // The older brightness at its conditional minimum given the position step (as the reduced
     // LM), and how far the older positions moved from the linearisation point.
     double moved = 0.0;
     for (int k = 0; k < n_old / 3; ++k) {
       const Eigen::Map<const Eigen::Vector3d> x(older_positions[k]);
-      moved = std::max(moved, PxEquivalent(rig, x, x - x0.segment<3>(3 * k)));
+      moved = std::max(moved, px_moved(k, x - x0.segment<3>(3 * k)));
     }
     for (size_t fi = 0; fi < lin_old.normals.size(); ++fi) {
       const FactorNormal& fn = *lin_old.normals[fi];
@@ -1048,8 +1153,19 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
       fn.brightness[0] += db[0];
       fn.brightness[1] += db[1];
     }
-    if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "  moved %.3g px, newest %.3g px, cost %.6f -> %.6f %s\n", moved, PxEquivalent(rig, newest_before, Eigen::Map<const Eigen::Vector3d>(newest) - newest_before), summary.initial_cost, summary.final_cost, summary.message.c_str());
-    if (moved < relinearize_px) break;
+    // Which factors left their linearisation point by more than relinearize_px.
+    bool any = false;
+    for (size_t fi = 0; fi < older.size(); ++fi) {
+      const FactorNormal& fn = *base[fi];
+      const Eigen::VectorXd at = point_of(fn);
+      stale[fi] = 0;
+      for (size_t a = 0; a < fn.columns.size(); ++a) {
+        const Eigen::Vector3d d = at.segment<3>(3 * a) - base_at[fi].segment<3>(3 * a);
+        if (px_moved(fn.columns[a] / 3, d) >= relinearize_px) stale[fi] = 1;
+      }
+      any = any || stale[fi];
+    }
+    if (!any) break;
   }
   // The reduced system at the solution for the covariance: the newest factors linearised there,
   // the older ones at their last linearisation point (within relinearize_px of the solution).
@@ -1158,7 +1274,8 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   if (newest_cameras > 0 && options_.solver == PhotometricSolver::kCeres &&
       options_.relinearize_px > 0.0) {
     solved = SolveCeresLinearizedOlder(rig_, factors, constant, all[newest]->position.data(),
-                                       options_.max_iterations, options_.relinearize_px);
+                                       options_.max_iterations, options_.relinearize_px,
+                                       kStopStepPx);
     step.iterations += solved.iterations;
   } else if (newest_cameras > 0) {
     solved = Solve(options_.solver, factors, constant, options_.max_iterations, true);
@@ -1229,7 +1346,6 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   } else {
     step.ok = true;
   }
-  if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "before slide %.3f\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   if (static_cast<int>(frames_.size()) >= options_.window) {
     if (options_.marginalize_oldest) {
       Marginalize();
@@ -1241,7 +1357,6 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   }
   step.solve_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (std::getenv("WSPEED_DEBUG")) fprintf(stderr, "add total %.3f\n", step.solve_ms);
   return step;
 }
 

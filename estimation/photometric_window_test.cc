@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <random>
 
 #include "estimation/errors.h"
 #include "estimation/photometric_motion.h"
@@ -505,6 +506,72 @@ TEST(PhotometricSolversTest, ReducedLmAgreesWithCeres) {
   EXPECT_EQ(PhotometricSolverFromName("reduced-lm"), PhotometricSolver::kReducedLm);
   EXPECT_STREQ(PhotometricSolverName(PhotometricSolver::kCeres), "ceres");
   EXPECT_THROW(PhotometricSolverFromName("gauss"), InputError);
+}
+
+// The Ceres window with the older factors linearised (relinearize_px, the default) against the
+// same window with every factor evaluated by Ceres at every iteration (relinearize_px = 0), on
+// noisy images (sensor noise 1 grey level, so that the older positions do move when a frame
+// arrives and the re-linearisation is exercised), windows 3, 5 and 10 over 12 frames.
+TEST(PhotometricSolversTest, LinearizedOlderFactorsAgreeWithTheFullCeresSolve) {
+  const Rig rig = Stereo();
+  const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
+  const Eigen::Vector3d velocity(0.0012, -0.0042, 0.0029);  // m per frame
+  std::mt19937 random(7);
+  std::normal_distribution<float> noise(0.0f, 1.0f);
+  std::vector<PhotometricFrame> frames;
+  std::vector<Eigen::Vector3d> truth;
+  for (int k = 0; k < 12; ++k) {
+    const Eigen::Vector3d xk = x + k * velocity + 0.0004 * std::sin(1.7 * k) * Eigen::Vector3d(1, 0, 1);
+    truth.push_back(xk);
+    PhotometricFrame f;
+    for (const Camera& c : rig.cameras) {
+      PixelPoint p0, p1;
+      EXPECT_EQ(c.ProjectToPixel(x, &p0), ProjectionStatus::kOk);
+      EXPECT_EQ(c.ProjectToPixel(xk, &p1), ProjectionStatus::kOk);
+      auto pyramid = std::make_shared<PhotometricPyramid>(Texture(964, 1292, p1.c - p0.c, p1.r - p0.r));
+      for (PhotometricImage& level : pyramid->levels) {
+        for (float& v : level.data) v += noise(random);
+      }
+      f.push_back(pyramid);
+    }
+    frames.push_back(f);
+  }
+  for (const int window : {3, 5, 10}) {
+    std::vector<Eigen::Vector3d> result[2];
+    for (const double relinearize_px : {1e-3, 0.0}) {
+      PhotometricWindowOptions o;
+      o.window = window;
+      o.pyramid_levels = 2;
+      o.relinearize_px = relinearize_px;
+      PhotometricWindow w(rig, o);
+      w.Start(frames[0], x, 0);
+      for (int k = 1; k < 12; ++k) {
+        const PhotometricWindowStep step = w.Add(frames[k], k * 100000000LL);
+        ASSERT_TRUE(step.ok) << step.why;
+        result[relinearize_px > 0.0 ? 0 : 1].push_back(step.position);
+      }
+    }
+    double worst = 0.0, worst_truth[2] = {0.0, 0.0};
+    for (size_t k = 0; k < result[0].size(); ++k) {
+      worst = std::max(worst, PxEquivalent(rig, result[1][k], result[0][k] - result[1][k]));
+      for (int i = 0; i < 2; ++i) {
+        worst_truth[i] = std::max(worst_truth[i], PxEquivalent(rig, truth[k + 1], result[i][k] - truth[k + 1]));
+      }
+    }
+    std::printf("K=%d: linearised older factors vs full Ceres, worst frame %.2e px-equivalent; "
+                "from the truth %.4f / %.4f px\n", window, worst, worst_truth[0], worst_truth[1]);
+    // Measured 2.3e-4 / 2.7e-4 / 3.3e-4 px for K = 3 / 5 / 10, each 0.038 px from the truth. (With
+    // 3 grey levels of noise on this smooth texture the window cost has a long flat valley along
+    // which both forms stop by Ceres' relative cost decrease of 1e-6 at different places, up to
+    // 0.057 px apart, both 0.34 px from the truth.)
+    EXPECT_LT(worst, 2e-3) << "K=" << window;
+    EXPECT_LT(worst_truth[0], 1.1 * worst_truth[1] + 1e-3) << "K=" << window;
+  }
+  PhotometricWindowOptions bad;
+  bad.relinearize_px = -1.0;
+  std::string error;
+  EXPECT_FALSE(bad.Check(&error));
+  EXPECT_NE(error.find("relinearize_px"), std::string::npos);
 }
 
 TEST(PhotometricOptionsTest, CheckNamesTheField) {
