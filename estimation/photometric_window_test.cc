@@ -462,25 +462,57 @@ TEST(PhotometricSolversTest, AffineWarpRecoversADepthMotionOfAnObliquePlane) {
   EXPECT_GT(error_px[0][1], 3.0 * error_px[1][1]);
 }
 
-// The reduced Levenberg-Marquardt solves the same problem as Ceres: five frames of exactly
-// shifted textures (a constant-velocity motion), windows of 3 and 5 frames, marginalising.
-TEST(PhotometricSolversTest, ReducedLmAgreesWithCeres) {
-  const Rig rig = Stereo();
-  const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
+// Frames of shifted textures for a point moving at constant velocity from x with a small wobble
+// (so that the constant-velocity prior is not exact), plus Gaussian sensor noise; truth per frame.
+std::vector<PhotometricFrame> WobbleSequence(const Rig& rig, const Eigen::Vector3d& x, int n,
+                                             float noise_sigma, std::vector<Eigen::Vector3d>* truth) {
   const Eigen::Vector3d velocity(0.0012, -0.0042, 0.0029);  // m per frame
+  std::mt19937 random(7);
+  std::normal_distribution<float> noise(0.0f, noise_sigma > 0.0f ? noise_sigma : 1.0f);
   std::vector<PhotometricFrame> frames;
-  for (int k = 0; k < 6; ++k) {
-    // A small wobble, so that the constant-velocity prior is not exact.
+  for (int k = 0; k < n; ++k) {
     const Eigen::Vector3d xk = x + k * velocity + 0.0004 * std::sin(1.7 * k) * Eigen::Vector3d(1, 0, 1);
+    truth->push_back(xk);
     PhotometricFrame f;
     for (const Camera& c : rig.cameras) {
       PixelPoint p0, p1;
       EXPECT_EQ(c.ProjectToPixel(x, &p0), ProjectionStatus::kOk);
       EXPECT_EQ(c.ProjectToPixel(xk, &p1), ProjectionStatus::kOk);
-      f.push_back(std::make_shared<PhotometricPyramid>(Texture(964, 1292, p1.c - p0.c, p1.r - p0.r)));
+      auto pyramid = std::make_shared<PhotometricPyramid>(Texture(964, 1292, p1.c - p0.c, p1.r - p0.r));
+      if (noise_sigma > 0.0f) {
+        for (PhotometricImage& level : pyramid->levels) {
+          for (float& v : level.data) v += noise(random);
+        }
+      }
+      f.push_back(pyramid);
     }
     frames.push_back(f);
   }
+  return frames;
+}
+
+// The window's newest position after each frame 1..n-1, started at x in frame 0.
+std::vector<Eigen::Vector3d> RunWindow(const Rig& rig, const PhotometricWindowOptions& o,
+                                       const std::vector<PhotometricFrame>& frames,
+                                       const Eigen::Vector3d& x) {
+  std::vector<Eigen::Vector3d> out;
+  PhotometricWindow w(rig, o);
+  w.Start(frames[0], x, 0);
+  for (size_t k = 1; k < frames.size(); ++k) {
+    const PhotometricWindowStep step = w.Add(frames[k], static_cast<int64_t>(k) * 100000000LL);
+    EXPECT_TRUE(step.ok) << step.why;
+    out.push_back(step.position);
+  }
+  return out;
+}
+
+// The reduced Levenberg-Marquardt solves the same problem as Ceres: five frames of exactly
+// shifted textures (a constant-velocity motion), windows of 3 and 5 frames, marginalising.
+TEST(PhotometricSolversTest, ReducedLmAgreesWithCeres) {
+  const Rig rig = Stereo();
+  const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
+  std::vector<Eigen::Vector3d> truth;
+  const std::vector<PhotometricFrame> frames = WobbleSequence(rig, x, 6, 0.0f, &truth);
   for (const int window : {3, 5}) {
     std::vector<Eigen::Vector3d> result[2];
     for (const PhotometricSolver solver : {PhotometricSolver::kCeres, PhotometricSolver::kReducedLm}) {
@@ -488,13 +520,7 @@ TEST(PhotometricSolversTest, ReducedLmAgreesWithCeres) {
       o.window = window;
       o.pyramid_levels = 2;
       o.solver = solver;
-      PhotometricWindow w(rig, o);
-      w.Start(frames[0], x, 0);
-      for (int k = 1; k < 6; ++k) {
-        const PhotometricWindowStep step = w.Add(frames[k], k * 100000000LL);
-        ASSERT_TRUE(step.ok) << step.why;
-        result[solver == PhotometricSolver::kReducedLm ? 1 : 0].push_back(step.position);
-      }
+      result[solver == PhotometricSolver::kReducedLm ? 1 : 0] = RunWindow(rig, o, frames, x);
     }
     double worst = 0.0;
     for (size_t k = 0; k < result[0].size(); ++k) {
@@ -515,27 +541,8 @@ TEST(PhotometricSolversTest, ReducedLmAgreesWithCeres) {
 TEST(PhotometricSolversTest, LinearizedOlderFactorsAgreeWithTheFullCeresSolve) {
   const Rig rig = Stereo();
   const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
-  const Eigen::Vector3d velocity(0.0012, -0.0042, 0.0029);  // m per frame
-  std::mt19937 random(7);
-  std::normal_distribution<float> noise(0.0f, 1.0f);
-  std::vector<PhotometricFrame> frames;
   std::vector<Eigen::Vector3d> truth;
-  for (int k = 0; k < 12; ++k) {
-    const Eigen::Vector3d xk = x + k * velocity + 0.0004 * std::sin(1.7 * k) * Eigen::Vector3d(1, 0, 1);
-    truth.push_back(xk);
-    PhotometricFrame f;
-    for (const Camera& c : rig.cameras) {
-      PixelPoint p0, p1;
-      EXPECT_EQ(c.ProjectToPixel(x, &p0), ProjectionStatus::kOk);
-      EXPECT_EQ(c.ProjectToPixel(xk, &p1), ProjectionStatus::kOk);
-      auto pyramid = std::make_shared<PhotometricPyramid>(Texture(964, 1292, p1.c - p0.c, p1.r - p0.r));
-      for (PhotometricImage& level : pyramid->levels) {
-        for (float& v : level.data) v += noise(random);
-      }
-      f.push_back(pyramid);
-    }
-    frames.push_back(f);
-  }
+  const std::vector<PhotometricFrame> frames = WobbleSequence(rig, x, 12, 1.0f, &truth);
   for (const int window : {3, 5, 10}) {
     std::vector<Eigen::Vector3d> result[2];
     for (const double relinearize_px : {1e-3, 0.0}) {
@@ -543,13 +550,7 @@ TEST(PhotometricSolversTest, LinearizedOlderFactorsAgreeWithTheFullCeresSolve) {
       o.window = window;
       o.pyramid_levels = 2;
       o.relinearize_px = relinearize_px;
-      PhotometricWindow w(rig, o);
-      w.Start(frames[0], x, 0);
-      for (int k = 1; k < 12; ++k) {
-        const PhotometricWindowStep step = w.Add(frames[k], k * 100000000LL);
-        ASSERT_TRUE(step.ok) << step.why;
-        result[relinearize_px > 0.0 ? 0 : 1].push_back(step.position);
-      }
+      result[relinearize_px > 0.0 ? 0 : 1] = RunWindow(rig, o, frames, x);
     }
     double worst = 0.0, worst_truth[2] = {0.0, 0.0};
     for (size_t k = 0; k < result[0].size(); ++k) {
