@@ -5,7 +5,10 @@
 //                            level-0 window solve, covariance, marginalisation of the oldest),
 //                            pyramids prebuilt; arg 2: 1 = fix the oldest instead; arg 3:
 //                            1 = key frame (the default); arg 4: 0 = Ceres (the default),
-//                            1 = the reduced Levenberg-Marquardt (PhotometricSolver)
+//                            1 = the reduced Levenberg-Marquardt (PhotometricSolver); arg 5
+//                            (Ceres only): 0 = the older factors linearised (relinearize_px =
+//                            1e-3, the default since session 4), 1 = every factor evaluated by
+//                            Ceres at every iteration (relinearize_px = 0, the form before)
 //   BM_GeometryLess          one LESS pair step (3 levels, 4 cameras), pyramids prebuilt
 //   BM_GeometryPyramids      the float pyramids of one 4-camera frame set (3 levels), what the
 //                            tracker adds per frame on top of the solve
@@ -96,6 +99,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   o.marginalize_oldest = state.range(1) == 0;
   o.key_frame = state.range(2) != 0;  // 0: consecutive pairs only (the form before the key frame)
   o.solver = state.range(3) != 0 ? PhotometricSolver::kReducedLm : PhotometricSolver::kCeres;
+  if (state.range(4) != 0) o.relinearize_px = 0.0;
   // Fill the window with K - 1 frames ending at frame kFrames - 2.
   PhotometricWindow base(d.rig, o);
   const int first = kFrames - 1 - k;
@@ -114,7 +118,8 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   state.counters["ok"] = step.ok;
 }
 BENCHMARK(BM_GeometryWindowAdd)
-    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0, 1}})
+    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0, 1}, {0}})
+    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0}, {1}})
     ->Unit(benchmark::kMillisecond);
 
 void BM_GeometryLess(benchmark::State& state) {

@@ -982,7 +982,7 @@ SolveResult SolveCeres(std::vector<Factor>& factors,
 // older factors (our own loop, no per-iteration Ceres overhead) plus a Ceres solve of the size of
 // K = 2. The reduced system for the covariance is formed from the same pieces. Falls back to the
 // full Ceres solve when an older factor cannot be linearised (a patch left the image).
-constexpr int kRelinearizeRounds = 3;
+constexpr int kRelinearizeRounds = 2;
 
 SolveResult SolveCeresLinearizedOlder(const Rig& rig,
                                       std::vector<Factor>& factors,
