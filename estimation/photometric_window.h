@@ -28,7 +28,10 @@
 //   acceleration in units of its standard deviation).
 //
 // Solver: Ceres by default; optionally the same Levenberg-Marquardt on the brightness-reduced
-// normal equations (PhotometricSolver). The covariance of the newest position comes from one
+// normal equations (PhotometricSolver). With Ceres at level 0 (relinearize_px > 0, the default)
+// the factors that do not touch the newest frame enter as one linearised Gaussian factor on the
+// older positions, re-linearised where they moved (photometric_window.cc,
+// SolveCeresLinearizedOlder): every frame costs about the same whatever K. The covariance of the newest position comes from one
 // linearisation at the solution, brightness eliminated (Schur complement), either way.
 // Pyramids: on the coarse levels only the newest position (and its brightness) is solved, from
 // the newest pair, the older ones held; level 0 solves the whole window. The coarse levels are
