@@ -8,6 +8,8 @@
 #include <limits>
 #include <sstream>
 
+#include <ceres/jet.h>
+
 #include "estimation/camera_model.h"
 #include "estimation/errors.h"
 #include "estimation/less.h"
@@ -24,12 +26,14 @@ using Vector5d = Eigen::Matrix<double, 5, 1>;
 // One prepared sample: its corrected (ideal) photo point and the data its weight needs.
 struct Sample {
   bool edge = false;
+  bool width = false;            // a silhouette half-width (at `ideal`, on the imaged axis)
   Eigen::Vector2d ideal = Eigen::Vector2d::Zero();         // mm
   Eigen::Matrix2d correction = Eigen::Matrix2d::Identity();  // d ideal / d measured
   double sigma_mm = 0.0;         // axis: across the axis; edge: along it (measured photo mm)
   double across_sigma_mm = 0.0;  // edge: across the axis
   double s_m = 0.0;              // edge: offset along the axis
   double radius_m = 0.0;         // edge: radius of its circle (a BWB centre: the model offset)
+  double half_width_mm = 0.0;    // width: measured, in the ideal photo plane
   double huber = 1.0;            // robust weight factor (on the weight, not the sigma)
   double normalized = 0.0;       // |whitened residual| at the last evaluation (before huber)
 };
@@ -40,6 +44,7 @@ struct CameraData {
   int num_axis = 0;
   int num_edges = 0;
   int num_centres = 0;  // a BWB centre observation (DrillCentreObservation)
+  int num_widths = 0;   // silhouette half-widths
   bool active = true;
   std::string why;
   Eigen::Vector3d plane_normal = Eigen::Vector3d::Zero();  // of the measured axis plane
@@ -109,6 +114,8 @@ class DrillSolver {
               const DrillAdjustmentOptions& options,
               const DrillPrior& prior)
       : rig_(rig), cams_(*cams), options_(options), prior_(prior) {}
+  // Step halving on a growing ssr (a single camera's weak depth).
+  void set_damped(bool damped) { damped_ = damped; }
 
   // Linearises at (c, a); fills N and rhs, the robustly weighted ssr and every sample's
   // normalised residual. Throws GeometryError when the model is behind a camera.
@@ -138,7 +145,33 @@ class DrillSolver {
                             " sees the drill axis end-on");
       }
       for (Sample& sm : cd.samples) {
-        if (!sm.edge) {
+        if (sm.width) {
+          // Measured minus modelled half-width; derivatives by automatic differentiation.
+          using Jet = ceres::Jet<double, 6>;
+          Eigen::Matrix<Jet, 3, 1> cj, aj;
+          for (int i = 0; i < 3; ++i) {
+            cj[i] = Jet(c[i], i);
+            aj[i] = Jet(a[i], 3 + i);
+          }
+          Jet iop[kNumIop], eop[kNumEop], xy[2] = {Jet(sm.ideal.x()), Jet(sm.ideal.y())};
+          for (int i = 0; i < kNumIop; ++i) iop[i] = Jet(cam.iop().data()[i]);
+          for (int i = 0; i < kNumEop; ++i) eop[i] = Jet(cam.eop().data()[i]);
+          Jet w;
+          if (!DrillHalfWidth(iop, eop, cj, aj, sm.radius_m, xy, &w)) {
+            throw GeometryError("drill adjustment: camera " + cam.name() +
+                                " is inside a drill part's cylinder or sees it edge-on");
+          }
+          const double wgt = std::sqrt(sm.huber) / sm.sigma_mm;
+          Eigen::Matrix<double, 1, 5> row;
+          row << w.v.head<3>().transpose(), w.v.tail<3>().transpose() * b;
+          row *= wgt;
+          const double y = (sm.half_width_mm - w.a) * wgt;
+          n->noalias() += row.transpose() * row;
+          *rhs += row.transpose() * y;
+          *ssr += y * y;
+          sm.normalized = std::abs(sm.half_width_mm - w.a) / sm.sigma_mm;
+          *num_obs += 1;
+        } else if (!sm.edge) {
           double h;
           Eigen::RowVector3d dc, da;
           Eigen::Vector2d nrm;
@@ -233,12 +266,34 @@ class DrillSolver {
                             " observations for 5 unknowns");
       }
       const NormalFactor factor(n, less.rank_tolerance, namer, what);
-      const Vector5d dx = factor.Solve(rhs);
+      Vector5d dx = factor.Solve(rhs);
       const Eigen::Matrix<double, 3, 2> b = TangentBasis(state->axis);
+      const double step_norm = std::sqrt(std::max(0.0, dx.dot(rhs)));
+      if (damped_ && step_norm > 0.1) {
+        // One camera's depth is weak and the model bends along it: a full Gauss-Newton step can
+        // overshoot and oscillate. Halve it while the (robustly weighted) ssr grows (not near
+        // the solution, where rounding would stall the convergence).
+        const double ssr0 = state->ssr;
+        for (int halving = 0; halving < 6; ++halving) {
+          const Eigen::Vector3d c1 = state->centre + dx.head<3>();
+          const Eigen::Vector3d a1 = (state->axis + b * dx.tail<2>()).normalized();
+          Matrix5d n1;
+          Vector5d rhs1;
+          double ssr1;
+          int num1;
+          try {
+            Linearize(c1, a1, prior_axis, &n1, &rhs1, &ssr1, &num1);
+          } catch (const GeometryError&) {
+            ssr1 = std::numeric_limits<double>::infinity();
+          }
+          if (ssr1 <= ssr0 * (1.0 + 1e-12) + 1e-12) break;
+          dx *= 0.5;
+        }
+      }
       state->centre += dx.head<3>();
       state->axis = (state->axis + b * dx.tail<2>()).normalized();
       ++state->iterations;
-      if (control.Step(std::sqrt(std::max(0.0, dx.dot(rhs))))) break;
+      if (control.Step(step_norm)) break;
     }
     // N, the residuals and the normalised residuals at the solution itself.
     Linearize(state->centre, state->axis, prior_axis, &n, &rhs, &state->ssr, &state->num_obs);
@@ -250,6 +305,7 @@ class DrillSolver {
   std::vector<CameraData>& cams_;
   const DrillAdjustmentOptions& options_;
   const DrillPrior& prior_;
+  bool damped_ = false;
 };
 
 // Per camera: rms of the normalised residuals over its scalar residuals, each clipped at `clip`
@@ -303,10 +359,13 @@ std::optional<Eigen::Vector3d> CheckGeometry(const Rig& rig,
                         ") and no centre prior: the centre along the axis is not determined");
   }
   if (planes.size() == 1) {
-    if (!prior.axis) {
+    if (!prior.axis && planes[0]->num_widths < options.min_monocular_widths) {
       throw GeometryError("drill adjustment: a single camera (" +
                           rig.cameras[planes[0]->camera].name() +
-                          ") sees the axis and there is no axis prior");
+                          ") sees the axis, with " + std::to_string(planes[0]->num_widths) +
+                          " silhouette half-widths (" +
+                          std::to_string(options.min_monocular_widths) +
+                          " needed), and there is no axis prior");
     }
     return std::nullopt;
   }
@@ -417,6 +476,10 @@ bool DrillAdjustmentOptions::Check(std::string* error) const {
   }
   if (!(min_drop_plane_angle_rad >= 0.0 && min_drop_plane_angle_rad < M_PI / 2)) {
     *error = "min_drop_plane_angle_rad must be in [0, pi/2)";
+    return false;
+  }
+  if (min_monocular_widths < 1) {
+    *error = "min_monocular_widths must be >= 1";
     return false;
   }
   return true;
@@ -555,6 +618,37 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
       const Eigen::Vector3d ray = cam.RayDirection(a.pixel);
       rays += ray * ray.transpose();
       ++cd.num_axis;
+      if (a.half_width_px > 0.0) {
+        if (!std::isfinite(a.half_width_px) || !(a.half_width_sigma_px > 0.0) ||
+            !std::isfinite(a.half_width_sigma_px) || !(a.radius_m > 0.0) ||
+            !std::isfinite(a.radius_m)) {
+          throw InputError("", 0, "half_width_px",
+                           "camera " + cam.name() +
+                               ": a silhouette half-width needs a finite sigma > 0 and the "
+                               "part's radius_m > 0");
+        }
+        // The two silhouette points across the measured image direction, corrected: the
+        // half-width in the ideal photo plane (the lens correction scales it locally).
+        Eigen::Vector2d across(-o.axis_dr, o.axis_dc);
+        if (!(across.norm() > 0.0)) {
+          throw InputError("", 0, "axis_dc", "camera " + cam.name() +
+                                                 ": silhouette half-widths need the measured "
+                                                 "image direction");
+        }
+        across.normalize();
+        const double hw = a.half_width_px;
+        const PhotoPoint l = cam.CorrectPhoto(cam.PixelToPhoto(
+            {a.pixel.c - hw * across.x(), a.pixel.r - hw * across.y()}));
+        const PhotoPoint r = cam.CorrectPhoto(cam.PixelToPhoto(
+            {a.pixel.c + hw * across.x(), a.pixel.r + hw * across.y()}));
+        Sample w = s;
+        w.width = true;
+        w.half_width_mm = 0.5 * std::hypot(r.x - l.x, r.y - l.y);
+        w.sigma_mm = a.half_width_sigma_px * w.half_width_mm / hw;
+        w.radius_m = a.radius_m;
+        cd.samples.push_back(w);
+        ++cd.num_widths;
+      }
     }
     for (const DrillEdgeSample& e : o.edges) {
       if (e.edge < 0 || e.edge > 3) {
@@ -631,6 +725,16 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
     a = prior.axis->dot(a) < 0.0 ? Eigen::Vector3d(-prior.axis->normalized())
                                  : prior.axis->normalized();
   }
+  // One camera's axis lies in its measured plane: start there.
+  {
+    int num_planes = 0;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    for (const CameraData& cd : cams) {
+      if (cd.has_plane) ++num_planes, normal = cd.plane_normal;
+    }
+    const Eigen::Vector3d in_plane = a - normal * normal.dot(a);
+    if (num_planes == 1 && in_plane.norm() > 0.1) a = in_plane.normalized();
+  }
   double vote = 0.0;
   for (size_t i = 0; i < obs.size(); ++i) {
     const Eigen::Vector2d measured(obs[i].axis_dc, obs[i].axis_dr);
@@ -647,6 +751,10 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
   if (vote < 0.0) a = -a;
 
   DrillSolver solver(rig, &cams, options, prior);
+  solver.set_damped(std::count_if(cams.begin(), cams.end(),
+                                  [](const CameraData& c) { return c.has_plane; }) == 1 &&
+                    std::any_of(cams.begin(), cams.end(),
+                                [](const CameraData& c) { return c.num_widths > 0; }));
   int total_iterations = 0;
   // A robust solve of the active cameras from `start`: least squares, then Huber reweighting on
   // the normalised residuals.
@@ -695,6 +803,21 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
   SolveState start;
   start.centre = centre_guess;
   start.axis = a;
+  // One camera without a centre prior: its depth along the ray of the first silhouette
+  // half-width from the apparent size (w = f R / distance, the photo distance |(x, y, f)| for
+  // the ray's obliquity), so that the weak depth direction starts within its few per cent.
+  if (!prior.centre && cams.size() == 1 && cams[0].has_plane) {
+    const Camera& cam = rig.cameras[cams[0].camera];
+    for (const Sample& sm : cams[0].samples) {
+      if (!sm.width || !(sm.half_width_mm > 0.0)) continue;
+      const Eigen::Vector3d d(sm.ideal.x() - cam.iop().xo(), sm.ideal.y() - cam.iop().yo(),
+                              -cam.iop().f());
+      const Eigen::Vector3d ray = (cam.rotation().transpose() * d).normalized();
+      const double distance = sm.radius_m * d.norm() / sm.half_width_mm;
+      start.centre = cam.center() + distance * ray;
+      break;
+    }
+  }
   SolveState state = robust_solve(start);
   while (options.max_camera_rms > 0.0) {
     double worst = 0.0;
@@ -778,11 +901,18 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
   Eigen::Matrix<double, 3, 5> jt;
   jt << Eigen::Matrix3d::Identity(), options.geometry.bit_length_m * b;
   result.tip_covariance = k * jt * result.cofactor * jt.transpose();
+  int planes_used = 0;
+  bool centres_used = false;
   for (const CameraData& cd : cams) {
     for (const Sample& s : cd.samples) {
       if (cd.active && s.huber < 1.0) ++result.num_downweighted;
     }
+    if (!cd.active) continue;
+    result.num_widths += cd.num_widths;
+    planes_used += cd.has_plane;
+    centres_used |= cd.num_centres > 0;
   }
+  result.monocular = planes_used == 1 && !centres_used;
   // A dropped camera's residuals at the final estimate (without it).
   if (std::any_of(cams.begin(), cams.end(), [](const CameraData& c) { return !c.active; })) {
     std::vector<CameraData> all;

@@ -89,6 +89,9 @@ struct DrillAdjustmentOptions {
   // camera from a right one.
   double min_drop_plane_angle_rad = 0.26;  // 15 deg
   DrillCovariance covariance = DrillCovariance::kAPriori;
+  // A single camera without an axis prior is adjusted when it gives at least this many
+  // silhouette half-widths (DrillAxisSample::half_width_px), >= 1.
+  int min_monocular_widths = 1;
 
   bool Check(std::string* error) const;
 };
@@ -144,6 +147,10 @@ struct DrillAdjustmentResult {
   int num_observations = 0;
   int iterations = 0;       // over all solves
   int num_downweighted = 0;  // samples with a Huber weight below 1 in the final solve
+  int num_widths = 0;        // silhouette half-widths in the final solve
+  // One camera with axis samples in the final solve, no BWB centres (then the depth rests on
+  // its silhouette widths and edges, and on the prior when one is given).
+  bool monocular = false;
   // One per input observation, in input order: the drill observations, then the BWB centres.
   std::vector<DrillCameraFit> cameras;
   int num_cameras_used() const;
@@ -151,7 +158,9 @@ struct DrillAdjustmentResult {
 
 // Throws InputError for bad options, camera indices, sigmas or non-finite samples (naming the
 // camera); GeometryError for degenerate geometry: no camera with axis samples, a single camera
-// without an axis prior, no edge samples without a centre prior, axis planes nearly parallel
+// without an axis prior and without min_monocular_widths silhouette half-widths (with them its
+// fix is monocular: the depth from the parts' apparent size, the tilt from the stripes'
+// foreshortening and the silhouettes' taper; see DrillAdjustmentResult::monocular), no edge samples without a centre prior, axis planes nearly parallel
 // without an axis prior (naming the cameras), the axis seen end-on, the model behind a camera,
 // divergence. `centres` adds cameras seen only as matched BWB centres (they constrain C and, a
 // little, a; they give no axis plane). centre_guess and axis_guess start the iteration (the axis' sign is taken from the
@@ -202,6 +211,68 @@ bool DrillAxisDistance(const T* iop,
   const T g = mp[0] * (ideal_xy[0] - iop[kIopXo]) + mp[1] * (ideal_xy[1] - iop[kIopYo]) -
               iop[kIopF] * mp[2];
   *h_mm = g / sqrt(s2);
+  return true;
+}
+
+// The half-width (mm, in the ideal photo plane) of a cylinder of radius_m around the axis line
+// (C, a) at the ideal photo point ideal_xy: half the chord, through ideal_xy along the normal of
+// the imaged axis, between the images of the two planes through the perspective centre O tangent
+// to the cylinder (the silhouettes; they converge towards the axis' vanishing point, so the
+// chord is not the sum of the perpendicular distances). The planes touch the cylinder along the
+// generators C + R (cos(al) n +- sin(al) t), cos(al) = R / d, with d, n the distance and
+// direction from the axis to O and t = a x n; each contains its generator and a. ideal_xy should
+// lie between the silhouettes (on the imaged axis). False when O is inside the cylinder or a
+// plane is seen edge-on.
+template <typename T>
+bool DrillHalfWidth(const T* iop,
+                    const T* eop,
+                    const Eigen::Matrix<T, 3, 1>& centre,
+                    const Eigen::Matrix<T, 3, 1>& axis,
+                    double radius_m,
+                    const T* ideal_xy,
+                    T* half_width_mm) {
+  using std::sqrt;
+  const Eigen::Matrix<T, 3, 3> m = RotationMatrix(eop[kEopOmega], eop[kEopPhi], eop[kEopKappa]);
+  const Eigen::Matrix<T, 3, 1> o(eop[kEopXL], eop[kEopYL], eop[kEopZL]);
+  const Eigen::Matrix<T, 3, 1> v = o - centre;
+  const Eigen::Matrix<T, 3, 1> p = v - axis * axis.dot(v);
+  const T d2 = p.squaredNorm();
+  if (!(internal::ScalarPart(d2) > radius_m * radius_m * (1.0 + 1e-9))) return false;
+  const T d = sqrt(d2);
+  const Eigen::Matrix<T, 3, 1> n = p / d;
+  const Eigen::Matrix<T, 3, 1> t = axis.cross(n);
+  const T cos_al = T(radius_m) / d;
+  const T sin_al = sqrt(T(1.0) - cos_al * cos_al);
+  const Eigen::Matrix<T, 3, 1> dp(ideal_xy[0] - iop[kIopXo], ideal_xy[1] - iop[kIopYo],
+                                  -iop[kIopF]);
+  // The image line of the plane through O, the point g and the direction a: m' . dp = 0 with
+  // m' = M ((g - O) x a); its unit normal in the photo plane and the signed distance of dp.
+  auto line = [&](const Eigen::Matrix<T, 3, 1>& g, Eigen::Matrix<T, 2, 1>* normal, T* dist) {
+    const Eigen::Matrix<T, 3, 1> mp = m * (g - o).cross(axis);
+    const T s2 = mp[0] * mp[0] + mp[1] * mp[1];
+    if (!(internal::ScalarPart(s2) > 1e-30)) return false;
+    const T s = sqrt(s2);
+    *normal = Eigen::Matrix<T, 2, 1>(mp[0] / s, mp[1] / s);
+    *dist = mp.dot(dp) / s;
+    return true;
+  };
+  Eigen::Matrix<T, 2, 1> nu;
+  T unused;
+  if (!line(centre, &nu, &unused)) return false;
+  T sum = T(0.0);
+  for (int side = -1; side <= 1; side += 2) {
+    const Eigen::Matrix<T, 3, 1> g =
+        centre + (n * cos_al + t * (sin_al * T(side))) * T(radius_m);
+    Eigen::Matrix<T, 2, 1> normal;
+    T h;
+    if (!line(g, &normal, &h)) return false;
+    // Along nu from dp to the line: h / (normal . nu).
+    const T c = normal.dot(nu);
+    if (!(std::abs(internal::ScalarPart(c)) > 1e-6)) return false;
+    const T chord = h / c;
+    sum += internal::ScalarPart(chord) < 0.0 ? T(-chord) : chord;
+  }
+  *half_width_mm = sum * T(0.5);
   return true;
 }
 

@@ -8,7 +8,9 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <iostream>
 #include <cmath>
 #include <random>
 
@@ -432,6 +434,131 @@ TEST(DrillAdjustmentTest, CovarianceScalingOptions) {
               1e-15);
   EXPECT_NEAR(rl.centre_covariance(0, 0), re.centre_covariance(0, 0), 1e-15);
   EXPECT_DOUBLE_EQ(ra.covariance_scale, 1.0);
+}
+
+}  // namespace
+}  // namespace collinear
+
+namespace collinear {
+namespace {
+
+// DrillHalfWidth against the projected generators (testing::TrueHalfWidth, converted to ideal mm
+// as the adjustment does), and its Jet derivatives against central differences.
+TEST(DrillAdjustmentTest, HalfWidthMatchesTheProjectedSilhouettesAndItsDerivatives) {
+  const Rig rig = RoomRig();
+  for (int k = 0; k < 4; ++k) {
+    const Camera& cam = rig.cameras[k];
+    for (double radius : {0.025, 0.008}) {
+      PixelPoint p, q;
+      ASSERT_EQ(cam.ProjectToPixel(kCentre, &p), ProjectionStatus::kOk);
+      ASSERT_EQ(cam.ProjectToPixel(kCentre + 0.01 * Axis(), &q), ProjectionStatus::kOk);
+      const Eigen::Vector2d u = Eigen::Vector2d(q.c - p.c, q.r - p.r).normalized();
+      const double truth_px = testing::TrueHalfWidth(cam, kCentre, Axis(), radius, p, u.x(), u.y());
+      ASSERT_TRUE(std::isfinite(truth_px));
+      // The true silhouette points, corrected: the half-width in the ideal photo plane.
+      const PhotoPoint l = cam.CorrectPhoto(
+          cam.PixelToPhoto({p.c + truth_px * u.y(), p.r - truth_px * u.x()}));
+      const PhotoPoint r = cam.CorrectPhoto(
+          cam.PixelToPhoto({p.c - truth_px * u.y(), p.r + truth_px * u.x()}));
+      const double truth_mm = 0.5 * std::hypot(r.x - l.x, r.y - l.y);
+      const PhotoPoint ideal = cam.CorrectPhoto(cam.PixelToPhoto(p));
+      const double xy[2] = {ideal.x, ideal.y};
+      double w = 0.0;
+      ASSERT_TRUE(DrillHalfWidth(cam.iop().data(), cam.eop().data(), Eigen::Vector3d(kCentre),
+                                 Axis(), radius, xy, &w));
+      // The construction crosses 1 mm polyline segments: good to ~1e-4 of the width.
+      EXPECT_NEAR(w, truth_mm, 2e-4 * truth_mm) << cam.name() << " radius " << radius;
+      EXPECT_GT(truth_px, 1.0);
+
+      using Jet = ceres::Jet<double, 6>;
+      Eigen::Matrix<Jet, 3, 1> cj, aj;
+      for (int i = 0; i < 3; ++i) {
+        cj[i] = Jet(kCentre[i], i);
+        aj[i] = Jet(Axis()[i], 3 + i);
+      }
+      Jet iop[kNumIop], eop[kNumEop], xyj[2] = {Jet(xy[0]), Jet(xy[1])};
+      for (int i = 0; i < kNumIop; ++i) iop[i] = Jet(cam.iop().data()[i]);
+      for (int i = 0; i < kNumEop; ++i) eop[i] = Jet(cam.eop().data()[i]);
+      Jet wj;
+      ASSERT_TRUE(DrillHalfWidth(iop, eop, cj, aj, radius, xyj, &wj));
+      EXPECT_NEAR(wj.a, w, 1e-12);
+      for (int i = 0; i < 6; ++i) {
+        const double h = 1e-5;
+        Eigen::Vector3d c1 = kCentre, c2 = kCentre, a1 = Axis(), a2 = Axis();
+        (i < 3 ? c1[i] : a1[i - 3]) += h;
+        (i < 3 ? c2[i] : a2[i - 3]) -= h;
+        double w1, w2;
+        ASSERT_TRUE(DrillHalfWidth(cam.iop().data(), cam.eop().data(), c1, a1, radius, xy, &w1));
+        ASSERT_TRUE(DrillHalfWidth(cam.iop().data(), cam.eop().data(), c2, a2, radius, xy, &w2));
+        const double numeric = (w1 - w2) / (2 * h);
+        EXPECT_NEAR(wj.v[i], numeric, 1e-5 * std::abs(numeric) + 1e-9) << "parameter " << i;
+      }
+    }
+  }
+}
+
+// One camera, no prior, the chuck's half-width 0.15 px (drill_measure's calibrated sigma on
+// renders): the monocular fix. The a priori covariance against the scatter of 400 solves,
+// in the covariance's own frame (the depth direction, the weak one, first), within 15 %.
+TEST(DrillAdjustmentTest, MonocularMonteCarloSigmaMatchesScatterIncludingDepth) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(3);
+  const DrillNoise noise{0.2, 0.1, 1.0, 0.15};
+  const int k = 1;
+  const int trials = 400;
+  // The frame of the mean covariance: eigenvectors, weakest (depth-like) last.
+  std::vector<Eigen::Vector3d> errors;
+  Eigen::Matrix3d mean_cov = Eigen::Matrix3d::Zero();
+  int failures = 0;
+  for (int t = 0; t < trials; ++t) {
+    const auto obs = SimulateAll(rig, {k}, noise, &rng, true);
+    try {
+      const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+      EXPECT_TRUE(r.monocular);
+      EXPECT_EQ(r.num_widths, 1);
+      errors.push_back(r.centre - kCentre);
+      mean_cov += r.centre_covariance;
+    } catch (const GeometryError& e) {
+      if (++failures < 4) std::cout << e.what() << "\n";
+    }
+  }
+  // A few solves do not converge (Gauss-Newton oscillating along the weak depth): no fix.
+  ASSERT_GE(static_cast<int>(errors.size()), 0.95 * trials) << failures << " solves failed";
+  mean_cov /= errors.size();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(mean_cov);
+  const Eigen::Vector3d depth = eig.eigenvectors().col(2);
+  const Eigen::Vector3d ray = (kCentre - rig.cameras[k].center()).normalized();
+  // The weak direction is (nearly) the viewing ray.
+  EXPECT_GT(std::abs(depth.dot(ray)), 0.9);
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d dir = eig.eigenvectors().col(i);
+    double ss = 0.0;
+    for (const Eigen::Vector3d& e : errors) ss += std::pow(e.dot(dir), 2);
+    const double scatter = std::sqrt(ss / errors.size());
+    const double sigma = std::sqrt(eig.eigenvalues()(i));
+    std::cout << "direction " << i << ": sigma " << sigma * 1e3 << " mm, scatter "
+              << scatter * 1e3 << " mm\n";
+    EXPECT_NEAR(scatter / sigma, 1.0, 0.15) << "direction " << i;
+  }
+  // The depth is weak but bounded: a few cm at 2-3 m from a 0.15 px width.
+  EXPECT_LT(std::sqrt(eig.eigenvalues()(2)), 0.08);
+  EXPECT_GT(std::sqrt(eig.eigenvalues()(2)), 0.005);
+}
+
+// Without the width a single camera still needs the prior (SingleCameraNeedsAnAxisPrior); with
+// it the exact model is recovered from one image alone.
+TEST(DrillAdjustmentTest, MonocularRecoversTheExactModel) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(1);
+  for (int k = 0; k < 4; ++k) {
+    const auto obs = SimulateAll(rig, {k}, DrillNoise{0.2, 0.1, 1.0, 0.15}, &rng, false);
+    const DrillAdjustmentResult r = AdjustDrill(rig, obs, GuessCentre(), GuessAxis());
+    EXPECT_TRUE(r.monocular);
+    // The fixture's width is a polyline construction, good to ~1e-5 of it: microns in depth.
+    EXPECT_LT((r.centre - kCentre).norm(), 2e-5) << rig.cameras[k].name();
+    EXPECT_LT((r.axis - Axis()).norm(), 2e-4) << rig.cameras[k].name();
+    EXPECT_EQ(r.num_observations, 12 + 8 + 1);
+  }
 }
 
 }  // namespace

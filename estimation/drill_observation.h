@@ -23,7 +23,8 @@
 // Axis samples. On a profile across the imaged axis, the midpoint of a part's two silhouette
 // edges (the two planes from O tangent to a cylinder are symmetric about the plane through O
 // and the axis). An axis sample is a measured pixel on the image of the axis line; only its
-// distance from that line carries information.
+// distance from that line carries information. With its half-width (the distance between the
+// part's two silhouettes, halved) it also measures the part's apparent size.
 #ifndef COLLINEAR_ESTIMATION_DRILL_OBSERVATION_H_
 #define COLLINEAR_ESTIMATION_DRILL_OBSERVATION_H_
 
@@ -39,6 +40,14 @@ struct DrillAxisSample {
   PixelPoint pixel;       // measured (distorted) pixel on the imaged axis, px
   double sigma_px = 0.2;  // a priori sigma of its distance from the imaged axis, px
   DrillPart part = DrillPart::kChuck;
+  // The part's silhouette half-width on the same profile (across the imaged axis, distorted
+  // px) and its sigma, px; 0: not measured. With the part's radius (radius_m, m, > 0 when the
+  // half-width is given) it is the image of the two planes from the camera's perspective centre
+  // tangent to the part's cylinder: the distance of the axis from the camera, i.e. the depth
+  // that makes a single camera's fix well posed.
+  double half_width_px = 0.0;
+  double half_width_sigma_px = 0.0;
+  double radius_m = 0.0;
 };
 
 struct DrillEdgeSample {

@@ -90,6 +90,7 @@ struct SilhouetteFit {
   bool ok = false;
   double t0 = 0.0, radius = 0.0;
   double sigma_t0 = 0.0;
+  double sigma_radius = 0.0;
   double inside = 0.0, left = 0.0, right = 0.0;  // mean levels (rim + half the bulge), BL, BR
   double rms = 0.0;
 };
@@ -242,6 +243,7 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   fit.t0 = t0;
   fit.radius = radius;
   fit.sigma_t0 = std::sqrt(std::max(0.0, cov(0, 0)));
+  fit.sigma_radius = std::sqrt(std::max(0.0, cov(1, 1)));
   fit.inside = coef(0) + 0.785 * coef(1);
   fit.left = coef(2);
   fit.right = coef(3);
@@ -322,6 +324,8 @@ struct AxisPoint {
   Vec2 pixel;
   double sigma = 0.1;
   DrillPart part = DrillPart::kChuck;
+  double half_width = 0.0;        // the silhouettes' half distance, distorted px
+  double sigma_half_width = 0.0;  // px
   double weight = 1.0;  // robust weight, 0 = rejected
   bool output = true;   // false: only steers the line
 };
@@ -661,6 +665,8 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       a.ideal = lens.ToIdeal(a.pixel);
       a.sigma = std::max(fit.sigma_t0, 1e-3);
       a.part = part;
+      a.half_width = fit.radius;
+      a.sigma_half_width = std::max(fit.sigma_radius, 1e-3);
       points.push_back(a);
       if (part == DrillPart::kChuck) R_img = fit.radius;
     };
@@ -907,6 +913,14 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     s.pixel = {a.pixel.x(), a.pixel.y()};
     s.sigma_px = std::max(options.axis_sigma_floor_px, options.axis_sigma_scale * a.sigma);
     s.part = a.part;
+    // Only the chuck's (the white stripe's): the nose's and the bit's are biased (see
+    // DrillMeasureOptions::output_widths).
+    if (options.output_widths && a.part == DrillPart::kChuck) {
+      s.half_width_px = a.half_width;
+      s.half_width_sigma_px = std::max(options.width_sigma_floor_px,
+                                       options.width_sigma_scale * a.sigma_half_width);
+      s.radius_m = drill.bwb_radius_m;
+    }
     obs.axis.push_back(s);
   }
   if (static_cast<int>(obs.axis.size()) < options.min_axis_samples) {

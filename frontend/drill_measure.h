@@ -88,6 +88,15 @@ struct DrillMeasureOptions {
   double axis_sigma_floor_px = 0.02;
   double edge_sigma_floor_px = 0.02;
   double edge_across_sigma_px = 1.0;  // DrillEdgeSample::across_sigma_px
+  // The white stripe's axis sample carries the chuck's silhouette half-width
+  // (DrillAxisSample::half_width_px, its apparent size: a single camera's depth), its sigma the
+  // profile fit's times the scale, with a floor, px. Measured on renders (drill_measure_test,
+  // 12 random poses): the chuck's errors are 0.14 px rms (1.6 %) with a bias of 0.02 px, mostly
+  // the shading model's, not noise (the fit's own sigma is ~0.04 px): hence the floor. The
+  // nose's (10 %) and the bit's (bias 0.08 px, 2.7 % of its ~3 px) are not output.
+  bool output_widths = true;
+  double width_sigma_scale = 1.5;
+  double width_sigma_floor_px = 0.15;
 
   bool Check(std::string* error) const;
 };

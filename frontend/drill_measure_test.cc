@@ -6,10 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <iostream>
 #include <memory>
 #include <random>
@@ -17,9 +19,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "estimation/drill_adjustment.h"
+#include "estimation/errors.h"
 #include "estimation/rig_io.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "tests/drill_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -72,8 +77,30 @@ struct Errors {
   double ss_part[4] = {0, 0, 0, 0};
   int n_part[4] = {0, 0, 0, 0};
   int measured = 0, rejected = 0;
-  void Add(const Camera& cam, const TrueView& t, const DrillImageObservation& obs) {
+  // Silhouette half-widths: error sum, squares and normalised squares per part.
+  double sum_width[4] = {0, 0, 0, 0}, ss_width[4] = {0, 0, 0, 0}, ss_width_z[4] = {0, 0, 0, 0};
+  double ss_width_rel[4] = {0, 0, 0, 0};
+  int n_width[4] = {0, 0, 0, 0};
+  void Add(const Camera& cam, const TrueView& t, const DrillImageObservation& obs,
+           const Eigen::Vector3d& C, const Eigen::Vector3d& a) {
     ++measured;
+    for (const DrillAxisSample& s : obs.axis) {
+      if (!(s.half_width_px > 0)) continue;
+      const double truth =
+          testing::TrueHalfWidth(cam, C, a, s.radius_m, s.pixel, obs.axis_dc, obs.axis_dr);
+      if (!std::isfinite(truth)) continue;
+      const int i = static_cast<int>(s.part);
+      const double e = s.half_width_px - truth;
+      if (std::getenv("DRILL_WIDTH_DEBUG")) {
+        std::cout << "  width part " << i << " truth " << truth << " err " << e << " sigma "
+                  << s.half_width_sigma_px << " view_cos " << t.view_cos << "\n";
+      }
+      sum_width[i] += e;
+      ss_width[i] += e * e;
+      ss_width_z[i] += (e / s.half_width_sigma_px) * (e / s.half_width_sigma_px);
+      ss_width_rel[i] += (e / truth) * (e / truth);
+      ++n_width[i];
+    }
     const Vec2 normal(-t.line_dir.y(), t.line_dir.x());
     for (const DrillAxisSample& s : obs.axis) {
       const double e = normal.dot(ToIdeal(cam, s.pixel) - t.line_point);
@@ -255,7 +282,7 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
         for (const DrillEdgeSample& e : obs.edges) mark(e.pixel, cv::Scalar(255, 0, 0));
         cv::imwrite(std::string(dump) + "/pose" + std::to_string(pose) + "_cam" + std::to_string(k) + ".png", crop);
       }
-      err.Add(cam, t, obs);
+      err.Add(cam, t, obs, state.target.position, state.target.direction);
     }
   }
   std::cout << "views " << views << " measured " << err.measured << " rejected " << err.rejected
@@ -267,6 +294,13 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
             << " px max " << err.max_edge << " across " << err.EdgeAcrossRms()
             << " rms(err/sigma) " << err.EdgeZ() << "\nview side right " << view_side_right
             << " / " << view_side_known << "\n";
+  for (int i = 0; i < 3; ++i) {
+    const int m = std::max(1, err.n_width[i]);
+    std::cout << "half-widths part " << i << ": " << err.n_width[i] << " bias "
+              << err.sum_width[i] / m << " px rms " << std::sqrt(err.ss_width[i] / m)
+              << " px (relative " << std::sqrt(err.ss_width_rel[i] / m) << ") rms(err/sigma) "
+              << std::sqrt(err.ss_width_z[i] / m) << "\n";
+  }
   ASSERT_GE(views, 20);
   EXPECT_GE(err.measured, 0.8 * views);
   // Measured (12 poses, seed 5): 20 of 22 views (one oblique view's stripe edges off their
@@ -396,11 +430,11 @@ TEST_F(DrillMeasureTest, HeavilyDistortedCameraNearTheCornersFarAndNear) {
       }
       if (std::getenv("DRILL_DEBUG")) {
         Errors one;
-        one.Add(cam, t, obs);
+        one.Add(cam, t, obs, state.target.position, state.target.direction);
         std::cout << "place " << place.c << "," << place.r << " at " << distance << " m: axis "
                   << one.AxisRms() << " (n " << one.n_axis << ") edges " << one.EdgeRms() << "\n";
       }
-      err.Add(cam, t, obs);
+      err.Add(cam, t, obs, state.target.position, state.target.direction);
     }
   }
   std::cout << "distorted: views " << views << " measured " << err.measured << "\naxis samples "
@@ -414,6 +448,86 @@ TEST_F(DrillMeasureTest, HeavilyDistortedCameraNearTheCornersFarAndNear) {
   EXPECT_LT(err.AxisRms(), 0.13);
   EXPECT_LT(err.EdgeRms(), 0.08);
   EXPECT_LT(err.EdgeAcrossRms(), 0.1);
+}
+
+}  // namespace
+}  // namespace collinear
+
+namespace collinear {
+namespace {
+
+// One camera, no prior: the monocular drill fix (DrillAdjustment with the chuck's silhouette
+// width) from the measurement of rendered views, started 5 cm and 10 deg off, against the truth:
+// the centre's error in its own covariance's frame (the depth direction is the weak one).
+TEST_F(DrillMeasureTest, MonocularFixOnRenderedViewsAgreesWithItsSigma) {
+  std::mt19937 rng(11);
+  DrillAdjustmentOptions aopt;
+  aopt.geometry.radius_m = scene_->drill.bwb_radius_m;
+  aopt.geometry.stripe_width_m = scene_->drill.stripe_width_m;
+  aopt.geometry.bit_length_m = scene_->drill.bit_length_m;
+  int fixes = 0, tried = 0;
+  double ss_z = 0, ss_weak_z = 0, ss_err = 0, ss_weak = 0, ss_weak_sigma = 0;
+  for (int pose = 0; pose < 16; ++pose) {
+    const SceneState state = RandomPose(&rng);
+    std::vector<cv::Mat> images;
+    renderer_->Render(state, 100 + pose, &images);
+    for (int k = 0; k < static_cast<int>(rig_->cameras.size()); ++k) {
+      const Camera& cam = rig_->cameras[k];
+      const TrueView t = Truth(cam, scene_->drill, state.target.position, state.target.direction);
+      if (!Measurable(k, state, t)) continue;
+      const DrillImageGuess guess = Perturbed(cam, state, &rng, true);
+      DrillImageObservation obs;
+      std::string why;
+      if (!MeasureDrill(images[k], cam, k, scene_->drill, guess, DrillMeasureOptions(), &obs,
+                        &why)) {
+        continue;
+      }
+      ++tried;
+      const Eigen::Vector3d C = state.target.position, a = state.target.direction;
+      const Eigen::Vector3d off = Eigen::Vector3d(0.03, -0.03, 0.03);
+      const Eigen::Vector3d a0 =
+          (a + 0.17 * a.cross(Eigen::Vector3d::UnitZ()).normalized()).normalized();
+      DrillAdjustmentResult r;
+      try {
+        r = AdjustDrill(*rig_, {obs}, C + off, a0, aopt);
+      } catch (const GeometryError& e) {
+        std::cout << "pose " << pose << " cam " << k << ": " << e.what() << "\n";
+        continue;
+      }
+      ++fixes;
+      EXPECT_TRUE(r.monocular);
+      EXPECT_EQ(r.num_widths, 1);
+      const Eigen::Vector3d e = r.centre - C;
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(r.centre_covariance);
+      const Eigen::Vector3d weak = eig.eigenvectors().col(2);
+      const double z2 = e.dot(r.centre_covariance.inverse() * e);
+      const double weak_sigma = std::sqrt(eig.eigenvalues()(2));
+      ss_z += z2 / 3.0;
+      ss_weak_z += std::pow(e.dot(weak) / weak_sigma, 2);
+      ss_err += e.squaredNorm();
+      ss_weak += std::pow(e.dot(weak), 2);
+      ss_weak_sigma += weak_sigma * weak_sigma;
+      std::cout << "pose " << pose << " cam " << k << " err " << e.norm() * 1e3 << " mm, weak "
+                << e.dot(weak) * 1e3 << " mm sigma " << weak_sigma * 1e3 << " mm, axis err "
+                << std::acos(std::min(1.0, r.axis.dot(a))) * 180 / M_PI << " deg, view_cos "
+                << t.view_cos << ", depth " << (C - cam.center()).norm() << " m\n";
+    }
+  }
+  const double n = std::max(1, fixes);
+  std::cout << "monocular: " << fixes << " fixes of " << tried << " measured views; rms err "
+            << std::sqrt(ss_err / n) * 1e3 << " mm, along the weak direction "
+            << std::sqrt(ss_weak / n) * 1e3 << " mm (rms sigma "
+            << std::sqrt(ss_weak_sigma / n) * 1e3 << " mm), rms(err/sigma) 3D "
+            << std::sqrt(ss_z / n) << ", weak " << std::sqrt(ss_weak_z / n) << "\n";
+  // Measured (16 poses, seed 11): 29 fixes of 34 measured views (5 solves do not converge: no
+  // fix), rms error 76 mm, nearly all along the weak direction (the depth, its sigma 74 mm rms:
+  // 1-2 % of the 2.4-5.2 m distance, from the chuck width's 1.6 %), rms(err/sigma) there 0.93.
+  ASSERT_GE(tried, 20);
+  EXPECT_GE(fixes, 0.75 * tried);
+  const double weak_z = std::sqrt(ss_weak_z / n);
+  EXPECT_GT(weak_z, 0.7);
+  EXPECT_LT(weak_z, 1.3);
+  EXPECT_LT(std::sqrt(ss_err / n), 0.15);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "frontend/tracker.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -383,14 +384,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // this set at constant velocity, widened by the motion since, and its axis.
       // Two or more: the previous axis alone (it settles the axis when the cameras' planes are
       // nearly parallel, and lets a wrong camera among them be found).
+      // One camera with the chuck's silhouette width makes a monocular fix (its depth from the
+      // apparent size, DrillAdjustmentResult::monocular).
+      const bool widths =
+          obs.size() == 1 &&
+          std::any_of(obs.front().axis.begin(), obs.front().axis.end(),
+                      [](const DrillAxisSample& a) { return a.half_width_px > 0.0; });
       DrillPrior prior;
       if (predicted && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
         prior.axis = last_drill_->axis;
         prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
-        // Only after a fix of two or more cameras: chains of single-camera fixes drift along
-        // their depth and, carried at constant velocity, run away (on the whole room1022
-        // sequence 33 chained fixes ended 0.5 m off with rms(error / sigma) 5).
-        if (obs.size() == 1 && last_drill_->num_cameras_used() >= 2) {
+        // After a fix of two or more cameras; after a single-camera one only when this camera's
+        // width anchors the depth: chains of prior-only fixes drift along their depth and run
+        // away (on the whole room1022 sequence 33 chained fixes ended 0.5 m off with
+        // rms(error / sigma) 5).
+        if (obs.size() == 1 && (last_drill_->num_cameras_used() >= 2 || widths)) {
           const double s = options_.drill_prior_sigma_m;
           prior.centre = *predicted;
           prior.centre_covariance =
@@ -412,8 +420,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         c.offset_m = options_.bwb.offset_m();
         centres.push_back(c);
       }
-      if (obs.size() == 1 && !prior.centre) {
-        // Without a recent drill fix one camera's depth rests on the stripes' scale alone.
+      if (obs.size() == 1 && !prior.centre && !widths) {
+        // Without a recent drill fix or the chuck's width one camera's depth rests on the
+        // stripes' scale alone.
         drill_status[obs.front().camera] = "measured, but one camera without a centre prior";
       } else if (!obs.empty()) {
         try {
@@ -427,7 +436,17 @@ TrackRecord Tracker::Process(const FrameSet& set) {
             shift_m = std::min(shift_m, (r.centre - *predicted).norm() /
                                             static_cast<double>(sets_ - last_drill_set_));
           }
-          if (shift_m > options_.drill_max_shift_m) {
+          const double max_sigma_m =
+              std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(r.centre_covariance)
+                            .eigenvalues()
+                            .maxCoeff());
+          if (r.monocular && !(max_sigma_m <= options_.drill_monocular_max_sigma_m)) {
+            char why[128];
+            std::snprintf(why, sizeof(why),
+                          "one camera's drill fix too weak (sigma %.0f mm > %.0f): not used",
+                          max_sigma_m * 1e3, options_.drill_monocular_max_sigma_m * 1e3);
+            for (const DrillImageObservation& o : obs) drill_status[o.camera] = why;
+          } else if (shift_m > options_.drill_max_shift_m) {
             char why[128];
             std::snprintf(why, sizeof(why),
                           "drill fix %.0f mm from the refinement's and the predicted: not used",

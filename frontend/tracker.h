@@ -126,6 +126,10 @@ struct TrackerOptions {
   int drill_prior_max_age = 1;
   double drill_prior_sigma_m = 0.015;
   double drill_prior_axis_sigma_rad = 0.08;
+  // A single camera's drill fix (DrillAdjustmentResult::monocular: its depth from the chuck's
+  // silhouette width, and the prior when recent) is used when its centre's largest sigma is at
+  // most this, m.
+  double drill_monocular_max_sigma_m = 0.1;
   // A drill fix farther than this from the refinement's point is not used (a measurement of
   // something else), m.
   double drill_max_shift_m = 0.05;

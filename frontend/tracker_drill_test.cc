@@ -6,6 +6,8 @@
 // old path stands.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <Eigen/LU>
 #include <random>
 
@@ -30,6 +32,7 @@ constexpr double kBitLength = 0.30;
 struct StandInSettings {
   double offset_px = 0.0;            // the drill samples shifted by this (a wrong measurement)
   int64_t measure_until = 1 << 30;   // MeasureDrill succeeds up to this frame
+  double width_px = 0.0;  // the chuck's silhouette half-width's noise, px; 0: not measured
 };
 
 class DrillStandIn : public CameraProcessor {
@@ -67,7 +70,8 @@ class DrillStandIn : public CameraProcessor {
     DrillGeometry g;
     g.bit_length_m = kBitLength;
     *out = testing::SimulateDrill(cam_, k_, TruthAt(frame_), AxisAt(frame_), g,
-                                  testing::DrillNoise{0.2, 0.1, 1.0}, &rng_, true);
+                                  testing::DrillNoise{0.2, 0.1, 1.0, settings_.width_px}, &rng_,
+                                  true);
     for (DrillAxisSample& s : out->axis) s.pixel.c += settings_.offset_px;
     for (DrillEdgeSample& e : out->edges) e.pixel.c += settings_.offset_px;
     out->camera = -1;  // the tracker sets it
@@ -200,6 +204,37 @@ TEST(TrackerDrill, OneMeasuredCameraUsesThePreviousDrillFixAsItsPrior) {
     EXPECT_EQ(r.drill_measured, 1);
     EXPECT_EQ(r.cameras[1].drill, "measured, but one camera without a centre prior");
   }
+}
+
+// With the chuck's silhouette width one camera makes a monocular fix: chained after the
+// four-camera fixes (the previous fix as its prior), and alone from the first frame. Every fix a
+// drill fix of `cameras(f)`, consistent with its covariance (chi^2(3) far tail), and not run
+// away (within max_error_m).
+void ExpectMonocularRun(const std::vector<StandInSettings>& s, int frames,
+                        const std::function<int(int64_t)>& cameras, double max_error_m) {
+  const DrillRun run = RunTracker(Options(), s, frames);
+  for (size_t i = 0; i < run.records.size(); ++i) {
+    const TrackRecord& r = run.records[i];
+    const int64_t f = static_cast<int64_t>(i) + 1;
+    ASSERT_TRUE(r.has_fix) << f;
+    ASSERT_EQ(r.method, "drill") << f;
+    EXPECT_EQ(r.drill_cameras, cameras(f)) << f;
+    if (cameras(f) == 1) EXPECT_EQ(r.cameras[1].drill, "used") << f;
+    const Eigen::Vector3d e = r.xyz - TruthAt(f);
+    EXPECT_LT(e.dot(r.covariance.inverse() * e), 16.0) << f;
+    EXPECT_LT(e.norm(), max_error_m) << f;
+  }
+}
+
+TEST(TrackerDrill, OneCameraWithTheChuckWidthChainsMonocularFixes) {
+  std::vector<StandInSettings> s(4);
+  for (int k : {0, 2, 3}) s[k].measure_until = 5;
+  for (StandInSettings& one : s) one.width_px = 0.15;
+  ExpectMonocularRun(s, 12, [](int64_t f) { return f <= 5 ? 4 : 1; }, 0.05);
+  std::vector<StandInSettings> only(4);
+  for (int k : {0, 2, 3}) only[k].measure_until = 0;
+  only[1].width_px = 0.15;
+  ExpectMonocularRun(only, 6, [](int64_t) { return 1; }, 0.1);
 }
 
 TEST(TrackerDrill, WithoutTheDrillModelTheOldPathStands) {

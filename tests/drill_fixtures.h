@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "estimation/camera.h"
@@ -31,7 +33,48 @@ struct DrillNoise {
   double axis_px = 0.0;    // across the imaged axis
   double along_px = 0.0;   // edges along the imaged axis
   double across_px = 0.0;  // edges across it
+  // The chuck's silhouette half-width on the sample nearest the centre, px; 0: none given.
+  double width_px = 0.0;
 };
+
+// The true silhouette half-width (px) of a cylinder of radius_m about the axis (c, a) on the
+// profile through pixel p across the image direction (dc, dr), independently of DrillHalfWidth:
+// the generators touched by the planes from the camera's centre, c + R (cos(al) n +- sin(al) t)
+// + s a with cos(al) = R / d (d, n: distance and direction from the axis to the camera, t =
+// a x n), projected point by point (s in [-0.08, 0.32] m, 1 mm steps), crossed with the profile.
+// NaN when a generator does not cross it.
+inline double TrueHalfWidth(const Camera& cam, const Eigen::Vector3d& c, const Eigen::Vector3d& a,
+                            double radius_m, const PixelPoint& p, double dc, double dr) {
+  const Eigen::Vector3d v = cam.center() - c;
+  const Eigen::Vector3d pv = v - a.dot(v) * a;
+  const double d = pv.norm();
+  const Eigen::Vector3d n = pv / d, t = a.cross(n);
+  const double ca = radius_m / d, sa = std::sqrt(1 - ca * ca);
+  const Eigen::Vector2d u = Eigen::Vector2d(dc, dr).normalized(), across(-u.y(), u.x());
+  const Eigen::Vector2d p0(p.c, p.r);
+  double tt[2];
+  for (int side = 0; side < 2; ++side) {
+    const Eigen::Vector3d g = c + radius_m * (ca * n + (side ? sa : -sa) * t);
+    tt[side] = std::numeric_limits<double>::quiet_NaN();
+    Eigen::Vector2d prev;
+    bool have = false;
+    for (int i = -80; i <= 320; ++i) {
+      PixelPoint q;
+      if (cam.ProjectToPixel(g + (i * 1e-3) * a, &q) != ProjectionStatus::kOk) {
+        have = false;
+        continue;
+      }
+      const Eigen::Vector2d cur(q.c, q.r);
+      if (have && (u.dot(prev - p0) < 0) != (u.dot(cur - p0) < 0)) {
+        const double w = u.dot(prev - p0) / (u.dot(prev - p0) - u.dot(cur - p0));
+        tt[side] = across.dot(prev + w * (cur - prev) - p0);
+      }
+      prev = cur;
+      have = true;
+    }
+  }
+  return 0.5 * std::abs(tt[1] - tt[0]);
+}
 
 // One camera's observation of the drill (centre c, axis a): 12 axis samples over chuck, nose and
 // bit, the four stripe edges; sigmas as given, noise drawn with those sigmas when noisy.
@@ -64,6 +107,12 @@ inline DrillImageObservation SimulateDrill(const Camera& cam, int k, const Eigen
     DrillAxisSample s;
     s.pixel = {p.c + d.x(), p.r + d.y()};
     s.sigma_px = sigma.axis_px > 0.0 ? sigma.axis_px : 0.2;
+    if (i == 1 && sigma.width_px > 0.0) {
+      s.half_width_px = TrueHalfWidth(cam, c, a, g.radius_m, p, u.x(), u.y()) +
+                        sigma.width_px * n();
+      s.half_width_sigma_px = sigma.width_px;
+      s.radius_m = g.radius_m;
+    }
     o.axis.push_back(s);
   }
   for (int j = 0; j < 4; ++j) {
