@@ -747,6 +747,40 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
                        : 0.0;
       }
     }
+    // In oblique views from the bit's side the black stripes' silhouettes (next to the body's
+    // face and the chuck's cap) tilt the chuck's line by a degree or more, and the bit samples,
+    // 100+ px out, miss it: then the line through the white stripe and the bit, robustly, when
+    // it keeps more of the bit and the white stripe stays on it.
+    int bit_total = 0, bit_kept = 0;
+    for (const AxisPoint& a : points) {
+      bit_total += a.part == DrillPart::kBit;
+      bit_kept += a.part == DrillPart::kBit && a.weight > 0;
+    }
+    if (bit_total >= 3 && 2 * bit_kept < bit_total) {
+      std::vector<AxisPoint> alt = points;
+      for (AxisPoint& a : alt) a.weight = a.output ? 1.0 : 0.0;
+      Vec2 m2, u2 = u;
+      double rms2 = 0;
+      if (FitLine(&alt, &m2, &u2, &rms2)) {
+        int alt_kept = 0;
+        bool white_on_line = true;
+        const Vec2 n2 = Perp(u2);
+        for (const AxisPoint& a : alt) {
+          alt_kept += a.part == DrillPart::kBit && a.weight > 0;
+          if (a.part == DrillPart::kChuck && a.output &&
+              (a.weight <= 0 || std::abs(n2.dot(a.ideal - m2)) > options.max_line_residual_px)) {
+            white_on_line = false;
+          }
+        }
+        if (white_on_line && alt_kept > bit_kept) {
+          for (AxisPoint& a : alt) {
+            // The black stripes only steer the line; keep them out of it here.
+            if (!a.output) a.weight = 0.0;
+          }
+          points = alt;
+        }
+      }
+    }
     if (points.size() > 1 && !FitLine(&points, &m, &u, &rms)) {
       return Fail(why, "axis line fit failed");
     }

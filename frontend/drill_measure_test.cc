@@ -532,3 +532,47 @@ TEST_F(DrillMeasureTest, MonocularFixOnRenderedViewsAgreesWithItsSigma) {
 
 }  // namespace
 }  // namespace collinear
+
+namespace collinear {
+namespace {
+// Oblique views from the bit's side in CAM2 of the room rig (the room1022 sequence's CAM2 sees
+// the chuck so in most frames): the bit towards the camera, 25-65 deg off its direction, turned
+// four ways, 3.5 m away. Before the white-stripe-and-bit line (drill_measure.cc) 13 of the 20
+// were measured (two more missed the bit: its samples off the black stripes' tilted line, "only
+// 2-4 axis samples"); now 15 (the rest: three 25 deg views, stripes and ellipse disagreeing or
+// the bit hidden, one low contrast, one white stripe edge not found), axis 0.042 px, edges
+// 0.031 px.
+TEST_F(DrillMeasureTest, ObliqueBitSideViewsOfCam2) {
+  const int k = 2;
+  const Camera& cam = rig_->cameras[k];
+  std::mt19937 rng(3);
+  Errors err;
+  int views = 0;
+  for (double view : {25.0, 35.0, 45.0, 55.0, 65.0}) {
+    for (double spin : {0.0, 90.0, 180.0, 270.0}) {
+      const SceneState state = PoseForCamera(cam, {646, 482}, 3.5, view, spin);
+      std::vector<cv::Mat> images;
+      renderer_->Render(state, 7, &images);
+      ++views;
+      const DrillImageGuess guess = Perturbed(cam, state, &rng, true);
+      DrillImageObservation obs;
+      std::string why;
+      if (!MeasureDrill(images[k], cam, k, scene_->drill, guess, DrillMeasureOptions(), &obs,
+                        &why)) {
+        ++err.rejected;
+        std::cout << "view " << view << " spin " << spin << " rejected: " << why << "\n";
+        continue;
+      }
+      const TrueView t = Truth(cam, scene_->drill, state.target.position, state.target.direction);
+      err.Add(cam, t, obs, state.target.position, state.target.direction);
+    }
+  }
+  std::cout << "oblique CAM2: views " << views << " measured " << err.measured << " axis rms "
+            << err.AxisRms() << " px (max " << err.max_axis << ") rms(err/sigma) " << err.AxisZ()
+            << ", edges rms " << err.EdgeRms() << " px (max " << err.max_edge << ")\n";
+  EXPECT_GE(err.measured, 15);
+  EXPECT_LT(err.AxisRms(), 0.08);
+  EXPECT_LT(err.EdgeRms(), 0.07);
+}
+}  // namespace
+}  // namespace collinear
