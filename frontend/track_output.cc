@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -91,6 +92,15 @@ std::string TrackJsonLine(const TrackRecord& r) {
     if (r.tip) {
       out << ",\"tip\":[" << Fmt(r.tip->x(), 6) << "," << Fmt(r.tip->y(), 6) << ","
           << Fmt(r.tip->z(), 6) << "]";
+      if (r.tip_covariance) {
+        out << ",\"tip_cov\":[";
+        for (int i = 0; i < 9; ++i) out << (i ? "," : "") << (*r.tip_covariance)(i / 3, i % 3);
+        out << "],\"tip_sigma\":[";
+        for (int i = 0; i < 3; ++i) {
+          out << (i ? "," : "") << Fmt(std::sqrt(std::max(0.0, (*r.tip_covariance)(i, i))), 6);
+        }
+        out << "]";
+      }
     }
     out << ",\"sigma0_px\":" << Fmt(r.sigma0_px, 3);
     if (r.bwb_axis) {

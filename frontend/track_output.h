@@ -46,6 +46,9 @@ struct TrackRecord {
   Eigen::Vector3d xyz = Eigen::Vector3d::Zero();     // BWB centre, m
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // m^2
   std::optional<Eigen::Vector3d> tip;                // m
+  // The tip's covariance, m^2, when it was propagated (JSON "tip_cov", 9 values, row-major, and
+  // "tip_sigma", 3 values, m; not in the CSV).
+  std::optional<Eigen::Matrix3d> tip_covariance;
   // The unit chuck axis the BWB centre model used for xyz (estimation/bwb_model.h), when it was
   // applied: with the cameras' c, r it gives the per-camera observation model (not in the CSV).
   std::optional<Eigen::Vector3d> bwb_axis;

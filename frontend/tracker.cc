@@ -6,6 +6,9 @@
 #include <ctime>
 #include <limits>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
 #include "estimation/errors.h"
 
 namespace collinear {
@@ -35,6 +38,57 @@ std::string FrameStatusWhy(FrameStatus status) {
   }
   return FrameStatusName(status);
 }
+// One camera's ray of a fix re-made from the drill track (TrackerOptions::track_max_coast_sets).
+struct TrackRay {
+  int camera = -1;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();     // perspective centre, m
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // unit
+  double sigma_rad = 0.0;  // angular sigma of the ray (sigma_px / focal length in px), rad
+  bool used = true;
+  double chi = 0.0;  // its lateral miss of the result, in its sigmas
+};
+
+// The point nearest the rays (each one's lateral miss whitened by sigma_rad times its range)
+// and the prior N(x0, d0), iterated for the ranges; the worst ray off by more than max_chi is
+// dropped and the rest re-solved, until all fit. Returns the normal matrix's inverse.
+Eigen::Vector3d FuseRaysWithPrior(std::vector<TrackRay>* rays,
+                                  const Eigen::Vector3d& x0,
+                                  const Eigen::Matrix3d& d0,
+                                  double max_chi,
+                                  Eigen::Matrix3d* covariance) {
+  const Eigen::Matrix3d w0 = d0.inverse();
+  Eigen::Vector3d x = x0;
+  for (;;) {
+    Eigen::Matrix3d normal = w0;
+    for (int pass = 0; pass < 3; ++pass) {
+      normal = w0;
+      Eigen::Vector3d rhs = w0 * x0;
+      for (const TrackRay& r : *rays) {
+        if (!r.used) continue;
+        const double range = std::max(0.1, r.direction.dot(x - r.origin));
+        const double s = r.sigma_rad * range;
+        const Eigen::Matrix3d p =
+            (Eigen::Matrix3d::Identity() - r.direction * r.direction.transpose()) / (s * s);
+        normal += p;
+        rhs += p * r.origin;
+      }
+      x = normal.ldlt().solve(rhs);
+    }
+    TrackRay* worst = nullptr;
+    for (TrackRay& r : *rays) {
+      const Eigen::Vector3d v = x - r.origin;
+      const double range = std::max(0.1, r.direction.dot(v));
+      r.chi = (v - r.direction * r.direction.dot(v)).norm() / (r.sigma_rad * range);
+      if (r.used && r.chi > max_chi && (worst == nullptr || r.chi > worst->chi)) worst = &r;
+    }
+    if (worst == nullptr) {
+      *covariance = normal.inverse();
+      return x;
+    }
+    worst->used = false;
+  }
+}
+
 }  // namespace
 
 bool TrackerOptions::Check(std::string* error) const {
@@ -56,6 +110,14 @@ bool TrackerOptions::Check(std::string* error) const {
       !(drill_sigma_scale > 0.0)) {
     *error = "drill_axis_max_age, drill_prior_max_age must be >= 0; drill_prior_sigma_m, "
              "drill_prior_axis_sigma_rad, drill_max_shift_m, drill_sigma_scale > 0";
+    return false;
+  }
+  if (!(drill_max_match_offset_px > 0.0) || track_max_coast_sets < 0 ||
+      !(track_ray_sigma_px > 0.0) || !(track_max_ray_chi > 0.0) ||
+      !(template_sigma_floor_m >= 0.0) || !(drill_tip_sigma_scale > 0.0)) {
+    *error = "drill_max_match_offset_px, track_ray_sigma_px, track_max_ray_chi, "
+             "drill_tip_sigma_scale must be > 0; track_max_coast_sets, template_sigma_floor_m "
+             ">= 0";
     return false;
   }
   if (!(camera_timeout_ms >= 0.0)) {
@@ -307,6 +369,26 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // Without a fix from the refinement (no camera's match agreed), a recent drill fix carried
   // forward is the guess, and the drill adjustment alone may make the fix.
   const bool drill_recent = last_drill_ && sets_ - last_drill_set_ <= options_.drill_axis_max_age;
+  // The drill track's last point, carried to this frame set at constant velocity when the one
+  // before it is recent too: the measurement's guess when the refinement's point is far from it
+  // (the refinement followed something else), and a second reference for the result.
+  std::optional<Eigen::Vector3d> predicted;
+  Eigen::Matrix3d predicted_covariance = Eigen::Matrix3d::Zero();
+  int64_t predicted_age = 0;  // frame sets since the track's last point
+  if (options_.drill_model && track_ && sets_ - track_->set <= options_.drill_axis_max_age &&
+      sets_ - last_drill_set_ <= options_.track_max_coast_sets) {
+    predicted_age = sets_ - track_->set;
+    predicted = track_->xyz;
+    if (track_before_ && track_->set - track_before_->set <= 2) {
+      *predicted += (track_->xyz - track_before_->xyz) * static_cast<double>(predicted_age) /
+                    static_cast<double>(track_->set - track_before_->set);
+    }
+    const double s = options_.drill_prior_sigma_m * static_cast<double>(predicted_age);
+    predicted_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
+  }
+  // The refinement's cameras whose matches the fix showed wrong: back to detection.
+  std::vector<bool> send_back(n, false);
+  bool drill_over_refinement = false;  // a drill fix used although far from the refinement's
   if (options_.drill_model && (ref.has_fix || drill_recent)) {
     const Clock::time_point t3 = Clock::now();
     std::optional<Eigen::Vector3d> axis;
@@ -320,18 +402,6 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       try {
         axis = EstimateBitDirection(rig_, ref.point, bits, options_.tip);
       } catch (const GeometryError&) {
-      }
-    }
-    // The last drill fix, carried to this frame set at constant velocity when the one before
-    // it is recent too: the measurement's guess when the refinement's point is far from it
-    // (the refinement followed something else), and a second reference for the result.
-    std::optional<Eigen::Vector3d> predicted;
-    if (drill_recent) {
-      predicted = last_drill_->centre;
-      if (previous_drill_set_ >= 0 && last_drill_set_ - previous_drill_set_ <= 2) {
-        *predicted += (last_drill_->centre - previous_drill_centre_) *
-                      static_cast<double>(sets_ - last_drill_set_) /
-                      static_cast<double>(last_drill_set_ - previous_drill_set_);
       }
     }
     Eigen::Vector3d guess = ref.has_fix ? ref.point : *predicted;
@@ -384,7 +454,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // Two or more: the previous axis alone (it settles the axis when the cameras' planes are
       // nearly parallel, and lets a wrong camera among them be found).
       DrillPrior prior;
-      if (predicted && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
+      if (drill_recent && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
         prior.axis = last_drill_->axis;
         prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
         // Only after a fix of two or more cameras: chains of single-camera fixes drift along
@@ -425,7 +495,41 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                                        : std::numeric_limits<double>::infinity();
           if (predicted) {
             shift_m = std::min(shift_m, (r.centre - *predicted).norm() /
-                                            static_cast<double>(sets_ - last_drill_set_));
+                                            static_cast<double>(predicted_age));
+          }
+          // Far from both: still right when the images agree with it (the refinement's
+          // matches in the cameras both used are on the drill fix's projection), and then the
+          // refinement's other cameras' matches are what moved its point.
+          std::vector<int> off_cameras;
+          if (shift_m > options_.drill_max_shift_m && ref.has_fix && r.num_cameras_used() >= 2) {
+            int shared = 0;
+            bool agree = true;
+            for (const DrillCameraFit& f : r.cameras) {
+              const CameraRefinement& cr = ref.cameras[f.camera];
+              if (!f.used || f.centre_only || !cr.used || !cr.pixel) continue;
+              PixelPoint p;
+              ++shared;
+              agree = agree && PredictBwbPixel(rig_.cameras[f.camera], r.centre, r.axis,
+                                               options_.bwb, &p) == ProjectionStatus::kOk &&
+                      std::hypot(p.c - cr.pixel->c, p.r - cr.pixel->r) <=
+                          options_.drill_max_match_offset_px;
+            }
+            for (int k = 0; k < n && agree && shared >= 1; ++k) {
+              const CameraRefinement& cr = ref.cameras[k];
+              if (!cr.used || !cr.pixel) continue;
+              PixelPoint p;
+              if (PredictBwbPixel(rig_.cameras[k], r.centre, r.axis, options_.bwb, &p) !=
+                      ProjectionStatus::kOk ||
+                  std::hypot(p.c - cr.pixel->c, p.r - cr.pixel->r) >
+                      options_.drill_max_match_offset_px) {
+                off_cameras.push_back(k);
+              }
+            }
+            if (agree && shared >= 1) {
+              shift_m = 0.0;
+              drill_over_refinement = true;
+              for (int k : off_cameras) send_back[k] = true;
+            }
           }
           if (shift_m > options_.drill_max_shift_m) {
             char why[128];
@@ -454,19 +558,62 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     timer_.Add("drill", MsSince(t3));
   }
 
+  // No drill fix and the refinement's point far from the drill track's prediction: re-made
+  // from the refinement's rays and the prediction (TrackerOptions::track_max_coast_sets).
+  std::optional<Eigen::Vector3d> track_fix;
+  Eigen::Matrix3d track_fix_covariance = Eigen::Matrix3d::Zero();
+  std::string track_note;
+  if (!drill && ref.has_fix && predicted &&
+      (ref.point - *predicted).norm() / static_cast<double>(predicted_age) >
+          options_.drill_max_shift_m) {
+    std::vector<TrackRay> rays;
+    for (int k = 0; k < n; ++k) {
+      const CameraRefinement& cr = ref.cameras[k];
+      const Camera& cam = rig_.cameras[k];
+      if (!cr.used || !cr.pixel || !(cam.pixel_size_mm() > 0.0)) continue;
+      TrackRay t;
+      t.camera = k;
+      t.origin = cam.center();
+      t.direction = cam.RayDirection(*cr.pixel);
+      t.sigma_rad = std::max(cr.sigma_px, options_.track_ray_sigma_px) * cam.pixel_size_mm() /
+                    cam.iop().f();
+      rays.push_back(t);
+    }
+    track_fix = FuseRaysWithPrior(&rays, *predicted, predicted_covariance,
+                                  options_.track_max_ray_chi, &track_fix_covariance);
+    char why[160];
+    std::snprintf(why, sizeof(why),
+                  "the refinement's point %.0f mm from the drill track's prediction: re-made "
+                  "from its rays and the prediction",
+                  (ref.point - *track_fix).norm() * 1e3);
+    track_note = why;
+    for (const TrackRay& t : rays) {
+      if (!t.used) send_back[t.camera] = true;
+    }
+  }
+
   // Tip, from the (corrected) centre.
   rec.has_fix = ref.has_fix || drill.has_value();
   rec.geometry = ref.has_fix ? GeometrySourceName(ref.geometry) : "drill prediction";
   if (rec.has_fix) {
     rec.xyz = ref.point;
-    rec.covariance = ref.covariance;
+    // The template path's matches carry offsets its covariance does not know of.
+    const double floor = options_.template_sigma_floor_m;
+    rec.covariance = ref.covariance + Eigen::Matrix3d::Identity() * (floor * floor);
     rec.sigma0_px = ref.sigma0_px;
+    if (track_fix) {
+      rec.method = "drill track";
+      rec.xyz = *track_fix;
+      rec.covariance = track_fix_covariance;
+    }
     if (drill) {
       rec.method = "drill";
       rec.xyz = drill->centre;
       rec.covariance = options_.drill_sigma_scale * options_.drill_sigma_scale *
                        drill->centre_covariance;
       rec.tip = drill->tip;
+      rec.tip_covariance = options_.drill_tip_sigma_scale * options_.drill_tip_sigma_scale *
+                           drill->tip_covariance;
       rec.bwb_axis = drill->axis;
       rec.drill_sigma0 = drill->sigma0_hat;
       rec.drill_cameras = static_cast<int>(
@@ -477,15 +624,30 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // No drill fix this time, a recent one: its axis is a better bit direction than this
       // frame's bit lines (on the rendered room sequence, the bit lines' tip misses by ~0.1 m
       // when the drill measurement fails; the axis turns ~4 deg per frame).
-      rec.tip = ref.point + options_.drill.geometry.bit_length_m * last_drill_->axis;
+      // Its covariance: the centre's plus the axis', widened by the turn since (per tangent
+      // component), times the bit length squared (tip = C + L a).
+      const double l = options_.drill.geometry.bit_length_m;
+      const Eigen::Vector3d& a = last_drill_->axis;
+      const double turn =
+          options_.drill_prior_axis_sigma_rad * static_cast<double>(sets_ - last_drill_set_);
+      rec.tip = rec.xyz + l * a;
+      rec.tip_covariance =
+          rec.covariance +
+          l * l *
+              (options_.drill_tip_sigma_scale * options_.drill_tip_sigma_scale *
+                   last_drill_->axis_covariance +
+               (Eigen::Matrix3d::Identity() - a * a.transpose()) * (turn * turn));
     } else if (options_.estimate_tip) {
       const Clock::time_point t2 = Clock::now();
       try {
         if (bits.size() >= 2) {
-          rec.tip = EstimateTip(rig_, ref.point, ref.covariance, bits, options_.tip).tip;
+          const TipResult t = EstimateTip(rig_, rec.xyz, rec.covariance, bits, options_.tip);
+          rec.tip = t.tip;
+          rec.tip_covariance = t.covariance;
         }
       } catch (const GeometryError&) {
         rec.tip.reset();
+        rec.tip_covariance.reset();
       }
       timer_.Add("tip", MsSince(t2));
     }
@@ -495,7 +657,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     CameraTrackState& cs = rec.cameras[k];
     cs.match_class = MatchClassName(cr.match_class);
     cs.class_index = MatchClassIndex(cr.match_class);
-    cs.used = cr.used;
+    cs.used = cr.used && !send_back[k];
     cs.residual_px = cr.residual_px;
     if (cr.pixel) {
       cs.c = cr.pixel->c;
@@ -528,8 +690,16 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       }
       cs.status = why;
     }
-    rec.n_cameras += cr.used;
-    if (cr.used && cr.pixel) {
+    if (send_back[k]) {
+      char why[128];
+      std::snprintf(why, sizeof(why), "its match does not fit the %s fix: back to detection",
+                    track_fix ? "drill track's" : "drill");
+      cs.status = why;
+    } else if (track_fix && cr.used) {
+      cs.status = track_note;
+    }
+    rec.n_cameras += cr.used && !send_back[k];
+    if (cr.used && cr.pixel && !send_back[k]) {
       // The match's a priori sigma: the chosen one's, else the stage's best candidate's.
       double sigma_px = 1.0;
       if (answered[k] && !outputs[k].candidates.empty()) {
@@ -542,6 +712,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     cs.drill = drill_status[k];
     if (!answered[k]) continue;
+    if (send_back[k]) {
+      workers_[k].processor->Feedback(CameraRefinement());
+      continue;
+    }
     if (drill && drill_status[k].rfind("used", 0) == 0) {
       // Re-anchor the camera on the adjusted model: its tracked point is the apparent centre
       // (bwb_model.h) of the drill fix, so that LK does not drift along the stripes.
@@ -561,12 +735,12 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   rec.drill_measured = drill_measured;
   if (drill) {
     rec.n_cameras = drill->num_cameras_used();
-    if (last_drill_) {
-      previous_drill_centre_ = last_drill_->centre;
-      previous_drill_set_ = last_drill_set_;
-    }
     last_drill_ = drill;
     last_drill_set_ = sets_;
+  }
+  if (drill || track_fix) {
+    track_before_ = track_;
+    track_ = TrackPoint{rec.xyz, rec.covariance, sets_};
   }
   ++sets_;
   // The refinement's own point: its projections are where the matches are (the apparent
@@ -575,6 +749,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // centres: close enough for the hints).
   previous_ = refined.has_fix ? std::optional<Eigen::Vector3d>(refined.point) : std::nullopt;
   if (!previous_ && drill) previous_ = drill->centre;
+  // The refinement's point was wrong: the fix's.
+  if (drill_over_refinement) previous_ = drill->centre;
+  if (track_fix) previous_ = track_fix;
   if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);

@@ -129,6 +129,36 @@ struct TrackerOptions {
   // A drill fix farther than this from the refinement's point is not used (a measurement of
   // something else), m.
   double drill_max_shift_m = 0.05;
+  // A drill fix of two or more cameras farther than drill_max_shift_m from the refinement's
+  // point (and from the prediction) is still used when, in every camera both used, the
+  // refinement's match is within this of the drill fix's projected apparent centre, px: the
+  // images agree, the refinement's geometry does not (on room1022 frames 721-730 the two
+  // cameras CAM1 and CAM3 face each other across the drill, their rays nearly collinear, and a
+  // third camera's match 15 px off moved the refinement's point 60-84 mm while the drill fix
+  // was right). The refinement's cameras whose match is farther are sent back to detection.
+  double drill_max_match_offset_px = 4.0;
+  // The drill track: the drill fixes (and the fixes re-made from its prediction, below), carried
+  // forward at constant velocity. When there is no drill fix and the refinement's point is
+  // farther than drill_max_shift_m per frame set from the track's prediction, the refinement
+  // locked onto something else or its rays are nearly collinear: the fix is re-made from the
+  // refinement's rays with the prediction as a prior (method "drill track"), its covariance
+  // from both, the rays off by more than track_max_ray_chi (normalised) dropped and their
+  // cameras sent back to detection. The prediction's sigma per axis grows by
+  // drill_prior_sigma_m per frame set. The track coasts on such fixes for at most
+  // track_max_coast_sets frame sets after the last drill fix.
+  int track_max_coast_sets = 10;
+  // A template match's sigma as a ray of the re-made fix, px: its scatter about the true
+  // centre's image on room1022 (1-6 px: the apparent centre and LK drift), not the NCC fit's.
+  double track_ray_sigma_px = 2.0;
+  double track_max_ray_chi = 3.0;
+  // Added to the covariance of a fix made without the drill adjustment (the template path),
+  // per axis, m: the template matches' systematic offsets (above) are not in the refinement's
+  // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).
+  double template_sigma_floor_m = 0.003;
+  // The reported tip covariance of a drill fix is the adjustment's (centre and axis propagated,
+  // DrillAdjustmentResult::tip_covariance) times this squared, dimensionless; like
+  // drill_sigma_scale, calibrated against the measured scatter on room1022.
+  double drill_tip_sigma_scale = 1.4;
   // The reported sigmas of a drill fix are the adjustment's (a priori, from the measurement's
   // sample sigmas) times this (dimensionless): the calibration against the measured scatter.
   // The robust thresholds of the adjustment stay on the measurement's own sigmas. Measured on
@@ -197,8 +227,14 @@ class Tracker {
   // count it was made at.
   std::optional<DrillAdjustmentResult> last_drill_;
   int64_t last_drill_set_ = -1;
-  Eigen::Vector3d previous_drill_centre_ = Eigen::Vector3d::Zero();  // the drill fix before it
-  int64_t previous_drill_set_ = -1;
+  // The drill track (TrackerOptions::track_max_coast_sets): its last point and the one before,
+  // with their covariances (m^2) and frame set counts.
+  struct TrackPoint {
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    int64_t set = -1;
+  };
+  std::optional<TrackPoint> track_, track_before_;
   int64_t sets_ = 0;  // frame sets processed
   StageTimer timer_;
 };
