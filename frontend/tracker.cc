@@ -113,7 +113,7 @@ bool TrackerOptions::Check(std::string* error) const {
     return false;
   }
   if (!(drill_max_match_offset_px > 0.0) || track_max_coast_sets < 0 ||
-      !(track_ray_sigma_px > 0.0) || !(track_max_ray_chi > 0.0) ||
+      !(track_ray_sigma_px > 0.0) || !(track_max_ray_chi > 0.0) || !(track_min_chi > 0.0) ||
       !(template_sigma_floor_m >= 0.0) || !(drill_tip_sigma_scale > 0.0)) {
     *error = "drill_max_match_offset_px, track_ray_sigma_px, track_max_ray_chi, "
              "drill_tip_sigma_scale must be > 0; track_max_coast_sets, template_sigma_floor_m "
@@ -404,11 +404,12 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       } catch (const GeometryError&) {
       }
     }
-    Eigen::Vector3d guess = ref.has_fix ? ref.point : *predicted;
+    Eigen::Vector3d first_guess = ref.has_fix ? ref.point : *predicted;
     if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
-      guess = *predicted;
+      first_guess = *predicted;
     }
-    if (axis) {
+    // One attempt at the drill fix from a guess of the centre.
+    auto attempt = [&](const Eigen::Vector3d& guess) {
       // The cameras' measurements in parallel (each stage has its own frame and buffers; the
       // workers are idle until the next set), collected in camera order.
       std::vector<DrillImageObservation> measured(n);
@@ -470,10 +471,16 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // The refinement's other cameras join with their matched BWB centres (the images of the
       // apparent centre, bwb_model.h).
       std::vector<DrillCentreObservation> centres;
-      for (int k = 0; k < n && !obs.empty() && options_.drill_bwb_centres; ++k) {
+      // With a single measured camera they do (drill_single_bwb_centres), as rays of the
+      // template path's sigma (track_ray_sigma_px): they settle its depth.
+      const bool single = obs.size() == 1 && options_.drill_single_bwb_centres;
+      for (int k = 0; k < n && !obs.empty() && (options_.drill_bwb_centres || single); ++k) {
         const CameraRefinement& cr = ref.cameras[k];
         if (!cr.used || !cr.pixel || drill_status[k] == "measured") continue;
-        const double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
+        double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
+        if (single && !options_.drill_bwb_centres) {
+          sigma_px = std::max(sigma_px, options_.track_ray_sigma_px);
+        }
         DrillCentreObservation c;
         c.camera = k;
         c.pixel = *cr.pixel;
@@ -482,7 +489,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         c.offset_m = options_.bwb.offset_m();
         centres.push_back(c);
       }
-      if (obs.size() == 1 && !prior.centre) {
+      if (obs.size() == 1 && !prior.centre && centres.empty()) {
         // Without a recent drill fix one camera's depth rests on the stripes' scale alone.
         drill_status[obs.front().camera] = "measured, but one camera without a centre prior";
       } else if (!obs.empty()) {
@@ -554,6 +561,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
           }
         }
       }
+    };
+    if (axis) {
+      attempt(first_guess);
+      // Measured around the prediction and no fix: the drill may have turned (on room1022 the
+      // constant-velocity prediction misses by 75 mm at frame 340), and the refinement's point
+      // be right; measure around it as well and keep what the images support.
+      if (!drill && ref.has_fix && (first_guess - ref.point).norm() > 0.0) {
+        const std::vector<std::string> first = drill_status;
+        const int first_measured = drill_measured;
+        attempt(ref.point);
+        if (!drill) {
+          drill_status = first;
+          drill_measured = first_measured;
+        }
+      }
     }
     timer_.Add("drill", MsSince(t3));
   }
@@ -563,9 +585,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::optional<Eigen::Vector3d> track_fix;
   Eigen::Matrix3d track_fix_covariance = Eigen::Matrix3d::Zero();
   std::string track_note;
-  if (!drill && ref.has_fix && predicted &&
-      (ref.point - *predicted).norm() / static_cast<double>(predicted_age) >
-          options_.drill_max_shift_m) {
+  // Far by distance and by the two covariances (the template path's with its floor).
+  bool refinement_off_track = false;
+  if (ref.has_fix && predicted) {
+    const double floor = options_.template_sigma_floor_m;
+    const Eigen::Vector3d d = ref.point - *predicted;
+    const Eigen::Matrix3d s = ref.covariance + predicted_covariance +
+                              Eigen::Matrix3d::Identity() * (floor * floor);
+    refinement_off_track =
+        d.norm() / static_cast<double>(predicted_age) > options_.drill_max_shift_m &&
+        std::sqrt(d.dot(s.ldlt().solve(d))) > options_.track_min_chi;
+  }
+  // A single camera's drill fix competes with it, near the track or not (the smaller
+  // covariance wins).
+  const bool single_drill = drill && drill->num_cameras_used() <= 1;
+  if ((!drill && refinement_off_track) || (single_drill && ref.has_fix && predicted)) {
     std::vector<TrackRay> rays;
     for (int k = 0; k < n; ++k) {
       const CameraRefinement& cr = ref.cameras[k];
@@ -589,6 +623,22 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     track_note = why;
     for (const TrackRay& t : rays) {
       if (!t.used) send_back[t.camera] = true;
+    }
+    if (single_drill) {
+      const double drill_trace =
+          options_.drill_sigma_scale * options_.drill_sigma_scale * drill->centre_covariance.trace();
+      if (drill_trace <= track_fix_covariance.trace()) {
+        track_fix.reset();
+        std::fill(send_back.begin(), send_back.end(), false);
+      } else {
+        for (int k = 0; k < n; ++k) {
+          if (drill_status[k].rfind("used", 0) == 0) {
+            drill_status[k] = "not used: the drill track's fix is more precise than this "
+                              "single camera's";
+          }
+        }
+        drill.reset();
+      }
     }
   }
 

@@ -123,6 +123,10 @@ struct TrackerOptions {
   // frames) they made the BWB RMSE worse (2.1 vs 1.6 mm on drill fixes), the matches of the
   // cameras the measurement rejects being the unreliable ones.
   bool drill_bwb_centres = false;
+  // With a single measured camera, though, they join (with the template path's sigma,
+  // track_ray_sigma_px): one camera's depth from the stripes' scale is ~10 mm uncertain, a
+  // second camera's ray fixes it.
+  bool drill_single_bwb_centres = true;
   int drill_prior_max_age = 1;
   double drill_prior_sigma_m = 0.015;
   double drill_prior_axis_sigma_rad = 0.08;
@@ -151,6 +155,12 @@ struct TrackerOptions {
   // centre's image on room1022 (1-6 px: the apparent centre and LK drift), not the NCC fit's.
   double track_ray_sigma_px = 2.0;
   double track_max_ray_chi = 3.0;
+  // ... and only when the refinement's point is also this far from the prediction in their
+  // combined covariance (sqrt of the Mahalanobis distance, dimensionless): a sudden turn moves
+  // the drill off the prediction (room1022 frame 340: 75 mm, chi 4.8, the refinement of three
+  // cameras right), a well-conditioned refinement then stands. A single camera's drill fix
+  // competes with the re-made fix whenever there is a prediction.
+  double track_min_chi = 5.0;
   // Added to the covariance of a fix made without the drill adjustment (the template path),
   // per axis, m: the template matches' systematic offsets (above) are not in the refinement's
   // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).
