@@ -439,6 +439,13 @@ Eigen::Matrix<double, 3, 2> TangentBasis(const Eigen::Vector3d& a) {
   return b;
 }
 
+Eigen::Matrix<double, 3, 5> DrillTipJacobian(const Eigen::Matrix<double, 3, 2>& tangent,
+                                             double bit_length_m) {
+  Eigen::Matrix<double, 3, 5> j;
+  j << Eigen::Matrix3d::Identity(), bit_length_m * tangent;
+  return j;
+}
+
 bool DrillAxisDistance(const Camera& camera,
                        const Eigen::Vector3d& centre,
                        const Eigen::Vector3d& axis,
@@ -775,8 +782,7 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
   const double k = result.covariance_scale;
   result.centre_covariance = k * result.cofactor.topLeftCorner<3, 3>();
   result.axis_covariance = k * b * result.cofactor.bottomRightCorner<2, 2>() * b.transpose();
-  Eigen::Matrix<double, 3, 5> jt;
-  jt << Eigen::Matrix3d::Identity(), options.geometry.bit_length_m * b;
+  const Eigen::Matrix<double, 3, 5> jt = DrillTipJacobian(b, options.geometry.bit_length_m);
   result.tip_covariance = k * jt * result.cofactor * jt.transpose();
   for (const CameraData& cd : cams) {
     for (const Sample& s : cd.samples) {

@@ -229,6 +229,12 @@ bool DrillEdgeIdealPhoto(const Camera& camera,
 // An orthonormal basis (columns) of the plane perpendicular to the unit vector a.
 Eigen::Matrix<double, 3, 2> TangentBasis(const Eigen::Vector3d& a);
 
+// d tip / d (dC, u1, u2) at the solution, tip = C + L (a + B u) / |a + B u| with B = tangent
+// (3x5: [I, L B], the normalisation's derivative vanishing on the tangent plane). With the
+// cofactor it gives DrillAdjustmentResult::tip_covariance = k J N^-1 J^T.
+Eigen::Matrix<double, 3, 5> DrillTipJacobian(const Eigen::Matrix<double, 3, 2>& tangent,
+                                             double bit_length_m);
+
 }  // namespace collinear
 
 #endif  // COLLINEAR_ESTIMATION_DRILL_ADJUSTMENT_H_

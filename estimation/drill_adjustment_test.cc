@@ -223,6 +223,60 @@ void MonteCarlo(const std::vector<int>& cams) {
   EXPECT_LT(sc.norm(), 1e-3);
 }
 
+TEST(DrillAdjustmentTest, TipJacobianMatchesCentralDifferences) {
+  // tip(dC, u) = C + dC + L (a + B u) / |a + B u| differentiated numerically at 0.
+  const Eigen::Vector3d a = Axis();
+  const Eigen::Matrix<double, 3, 2> b = TangentBasis(a);
+  const double l = 0.30;
+  auto tip = [&](const Eigen::Matrix<double, 5, 1>& x) {
+    return Eigen::Vector3d(kCentre + x.head<3>() + l * (a + b * x.tail<2>()).normalized());
+  };
+  const Eigen::Matrix<double, 3, 5> j = DrillTipJacobian(b, l);
+  const double h = 1e-6;
+  for (int i = 0; i < 5; ++i) {
+    Eigen::Matrix<double, 5, 1> dx = Eigen::Matrix<double, 5, 1>::Zero();
+    dx[i] = h;
+    const Eigen::Vector3d col = (tip(dx) - tip(-dx)) / (2.0 * h);
+    EXPECT_LT((col - j.col(i)).norm(), 1e-8) << i;
+  }
+  // And the reported tip covariance is J N^-1 J^T of the result.
+  std::mt19937 rng(3);
+  const Rig rig = RoomRig();
+  const DrillAdjustmentResult r =
+      AdjustDrill(rig, SimulateAll(rig, {0, 2}, kNoise, &rng, true), GuessCentre(), GuessAxis());
+  const Eigen::Matrix<double, 3, 5> jr = DrillTipJacobian(r.tangent, 0.30);
+  EXPECT_LT((r.tip_covariance - jr * r.cofactor * jr.transpose()).norm(),
+            1e-9 * r.tip_covariance.norm());
+}
+
+// One camera with the tracker's priors (the previous fix's centre, 15 mm per axis, and its axis,
+// 0.08 rad): the tip's sigma, centre and axis propagated together, against the scatter of 400
+// solves whose priors are drawn from their own distributions (within 10 %).
+TEST(DrillAdjustmentTest, MonteCarloTipSigmaOneCameraWithPriors) {
+  const Rig rig = RoomRig();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const int trials = 400;
+  const Eigen::Vector3d tip_true = kCentre + 0.30 * Axis();
+  Eigen::Vector3d var_t = Eigen::Vector3d::Zero(), sq_t = Eigen::Vector3d::Zero();
+  const Eigen::Matrix<double, 3, 2> b = TangentBasis(Axis());
+  for (int t = 0; t < trials; ++t) {
+    const auto obs = SimulateAll(rig, {2}, kNoise, &rng, true);
+    DrillPrior prior;
+    prior.centre = kCentre + 0.015 * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+    prior.centre_covariance = Eigen::Matrix3d::Identity() * (0.015 * 0.015);
+    prior.axis = (Axis() + 0.08 * (b.col(0) * gauss(rng) + b.col(1) * gauss(rng))).normalized();
+    prior.axis_sigma_rad = 0.08;
+    const DrillAdjustmentResult r =
+        AdjustDrill(rig, obs, *prior.centre, *prior.axis, DrillAdjustmentOptions(), prior);
+    sq_t += (r.tip - tip_true).cwiseAbs2();
+    var_t += r.tip_covariance.diagonal();
+  }
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(std::sqrt(sq_t[i] / var_t[i]), 1.0, 0.10) << "tip axis " << i;
+  }
+}
+
 TEST(DrillAdjustmentTest, MonteCarloSigmaMatchesScatterFourCameras) { MonteCarlo({0, 1, 2, 3}); }
 TEST(DrillAdjustmentTest, MonteCarloSigmaMatchesScatterTwoCameras) { MonteCarlo({0, 2}); }
 

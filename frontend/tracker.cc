@@ -49,15 +49,29 @@ struct TrackRay {
 };
 
 // The point nearest the rays (each one's lateral miss whitened by sigma_rad times its range)
-// and the prior N(x0, d0), iterated for the ranges; the worst ray off by more than max_chi is
-// dropped and the rest re-solved, until all fit. Returns the normal matrix's inverse.
+// and the prior N(x0, d0), iterated for the ranges; a ray that misses x0 by more than
+// max_prior_chi is not used; the worst ray off by more than max_chi is
+// dropped and the rest re-solved, until all fit; likewise the worst ray while the result is
+// more than max_prior_chi from the prior (rays that agree with each other on something else, a
+// wrong lock in several cameras). Returns the normal matrix's inverse.
 Eigen::Vector3d FuseRaysWithPrior(std::vector<TrackRay>* rays,
                                   const Eigen::Vector3d& x0,
                                   const Eigen::Matrix3d& d0,
                                   double max_chi,
+                                  double max_prior_chi,
                                   Eigen::Matrix3d* covariance) {
   const Eigen::Matrix3d w0 = d0.inverse();
   Eigen::Vector3d x = x0;
+  // First each ray against the prior alone: its lateral miss of x0 in the ray's and the
+  // prior's lateral sigma (a ray through the drill passes the prediction within it).
+  for (TrackRay& r : *rays) {
+    const Eigen::Vector3d v = x0 - r.origin;
+    const double range = std::max(0.1, r.direction.dot(v));
+    const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - r.direction * r.direction.transpose();
+    const double s2 = std::pow(r.sigma_rad * range, 2) + 0.5 * (p * d0 * p).trace();
+    r.chi = (p * v).norm() / std::sqrt(s2);
+    if (r.chi > max_prior_chi) r.used = false;
+  }
   for (;;) {
     Eigen::Matrix3d normal = w0;
     for (int pass = 0; pass < 3; ++pass) {
@@ -76,10 +90,16 @@ Eigen::Vector3d FuseRaysWithPrior(std::vector<TrackRay>* rays,
     }
     TrackRay* worst = nullptr;
     for (TrackRay& r : *rays) {
+      if (!r.used) continue;
       const Eigen::Vector3d v = x - r.origin;
       const double range = std::max(0.1, r.direction.dot(v));
       r.chi = (v - r.direction * r.direction.dot(v)).norm() / (r.sigma_rad * range);
-      if (r.used && r.chi > max_chi && (worst == nullptr || r.chi > worst->chi)) worst = &r;
+      if (r.chi > max_chi && (worst == nullptr || r.chi > worst->chi)) worst = &r;
+    }
+    if (worst == nullptr && std::sqrt((x - x0).dot(w0 * (x - x0))) > max_prior_chi) {
+      for (TrackRay& r : *rays) {
+        if (r.used && (worst == nullptr || r.chi > worst->chi)) worst = &r;
+      }
     }
     if (worst == nullptr) {
       *covariance = normal.inverse();
@@ -113,11 +133,12 @@ bool TrackerOptions::Check(std::string* error) const {
     return false;
   }
   if (!(drill_max_match_offset_px > 0.0) || track_max_coast_sets < 0 ||
+      !(track_prediction_sigma_m > 0.0) ||
       !(track_ray_sigma_px > 0.0) || !(track_max_ray_chi > 0.0) || !(track_min_chi > 0.0) ||
       !(template_sigma_floor_m >= 0.0) || !(drill_tip_sigma_scale > 0.0)) {
-    *error = "drill_max_match_offset_px, track_ray_sigma_px, track_max_ray_chi, "
-             "drill_tip_sigma_scale must be > 0; track_max_coast_sets, template_sigma_floor_m "
-             ">= 0";
+    *error = "drill_max_match_offset_px, track_prediction_sigma_m, track_ray_sigma_px, "
+             "track_max_ray_chi, track_min_chi, drill_tip_sigma_scale must be > 0; "
+             "track_max_coast_sets, template_sigma_floor_m >= 0";
     return false;
   }
   if (!(camera_timeout_ms >= 0.0)) {
@@ -383,7 +404,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       *predicted += (track_->xyz - track_before_->xyz) * static_cast<double>(predicted_age) /
                     static_cast<double>(track_->set - track_before_->set);
     }
-    const double s = options_.drill_prior_sigma_m * static_cast<double>(predicted_age);
+    const double s = options_.track_prediction_sigma_m * static_cast<double>(predicted_age);
     predicted_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
   }
   // The refinement's cameras whose matches the fix showed wrong: back to detection.
@@ -601,6 +622,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   const bool single_drill = drill && drill->num_cameras_used() <= 1;
   if ((!drill && refinement_off_track) || (single_drill && ref.has_fix && predicted)) {
     std::vector<TrackRay> rays;
+    // The matches are images of the apparent centre C + offset n(C, a, O) (bwb_model.h): each
+    // ray is moved by -offset n, at the prediction with the last axis, to pass through C.
+    std::optional<Eigen::Vector3d> ray_axis = previous_axis_;
+    if (drill_recent) ray_axis = last_drill_->axis;
     for (int k = 0; k < n; ++k) {
       const CameraRefinement& cr = ref.cameras[k];
       const Camera& cam = rig_.cameras[k];
@@ -608,13 +633,19 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       TrackRay t;
       t.camera = k;
       t.origin = cam.center();
+      if (options_.bwb_model && ray_axis) {
+        const Eigen::Vector3d v = cam.center() - *predicted;
+        const Eigen::Vector3d perp = v - *ray_axis * ray_axis->dot(v);
+        if (perp.norm() > 1e-9) t.origin -= options_.bwb.offset_m() * perp.normalized();
+      }
       t.direction = cam.RayDirection(*cr.pixel);
       t.sigma_rad = std::max(cr.sigma_px, options_.track_ray_sigma_px) * cam.pixel_size_mm() /
                     cam.iop().f();
       rays.push_back(t);
     }
     track_fix = FuseRaysWithPrior(&rays, *predicted, predicted_covariance,
-                                  options_.track_max_ray_chi, &track_fix_covariance);
+                                  options_.track_max_ray_chi, options_.track_min_chi,
+                                  &track_fix_covariance);
     char why[160];
     std::snprintf(why, sizeof(why),
                   "the refinement's point %.0f mm from the drill track's prediction: re-made "

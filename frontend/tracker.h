@@ -148,19 +148,23 @@ struct TrackerOptions {
   // refinement's rays with the prediction as a prior (method "drill track"), its covariance
   // from both, the rays off by more than track_max_ray_chi (normalised) dropped and their
   // cameras sent back to detection. The prediction's sigma per axis grows by
-  // drill_prior_sigma_m per frame set. The track coasts on such fixes for at most
-  // track_max_coast_sets frame sets after the last drill fix.
+  // track_prediction_sigma_m per frame set (room1022's truth: the constant-velocity prediction
+  // misses by 5.6 / 6.5 / 6.8 mm rms in X / Y / Z, 75-86 mm at the sharpest turns). The track
+  // coasts on such fixes for at most track_max_coast_sets frame sets after the last drill fix.
   int track_max_coast_sets = 10;
+  double track_prediction_sigma_m = 0.008;
   // A template match's sigma as a ray of the re-made fix, px: its scatter about the true
   // centre's image on room1022 (1-6 px: the apparent centre and LK drift), not the NCC fit's.
   double track_ray_sigma_px = 2.0;
   double track_max_ray_chi = 3.0;
   // ... and only when the refinement's point is also this far from the prediction in their
-  // combined covariance (sqrt of the Mahalanobis distance, dimensionless): a sudden turn moves
-  // the drill off the prediction (room1022 frame 340: 75 mm, chi 4.8, the refinement of three
-  // cameras right), a well-conditioned refinement then stands. A single camera's drill fix
-  // competes with the re-made fix whenever there is a prediction.
-  double track_min_chi = 5.0;
+  // combined covariance (sqrt of the Mahalanobis distance, dimensionless). A sudden turn moves
+  // the drill off the prediction too (room1022 frame 340: 75 mm, chi 4.8, the refinement of
+  // three cameras right): there the second drill measurement, around the refinement's point,
+  // makes the fix before this test. A single camera's drill fix competes with the re-made fix
+  // whenever there is a prediction. The re-made fix's rays are also dropped (worst first) while
+  // it is farther than this from the prediction.
+  double track_min_chi = 4.0;
   // Added to the covariance of a fix made without the drill adjustment (the template path),
   // per axis, m: the template matches' systematic offsets (above) are not in the refinement's
   // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).

@@ -30,6 +30,16 @@ constexpr double kBitLength = 0.30;
 struct StandInSettings {
   double offset_px = 0.0;            // the drill samples shifted by this (a wrong measurement)
   int64_t measure_until = 1 << 30;   // MeasureDrill succeeds up to this frame
+  // MeasureDrill fails in these frames (the drill hidden), and everywhere when its 3D guess is
+  // farther than max_guess_error_m from the truth (the measurement searches ~10 px around it).
+  int64_t blind_from = 1 << 30, blind_until = -1;
+  double max_guess_error_m = 0.03;
+  // From this frame on the stage's match is the image of truth + lock_offset_m (a wrong lock on
+  // a distractor), until the tracker sends it back to detection; lock_until and later: truth.
+  int64_t lock_from = 1 << 30, lock_until = -1;
+  Eigen::Vector3d lock_offset_m = Eigen::Vector3d::Zero();
+  // No candidate at all in these frames.
+  int64_t lost_from = 1 << 30, lost_until = -1;
 };
 
 class DrillStandIn : public CameraProcessor {
@@ -40,28 +50,40 @@ class DrillStandIn : public CameraProcessor {
     frame_ = frame.frame_id;
     CameraOutput out;
     out.mode = "tracking";
+    if (frame_ >= settings_.lost_from && frame_ <= settings_.lost_until) return out;
+    const bool locked = frame_ >= settings_.lock_from && frame_ <= settings_.lock_until &&
+                        !sent_back_;
+    const Eigen::Vector3d seen = TruthAt(frame_) + (locked ? settings_.lock_offset_m
+                                                           : Eigen::Vector3d::Zero());
     PixelPoint truth, along;
-    PredictBwbPixel(cam_, TruthAt(frame_), AxisAt(frame_), BwbModelOptions(), &truth);
+    PredictBwbPixel(cam_, seen, AxisAt(frame_), BwbModelOptions(), &truth);
     CameraMatch m;
     m.pixel = {truth.c + noise_(rng_), truth.r + noise_(rng_)};
     m.score = 0.9;
     m.sigma_px = 0.3;
     m.from_tracking = true;
     out.candidates.push_back(m);
-    cam_.ProjectToPixel(TruthAt(frame_) + 0.1 * AxisAt(frame_), &along);
+    cam_.ProjectToPixel(seen + 0.1 * AxisAt(frame_), &along);
     out.bit_along = PixelPoint{along.c + m.pixel.c - truth.c, along.r + m.pixel.r - truth.r};
     return out;
   }
   bool Research(const PixelPoint&, CameraMatch*) override { return false; }
   void Feedback(const CameraRefinement& r) override {
     fed_back = r.used && r.pixel ? r.pixel : std::nullopt;
+    // Sent back to detection during the lock: detection finds the drill again.
+    if (!fed_back && frame_ >= settings_.lock_from) sent_back_ = true;
   }
   bool MeasureDrill(const Eigen::Vector3d& centre, const Eigen::Vector3d& axis,
                     DrillImageObservation* out, std::string* why) override {
     guess_centre = centre;
     guess_axis = axis;
-    if (frame_ > settings_.measure_until) {
+    if (frame_ > settings_.measure_until ||
+        (frame_ >= settings_.blind_from && frame_ <= settings_.blind_until)) {
       *why = "stand-in: not measured";
+      return false;
+    }
+    if ((centre - TruthAt(frame_)).norm() > settings_.max_guess_error_m) {
+      *why = "stand-in: the guess is too far from the drill";
       return false;
     }
     DrillGeometry g;
@@ -85,6 +107,7 @@ class DrillStandIn : public CameraProcessor {
   std::mt19937 rng_;
   std::normal_distribution<double> noise_{0.0, 0.3};
   int64_t frame_ = 0;
+  bool sent_back_ = false;
 };
 
 struct DrillRun {
@@ -168,10 +191,13 @@ TEST(TrackerDrill, AWrongCameraIsDropped) {
 }
 
 TEST(TrackerDrill, OneMeasuredCameraUsesThePreviousDrillFixAsItsPrior) {
-  // Only CAM1 measures from frame 6 on.
+  // Only CAM1 measures from frame 6 on. Without the other cameras' matches as BWB centres
+  // (drill_single_bwb_centres, below).
   std::vector<StandInSettings> s(4);
   for (int k : {0, 2, 3}) s[k].measure_until = 5;
-  const DrillRun run = RunTracker(Options(), s, 8);
+  TrackerOptions opt = Options();
+  opt.drill_single_bwb_centres = false;
+  const DrillRun run = RunTracker(opt, s, 8);
   for (size_t i = 0; i < run.records.size(); ++i) {
     const TrackRecord& r = run.records[i];
     const int64_t f = static_cast<int64_t>(i) + 1;
@@ -183,8 +209,16 @@ TEST(TrackerDrill, OneMeasuredCameraUsesThePreviousDrillFixAsItsPrior) {
       EXPECT_EQ(r.cameras[1].drill, "measured, but one camera without a centre prior") << f;
       continue;
     }
-    ASSERT_EQ(r.method, "drill") << f;
-    EXPECT_EQ(r.drill_cameras, f <= 5 ? 4 : 1) << f;
+    if (f == 6) {
+      // The single camera's drill fix competes with the fix re-made from the four template
+      // matches' rays and the track's prediction; the more precise one wins, here the latter.
+      EXPECT_EQ(r.method, "drill track") << f;
+      EXPECT_EQ(r.cameras[1].drill,
+                "not used: the drill track's fix is more precise than this single camera's");
+    } else {
+      ASSERT_EQ(r.method, "drill") << f;
+      EXPECT_EQ(r.drill_cameras, 4) << f;
+    }
     const Eigen::Vector3d e = r.xyz - TruthAt(f);
     // Consistent with its covariance (chi^2(3) far tail), and within a few mm.
     EXPECT_LT(e.dot(r.covariance.inverse() * e), 16.0) << f;
@@ -193,12 +227,75 @@ TEST(TrackerDrill, OneMeasuredCameraUsesThePreviousDrillFixAsItsPrior) {
   // Without an earlier drill fix one camera cannot make one: the old path's fix stands.
   std::vector<StandInSettings> only(4);
   for (int k : {0, 2, 3}) only[k].measure_until = 0;
-  const DrillRun alone = RunTracker(Options(), only, 3);
+  const DrillRun alone = RunTracker(opt, only, 3);
   for (const TrackRecord& r : alone.records) {
     EXPECT_TRUE(r.has_fix);
     EXPECT_EQ(r.method, "");
     EXPECT_EQ(r.drill_measured, 1);
     EXPECT_EQ(r.cameras[1].drill, "measured, but one camera without a centre prior");
+  }
+}
+
+TEST(TrackerDrill, OneMeasuredCameraTakesTheOtherCamerasMatchesAsBwbCentres) {
+  // Only CAM1 measures from frame 3 on: the refinement's three other matches join its drill
+  // fix as BWB centres with the template path's sigma, every frame, no centre prior needed.
+  std::vector<StandInSettings> s(4);
+  for (int k : {0, 2, 3}) s[k].measure_until = 2;
+  const DrillRun run = RunTracker(Options(), s, 8);
+  for (size_t i = 2; i < run.records.size(); ++i) {
+    const TrackRecord& r = run.records[i];
+    const int64_t f = static_cast<int64_t>(i) + 1;
+    ASSERT_EQ(r.method, "drill") << f;
+    EXPECT_EQ(r.drill_cameras, 1) << f;
+    EXPECT_EQ(r.n_cameras, 4) << f;
+    EXPECT_EQ(r.cameras[1].drill, "used") << f;
+    EXPECT_EQ(r.cameras[0].drill, "used (BWB centre)") << f;
+    const Eigen::Vector3d e = r.xyz - TruthAt(f);
+    EXPECT_LT(e.dot(r.covariance.inverse() * e), 16.0) << f;
+    EXPECT_LT(e.norm(), 0.005) << f;
+  }
+}
+
+// Frames 11-14: CAM0 and CAM1 lock onto something 70 mm from the drill (both consistently, so
+// the refinement intersects the wrong point), CAM2 and CAM3 lose it, and the drill measurement
+// fails everywhere. The tracker must not follow the wrong lock: the fix is re-made from the
+// drill track's prediction (its sigma honest), the locked cameras are sent back to detection,
+// and from frame 15 on the drill fixes resume on the drill.
+TEST(TrackerDrill, AWrongLockInTwoCamerasDoesNotTakeTheTrack) {
+  std::vector<StandInSettings> s(4);
+  for (StandInSettings& c : s) c.blind_from = 11, c.blind_until = 14;
+  for (int k : {0, 1}) {
+    s[k].lock_from = 11;
+    s[k].lock_until = 20;
+    s[k].lock_offset_m = Eigen::Vector3d(0.05, -0.04, 0.03);  // 71 mm
+  }
+  for (int k : {2, 3}) s[k].lost_from = 11, s[k].lost_until = 14;
+  const DrillRun run = RunTracker(Options(), s, 20);
+  for (size_t i = 0; i < run.records.size(); ++i) {
+    const TrackRecord& r = run.records[i];
+    const int64_t f = static_cast<int64_t>(i) + 1;
+    ASSERT_TRUE(r.has_fix) << f;
+    const Eigen::Vector3d e = r.xyz - TruthAt(f);
+    if (f <= 10 || f >= 15) {
+      EXPECT_EQ(r.method, "drill") << f;
+      EXPECT_LT(e.norm(), 1e-3) << f;
+      continue;
+    }
+    // Frame 11: re-made from the prediction; 12-14: the re-detected cameras' template fix.
+    EXPECT_EQ(r.method, f == 11 ? "drill track" : "") << f;
+    // The prediction carried at constant velocity: a few mm on this smooth motion, and an
+    // honest covariance (chi^2(3) far tail), tens of mm.
+    EXPECT_LT(e.norm(), 0.01) << f;
+    EXPECT_LT(e.dot(r.covariance.inverse() * e), 16.0) << f;
+    EXPECT_LT(std::sqrt(r.covariance.trace()), 0.1) << f;
+    if (f == 11) {
+      for (int k : {0, 1}) {
+        EXPECT_NE(r.cameras[k].status.find("back to detection"), std::string::npos)
+            << r.cameras[k].status;
+        EXPECT_FALSE(r.cameras[k].used);
+      }
+    }
+    ASSERT_TRUE(r.tip && r.tip_covariance) << f;
   }
 }
 
