@@ -228,8 +228,9 @@ TEST(DrillAdjustmentTest, TipJacobianMatchesCentralDifferences) {
   const Eigen::Vector3d a = Axis();
   const Eigen::Matrix<double, 3, 2> b = TangentBasis(a);
   const double l = 0.30;
+  // (C itself cancels in the differences; left out so that they keep their digits.)
   auto tip = [&](const Eigen::Matrix<double, 5, 1>& x) {
-    return Eigen::Vector3d(kCentre + x.head<3>() + l * (a + b * x.tail<2>()).normalized());
+    return Eigen::Vector3d(x.head<3>() + l * (a + b * x.tail<2>()).normalized());
   };
   const Eigen::Matrix<double, 3, 5> j = DrillTipJacobian(b, l);
   const double h = 1e-6;
