@@ -93,6 +93,10 @@ Tracker::Tracker(const Rig& rig,
     BoundedQueue<Job>* queue = w.queue.get();
     w.thread = std::thread([processor, queue] {
       while (std::optional<Job> job = queue->Pop()) {
+        if (job->task) {
+          job->task();
+          continue;
+        }
         try {
           const double wake_ms = MsSince(job->handed_off);
           const double cpu0_ms = ThreadCpuMs();
@@ -116,6 +120,41 @@ Tracker::~Tracker() {
   for (Worker& w : workers_) {
     if (w.thread.joinable()) w.thread.join();
   }
+}
+
+void Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                            const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs) {
+  auto measure = [this, &centre, &axis](int k, DrillJob* job) {
+    const double cpu0_ms = ThreadCpuMs();
+    try {
+      job->ok = workers_[k].processor->MeasureDrill(centre, axis, &job->observation, &job->why);
+    } catch (const std::exception& e) {
+      job->ok = false;
+      job->why = e.what();
+    }
+    job->cpu_ms = ThreadCpuMs() - cpu0_ms;
+  };
+  if (!options_.drill_on_workers) {
+    for (int k : cameras) measure(k, &(*jobs)[k]);
+  } else {
+    // On the cameras' workers, which are idle: a camera measured here answered this set, so its
+    // queue holds nothing else. One promise per camera; the tracker waits for all of them
+    // (MeasureDrill reads only its stage's frame and buffers, and Feedback follows after).
+    std::vector<std::promise<void>> done(cameras.size());
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const int k = cameras[i];
+      Job job;
+      std::promise<void>* d = &done[i];
+      DrillJob* out = &(*jobs)[k];
+      job.task = [&measure, k, out, d] {
+        measure(k, out);
+        d->set_value();
+      };
+      if (!workers_[k].queue->Push(std::move(job))) measure(k, out), d->set_value();
+    }
+    for (std::promise<void>& d : done) d.get_future().wait();
+  }
+  for (int k : cameras) timer_.Add("drill cpu", (*jobs)[k].cpu_ms);
 }
 
 TrackRecord Tracker::Process(const FrameSet& set) {
@@ -339,43 +378,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       guess = *predicted;
     }
     if (axis) {
-      // The cameras' measurements in parallel (each stage has its own frame and buffers; the
-      // workers are idle until the next set), collected in camera order.
-      std::vector<DrillImageObservation> measured(n);
-      std::vector<std::string> why(n);
-      std::vector<char> ok(n, 0);
-      std::vector<std::future<void>> jobs;
-      const Eigen::Vector3d axis_guess = *axis;
       std::vector<int> to_measure;
       for (int k = 0; k < n; ++k) {
         if (answered[k]) to_measure.push_back(k);
       }
-      for (size_t i = 0; i < to_measure.size(); ++i) {
-        const int k = to_measure[i];
-        auto measure = [this, k, &guess, &axis_guess, &measured, &why, &ok] {
-          try {
-            ok[k] = workers_[k].processor->MeasureDrill(guess, axis_guess, &measured[k], &why[k]);
-          } catch (const std::exception& e) {
-            ok[k] = 0;
-            why[k] = e.what();
-          }
-        };
-        if (i + 1 < to_measure.size()) {
-          jobs.push_back(std::async(std::launch::async, measure));
-        } else {
-          measure();  // the last one on this thread
-        }
-      }
-      for (std::future<void>& j : jobs) j.get();
+      std::vector<DrillJob> measured(n);
+      MeasureDrills(to_measure, guess, *axis, &measured);
       std::vector<DrillImageObservation> obs;
       for (int k = 0; k < n; ++k) {
         if (!answered[k]) continue;
-        if (ok[k]) {
-          measured[k].camera = k;
-          obs.push_back(std::move(measured[k]));
+        if (measured[k].ok) {
+          measured[k].observation.camera = k;
+          obs.push_back(std::move(measured[k].observation));
           drill_status[k] = "measured";
         } else {
-          drill_status[k] = "not measured: " + why[k];
+          drill_status[k] = "not measured: " + measured[k].why;
         }
       }
       drill_measured = static_cast<int>(obs.size());

@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -139,6 +140,11 @@ struct TrackerOptions {
   // cameras' shared truth), which their scatter does not show. (1.85 before drill_measure
   // calibrated its own sample sigmas.) Checked on cluttered300 in benchmarks/README.md.
   double drill_sigma_scale = 1.4;
+  // Where the cameras' drill measurements run (CameraProcessor::MeasureDrill): true, on the
+  // cameras' own worker threads, all at once (each stage has its own frame and buffers, and its
+  // worker is idle between its Process and the next set); false, one after another on the
+  // tracker's thread (the reference: the same results, tested).
+  bool drill_on_workers = true;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
@@ -177,7 +183,21 @@ class Tracker {
     CameraHint hint;
     std::chrono::steady_clock::time_point handed_off;
     std::shared_ptr<std::promise<CameraOutput>> result;
+    // Set: the job is this task on the camera's worker (a drill measurement) instead of
+    // Process; it reports through its own means.
+    std::function<void()> task;
   };
+  // One camera's drill measurement (CameraProcessor::MeasureDrill) and its thread's CPU time, ms.
+  struct DrillJob {
+    DrillImageObservation observation;
+    std::string why;
+    bool ok = false;
+    double cpu_ms = 0.0;
+  };
+  // MeasureDrill of every camera in `cameras` from the same guess, on the cameras' workers
+  // (options_.drill_on_workers) or on this thread, into jobs[k] for each k in `cameras`.
+  void MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                     const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs);
   struct Worker {
     std::unique_ptr<CameraProcessor> processor;
     std::unique_ptr<BoundedQueue<Job>> queue;

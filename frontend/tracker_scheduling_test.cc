@@ -1,0 +1,217 @@
+// The tracker's scheduling (frontend/tracker.h): where the cameras' work runs must not change
+// what the tracker outputs.
+//   - TrackerOptions::drill_on_workers: the cameras' drill measurements (MeasureDrill) on the
+//     cameras' own worker threads, all at once, give bit-identical records to the measurements
+//     one after another on the tracker's thread (the reference), with the real camera stages
+//     (frontend/bwb_processor.h) on room frames rendered here; and they do run on the worker
+//     that ran the camera's Process (checked with a stand-in stage that records its threads).
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "estimation/rig_io.h"
+#include "frontend/bwb_processor.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+#include "frontend/tracker.h"
+#include "frontend/trajectory.h"
+#include "tests/frame_set_fixtures.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+// ---- Real camera stages on rendered frames ------------------------------------------------
+
+struct Room {
+  Scene scene;
+  Rig rig;
+  std::vector<TrajectorySample> samples;
+  std::vector<FrameSet> sets;
+};
+
+// Consecutive frames of the room's random walk (seed 1, as /work/scratch/room1022) from frame
+// `first`, RGB8 as `collinear render` makes them.
+Room RenderRoom(int first, int count) {
+  Room w;
+  w.scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
+  w.rig = ReadRig(w.scene.rig_path);
+  TrajectoryOptions t;
+  t.seed = 1;
+  t.frames = first + count;
+  const std::vector<TrajectorySample> all = MakeTrajectory(w.scene, w.rig, t);
+  RenderOptions o;
+  o.format = PixelFormat::kRgb8;
+  o.seed = 1;
+  Renderer renderer(w.scene, w.rig, o);
+  for (int i = first; i < first + count; ++i) {
+    const TrajectorySample& s = all[i];
+    w.samples.push_back(s);
+    SceneState st;
+    st.t_s = s.t_ns * 1e-9;
+    st.target = s.pose;
+    st.target_end = s.pose;
+    std::vector<cv::Mat> images;
+    renderer.Render(st, s.frame, &images);
+    FrameSet set;
+    set.index = i - first;
+    set.t_ns = s.t_ns;
+    for (size_t k = 0; k < w.rig.cameras.size(); ++k) {
+      Frame f;
+      f.camera = w.rig.cameras[k].name();
+      f.frame_id = s.frame;
+      f.t_ns = s.t_ns;
+      f.format = PixelFormat::kRgb8;
+      f.image = images[k];
+      set.frames.push_back(f);
+    }
+    w.sets.push_back(std::move(set));
+  }
+  return w;
+}
+
+// The room's stages and tracker options as `collinear track` makes them from its defaults.
+std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers) {
+  BwbProcessorOptions p;
+  TemplateBankOptions& bank = p.frontend.detector.templates;
+  bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
+  bank.bwb.chuck_radius_mm = 1e3 * w.scene.drill.bwb_radius_m;
+  bank.focal_length_mm = w.rig.cameras.front().iop().f();
+  bank.pixel_size_mm = w.rig.cameras.front().pixel_size_mm();
+  p.drill = w.scene.drill;
+  const auto detector = std::make_shared<const Detector>(p.frontend.detector);
+  std::vector<std::unique_ptr<CameraProcessor>> stages;
+  for (const Camera& cam : w.rig.cameras) stages.push_back(MakeBwbProcessor(cam, p, detector));
+  TrackerOptions opt;
+  opt.tip.bit_length_m = w.scene.drill.bit_length_m;
+  opt.bwb.radius_m = w.scene.drill.bwb_radius_m;
+  opt.drill.geometry.radius_m = w.scene.drill.bwb_radius_m;
+  opt.drill.geometry.stripe_width_m = w.scene.drill.stripe_width_m;
+  opt.drill.geometry.bit_length_m = w.scene.drill.bit_length_m;
+  opt.camera_timeout_ms = 0.0;
+  opt.refinement.max_sigma0_px = 5.0;
+  opt.refinement.good_score = 0.6;
+  opt.drill_on_workers = drill_on_workers;
+  Tracker tracker(w.rig, std::move(stages), opt);
+  std::vector<TrackRecord> out;
+  for (const FrameSet& set : w.sets) out.push_back(tracker.Process(set));
+  return out;
+}
+
+TEST(TrackerScheduling, DrillMeasurementsOnTheWorkersEqualTheSerialOnes) {
+  // Frames 635.. of the walk: the drill seen by all four cameras (bench_tracker's stretch).
+  const Room w = RenderRoom(635, 6);
+  const std::vector<TrackRecord> serial = TrackRoom(w, false);
+  const std::vector<TrackRecord> workers = TrackRoom(w, true);
+  ASSERT_EQ(serial.size(), workers.size());
+  int drill_fixes = 0, measured = 0;
+  for (size_t i = 0; i < serial.size(); ++i) {
+    const TrackRecord& a = serial[i];
+    const TrackRecord& b = workers[i];
+    SCOPED_TRACE("frame set " + std::to_string(i));
+    ASSERT_EQ(a.has_fix, b.has_fix);
+    EXPECT_EQ(a.method, b.method);
+    EXPECT_EQ(a.drill_measured, b.drill_measured);
+    EXPECT_EQ(a.drill_cameras, b.drill_cameras);
+    EXPECT_EQ(a.n_cameras, b.n_cameras);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_EQ(a.xyz(j), b.xyz(j));
+      for (int l = 0; l < 3; ++l) EXPECT_EQ(a.covariance(j, l), b.covariance(j, l));
+    }
+    ASSERT_EQ(a.tip.has_value(), b.tip.has_value());
+    if (a.tip) {
+      for (int j = 0; j < 3; ++j) EXPECT_EQ((*a.tip)(j), (*b.tip)(j));
+    }
+    ASSERT_EQ(a.cameras.size(), b.cameras.size());
+    for (size_t k = 0; k < a.cameras.size(); ++k) {
+      EXPECT_EQ(a.cameras[k].mode, b.cameras[k].mode) << k;
+      EXPECT_EQ(a.cameras[k].drill, b.cameras[k].drill) << k;
+      EXPECT_EQ(a.cameras[k].c, b.cameras[k].c) << k;
+      EXPECT_EQ(a.cameras[k].r, b.cameras[k].r) << k;
+      EXPECT_EQ(a.cameras[k].score, b.cameras[k].score) << k;
+    }
+    drill_fixes += a.method == "drill";
+    measured += a.drill_measured;
+    // And right: the BWB centre within a few millimetres of the truth.
+    if (a.has_fix) EXPECT_LT((a.xyz - w.samples[i].pose.position).norm(), 0.005);
+  }
+  // Not vacuous: the drill path ran, with several cameras measured per set.
+  EXPECT_GE(drill_fixes, 5);
+  EXPECT_GE(measured, 3 * drill_fixes);
+}
+
+// ---- Where MeasureDrill runs: a stand-in stage recording its threads -----------------------
+
+class ThreadRecorder : public CameraProcessor {
+ public:
+  explicit ThreadRecorder(const Camera& cam) : cam_(cam) {}
+  CameraOutput Process(const Frame&, const CameraHint&) override {
+    process_thread = std::this_thread::get_id();
+    // A tracked match at the projection of a fixed point, so that every set makes a fix.
+    CameraOutput out;
+    out.mode = "tracking";
+    CameraMatch m;
+    cam_.ProjectToPixel(kPoint, &m.pixel);
+    m.score = 0.9;
+    m.sigma_px = 0.3;
+    m.from_tracking = true;
+    out.candidates.push_back(m);
+    PixelPoint along;
+    cam_.ProjectToPixel(kPoint + Eigen::Vector3d(0.1, 0.0, 0.0), &along);
+    out.bit_along = along;
+    return out;
+  }
+  bool Research(const PixelPoint&, CameraMatch*) override { return false; }
+  void Feedback(const CameraRefinement&) override {}
+  bool MeasureDrill(const Eigen::Vector3d&, const Eigen::Vector3d&, DrillImageObservation*,
+                    std::string* why) override {
+    measure_thread = std::this_thread::get_id();
+    ++measured;
+    *why = "stand-in";
+    return false;
+  }
+  static inline const Eigen::Vector3d kPoint{149.5, 246.7, 351.3};  // inside the room rig's view
+
+  std::thread::id process_thread, measure_thread;
+  int measured = 0;
+
+ private:
+  Camera cam_;
+};
+
+TEST(TrackerScheduling, DrillMeasurementsRunOnTheCamerasWorkers) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  for (const bool on_workers : {true, false}) {
+    SCOPED_TRACE(on_workers ? "on the workers" : "serial");
+    std::vector<std::unique_ptr<CameraProcessor>> stages;
+    std::vector<ThreadRecorder*> rec;
+    for (const Camera& cam : rig.cameras) {
+      auto s = std::make_unique<ThreadRecorder>(cam);
+      rec.push_back(s.get());
+      stages.push_back(std::move(s));
+    }
+    TrackerOptions opt;
+    opt.camera_timeout_ms = 0.0;
+    opt.drill_on_workers = on_workers;
+    Tracker tracker(rig, std::move(stages), opt);
+    for (int64_t i = 1; i <= 3; ++i) {
+      const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, i));
+      ASSERT_TRUE(r.has_fix) << i;
+      for (size_t k = 0; k < rec.size(); ++k) {
+        EXPECT_EQ(r.cameras[k].drill, "not measured: stand-in") << k;
+      }
+    }
+    for (size_t k = 0; k < rec.size(); ++k) {
+      EXPECT_EQ(rec[k]->measured, 3) << k;
+      EXPECT_NE(rec[k]->process_thread, std::this_thread::get_id()) << k;
+      if (on_workers) {
+        EXPECT_EQ(rec[k]->measure_thread, rec[k]->process_thread) << k;
+      } else {
+        EXPECT_EQ(rec[k]->measure_thread, std::this_thread::get_id()) << k;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace collinear
