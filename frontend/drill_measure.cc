@@ -133,8 +133,18 @@ class SilhouetteModel {
                         : (SqrtAntiderivative(ub) - SqrtAntiderivative(ua)) * radius * inv_box;
       row(2) = std::clamp(std::min(e, lo) - a, 0.0, 2 * h_) * inv_box;
       row(3) = std::clamp(e - std::max(a, hi), 0.0, 2 * h_) * inv_box;
-      N.noalias() += row * row.transpose();
-      b.noalias() += y_[i] * row;
+      // N += row row^T and b += y row on the upper triangle, skipping the row's zeros (most
+      // samples lie wholly on one background or inside): the same sums, term by term, as the
+      // full outer product (a zero term adds nothing), in a fraction of the time.
+      for (int j = 0; j < 4; ++j) {
+        const double rj = row(j);
+        if (rj == 0.0) continue;
+        b(j) += y_[i] * rj;
+        for (int l = j; l < 4; ++l) N(j, l) += rj * row(l);
+      }
+    }
+    for (int j = 0; j < 4; ++j) {
+      for (int l = j + 1; l < 4; ++l) N(l, j) = N(j, l);
     }
     N.diagonal().array() += 1e-9 * (N.trace() + 1.0);
     *coef = N.ldlt().solve(b);

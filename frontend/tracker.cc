@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <cstdio>
 #include <ctime>
 #include <limits>
@@ -122,39 +124,74 @@ Tracker::~Tracker() {
   }
 }
 
-void Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
                             const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs) {
-  auto measure = [this, &centre, &axis](int k, DrillJob* job) {
-    const double cpu0_ms = ThreadCpuMs();
-    try {
-      job->ok = workers_[k].processor->MeasureDrill(centre, axis, &job->observation, &job->why);
-    } catch (const std::exception& e) {
-      job->ok = false;
-      job->why = e.what();
-    }
-    job->cpu_ms = ThreadCpuMs() - cpu0_ms;
+  // The measurements to make, taken one by one (next) by whichever thread is free: the tracker's
+  // own thread, already running, and the cameras' workers, idle until the next set (a camera
+  // measured here answered this set, so its worker's queue is empty). On a loaded machine a
+  // worker's wake-up costs milliseconds: the tracker does not wait idle for it. Each camera's
+  // MeasureDrill runs once, on one thread, reading only its own stage's frame and buffers, so the
+  // results do not depend on which thread made them (tested against the serial path). The state
+  // is shared with the workers' tasks, which may run after this returned (and then find nothing
+  // left to take).
+  struct Shared {
+    std::vector<int> cameras;
+    Eigen::Vector3d centre, axis;
+    std::vector<DrillJob> results;
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::condition_variable all_done;
+    size_t done = 0;
   };
-  if (!options_.drill_on_workers) {
-    for (int k : cameras) measure(k, &(*jobs)[k]);
-  } else {
-    // On the cameras' workers, which are idle: a camera measured here answered this set, so its
-    // queue holds nothing else. One promise per camera; the tracker waits for all of them
-    // (MeasureDrill reads only its stage's frame and buffers, and Feedback follows after).
-    std::vector<std::promise<void>> done(cameras.size());
-    for (size_t i = 0; i < cameras.size(); ++i) {
-      const int k = cameras[i];
-      Job job;
-      std::promise<void>* d = &done[i];
-      DrillJob* out = &(*jobs)[k];
-      job.task = [&measure, k, out, d] {
-        measure(k, out);
-        d->set_value();
-      };
-      if (!workers_[k].queue->Push(std::move(job))) measure(k, out), d->set_value();
+  auto shared = std::make_shared<Shared>();
+  shared->cameras = cameras;
+  shared->centre = centre;
+  shared->axis = axis;
+  shared->results.resize(cameras.size());
+  // Takes and makes measurements until none is left.
+  const std::thread::id tracker_thread = std::this_thread::get_id();
+  auto work = [this, tracker_thread](Shared* sh) {
+    for (size_t i = sh->next++; i < sh->cameras.size(); i = sh->next++) {
+      DrillJob& job = sh->results[i];
+      job.on_worker = std::this_thread::get_id() != tracker_thread;
+      const double cpu0_ms = ThreadCpuMs();
+      try {
+        job.ok = workers_[sh->cameras[i]].processor->MeasureDrill(sh->centre, sh->axis,
+                                                                   &job.observation, &job.why);
+      } catch (const std::exception& e) {
+        job.ok = false;
+        job.why = e.what();
+      }
+      job.cpu_ms = ThreadCpuMs() - cpu0_ms;
+      std::lock_guard<std::mutex> lock(sh->mutex);
+      if (++sh->done == sh->cameras.size()) sh->all_done.notify_all();
     }
-    for (std::promise<void>& d : done) d.get_future().wait();
+  };
+  if (options_.drill_on_workers) {
+    // One helper per camera but the last (the tracker's thread is the last one's), on a worker
+    // whose queue is empty: one that has not even started an earlier set's helper is not
+    // getting a core now, and a push must not block the tracker. (Only this thread pushes.)
+    for (size_t i = 0; i + 1 < cameras.size(); ++i) {
+      BoundedQueue<Job>& queue = *workers_[cameras[i]].queue;
+      if (queue.size() != 0) continue;
+      Job job;
+      job.task = [work, shared] { work(shared.get()); };
+      queue.Push(std::move(job));
+    }
   }
-  for (int k : cameras) timer_.Add("drill cpu", (*jobs)[k].cpu_ms);
+  work(shared.get());
+  {
+    std::unique_lock<std::mutex> lock(shared->mutex);
+    shared->all_done.wait(lock, [&] { return shared->done == shared->cameras.size(); });
+  }
+  double workers_cpu_ms = 0.0;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    DrillJob& job = (*jobs)[cameras[i]];
+    job = std::move(shared->results[i]);
+    timer_.Add("drill cpu", job.cpu_ms);
+    if (job.on_worker) workers_cpu_ms += job.cpu_ms;
+  }
+  return workers_cpu_ms;
 }
 
 TrackRecord Tracker::Process(const FrameSet& set) {
@@ -383,7 +420,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         if (answered[k]) to_measure.push_back(k);
       }
       std::vector<DrillJob> measured(n);
-      MeasureDrills(to_measure, guess, *axis, &measured);
+      cameras_cpu_ms += MeasureDrills(to_measure, guess, *axis, &measured);
       std::vector<DrillImageObservation> obs;
       for (int k = 0; k < n; ++k) {
         if (!answered[k]) continue;

@@ -141,9 +141,10 @@ struct TrackerOptions {
   // calibrated its own sample sigmas.) Checked on cluttered300 in benchmarks/README.md.
   double drill_sigma_scale = 1.4;
   // Where the cameras' drill measurements run (CameraProcessor::MeasureDrill): true, on the
-  // cameras' own worker threads, all at once (each stage has its own frame and buffers, and its
-  // worker is idle between its Process and the next set); false, one after another on the
-  // tracker's thread (the reference: the same results, tested).
+  // tracker's thread and the cameras' worker threads together, each taking the next measurement
+  // left (each stage has its own frame and buffers, and its worker is idle between its Process
+  // and the next set); false, one after another on the tracker's thread (the reference: the same
+  // results, tested).
   bool drill_on_workers = true;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
@@ -193,10 +194,12 @@ class Tracker {
     std::string why;
     bool ok = false;
     double cpu_ms = 0.0;
+    bool on_worker = false;  // made on a camera's worker, not the tracker's thread
   };
-  // MeasureDrill of every camera in `cameras` from the same guess, on the cameras' workers
-  // (options_.drill_on_workers) or on this thread, into jobs[k] for each k in `cameras`.
-  void MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+  // MeasureDrill of every camera in `cameras` from the same guess, on this thread and (when
+  // options_.drill_on_workers) the cameras' workers, into jobs[k] for each k in `cameras`.
+  // Returns the CPU time the workers spent on them, ms.
+  double MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
                      const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs);
   struct Worker {
     std::unique_ptr<CameraProcessor> processor;

@@ -1,12 +1,16 @@
 // The tracker's scheduling (frontend/tracker.h): where the cameras' work runs must not change
 // what the tracker outputs.
 //   - TrackerOptions::drill_on_workers: the cameras' drill measurements (MeasureDrill) on the
-//     cameras' own worker threads, all at once, give bit-identical records to the measurements
+//     tracker's and the cameras' worker threads, all at once, give bit-identical records to the measurements
 //     one after another on the tracker's thread (the reference), with the real camera stages
-//     (frontend/bwb_processor.h) on room frames rendered here; and they do run on the worker
-//     that ran the camera's Process (checked with a stand-in stage that records its threads).
+//     (frontend/bwb_processor.h) on room frames rendered here; and they run on the tracker's
+//     thread and the cameras' workers, each stage's one at a time (a stand-in stage that records
+//     its threads).
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <set>
 #include <thread>
 
 #include "estimation/rig_io.h"
@@ -144,7 +148,7 @@ TEST(TrackerScheduling, DrillMeasurementsOnTheWorkersEqualTheSerialOnes) {
 
 class ThreadRecorder : public CameraProcessor {
  public:
-  explicit ThreadRecorder(const Camera& cam) : cam_(cam) {}
+  ThreadRecorder(const Camera& cam, int measure_ms) : cam_(cam), measure_ms_(measure_ms) {}
   CameraOutput Process(const Frame&, const CameraHint&) override {
     process_thread = std::this_thread::get_id();
     // A tracked match at the projection of a fixed point, so that every set makes a fix.
@@ -165,28 +169,35 @@ class ThreadRecorder : public CameraProcessor {
   void Feedback(const CameraRefinement&) override {}
   bool MeasureDrill(const Eigen::Vector3d&, const Eigen::Vector3d&, DrillImageObservation*,
                     std::string* why) override {
-    measure_thread = std::this_thread::get_id();
-    ++measured;
+    // Never two measurements of one stage at once (a stage is not thread-safe).
+    EXPECT_EQ(busy++, 0);
+    measure_threads.push_back(std::this_thread::get_id());
+    std::this_thread::sleep_for(std::chrono::milliseconds(measure_ms_));
     *why = "stand-in";
+    --busy;
     return false;
   }
   static inline const Eigen::Vector3d kPoint{149.5, 246.7, 351.3};  // inside the room rig's view
 
-  std::thread::id process_thread, measure_thread;
-  int measured = 0;
+  std::thread::id process_thread;
+  std::vector<std::thread::id> measure_threads;
+  std::atomic<int> busy{0};
 
  private:
   Camera cam_;
+  int measure_ms_;
 };
 
-TEST(TrackerScheduling, DrillMeasurementsRunOnTheCamerasWorkers) {
+TEST(TrackerScheduling, DrillMeasurementsRunOnTheTrackersAndTheCamerasThreads) {
   const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  constexpr int kSets = 4;
   for (const bool on_workers : {true, false}) {
     SCOPED_TRACE(on_workers ? "on the workers" : "serial");
     std::vector<std::unique_ptr<CameraProcessor>> stages;
     std::vector<ThreadRecorder*> rec;
     for (const Camera& cam : rig.cameras) {
-      auto s = std::make_unique<ThreadRecorder>(cam);
+      // 30 ms per measurement: long enough for the workers to wake up and take some.
+      auto s = std::make_unique<ThreadRecorder>(cam, 30);
       rec.push_back(s.get());
       stages.push_back(std::move(s));
     }
@@ -194,21 +205,32 @@ TEST(TrackerScheduling, DrillMeasurementsRunOnTheCamerasWorkers) {
     opt.camera_timeout_ms = 0.0;
     opt.drill_on_workers = on_workers;
     Tracker tracker(rig, std::move(stages), opt);
-    for (int64_t i = 1; i <= 3; ++i) {
+    std::set<std::thread::id> workers;
+    for (int64_t i = 1; i <= kSets; ++i) {
       const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, i));
       ASSERT_TRUE(r.has_fix) << i;
       for (size_t k = 0; k < rec.size(); ++k) {
         EXPECT_EQ(r.cameras[k].drill, "not measured: stand-in") << k;
+        workers.insert(rec[k]->process_thread);
       }
     }
-    for (size_t k = 0; k < rec.size(); ++k) {
-      EXPECT_EQ(rec[k]->measured, 3) << k;
-      EXPECT_NE(rec[k]->process_thread, std::this_thread::get_id()) << k;
-      if (on_workers) {
-        EXPECT_EQ(rec[k]->measure_thread, rec[k]->process_thread) << k;
-      } else {
-        EXPECT_EQ(rec[k]->measure_thread, std::this_thread::get_id()) << k;
+    // Every camera measured once per set, by the tracker's thread or a camera worker.
+    ASSERT_EQ(workers.size(), rec.size());
+    EXPECT_EQ(workers.count(std::this_thread::get_id()), 0u);
+    std::set<std::thread::id> measured_on;
+    for (ThreadRecorder* r : rec) {
+      EXPECT_EQ(r->measure_threads.size(), static_cast<size_t>(kSets));
+      for (const std::thread::id& t : r->measure_threads) {
+        EXPECT_TRUE(t == std::this_thread::get_id() || workers.count(t) == 1);
+        measured_on.insert(t);
       }
+    }
+    if (on_workers) {
+      // In parallel: 16 measurements of 30 ms were not all made by the tracker's thread.
+      EXPECT_GE(measured_on.size(), 2u);
+    } else {
+      EXPECT_EQ(measured_on.size(), 1u);
+      EXPECT_EQ(measured_on.count(std::this_thread::get_id()), 1u);
     }
   }
 }
