@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <cstdio>
 #include <ctime>
 #include <limits>
@@ -176,6 +178,10 @@ Tracker::Tracker(const Rig& rig,
     BoundedQueue<Job>* queue = w.queue.get();
     w.thread = std::thread([processor, queue] {
       while (std::optional<Job> job = queue->Pop()) {
+        if (job->task) {
+          job->task();
+          continue;
+        }
         try {
           const double wake_ms = MsSince(job->handed_off);
           const double cpu0_ms = ThreadCpuMs();
@@ -199,6 +205,76 @@ Tracker::~Tracker() {
   for (Worker& w : workers_) {
     if (w.thread.joinable()) w.thread.join();
   }
+}
+
+double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                            const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs) {
+  // The measurements to make, taken one by one (next) by whichever thread is free: the tracker's
+  // own thread, already running, and the cameras' workers, idle until the next set (a camera
+  // measured here answered this set, so its worker's queue is empty). On a loaded machine a
+  // worker's wake-up costs milliseconds: the tracker does not wait idle for it. Each camera's
+  // MeasureDrill runs once, on one thread, reading only its own stage's frame and buffers, so the
+  // results do not depend on which thread made them (tested against the serial path). The state
+  // is shared with the workers' tasks, which may run after this returned (and then find nothing
+  // left to take).
+  struct Shared {
+    std::vector<int> cameras;
+    Eigen::Vector3d centre, axis;
+    std::vector<DrillJob> results;
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::condition_variable all_done;
+    size_t done = 0;
+  };
+  auto shared = std::make_shared<Shared>();
+  shared->cameras = cameras;
+  shared->centre = centre;
+  shared->axis = axis;
+  shared->results.resize(cameras.size());
+  // Takes and makes measurements until none is left.
+  const std::thread::id tracker_thread = std::this_thread::get_id();
+  auto work = [this, tracker_thread](Shared* sh) {
+    for (size_t i = sh->next++; i < sh->cameras.size(); i = sh->next++) {
+      DrillJob& job = sh->results[i];
+      job.on_worker = std::this_thread::get_id() != tracker_thread;
+      const double cpu0_ms = ThreadCpuMs();
+      try {
+        job.ok = workers_[sh->cameras[i]].processor->MeasureDrill(sh->centre, sh->axis,
+                                                                   &job.observation, &job.why);
+      } catch (const std::exception& e) {
+        job.ok = false;
+        job.why = e.what();
+      }
+      job.cpu_ms = ThreadCpuMs() - cpu0_ms;
+      std::lock_guard<std::mutex> lock(sh->mutex);
+      if (++sh->done == sh->cameras.size()) sh->all_done.notify_all();
+    }
+  };
+  if (options_.drill_on_workers) {
+    // One helper per camera but the last (the tracker's thread is the last one's), on a worker
+    // whose queue is empty: one that has not even started an earlier set's helper is not
+    // getting a core now, and a push must not block the tracker. (Only this thread pushes.)
+    for (size_t i = 0; i + 1 < cameras.size(); ++i) {
+      BoundedQueue<Job>& queue = *workers_[cameras[i]].queue;
+      if (queue.size() != 0) continue;
+      Job job;
+      job.task = [work, shared] { work(shared.get()); };
+      queue.Push(std::move(job));
+    }
+  }
+  work(shared.get());
+  {
+    std::unique_lock<std::mutex> lock(shared->mutex);
+    shared->all_done.wait(lock, [&] { return shared->done == shared->cameras.size(); });
+  }
+  double workers_cpu_ms = 0.0;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    DrillJob& job = (*jobs)[cameras[i]];
+    job = std::move(shared->results[i]);
+    timer_.Add("drill cpu", job.cpu_ms);
+    if (job.on_worker) workers_cpu_ms += job.cpu_ms;
+  }
+  return workers_cpu_ms;
 }
 
 TrackRecord Tracker::Process(const FrameSet& set) {
@@ -431,43 +507,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     // One attempt at the drill fix from a guess of the centre.
     auto attempt = [&](const Eigen::Vector3d& guess) {
-      // The cameras' measurements in parallel (each stage has its own frame and buffers; the
-      // workers are idle until the next set), collected in camera order.
-      std::vector<DrillImageObservation> measured(n);
-      std::vector<std::string> why(n);
-      std::vector<char> ok(n, 0);
-      std::vector<std::future<void>> jobs;
-      const Eigen::Vector3d axis_guess = *axis;
       std::vector<int> to_measure;
       for (int k = 0; k < n; ++k) {
         if (answered[k]) to_measure.push_back(k);
       }
-      for (size_t i = 0; i < to_measure.size(); ++i) {
-        const int k = to_measure[i];
-        auto measure = [this, k, &guess, &axis_guess, &measured, &why, &ok] {
-          try {
-            ok[k] = workers_[k].processor->MeasureDrill(guess, axis_guess, &measured[k], &why[k]);
-          } catch (const std::exception& e) {
-            ok[k] = 0;
-            why[k] = e.what();
-          }
-        };
-        if (i + 1 < to_measure.size()) {
-          jobs.push_back(std::async(std::launch::async, measure));
-        } else {
-          measure();  // the last one on this thread
-        }
-      }
-      for (std::future<void>& j : jobs) j.get();
+      std::vector<DrillJob> measured(n);
+      cameras_cpu_ms += MeasureDrills(to_measure, guess, *axis, &measured);
       std::vector<DrillImageObservation> obs;
       for (int k = 0; k < n; ++k) {
         if (!answered[k]) continue;
-        if (ok[k]) {
-          measured[k].camera = k;
-          obs.push_back(std::move(measured[k]));
+        if (measured[k].ok) {
+          measured[k].observation.camera = k;
+          obs.push_back(std::move(measured[k].observation));
           drill_status[k] = "measured";
         } else {
-          drill_status[k] = "not measured: " + why[k];
+          drill_status[k] = "not measured: " + measured[k].why;
         }
       }
       drill_measured = static_cast<int>(obs.size());
@@ -624,8 +678,15 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     std::vector<TrackRay> rays;
     // The matches are images of the apparent centre C + offset n(C, a, O) (bwb_model.h): each
     // ray is moved by -offset n, at the prediction with the last axis, to pass through C.
-    std::optional<Eigen::Vector3d> ray_axis = previous_axis_;
-    if (drill_recent) ray_axis = last_drill_->axis;
+    Eigen::Vector3d ray_axis = Eigen::Vector3d::Zero();
+    bool has_ray_axis = true;
+    if (drill_recent) {
+      ray_axis = last_drill_->axis;
+    } else if (previous_axis_) {
+      ray_axis = *previous_axis_;
+    } else {
+      has_ray_axis = false;
+    }
     for (int k = 0; k < n; ++k) {
       const CameraRefinement& cr = ref.cameras[k];
       const Camera& cam = rig_.cameras[k];
@@ -633,9 +694,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       TrackRay t;
       t.camera = k;
       t.origin = cam.center();
-      if (options_.bwb_model && ray_axis) {
+      if (options_.bwb_model && has_ray_axis) {
         const Eigen::Vector3d v = cam.center() - *predicted;
-        const Eigen::Vector3d perp = v - *ray_axis * ray_axis->dot(v);
+        const Eigen::Vector3d perp = v - ray_axis * ray_axis.dot(v);
         if (perp.norm() > 1e-9) t.origin -= options_.bwb.offset_m() * perp.normalized();
       }
       t.direction = cam.RayDirection(*cr.pixel);

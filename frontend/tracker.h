@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -183,6 +184,12 @@ struct TrackerOptions {
   // cameras' shared truth), which their scatter does not show. (1.85 before drill_measure
   // calibrated its own sample sigmas.) Checked on cluttered300 in benchmarks/README.md.
   double drill_sigma_scale = 1.4;
+  // Where the cameras' drill measurements run (CameraProcessor::MeasureDrill): true, on the
+  // tracker's thread and the cameras' worker threads together, each taking the next measurement
+  // left (each stage has its own frame and buffers, and its worker is idle between its Process
+  // and the next set); false, one after another on the tracker's thread (the reference: the same
+  // results, tested).
+  bool drill_on_workers = true;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
@@ -221,7 +228,23 @@ class Tracker {
     CameraHint hint;
     std::chrono::steady_clock::time_point handed_off;
     std::shared_ptr<std::promise<CameraOutput>> result;
+    // Set: the job is this task on the camera's worker (a drill measurement) instead of
+    // Process; it reports through its own means.
+    std::function<void()> task;
   };
+  // One camera's drill measurement (CameraProcessor::MeasureDrill) and its thread's CPU time, ms.
+  struct DrillJob {
+    DrillImageObservation observation;
+    std::string why;
+    bool ok = false;
+    double cpu_ms = 0.0;
+    bool on_worker = false;  // made on a camera's worker, not the tracker's thread
+  };
+  // MeasureDrill of every camera in `cameras` from the same guess, on this thread and (when
+  // options_.drill_on_workers) the cameras' workers, into jobs[k] for each k in `cameras`.
+  // Returns the CPU time the workers spent on them, ms.
+  double MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                     const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs);
   struct Worker {
     std::unique_ptr<CameraProcessor> processor;
     std::unique_ptr<BoundedQueue<Job>> queue;
