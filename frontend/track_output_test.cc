@@ -84,6 +84,28 @@ TEST(TrackOutput, JsonCarriesTheDrillFields) {
   EXPECT_NE(json.find("\"drill\":\"used\""), std::string::npos) << json;
 }
 
+// The tip's covariance in the JSON (tip_cov row-major, tip_sigma its diagonal's roots), not in
+// the CSV (whose header is the issue's).
+TEST(TrackOutput, JsonCarriesTheTipCovarianceAndTheCsvDoesNot) {
+  TrackRecord r = Fix(6, {1, 2, 3}, 0.001);
+  const std::string csv_before = TrackCsvLine(r);
+  Eigen::Matrix3d c;
+  c << 4e-6, 1e-6, 0, 1e-6, 9e-6, 0, 0, 0, 2.5e-5;
+  r.tip_covariance = c;
+  const YAML::Node node = YAML::Load(TrackJsonLine(r));
+  ASSERT_TRUE(node["tip_sigma"].IsSequence());
+  EXPECT_NEAR(node["tip_sigma"][0].as<double>(), 0.002, 1e-9);
+  EXPECT_NEAR(node["tip_sigma"][1].as<double>(), 0.003, 1e-9);
+  EXPECT_NEAR(node["tip_sigma"][2].as<double>(), 0.005, 1e-9);
+  ASSERT_EQ(node["tip_cov"].size(), 9u);
+  EXPECT_NEAR(node["tip_cov"][1].as<double>(), 1e-6, 1e-15);
+  EXPECT_NEAR(node["tip_cov"][3].as<double>(), 1e-6, 1e-15);
+  EXPECT_EQ(TrackCsvLine(r), csv_before);
+  // Without a tip, no tip covariance either.
+  r.tip.reset();
+  EXPECT_EQ(TrackJsonLine(r).find("tip_sigma"), std::string::npos);
+}
+
 TEST(TrackOutput, EveryRecordIsOnDiskAsSoonAsItIsWritten) {
   const std::string dir = testing::MakeTempDir("track");
   TrackWriter::Options opt;
