@@ -99,22 +99,29 @@ Tracker::Tracker(const Rig& rig,
           job->task();
           continue;
         }
-        try {
-          const double wake_ms = MsSince(job->handed_off);
-          const double cpu0_ms = ThreadCpuMs();
-          CameraOutput out = processor->Process(job->frame, job->hint);
-          out.cpu_ms = ThreadCpuMs() - cpu0_ms;
-          out.wake_ms = wake_ms;
-          job->result->set_value(std::move(out));
-        } catch (const std::exception& e) {
-          CameraOutput failed;
-          failed.status = FrameStatus::kError;
-          failed.note = e.what();
-          job->result->set_value(failed);
-        }
+        RunJob(processor, &*job);
       }
     });
   }
+}
+
+bool Tracker::RunJob(CameraProcessor* processor, Job* job) {
+  // Taken by the other thread (the tracker's or the camera's worker) already.
+  if (job->claimed && job->claimed->exchange(true)) return false;
+  try {
+    const double wake_ms = MsSince(job->handed_off);
+    const double cpu0_ms = ThreadCpuMs();
+    CameraOutput out = processor->Process(job->frame, job->hint);
+    out.cpu_ms = ThreadCpuMs() - cpu0_ms;
+    out.wake_ms = wake_ms;
+    job->result->set_value(std::move(out));
+  } catch (const std::exception& e) {
+    CameraOutput failed;
+    failed.status = FrameStatus::kError;
+    failed.note = e.what();
+    job->result->set_value(failed);
+  }
+  return true;
 }
 
 Tracker::~Tracker() {
@@ -207,6 +214,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::vector<bool> answered(n, false);
   std::vector<std::shared_future<CameraOutput>> futures(n);
   std::vector<bool> dispatched(n, false);
+  const bool help = options_.help_cameras && options_.camera_timeout_ms == 0.0;
+  std::vector<std::optional<Job>> helpable(n);  // the cameras' jobs this thread may take
+  std::vector<bool> helped(n, false);             // ... and took (its CPU is this thread's)
 
   // The set's scene time by its cameras' clocks, against which a lagging camera shows.
   std::optional<int64_t> median_t_ns;
@@ -265,9 +275,22 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     futures[k] = job.result->get_future().share();
     w.pending = futures[k];
     w.has_pending = true;
+    if (help) {
+      job.claimed = std::make_shared<std::atomic<bool>>(false);
+      helpable[k] = job;  // shares the promise and the claim with the queued one
+    }
     job.handed_off = Clock::now();
+    if (help) helpable[k]->handed_off = job.handed_off;
     w.queue->Push(std::move(job));
     dispatched[k] = true;
+  }
+  // Waiting for every camera (camera_timeout_ms == 0): instead of sitting idle until each worker
+  // is woken, this thread processes the cameras whose workers have not started yet, last first
+  // (the workers, once running, take theirs from the first). Each job is run once, by whichever
+  // thread claims it; the camera's stage is used by one thread at a time, so the results do not
+  // depend on who ran it (tested).
+  for (int k = n - 1; k >= 0 && help; --k) {
+    if (helpable[k]) helped[k] = RunJob(workers_[k].processor.get(), &*helpable[k]);
   }
   const Clock::time_point deadline =
       t0 + std::chrono::microseconds(static_cast<int64_t>(options_.camera_timeout_ms * 1e3));
@@ -284,7 +307,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     timer_.Add(outputs[k].times);
     if (outputs[k].cpu_ms >= 0.0) {
       timer_.Add("camera cpu", outputs[k].cpu_ms);
-      cameras_cpu_ms += outputs[k].cpu_ms;
+      if (!helped[k]) cameras_cpu_ms += outputs[k].cpu_ms;
     }
     if (outputs[k].wake_ms >= 0.0) timer_.Add("camera wake-up", outputs[k].wake_ms);
     answered[k] = outputs[k].status == FrameStatus::kOk;

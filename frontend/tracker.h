@@ -146,6 +146,11 @@ struct TrackerOptions {
   // and the next set); false, one after another on the tracker's thread (the reference: the same
   // results, tested).
   bool drill_on_workers = true;
+  // With camera_timeout_ms == 0 (waiting for every camera anyway): the tracker's thread, rather
+  // than wait idle for the cameras' workers to wake up, runs the Process of the cameras whose
+  // workers have not started theirs (the same results, tested). Not with a camera timeout: there
+  // the tracker's thread must stay free to give up on a late camera.
+  bool help_cameras = true;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
@@ -187,7 +192,12 @@ class Tracker {
     // Set: the job is this task on the camera's worker (a drill measurement) instead of
     // Process; it reports through its own means.
     std::function<void()> task;
+    // Set when the tracker's thread may run the job too (help_cameras): whoever sets it first
+    // runs it.
+    std::shared_ptr<std::atomic<bool>> claimed;
   };
+  // Runs a Process job and fulfils its promise, unless another thread claimed it (false).
+  static bool RunJob(CameraProcessor* processor, Job* job);
   // One camera's drill measurement (CameraProcessor::MeasureDrill) and its thread's CPU time, ms.
   struct DrillJob {
     DrillImageObservation observation;

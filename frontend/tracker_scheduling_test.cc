@@ -1,11 +1,14 @@
-// The tracker's scheduling (frontend/tracker.h): where the cameras' work runs must not change
-// what the tracker outputs.
-//   - TrackerOptions::drill_on_workers: the cameras' drill measurements (MeasureDrill) on the
-//     tracker's and the cameras' worker threads, all at once, give bit-identical records to the measurements
-//     one after another on the tracker's thread (the reference), with the real camera stages
-//     (frontend/bwb_processor.h) on room frames rendered here; and they run on the tracker's
-//     thread and the cameras' workers, each stage's one at a time (a stand-in stage that records
-//     its threads).
+// The tracker's scheduling (frontend/tracker.h): which thread runs the cameras' work must not
+// change what the tracker outputs.
+//   - TrackerOptions::drill_on_workers (the cameras' drill measurements shared by the tracker's
+//     thread and the cameras' workers) and help_cameras (the tracker's thread running the Process
+//     of cameras whose workers have not started, when it waits for every camera) give records
+//     bit-identical to the reference (every Process on its worker, the measurements one after
+//     another on the tracker's thread), with the real camera stages (frontend/bwb_processor.h) on
+//     room frames rendered here.
+//   - With stand-in stages that record their threads: the measurements run on the tracker's
+//     thread and the workers, each stage's one at a time, in parallel; the tracker's thread runs
+//     some Process when it waits for every camera, never with a camera timeout.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -75,7 +78,7 @@ Room RenderRoom(int first, int count) {
 }
 
 // The room's stages and tracker options as `collinear track` makes them from its defaults.
-std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers) {
+std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool help_cameras) {
   BwbProcessorOptions p;
   TemplateBankOptions& bank = p.frontend.detector.templates;
   bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
@@ -96,24 +99,24 @@ std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers) {
   opt.refinement.max_sigma0_px = 5.0;
   opt.refinement.good_score = 0.6;
   opt.drill_on_workers = drill_on_workers;
+  opt.help_cameras = help_cameras;
   Tracker tracker(w.rig, std::move(stages), opt);
   std::vector<TrackRecord> out;
   for (const FrameSet& set : w.sets) out.push_back(tracker.Process(set));
   return out;
 }
 
-TEST(TrackerScheduling, DrillMeasurementsOnTheWorkersEqualTheSerialOnes) {
-  // Frames 635.. of the walk: the drill seen by all four cameras (bench_tracker's stretch).
-  const Room w = RenderRoom(635, 6);
-  const std::vector<TrackRecord> serial = TrackRoom(w, false);
-  const std::vector<TrackRecord> workers = TrackRoom(w, true);
-  ASSERT_EQ(serial.size(), workers.size());
+// The records of two runs are bit-identical; returns the number of drill fixes and of drill
+// measurements in `a`.
+std::pair<int, int> ExpectSameRecords(const Room& w, const std::vector<TrackRecord>& serial,
+                                      const std::vector<TrackRecord>& workers) {
+  EXPECT_EQ(serial.size(), workers.size());
   int drill_fixes = 0, measured = 0;
-  for (size_t i = 0; i < serial.size(); ++i) {
+  for (size_t i = 0; i < serial.size() && i < workers.size(); ++i) {
     const TrackRecord& a = serial[i];
     const TrackRecord& b = workers[i];
     SCOPED_TRACE("frame set " + std::to_string(i));
-    ASSERT_EQ(a.has_fix, b.has_fix);
+    EXPECT_EQ(a.has_fix, b.has_fix);
     EXPECT_EQ(a.method, b.method);
     EXPECT_EQ(a.drill_measured, b.drill_measured);
     EXPECT_EQ(a.drill_cameras, b.drill_cameras);
@@ -122,12 +125,12 @@ TEST(TrackerScheduling, DrillMeasurementsOnTheWorkersEqualTheSerialOnes) {
       EXPECT_EQ(a.xyz(j), b.xyz(j));
       for (int l = 0; l < 3; ++l) EXPECT_EQ(a.covariance(j, l), b.covariance(j, l));
     }
-    ASSERT_EQ(a.tip.has_value(), b.tip.has_value());
-    if (a.tip) {
+    EXPECT_EQ(a.tip.has_value(), b.tip.has_value());
+    if (a.tip && b.tip) {
       for (int j = 0; j < 3; ++j) EXPECT_EQ((*a.tip)(j), (*b.tip)(j));
     }
-    ASSERT_EQ(a.cameras.size(), b.cameras.size());
-    for (size_t k = 0; k < a.cameras.size(); ++k) {
+    EXPECT_EQ(a.cameras.size(), b.cameras.size());
+    for (size_t k = 0; k < a.cameras.size() && k < b.cameras.size(); ++k) {
       EXPECT_EQ(a.cameras[k].mode, b.cameras[k].mode) << k;
       EXPECT_EQ(a.cameras[k].drill, b.cameras[k].drill) << k;
       EXPECT_EQ(a.cameras[k].c, b.cameras[k].c) << k;
@@ -137,11 +140,30 @@ TEST(TrackerScheduling, DrillMeasurementsOnTheWorkersEqualTheSerialOnes) {
     drill_fixes += a.method == "drill";
     measured += a.drill_measured;
     // And right: the BWB centre within a few millimetres of the truth.
-    if (a.has_fix) EXPECT_LT((a.xyz - w.samples[i].pose.position).norm(), 0.005);
+    if (a.has_fix) {
+      EXPECT_LT((a.xyz - w.samples[i].pose.position).norm(), 0.005);
+    }
   }
-  // Not vacuous: the drill path ran, with several cameras measured per set.
-  EXPECT_GE(drill_fixes, 5);
-  EXPECT_GE(measured, 3 * drill_fixes);
+  return {drill_fixes, measured};
+}
+
+TEST(TrackerScheduling, TheThreadsTheWorkRunsOnDoNotChangeTheRecords) {
+  // Frames 635.. of the walk: the drill seen by all four cameras (bench_tracker's stretch).
+  const Room w = RenderRoom(635, 6);
+  // The reference: every Process on its camera's worker, the drill measurements one after
+  // another on the tracker's thread.
+  const std::vector<TrackRecord> serial = TrackRoom(w, false, false);
+  {
+    SCOPED_TRACE("drill measurements on the tracker's and the workers' threads");
+    const auto [drill_fixes, measured] = ExpectSameRecords(w, serial, TrackRoom(w, true, false));
+    // Not vacuous: the drill path ran, with several cameras measured per set.
+    EXPECT_GE(drill_fixes, 5);
+    EXPECT_GE(measured, 3 * drill_fixes);
+  }
+  {
+    SCOPED_TRACE("and the tracker's thread running cameras' Process (help_cameras)");
+    ExpectSameRecords(w, serial, TrackRoom(w, true, true));
+  }
 }
 
 // ---- Where MeasureDrill runs: a stand-in stage recording its threads -----------------------
@@ -204,6 +226,7 @@ TEST(TrackerScheduling, DrillMeasurementsRunOnTheTrackersAndTheCamerasThreads) {
     TrackerOptions opt;
     opt.camera_timeout_ms = 0.0;
     opt.drill_on_workers = on_workers;
+    opt.help_cameras = false;  // every Process on its camera's worker (tested below)
     Tracker tracker(rig, std::move(stages), opt);
     std::set<std::thread::id> workers;
     for (int64_t i = 1; i <= kSets; ++i) {
@@ -232,6 +255,46 @@ TEST(TrackerScheduling, DrillMeasurementsRunOnTheTrackersAndTheCamerasThreads) {
       EXPECT_EQ(measured_on.size(), 1u);
       EXPECT_EQ(measured_on.count(std::this_thread::get_id()), 1u);
     }
+  }
+}
+
+TEST(TrackerScheduling, WaitingForEveryCameraTheTrackersThreadRunsSomeProcess) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  std::vector<std::unique_ptr<CameraProcessor>> stages;
+  std::vector<ThreadRecorder*> rec;
+  for (const Camera& cam : rig.cameras) {
+    auto s = std::make_unique<ThreadRecorder>(cam, 0);
+    rec.push_back(s.get());
+    stages.push_back(std::move(s));
+  }
+  TrackerOptions opt;
+  opt.camera_timeout_ms = 0.0;
+  opt.drill_model = false;
+  Tracker tracker(rig, std::move(stages), opt);
+  int on_tracker = 0;
+  for (int64_t i = 1; i <= 20; ++i) {
+    const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, i));
+    ASSERT_TRUE(r.has_fix) << i;
+    ASSERT_EQ(r.n_cameras, 4) << i;
+    // The last camera's job is taken by the tracker's thread first, unless its worker was
+    // quicker.
+    for (ThreadRecorder* c : rec) on_tracker += c->process_thread == std::this_thread::get_id();
+  }
+  EXPECT_GE(on_tracker, 1);
+  // With a camera timeout the tracker's thread never runs a camera's Process.
+  TrackerOptions timed = opt;
+  timed.camera_timeout_ms = 1000.0;
+  std::vector<std::unique_ptr<CameraProcessor>> stages2;
+  std::vector<ThreadRecorder*> rec2;
+  for (const Camera& cam : rig.cameras) {
+    auto s = std::make_unique<ThreadRecorder>(cam, 0);
+    rec2.push_back(s.get());
+    stages2.push_back(std::move(s));
+  }
+  Tracker timed_tracker(rig, std::move(stages2), timed);
+  for (int64_t i = 1; i <= 5; ++i) {
+    ASSERT_TRUE(timed_tracker.Process(testing::ImagelessFrameSet(rig, i)).has_fix);
+    for (ThreadRecorder* c : rec2) EXPECT_NE(c->process_thread, std::this_thread::get_id());
   }
 }
 
