@@ -210,24 +210,32 @@ class ThreadRecorder : public CameraProcessor {
   int measure_ms_;
 };
 
+// A tracker on stand-in stages (one per rig camera, measure_ms per MeasureDrill); *rec gets
+// the stages.
+std::unique_ptr<Tracker> RecorderTracker(const Rig& rig, int measure_ms, const TrackerOptions& opt,
+                                         std::vector<ThreadRecorder*>* rec) {
+  std::vector<std::unique_ptr<CameraProcessor>> stages;
+  for (const Camera& cam : rig.cameras) {
+    auto s = std::make_unique<ThreadRecorder>(cam, measure_ms);
+    rec->push_back(s.get());
+    stages.push_back(std::move(s));
+  }
+  return std::make_unique<Tracker>(rig, std::move(stages), opt);
+}
+
 TEST(TrackerScheduling, DrillMeasurementsRunOnTheTrackersAndTheCamerasThreads) {
   const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
   constexpr int kSets = 4;
   for (const bool on_workers : {true, false}) {
     SCOPED_TRACE(on_workers ? "on the workers" : "serial");
-    std::vector<std::unique_ptr<CameraProcessor>> stages;
-    std::vector<ThreadRecorder*> rec;
-    for (const Camera& cam : rig.cameras) {
-      // 30 ms per measurement: long enough for the workers to wake up and take some.
-      auto s = std::make_unique<ThreadRecorder>(cam, 30);
-      rec.push_back(s.get());
-      stages.push_back(std::move(s));
-    }
     TrackerOptions opt;
     opt.camera_timeout_ms = 0.0;
     opt.drill_on_workers = on_workers;
     opt.help_cameras = false;  // every Process on its camera's worker (tested below)
-    Tracker tracker(rig, std::move(stages), opt);
+    std::vector<ThreadRecorder*> rec;
+    // 30 ms per measurement: long enough for the workers to wake up and take some.
+    const std::unique_ptr<Tracker> tracker_ptr = RecorderTracker(rig, 30, opt, &rec);
+    Tracker& tracker = *tracker_ptr;
     std::set<std::thread::id> workers;
     for (int64_t i = 1; i <= kSets; ++i) {
       const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, i));
@@ -260,17 +268,12 @@ TEST(TrackerScheduling, DrillMeasurementsRunOnTheTrackersAndTheCamerasThreads) {
 
 TEST(TrackerScheduling, WaitingForEveryCameraTheTrackersThreadRunsSomeProcess) {
   const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
-  std::vector<std::unique_ptr<CameraProcessor>> stages;
-  std::vector<ThreadRecorder*> rec;
-  for (const Camera& cam : rig.cameras) {
-    auto s = std::make_unique<ThreadRecorder>(cam, 0);
-    rec.push_back(s.get());
-    stages.push_back(std::move(s));
-  }
   TrackerOptions opt;
   opt.camera_timeout_ms = 0.0;
   opt.drill_model = false;
-  Tracker tracker(rig, std::move(stages), opt);
+  std::vector<ThreadRecorder*> rec;
+  const std::unique_ptr<Tracker> tracker_ptr = RecorderTracker(rig, 0, opt, &rec);
+  Tracker& tracker = *tracker_ptr;
   int on_tracker = 0;
   for (int64_t i = 1; i <= 20; ++i) {
     const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, i));
@@ -284,16 +287,10 @@ TEST(TrackerScheduling, WaitingForEveryCameraTheTrackersThreadRunsSomeProcess) {
   // With a camera timeout the tracker's thread never runs a camera's Process.
   TrackerOptions timed = opt;
   timed.camera_timeout_ms = 1000.0;
-  std::vector<std::unique_ptr<CameraProcessor>> stages2;
   std::vector<ThreadRecorder*> rec2;
-  for (const Camera& cam : rig.cameras) {
-    auto s = std::make_unique<ThreadRecorder>(cam, 0);
-    rec2.push_back(s.get());
-    stages2.push_back(std::move(s));
-  }
-  Tracker timed_tracker(rig, std::move(stages2), timed);
+  const std::unique_ptr<Tracker> timed_tracker = RecorderTracker(rig, 0, timed, &rec2);
   for (int64_t i = 1; i <= 5; ++i) {
-    ASSERT_TRUE(timed_tracker.Process(testing::ImagelessFrameSet(rig, i)).has_fix);
+    ASSERT_TRUE(timed_tracker->Process(testing::ImagelessFrameSet(rig, i)).has_fix);
     for (ThreadRecorder* c : rec2) EXPECT_NE(c->process_thread, std::this_thread::get_id());
   }
 }
