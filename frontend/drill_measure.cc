@@ -90,6 +90,7 @@ struct SilhouetteFit {
   bool ok = false;
   double t0 = 0.0, radius = 0.0;
   double sigma_t0 = 0.0;
+  double sigma_radius = 0.0;
   double inside = 0.0, left = 0.0, right = 0.0;  // mean levels (rim + half the bulge), BL, BR
   double rms = 0.0;
 };
@@ -133,8 +134,18 @@ class SilhouetteModel {
                         : (SqrtAntiderivative(ub) - SqrtAntiderivative(ua)) * radius * inv_box;
       row(2) = std::clamp(std::min(e, lo) - a, 0.0, 2 * h_) * inv_box;
       row(3) = std::clamp(e - std::max(a, hi), 0.0, 2 * h_) * inv_box;
-      N.noalias() += row * row.transpose();
-      b.noalias() += y_[i] * row;
+      // N += row row^T and b += y row on the upper triangle, skipping the row's zeros (most
+      // samples lie wholly on one background or inside): the same sums, term by term, as the
+      // full outer product (a zero term adds nothing), in a fraction of the time.
+      for (int j = 0; j < 4; ++j) {
+        const double rj = row(j);
+        if (rj == 0.0) continue;
+        b(j) += y_[i] * rj;
+        for (int l = j; l < 4; ++l) N(j, l) += rj * row(l);
+      }
+    }
+    for (int j = 0; j < 4; ++j) {
+      for (int l = j + 1; l < 4; ++l) N(l, j) = N(j, l);
     }
     N.diagonal().array() += 1e-9 * (N.trace() + 1.0);
     *coef = N.ldlt().solve(b);
@@ -242,6 +253,7 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   fit.t0 = t0;
   fit.radius = radius;
   fit.sigma_t0 = std::sqrt(std::max(0.0, cov(0, 0)));
+  fit.sigma_radius = std::sqrt(std::max(0.0, cov(1, 1)));
   fit.inside = coef(0) + 0.785 * coef(1);
   fit.left = coef(2);
   fit.right = coef(3);
@@ -322,6 +334,8 @@ struct AxisPoint {
   Vec2 pixel;
   double sigma = 0.1;
   DrillPart part = DrillPart::kChuck;
+  double half_width = 0.0;        // the silhouettes' half distance, distorted px
+  double sigma_half_width = 0.0;  // px
   double weight = 1.0;  // robust weight, 0 = rejected
   bool output = true;   // false: only steers the line
 };
@@ -661,6 +675,8 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       a.ideal = lens.ToIdeal(a.pixel);
       a.sigma = std::max(fit.sigma_t0, 1e-3);
       a.part = part;
+      a.half_width = fit.radius;
+      a.sigma_half_width = std::max(fit.sigma_radius, 1e-3);
       points.push_back(a);
       if (part == DrillPart::kChuck) R_img = fit.radius;
     };
@@ -739,6 +755,40 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
                            std::abs(nline.dot(a.ideal - m)) < options.max_bit_offset_px
                        ? 1.0
                        : 0.0;
+      }
+    }
+    // In oblique views from the bit's side the black stripes' silhouettes (next to the body's
+    // face and the chuck's cap) tilt the chuck's line by a degree or more, and the bit samples,
+    // 100+ px out, miss it: then the line through the white stripe and the bit, robustly, when
+    // it keeps more of the bit and the white stripe stays on it.
+    int bit_total = 0, bit_kept = 0;
+    for (const AxisPoint& a : points) {
+      bit_total += a.part == DrillPart::kBit;
+      bit_kept += a.part == DrillPart::kBit && a.weight > 0;
+    }
+    if (bit_total >= 3 && 2 * bit_kept < bit_total) {
+      std::vector<AxisPoint> alt = points;
+      for (AxisPoint& a : alt) a.weight = a.output ? 1.0 : 0.0;
+      Vec2 m2, u2 = u;
+      double rms2 = 0;
+      if (FitLine(&alt, &m2, &u2, &rms2)) {
+        int alt_kept = 0;
+        bool white_on_line = true;
+        const Vec2 n2 = Perp(u2);
+        for (const AxisPoint& a : alt) {
+          alt_kept += a.part == DrillPart::kBit && a.weight > 0;
+          if (a.part == DrillPart::kChuck && a.output &&
+              (a.weight <= 0 || std::abs(n2.dot(a.ideal - m2)) > options.max_line_residual_px)) {
+            white_on_line = false;
+          }
+        }
+        if (white_on_line && alt_kept > bit_kept) {
+          for (AxisPoint& a : alt) {
+            // The black stripes only steer the line; keep them out of it here.
+            if (!a.output) a.weight = 0.0;
+          }
+          points = alt;
+        }
       }
     }
     if (points.size() > 1 && !FitLine(&points, &m, &u, &rms)) {
@@ -907,6 +957,14 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     s.pixel = {a.pixel.x(), a.pixel.y()};
     s.sigma_px = std::max(options.axis_sigma_floor_px, options.axis_sigma_scale * a.sigma);
     s.part = a.part;
+    // Only the chuck's (the white stripe's): the nose's and the bit's are biased (see
+    // DrillMeasureOptions::output_widths).
+    if (options.output_widths && a.part == DrillPart::kChuck) {
+      s.half_width_px = a.half_width;
+      s.half_width_sigma_px = std::max(options.width_sigma_floor_px,
+                                       options.width_sigma_scale * a.sigma_half_width);
+      s.radius_m = drill.bwb_radius_m;
+    }
     obs.axis.push_back(s);
   }
   if (static_cast<int>(obs.axis.size()) < options.min_axis_samples) {

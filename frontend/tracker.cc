@@ -1,10 +1,16 @@
 #include "frontend/tracker.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <cstdio>
 #include <ctime>
 #include <limits>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "estimation/errors.h"
 
@@ -35,6 +41,77 @@ std::string FrameStatusWhy(FrameStatus status) {
   }
   return FrameStatusName(status);
 }
+// One camera's ray of a fix re-made from the drill track (TrackerOptions::track_max_coast_sets).
+struct TrackRay {
+  int camera = -1;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();     // perspective centre, m
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // unit
+  double sigma_rad = 0.0;  // angular sigma of the ray (sigma_px / focal length in px), rad
+  bool used = true;
+  double chi = 0.0;  // its lateral miss of the result, in its sigmas
+};
+
+// The point nearest the rays (each one's lateral miss whitened by sigma_rad times its range)
+// and the prior N(x0, d0), iterated for the ranges; a ray that misses x0 by more than
+// max_prior_chi is not used; the worst ray off by more than max_chi is
+// dropped and the rest re-solved, until all fit; likewise the worst ray while the result is
+// more than max_prior_chi from the prior (rays that agree with each other on something else, a
+// wrong lock in several cameras). Returns the normal matrix's inverse.
+Eigen::Vector3d FuseRaysWithPrior(std::vector<TrackRay>* rays,
+                                  const Eigen::Vector3d& x0,
+                                  const Eigen::Matrix3d& d0,
+                                  double max_chi,
+                                  double max_prior_chi,
+                                  Eigen::Matrix3d* covariance) {
+  const Eigen::Matrix3d w0 = d0.inverse();
+  Eigen::Vector3d x = x0;
+  // First each ray against the prior alone: its lateral miss of x0 in the ray's and the
+  // prior's lateral sigma (a ray through the drill passes the prediction within it).
+  for (TrackRay& r : *rays) {
+    const Eigen::Vector3d v = x0 - r.origin;
+    const double range = std::max(0.1, r.direction.dot(v));
+    const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - r.direction * r.direction.transpose();
+    const double s2 = std::pow(r.sigma_rad * range, 2) + 0.5 * (p * d0 * p).trace();
+    r.chi = (p * v).norm() / std::sqrt(s2);
+    if (r.chi > max_prior_chi) r.used = false;
+  }
+  for (;;) {
+    Eigen::Matrix3d normal = w0;
+    for (int pass = 0; pass < 3; ++pass) {
+      normal = w0;
+      Eigen::Vector3d rhs = w0 * x0;
+      for (const TrackRay& r : *rays) {
+        if (!r.used) continue;
+        const double range = std::max(0.1, r.direction.dot(x - r.origin));
+        const double s = r.sigma_rad * range;
+        const Eigen::Matrix3d p =
+            (Eigen::Matrix3d::Identity() - r.direction * r.direction.transpose()) / (s * s);
+        normal += p;
+        rhs += p * r.origin;
+      }
+      x = normal.ldlt().solve(rhs);
+    }
+    TrackRay* worst = nullptr;
+    for (TrackRay& r : *rays) {
+      if (!r.used) continue;
+      const Eigen::Vector3d v = x - r.origin;
+      const double range = std::max(0.1, r.direction.dot(v));
+      r.chi = (v - r.direction * r.direction.dot(v)).norm() / (r.sigma_rad * range);
+      if (r.chi > max_chi && (worst == nullptr || r.chi > worst->chi)) worst = &r;
+    }
+    if (worst == nullptr && std::sqrt((x - x0).dot(w0 * (x - x0))) > max_prior_chi) {
+      for (TrackRay& r : *rays) {
+        if (r.used && (worst == nullptr || r.chi > worst->chi)) worst = &r;
+      }
+    }
+    if (worst == nullptr) {
+      *covariance = normal.inverse();
+      return x;
+    }
+    worst->used = false;
+  }
+}
+
 }  // namespace
 
 bool TrackerOptions::Check(std::string* error) const {
@@ -56,6 +133,15 @@ bool TrackerOptions::Check(std::string* error) const {
       !(drill_sigma_scale > 0.0)) {
     *error = "drill_axis_max_age, drill_prior_max_age must be >= 0; drill_prior_sigma_m, "
              "drill_prior_axis_sigma_rad, drill_max_shift_m, drill_sigma_scale > 0";
+    return false;
+  }
+  if (!(drill_max_match_offset_px > 0.0) || track_max_coast_sets < 0 ||
+      !(track_prediction_sigma_m > 0.0) ||
+      !(track_ray_sigma_px > 0.0) || !(track_max_ray_chi > 0.0) || !(track_min_chi > 0.0) ||
+      !(template_sigma_floor_m >= 0.0) || !(drill_tip_sigma_scale > 0.0)) {
+    *error = "drill_max_match_offset_px, track_prediction_sigma_m, track_ray_sigma_px, "
+             "track_max_ray_chi, track_min_chi, drill_tip_sigma_scale must be > 0; "
+             "track_max_coast_sets, template_sigma_floor_m >= 0";
     return false;
   }
   if (!(camera_timeout_ms >= 0.0)) {
@@ -93,22 +179,33 @@ Tracker::Tracker(const Rig& rig,
     BoundedQueue<Job>* queue = w.queue.get();
     w.thread = std::thread([processor, queue] {
       while (std::optional<Job> job = queue->Pop()) {
-        try {
-          const double wake_ms = MsSince(job->handed_off);
-          const double cpu0_ms = ThreadCpuMs();
-          CameraOutput out = processor->Process(job->frame, job->hint);
-          out.cpu_ms = ThreadCpuMs() - cpu0_ms;
-          out.wake_ms = wake_ms;
-          job->result->set_value(std::move(out));
-        } catch (const std::exception& e) {
-          CameraOutput failed;
-          failed.status = FrameStatus::kError;
-          failed.note = e.what();
-          job->result->set_value(failed);
+        if (job->task) {
+          job->task();
+          continue;
         }
+        RunJob(processor, &*job);
       }
     });
   }
+}
+
+bool Tracker::RunJob(CameraProcessor* processor, Job* job) {
+  // Taken by the other thread (the tracker's or the camera's worker) already.
+  if (job->claimed && job->claimed->exchange(true)) return false;
+  try {
+    const double wake_ms = MsSince(job->handed_off);
+    const double cpu0_ms = ThreadCpuMs();
+    CameraOutput out = processor->Process(job->frame, job->hint);
+    out.cpu_ms = ThreadCpuMs() - cpu0_ms;
+    out.wake_ms = wake_ms;
+    job->result->set_value(std::move(out));
+  } catch (const std::exception& e) {
+    CameraOutput failed;
+    failed.status = FrameStatus::kError;
+    failed.note = e.what();
+    job->result->set_value(failed);
+  }
+  return true;
 }
 
 Tracker::~Tracker() {
@@ -116,6 +213,76 @@ Tracker::~Tracker() {
   for (Worker& w : workers_) {
     if (w.thread.joinable()) w.thread.join();
   }
+}
+
+double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                            const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs) {
+  // The measurements to make, taken one by one (next) by whichever thread is free: the tracker's
+  // own thread, already running, and the cameras' workers, idle until the next set (a camera
+  // measured here answered this set, so its worker's queue is empty). On a loaded machine a
+  // worker's wake-up costs milliseconds: the tracker does not wait idle for it. Each camera's
+  // MeasureDrill runs once, on one thread, reading only its own stage's frame and buffers, so the
+  // results do not depend on which thread made them (tested against the serial path). The state
+  // is shared with the workers' tasks, which may run after this returned (and then find nothing
+  // left to take).
+  struct Shared {
+    std::vector<int> cameras;
+    Eigen::Vector3d centre, axis;
+    std::vector<DrillJob> results;
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::condition_variable all_done;
+    size_t done = 0;
+  };
+  auto shared = std::make_shared<Shared>();
+  shared->cameras = cameras;
+  shared->centre = centre;
+  shared->axis = axis;
+  shared->results.resize(cameras.size());
+  // Takes and makes measurements until none is left.
+  const std::thread::id tracker_thread = std::this_thread::get_id();
+  auto work = [this, tracker_thread](Shared* sh) {
+    for (size_t i = sh->next++; i < sh->cameras.size(); i = sh->next++) {
+      DrillJob& job = sh->results[i];
+      job.on_worker = std::this_thread::get_id() != tracker_thread;
+      const double cpu0_ms = ThreadCpuMs();
+      try {
+        job.ok = workers_[sh->cameras[i]].processor->MeasureDrill(sh->centre, sh->axis,
+                                                                   &job.observation, &job.why);
+      } catch (const std::exception& e) {
+        job.ok = false;
+        job.why = e.what();
+      }
+      job.cpu_ms = ThreadCpuMs() - cpu0_ms;
+      std::lock_guard<std::mutex> lock(sh->mutex);
+      if (++sh->done == sh->cameras.size()) sh->all_done.notify_all();
+    }
+  };
+  if (options_.drill_on_workers) {
+    // One helper per camera but the last (the tracker's thread is the last one's), on a worker
+    // whose queue is empty: one that has not even started an earlier set's helper is not
+    // getting a core now, and a push must not block the tracker. (Only this thread pushes.)
+    for (size_t i = 0; i + 1 < cameras.size(); ++i) {
+      BoundedQueue<Job>& queue = *workers_[cameras[i]].queue;
+      if (queue.size() != 0) continue;
+      Job job;
+      job.task = [work, shared] { work(shared.get()); };
+      queue.Push(std::move(job));
+    }
+  }
+  work(shared.get());
+  {
+    std::unique_lock<std::mutex> lock(shared->mutex);
+    shared->all_done.wait(lock, [&] { return shared->done == shared->cameras.size(); });
+  }
+  double workers_cpu_ms = 0.0;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    DrillJob& job = (*jobs)[cameras[i]];
+    job = std::move(shared->results[i]);
+    timer_.Add("drill cpu", job.cpu_ms);
+    if (job.on_worker) workers_cpu_ms += job.cpu_ms;
+  }
+  return workers_cpu_ms;
 }
 
 TrackRecord Tracker::Process(const FrameSet& set) {
@@ -131,6 +298,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::vector<bool> answered(n, false);
   std::vector<std::shared_future<CameraOutput>> futures(n);
   std::vector<bool> dispatched(n, false);
+  const bool help = options_.help_cameras && options_.camera_timeout_ms == 0.0;
+  std::vector<std::optional<Job>> helpable(n);  // the cameras' jobs this thread may take
+  std::vector<bool> helped(n, false);             // ... and took (its CPU is this thread's)
 
   // The set's scene time by its cameras' clocks, against which a lagging camera shows.
   std::optional<int64_t> median_t_ns;
@@ -189,9 +359,22 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     futures[k] = job.result->get_future().share();
     w.pending = futures[k];
     w.has_pending = true;
+    if (help) {
+      job.claimed = std::make_shared<std::atomic<bool>>(false);
+      helpable[k] = job;  // shares the promise and the claim with the queued one
+    }
     job.handed_off = Clock::now();
+    if (help) helpable[k]->handed_off = job.handed_off;
     w.queue->Push(std::move(job));
     dispatched[k] = true;
+  }
+  // Waiting for every camera (camera_timeout_ms == 0): instead of sitting idle until each worker
+  // is woken, this thread processes the cameras whose workers have not started yet, last first
+  // (the workers, once running, take theirs from the first). Each job is run once, by whichever
+  // thread claims it; the camera's stage is used by one thread at a time, so the results do not
+  // depend on who ran it (tested).
+  for (int k = n - 1; k >= 0 && help; --k) {
+    if (helpable[k]) helped[k] = RunJob(workers_[k].processor.get(), &*helpable[k]);
   }
   const Clock::time_point deadline =
       t0 + std::chrono::microseconds(static_cast<int64_t>(options_.camera_timeout_ms * 1e3));
@@ -208,7 +391,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     timer_.Add(outputs[k].times);
     if (outputs[k].cpu_ms >= 0.0) {
       timer_.Add("camera cpu", outputs[k].cpu_ms);
-      cameras_cpu_ms += outputs[k].cpu_ms;
+      if (!helped[k]) cameras_cpu_ms += outputs[k].cpu_ms;
     }
     if (outputs[k].wake_ms >= 0.0) timer_.Add("camera wake-up", outputs[k].wake_ms);
     answered[k] = outputs[k].status == FrameStatus::kOk;
@@ -307,6 +490,26 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // Without a fix from the refinement (no camera's match agreed), a recent drill fix carried
   // forward is the guess, and the drill adjustment alone may make the fix.
   const bool drill_recent = last_drill_ && sets_ - last_drill_set_ <= options_.drill_axis_max_age;
+  // The drill track's last point, carried to this frame set at constant velocity when the one
+  // before it is recent too: the measurement's guess when the refinement's point is far from it
+  // (the refinement followed something else), and a second reference for the result.
+  std::optional<Eigen::Vector3d> predicted;
+  Eigen::Matrix3d predicted_covariance = Eigen::Matrix3d::Zero();
+  int64_t predicted_age = 0;  // frame sets since the track's last point
+  if (options_.drill_model && track_ && sets_ - track_->set <= options_.drill_axis_max_age &&
+      sets_ - last_drill_set_ <= options_.track_max_coast_sets) {
+    predicted_age = sets_ - track_->set;
+    predicted = track_->xyz;
+    if (track_before_ && track_->set - track_before_->set <= 2) {
+      *predicted += (track_->xyz - track_before_->xyz) * static_cast<double>(predicted_age) /
+                    static_cast<double>(track_->set - track_before_->set);
+    }
+    const double s = options_.track_prediction_sigma_m * static_cast<double>(predicted_age);
+    predicted_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
+  }
+  // The refinement's cameras whose matches the fix showed wrong: back to detection.
+  std::vector<bool> send_back(n, false);
+  bool drill_over_refinement = false;  // a drill fix used although far from the refinement's
   if (options_.drill_model && (ref.has_fix || drill_recent)) {
     const Clock::time_point t3 = Clock::now();
     std::optional<Eigen::Vector3d> axis;
@@ -322,60 +525,27 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       } catch (const GeometryError&) {
       }
     }
-    // The last drill fix, carried to this frame set at constant velocity when the one before
-    // it is recent too: the measurement's guess when the refinement's point is far from it
-    // (the refinement followed something else), and a second reference for the result.
-    std::optional<Eigen::Vector3d> predicted;
-    if (drill_recent) {
-      predicted = last_drill_->centre;
-      if (previous_drill_set_ >= 0 && last_drill_set_ - previous_drill_set_ <= 2) {
-        *predicted += (last_drill_->centre - previous_drill_centre_) *
-                      static_cast<double>(sets_ - last_drill_set_) /
-                      static_cast<double>(last_drill_set_ - previous_drill_set_);
-      }
-    }
-    Eigen::Vector3d guess = ref.has_fix ? ref.point : *predicted;
+    Eigen::Vector3d first_guess = ref.has_fix ? ref.point : *predicted;
     if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
-      guess = *predicted;
+      first_guess = *predicted;
     }
-    if (axis) {
-      // The cameras' measurements in parallel (each stage has its own frame and buffers; the
-      // workers are idle until the next set), collected in camera order.
-      std::vector<DrillImageObservation> measured(n);
-      std::vector<std::string> why(n);
-      std::vector<char> ok(n, 0);
-      std::vector<std::future<void>> jobs;
-      const Eigen::Vector3d axis_guess = *axis;
+    // One attempt at the drill fix from a guess of the centre.
+    auto attempt = [&](const Eigen::Vector3d& guess) {
       std::vector<int> to_measure;
       for (int k = 0; k < n; ++k) {
         if (answered[k]) to_measure.push_back(k);
       }
-      for (size_t i = 0; i < to_measure.size(); ++i) {
-        const int k = to_measure[i];
-        auto measure = [this, k, &guess, &axis_guess, &measured, &why, &ok] {
-          try {
-            ok[k] = workers_[k].processor->MeasureDrill(guess, axis_guess, &measured[k], &why[k]);
-          } catch (const std::exception& e) {
-            ok[k] = 0;
-            why[k] = e.what();
-          }
-        };
-        if (i + 1 < to_measure.size()) {
-          jobs.push_back(std::async(std::launch::async, measure));
-        } else {
-          measure();  // the last one on this thread
-        }
-      }
-      for (std::future<void>& j : jobs) j.get();
+      std::vector<DrillJob> measured(n);
+      cameras_cpu_ms += MeasureDrills(to_measure, guess, *axis, &measured);
       std::vector<DrillImageObservation> obs;
       for (int k = 0; k < n; ++k) {
         if (!answered[k]) continue;
-        if (ok[k]) {
-          measured[k].camera = k;
-          obs.push_back(std::move(measured[k]));
+        if (measured[k].ok) {
+          measured[k].observation.camera = k;
+          obs.push_back(std::move(measured[k].observation));
           drill_status[k] = "measured";
         } else {
-          drill_status[k] = "not measured: " + why[k];
+          drill_status[k] = "not measured: " + measured[k].why;
         }
       }
       drill_measured = static_cast<int>(obs.size());
@@ -383,14 +553,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // this set at constant velocity, widened by the motion since, and its axis.
       // Two or more: the previous axis alone (it settles the axis when the cameras' planes are
       // nearly parallel, and lets a wrong camera among them be found).
+      // One camera with the chuck's silhouette width makes a monocular fix (its depth from the
+      // apparent size, DrillAdjustmentResult::monocular).
+      const bool widths =
+          obs.size() == 1 &&
+          std::any_of(obs.front().axis.begin(), obs.front().axis.end(),
+                      [](const DrillAxisSample& a) { return a.half_width_px > 0.0; });
       DrillPrior prior;
-      if (predicted && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
+      if (drill_recent && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
         prior.axis = last_drill_->axis;
         prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
-        // Only after a fix of two or more cameras: chains of single-camera fixes drift along
-        // their depth and, carried at constant velocity, run away (on the whole room1022
-        // sequence 33 chained fixes ended 0.5 m off with rms(error / sigma) 5).
-        if (obs.size() == 1 && last_drill_->num_cameras_used() >= 2) {
+        // After a fix of two or more cameras; after a single-camera one only when this camera's
+        // width anchors the depth: chains of prior-only fixes drift along their depth and run
+        // away (on the whole room1022 sequence 33 chained fixes ended 0.5 m off with
+        // rms(error / sigma) 5).
+        if (obs.size() == 1 && (last_drill_->num_cameras_used() >= 2 || widths)) {
           const double s = options_.drill_prior_sigma_m;
           prior.centre = *predicted;
           prior.centre_covariance =
@@ -400,10 +577,16 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // The refinement's other cameras join with their matched BWB centres (the images of the
       // apparent centre, bwb_model.h).
       std::vector<DrillCentreObservation> centres;
-      for (int k = 0; k < n && !obs.empty() && options_.drill_bwb_centres; ++k) {
+      // With a single measured camera they do (drill_single_bwb_centres), as rays of the
+      // template path's sigma (track_ray_sigma_px): they settle its depth.
+      const bool single = obs.size() == 1 && options_.drill_single_bwb_centres;
+      for (int k = 0; k < n && !obs.empty() && (options_.drill_bwb_centres || single); ++k) {
         const CameraRefinement& cr = ref.cameras[k];
         if (!cr.used || !cr.pixel || drill_status[k] == "measured") continue;
-        const double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
+        double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
+        if (single && !options_.drill_bwb_centres) {
+          sigma_px = std::max(sigma_px, options_.track_ray_sigma_px);
+        }
         DrillCentreObservation c;
         c.camera = k;
         c.pixel = *cr.pixel;
@@ -412,8 +595,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         c.offset_m = options_.bwb.offset_m();
         centres.push_back(c);
       }
-      if (obs.size() == 1 && !prior.centre) {
-        // Without a recent drill fix one camera's depth rests on the stripes' scale alone.
+      if (obs.size() == 1 && !prior.centre && centres.empty() && !widths) {
+        // Without a recent drill fix, the other cameras' BWB centres or the chuck's width one
+        // camera's depth rests on the stripes' scale alone.
         drill_status[obs.front().camera] = "measured, but one camera without a centre prior";
       } else if (!obs.empty()) {
         try {
@@ -425,9 +609,53 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                                        : std::numeric_limits<double>::infinity();
           if (predicted) {
             shift_m = std::min(shift_m, (r.centre - *predicted).norm() /
-                                            static_cast<double>(sets_ - last_drill_set_));
+                                            static_cast<double>(predicted_age));
           }
-          if (shift_m > options_.drill_max_shift_m) {
+          // Far from both: still right when the images agree with it (the refinement's
+          // matches in the cameras both used are on the drill fix's projection), and then the
+          // refinement's other cameras' matches are what moved its point.
+          std::vector<int> off_cameras;
+          if (shift_m > options_.drill_max_shift_m && ref.has_fix && r.num_cameras_used() >= 2) {
+            int shared = 0;
+            bool agree = true;
+            for (const DrillCameraFit& f : r.cameras) {
+              const CameraRefinement& cr = ref.cameras[f.camera];
+              if (!f.used || f.centre_only || !cr.used || !cr.pixel) continue;
+              PixelPoint p;
+              ++shared;
+              agree = agree && PredictBwbPixel(rig_.cameras[f.camera], r.centre, r.axis,
+                                               options_.bwb, &p) == ProjectionStatus::kOk &&
+                      std::hypot(p.c - cr.pixel->c, p.r - cr.pixel->r) <=
+                          options_.drill_max_match_offset_px;
+            }
+            for (int k = 0; k < n && agree && shared >= 1; ++k) {
+              const CameraRefinement& cr = ref.cameras[k];
+              if (!cr.used || !cr.pixel) continue;
+              PixelPoint p;
+              if (PredictBwbPixel(rig_.cameras[k], r.centre, r.axis, options_.bwb, &p) !=
+                      ProjectionStatus::kOk ||
+                  std::hypot(p.c - cr.pixel->c, p.r - cr.pixel->r) >
+                      options_.drill_max_match_offset_px) {
+                off_cameras.push_back(k);
+              }
+            }
+            if (agree && shared >= 1) {
+              shift_m = 0.0;
+              drill_over_refinement = true;
+              for (int k : off_cameras) send_back[k] = true;
+            }
+          }
+          const double max_sigma_m =
+              std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(r.centre_covariance)
+                            .eigenvalues()
+                            .maxCoeff());
+          if (r.monocular && !(max_sigma_m <= options_.drill_monocular_max_sigma_m)) {
+            char why[128];
+            std::snprintf(why, sizeof(why),
+                          "one camera's drill fix too weak (sigma %.0f mm > %.0f): not used",
+                          max_sigma_m * 1e3, options_.drill_monocular_max_sigma_m * 1e3);
+            for (const DrillImageObservation& o : obs) drill_status[o.camera] = why;
+          } else if (shift_m > options_.drill_max_shift_m) {
             char why[128];
             std::snprintf(why, sizeof(why),
                           "drill fix %.0f mm from the refinement's and the predicted: not used",
@@ -450,8 +678,102 @@ TrackRecord Tracker::Process(const FrameSet& set) {
           }
         }
       }
+    };
+    if (axis) {
+      attempt(first_guess);
+      // Measured around the prediction and no fix: the drill may have turned (on room1022 the
+      // constant-velocity prediction misses by 75 mm at frame 340), and the refinement's point
+      // be right; measure around it as well and keep what the images support.
+      if (!drill && ref.has_fix && (first_guess - ref.point).norm() > 0.0) {
+        const std::vector<std::string> first = drill_status;
+        const int first_measured = drill_measured;
+        attempt(ref.point);
+        if (!drill) {
+          drill_status = first;
+          drill_measured = first_measured;
+        }
+      }
     }
     timer_.Add("drill", MsSince(t3));
+  }
+
+  // No drill fix and the refinement's point far from the drill track's prediction: re-made
+  // from the refinement's rays and the prediction (TrackerOptions::track_max_coast_sets).
+  std::optional<Eigen::Vector3d> track_fix;
+  Eigen::Matrix3d track_fix_covariance = Eigen::Matrix3d::Zero();
+  std::string track_note;
+  // Far by distance and by the two covariances (the template path's with its floor).
+  bool refinement_off_track = false;
+  if (ref.has_fix && predicted) {
+    const double floor = options_.template_sigma_floor_m;
+    const Eigen::Vector3d d = ref.point - *predicted;
+    const Eigen::Matrix3d s = ref.covariance + predicted_covariance +
+                              Eigen::Matrix3d::Identity() * (floor * floor);
+    refinement_off_track =
+        d.norm() / static_cast<double>(predicted_age) > options_.drill_max_shift_m &&
+        std::sqrt(d.dot(s.ldlt().solve(d))) > options_.track_min_chi;
+  }
+  // A single camera's drill fix competes with it, near the track or not (the smaller
+  // covariance wins).
+  const bool single_drill = drill && drill->num_cameras_used() <= 1;
+  if ((!drill && refinement_off_track) || (single_drill && ref.has_fix && predicted)) {
+    std::vector<TrackRay> rays;
+    // The matches are images of the apparent centre C + offset n(C, a, O) (bwb_model.h): each
+    // ray is moved by -offset n, at the prediction with the last axis, to pass through C.
+    Eigen::Vector3d ray_axis = Eigen::Vector3d::Zero();
+    bool has_ray_axis = true;
+    if (drill_recent) {
+      ray_axis = last_drill_->axis;
+    } else if (previous_axis_) {
+      ray_axis = *previous_axis_;
+    } else {
+      has_ray_axis = false;
+    }
+    for (int k = 0; k < n; ++k) {
+      const CameraRefinement& cr = ref.cameras[k];
+      const Camera& cam = rig_.cameras[k];
+      if (!cr.used || !cr.pixel || !(cam.pixel_size_mm() > 0.0)) continue;
+      TrackRay t;
+      t.camera = k;
+      t.origin = cam.center();
+      if (options_.bwb_model && has_ray_axis) {
+        const Eigen::Vector3d v = cam.center() - *predicted;
+        const Eigen::Vector3d perp = v - ray_axis * ray_axis.dot(v);
+        if (perp.norm() > 1e-9) t.origin -= options_.bwb.offset_m() * perp.normalized();
+      }
+      t.direction = cam.RayDirection(*cr.pixel);
+      t.sigma_rad = std::max(cr.sigma_px, options_.track_ray_sigma_px) * cam.pixel_size_mm() /
+                    cam.iop().f();
+      rays.push_back(t);
+    }
+    track_fix = FuseRaysWithPrior(&rays, *predicted, predicted_covariance,
+                                  options_.track_max_ray_chi, options_.track_min_chi,
+                                  &track_fix_covariance);
+    char why[160];
+    std::snprintf(why, sizeof(why),
+                  "the refinement's point %.0f mm from the drill track's prediction: re-made "
+                  "from its rays and the prediction",
+                  (ref.point - *track_fix).norm() * 1e3);
+    track_note = why;
+    for (const TrackRay& t : rays) {
+      if (!t.used) send_back[t.camera] = true;
+    }
+    if (single_drill) {
+      const double drill_trace =
+          options_.drill_sigma_scale * options_.drill_sigma_scale * drill->centre_covariance.trace();
+      if (drill_trace <= track_fix_covariance.trace()) {
+        track_fix.reset();
+        std::fill(send_back.begin(), send_back.end(), false);
+      } else {
+        for (int k = 0; k < n; ++k) {
+          if (drill_status[k].rfind("used", 0) == 0) {
+            drill_status[k] = "not used: the drill track's fix is more precise than this "
+                              "single camera's";
+          }
+        }
+        drill.reset();
+      }
+    }
   }
 
   // Tip, from the (corrected) centre.
@@ -459,14 +781,23 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   rec.geometry = ref.has_fix ? GeometrySourceName(ref.geometry) : "drill prediction";
   if (rec.has_fix) {
     rec.xyz = ref.point;
-    rec.covariance = ref.covariance;
+    // The template path's matches carry offsets its covariance does not know of.
+    const double floor = options_.template_sigma_floor_m;
+    rec.covariance = ref.covariance + Eigen::Matrix3d::Identity() * (floor * floor);
     rec.sigma0_px = ref.sigma0_px;
+    if (track_fix) {
+      rec.method = "drill track";
+      rec.xyz = *track_fix;
+      rec.covariance = track_fix_covariance;
+    }
     if (drill) {
       rec.method = "drill";
       rec.xyz = drill->centre;
       rec.covariance = options_.drill_sigma_scale * options_.drill_sigma_scale *
                        drill->centre_covariance;
       rec.tip = drill->tip;
+      rec.tip_covariance = options_.drill_tip_sigma_scale * options_.drill_tip_sigma_scale *
+                           drill->tip_covariance;
       rec.bwb_axis = drill->axis;
       rec.drill_sigma0 = drill->sigma0_hat;
       rec.drill_cameras = static_cast<int>(
@@ -477,15 +808,30 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // No drill fix this time, a recent one: its axis is a better bit direction than this
       // frame's bit lines (on the rendered room sequence, the bit lines' tip misses by ~0.1 m
       // when the drill measurement fails; the axis turns ~4 deg per frame).
-      rec.tip = ref.point + options_.drill.geometry.bit_length_m * last_drill_->axis;
+      // Its covariance: the centre's plus the axis', widened by the turn since (per tangent
+      // component), times the bit length squared (tip = C + L a).
+      const double l = options_.drill.geometry.bit_length_m;
+      const Eigen::Vector3d& a = last_drill_->axis;
+      const double turn =
+          options_.drill_prior_axis_sigma_rad * static_cast<double>(sets_ - last_drill_set_);
+      rec.tip = rec.xyz + l * a;
+      rec.tip_covariance =
+          rec.covariance +
+          l * l *
+              (options_.drill_tip_sigma_scale * options_.drill_tip_sigma_scale *
+                   last_drill_->axis_covariance +
+               (Eigen::Matrix3d::Identity() - a * a.transpose()) * (turn * turn));
     } else if (options_.estimate_tip) {
       const Clock::time_point t2 = Clock::now();
       try {
         if (bits.size() >= 2) {
-          rec.tip = EstimateTip(rig_, ref.point, ref.covariance, bits, options_.tip).tip;
+          const TipResult t = EstimateTip(rig_, rec.xyz, rec.covariance, bits, options_.tip);
+          rec.tip = t.tip;
+          rec.tip_covariance = t.covariance;
         }
       } catch (const GeometryError&) {
         rec.tip.reset();
+        rec.tip_covariance.reset();
       }
       timer_.Add("tip", MsSince(t2));
     }
@@ -495,7 +841,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     CameraTrackState& cs = rec.cameras[k];
     cs.match_class = MatchClassName(cr.match_class);
     cs.class_index = MatchClassIndex(cr.match_class);
-    cs.used = cr.used;
+    cs.used = cr.used && !send_back[k];
     cs.residual_px = cr.residual_px;
     if (cr.pixel) {
       cs.c = cr.pixel->c;
@@ -528,8 +874,16 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       }
       cs.status = why;
     }
-    rec.n_cameras += cr.used;
-    if (cr.used && cr.pixel) {
+    if (send_back[k]) {
+      char why[128];
+      std::snprintf(why, sizeof(why), "its match does not fit the %s fix: back to detection",
+                    track_fix ? "drill track's" : "drill");
+      cs.status = why;
+    } else if (track_fix && cr.used) {
+      cs.status = track_note;
+    }
+    rec.n_cameras += cr.used && !send_back[k];
+    if (cr.used && cr.pixel && !send_back[k]) {
       // The match's a priori sigma: the chosen one's, else the stage's best candidate's.
       double sigma_px = 1.0;
       if (answered[k] && !outputs[k].candidates.empty()) {
@@ -542,6 +896,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     cs.drill = drill_status[k];
     if (!answered[k]) continue;
+    if (send_back[k]) {
+      workers_[k].processor->Feedback(CameraRefinement());
+      continue;
+    }
     if (drill && drill_status[k].rfind("used", 0) == 0) {
       // Re-anchor the camera on the adjusted model: its tracked point is the apparent centre
       // (bwb_model.h) of the drill fix, so that LK does not drift along the stripes.
@@ -561,12 +919,12 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   rec.drill_measured = drill_measured;
   if (drill) {
     rec.n_cameras = drill->num_cameras_used();
-    if (last_drill_) {
-      previous_drill_centre_ = last_drill_->centre;
-      previous_drill_set_ = last_drill_set_;
-    }
     last_drill_ = drill;
     last_drill_set_ = sets_;
+  }
+  if (drill || track_fix) {
+    track_before_ = track_;
+    track_ = TrackPoint{rec.xyz, rec.covariance, sets_};
   }
   ++sets_;
   // The refinement's own point: its projections are where the matches are (the apparent
@@ -575,6 +933,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // centres: close enough for the hints).
   previous_ = refined.has_fix ? std::optional<Eigen::Vector3d>(refined.point) : std::nullopt;
   if (!previous_ && drill) previous_ = drill->centre;
+  // The refinement's point was wrong: the fix's.
+  if (drill_over_refinement) previous_ = drill->centre;
+  if (track_fix) previous_ = track_fix;
   if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);

@@ -13,6 +13,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <future>
 #include <memory>
 #include <optional>
@@ -123,12 +124,60 @@ struct TrackerOptions {
   // frames) they made the BWB RMSE worse (2.1 vs 1.6 mm on drill fixes), the matches of the
   // cameras the measurement rejects being the unreliable ones.
   bool drill_bwb_centres = false;
+  // With a single measured camera, though, they join (with the template path's sigma,
+  // track_ray_sigma_px): one camera's depth from the stripes' scale is ~10 mm uncertain, a
+  // second camera's ray fixes it.
+  bool drill_single_bwb_centres = true;
   int drill_prior_max_age = 1;
   double drill_prior_sigma_m = 0.015;
   double drill_prior_axis_sigma_rad = 0.08;
+  // A single camera's drill fix (DrillAdjustmentResult::monocular: its depth from the chuck's
+  // silhouette width, and the prior when recent) is used when its centre's largest sigma is at
+  // most this, m.
+  double drill_monocular_max_sigma_m = 0.1;
   // A drill fix farther than this from the refinement's point is not used (a measurement of
   // something else), m.
   double drill_max_shift_m = 0.05;
+  // A drill fix of two or more cameras farther than drill_max_shift_m from the refinement's
+  // point (and from the prediction) is still used when, in every camera both used, the
+  // refinement's match is within this of the drill fix's projected apparent centre, px: the
+  // images agree, the refinement's geometry does not (on room1022 frames 721-730 the two
+  // cameras CAM1 and CAM3 face each other across the drill, their rays nearly collinear, and a
+  // third camera's match 15 px off moved the refinement's point 60-84 mm while the drill fix
+  // was right). The refinement's cameras whose match is farther are sent back to detection.
+  double drill_max_match_offset_px = 4.0;
+  // The drill track: the drill fixes (and the fixes re-made from its prediction, below), carried
+  // forward at constant velocity. When there is no drill fix and the refinement's point is
+  // farther than drill_max_shift_m per frame set from the track's prediction, the refinement
+  // locked onto something else or its rays are nearly collinear: the fix is re-made from the
+  // refinement's rays with the prediction as a prior (method "drill track"), its covariance
+  // from both, the rays off by more than track_max_ray_chi (normalised) dropped and their
+  // cameras sent back to detection. The prediction's sigma per axis grows by
+  // track_prediction_sigma_m per frame set (room1022's truth: the constant-velocity prediction
+  // misses by 5.6 / 6.5 / 6.8 mm rms in X / Y / Z, 75-86 mm at the sharpest turns). The track
+  // coasts on such fixes for at most track_max_coast_sets frame sets after the last drill fix.
+  int track_max_coast_sets = 10;
+  double track_prediction_sigma_m = 0.008;
+  // A template match's sigma as a ray of the re-made fix, px: its scatter about the true
+  // centre's image on room1022 (1-6 px: the apparent centre and LK drift), not the NCC fit's.
+  double track_ray_sigma_px = 2.0;
+  double track_max_ray_chi = 3.0;
+  // ... and only when the refinement's point is also this far from the prediction in their
+  // combined covariance (sqrt of the Mahalanobis distance, dimensionless). A sudden turn moves
+  // the drill off the prediction too (room1022 frame 340: 75 mm, chi 4.8, the refinement of
+  // three cameras right): there the second drill measurement, around the refinement's point,
+  // makes the fix before this test. A single camera's drill fix competes with the re-made fix
+  // whenever there is a prediction. The re-made fix's rays are also dropped (worst first) while
+  // it is farther than this from the prediction.
+  double track_min_chi = 4.0;
+  // Added to the covariance of a fix made without the drill adjustment (the template path),
+  // per axis, m: the template matches' systematic offsets (above) are not in the refinement's
+  // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).
+  double template_sigma_floor_m = 0.003;
+  // The reported tip covariance of a drill fix is the adjustment's (centre and axis propagated,
+  // DrillAdjustmentResult::tip_covariance) times this squared, dimensionless; like
+  // drill_sigma_scale, calibrated against the measured scatter on room1022.
+  double drill_tip_sigma_scale = 1.4;
   // The reported sigmas of a drill fix are the adjustment's (a priori, from the measurement's
   // sample sigmas) times this (dimensionless): the calibration against the measured scatter.
   // The robust thresholds of the adjustment stay on the measurement's own sigmas. Measured on
@@ -139,6 +188,17 @@ struct TrackerOptions {
   // cameras' shared truth), which their scatter does not show. (1.85 before drill_measure
   // calibrated its own sample sigmas.) Checked on cluttered300 in benchmarks/README.md.
   double drill_sigma_scale = 1.4;
+  // Where the cameras' drill measurements run (CameraProcessor::MeasureDrill): true, on the
+  // tracker's thread and the cameras' worker threads together, each taking the next measurement
+  // left (each stage has its own frame and buffers, and its worker is idle between its Process
+  // and the next set); false, one after another on the tracker's thread (the reference: the same
+  // results, tested).
+  bool drill_on_workers = true;
+  // With camera_timeout_ms == 0 (waiting for every camera anyway): the tracker's thread, rather
+  // than wait idle for the cameras' workers to wake up, runs the Process of the cameras whose
+  // workers have not started theirs (the same results, tested). Not with a camera timeout: there
+  // the tracker's thread must stay free to give up on a late camera.
+  bool help_cameras = true;
   // A camera's result later than this after the frame set is dispatched is missing, ms; 0 waits
   // for every camera (offline sources such as a recorded dataset).
   double camera_timeout_ms = 200.0;
@@ -177,7 +237,28 @@ class Tracker {
     CameraHint hint;
     std::chrono::steady_clock::time_point handed_off;
     std::shared_ptr<std::promise<CameraOutput>> result;
+    // Set: the job is this task on the camera's worker (a drill measurement) instead of
+    // Process; it reports through its own means.
+    std::function<void()> task;
+    // Set when the tracker's thread may run the job too (help_cameras): whoever sets it first
+    // runs it.
+    std::shared_ptr<std::atomic<bool>> claimed;
   };
+  // Runs a Process job and fulfils its promise, unless another thread claimed it (false).
+  static bool RunJob(CameraProcessor* processor, Job* job);
+  // One camera's drill measurement (CameraProcessor::MeasureDrill) and its thread's CPU time, ms.
+  struct DrillJob {
+    DrillImageObservation observation;
+    std::string why;
+    bool ok = false;
+    double cpu_ms = 0.0;
+    bool on_worker = false;  // made on a camera's worker, not the tracker's thread
+  };
+  // MeasureDrill of every camera in `cameras` from the same guess, on this thread and (when
+  // options_.drill_on_workers) the cameras' workers, into jobs[k] for each k in `cameras`.
+  // Returns the CPU time the workers spent on them, ms.
+  double MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                     const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs);
   struct Worker {
     std::unique_ptr<CameraProcessor> processor;
     std::unique_ptr<BoundedQueue<Job>> queue;
@@ -197,8 +278,14 @@ class Tracker {
   // count it was made at.
   std::optional<DrillAdjustmentResult> last_drill_;
   int64_t last_drill_set_ = -1;
-  Eigen::Vector3d previous_drill_centre_ = Eigen::Vector3d::Zero();  // the drill fix before it
-  int64_t previous_drill_set_ = -1;
+  // The drill track (TrackerOptions::track_max_coast_sets): its last point and the one before,
+  // with their covariances (m^2) and frame set counts.
+  struct TrackPoint {
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    int64_t set = -1;
+  };
+  std::optional<TrackPoint> track_, track_before_;
   int64_t sets_ = 0;  // frame sets processed
   StageTimer timer_;
 };
