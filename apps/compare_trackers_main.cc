@@ -59,6 +59,10 @@ DEFINE_bool(geometry_key_frame, true,
 DEFINE_double(geometry_rekey_ratio, 3.0,
               "compare-trackers: geometry (ceres) re-keys when the key residual's rms exceeds "
               "this times the newest pair's");
+DEFINE_string(geometry_normal, "camera",
+              "compare-trackers: the target surface's normal for the geometry (point) tracker's "
+              "affine patch warp: camera (the patch faces each camera), truth (the truth's "
+              "direction at the first frame: the book's cover normal) or X,Y,Z");
 DEFINE_double(success_mm, 10.0,
               "compare-trackers: a frame succeeds with a 3D fix within this of the truth, mm");
 DEFINE_string(geometry_model, "auto",
@@ -260,8 +264,16 @@ int CompareTrackersMain() {
     };
     contenders.push_back(std::move(c));
   }
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  if (FLAGS_geometry_normal == "truth") {
+    if (truth.empty()) throw InputError(truth_path, 0, "frame", "no truth for --geometry_normal");
+    normal = truth.begin()->second.direction;
+  } else if (FLAGS_geometry_normal != "camera") {
+    normal = ParseXyz(FLAGS_geometry_normal);
+  }
   for (int w : use_point ? windows : std::vector<int>{}) {
     GeometryTrackerOptions o;
+    o.surface_normal = normal;
     o.window = w;
     o.key_frame = FLAGS_geometry_key_frame;
     o.rekey_rms_ratio = FLAGS_geometry_rekey_ratio;

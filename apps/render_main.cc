@@ -17,6 +17,14 @@ DEFINE_double(noise_dn, 1.5, "sensor read noise sigma, DN (0 and --shot_noise=0:
 DEFINE_double(shot_noise, 0.05, "shot noise variance per DN of signal");
 DEFINE_double(exposure, 0.9, "exposure: DN per unit radiance / 255");
 DEFINE_int32(supersampling, 4, "n x n samples in pixels on edges (1..8)");
+DEFINE_int32(texture_supersampling, 1,
+             "m x m samples (regular grid, the pixel's area integral) in pixels inside textured "
+             "surfaces (1: the centre ray, point sampling; 1..8)");
+DEFINE_double(psf_sigma_px, 0.0,
+              "optical blur: Gaussian PSF sigma, px (0: off; > 0: every pixel integrates the "
+              "scene over its box convolved with the Gaussian, psf_samples^2 rays per pixel "
+              "over the support)");
+DEFINE_int32(psf_samples, 4, "--psf_sigma_px > 0: grid samples per pixel and axis (2..8)");
 DEFINE_int32(motion_blur, 1, "time samples of moving objects over the shutter (1: no blur)");
 DEFINE_double(shutter_s, 0.01, "shutter interval for motion blur, s");
 DEFINE_int32(render_threads, 2, "worker threads");
@@ -43,6 +51,9 @@ RenderOptions RenderOptionsFromFlags() {
   o.shot_noise_gain = FLAGS_shot_noise;
   o.exposure = FLAGS_exposure;
   o.supersampling = FLAGS_supersampling;
+  o.texture_supersampling = FLAGS_texture_supersampling;
+  o.psf_sigma_px = FLAGS_psf_sigma_px;
+  o.psf_samples = FLAGS_psf_samples;
   o.motion_blur_samples = FLAGS_motion_blur;
   o.shutter_s = FLAGS_shutter_s;
   o.threads = FLAGS_render_threads;

@@ -27,11 +27,21 @@ std::string Config(const std::string& name) {
   return std::string(root ? root : ".") + "/configs/" + name;
 }
 
+// Area integration of textures (texture_supersampling) and the lens blur (psf_sigma_px).
+struct Sampling {
+  int texture_supersampling = 1;
+  double psf_sigma_px = 0.0;
+  int psf_samples = 4;
+};
+
 void RenderFrames(benchmark::State& state, const std::string& scene_name, PixelFormat format,
-                  int motion_blur) {
+                  int motion_blur, const Sampling& sampling = Sampling()) {
   const Scene scene = ReadScene(Config("scenes/" + scene_name));
   const Rig rig = ReadRig(scene.rig_path);
   RenderOptions o;
+  o.texture_supersampling = sampling.texture_supersampling;
+  o.psf_sigma_px = sampling.psf_sigma_px;
+  o.psf_samples = sampling.psf_samples;
   o.format = format;
   o.threads = static_cast<int>(state.range(0));
   o.motion_blur_samples = motion_blur;
@@ -78,12 +88,31 @@ void BM_RenderFrameSetMotionBlur4(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderFrameSetMotionBlur4)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
+void BM_RenderFrameSetTextureArea4(benchmark::State& state) {
+  RenderFrames(state, "room.yaml", PixelFormat::kMono8, 1, Sampling{4, 0.0, 4});
+}
+BENCHMARK(BM_RenderFrameSetTextureArea4)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// Arg 1: range(1) = PSF sigma in tenths of a pixel, 2 samples per pixel.
+void BM_RenderFrameSetLensBlur(benchmark::State& state) {
+  RenderFrames(state, "room.yaml", PixelFormat::kMono8, 1,
+               Sampling{1, 0.1 * static_cast<double>(state.range(1)), 2});
+}
+BENCHMARK(BM_RenderFrameSetLensBlur)->Args({2, 10})->Args({2, 15})->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 // The one-off cost: ray tables and the anti-aliased static background of four cameras.
+// Arg 1: 0 default, 1 texture_supersampling 4, 2 lens blur sigma 1.5 px (2 samples per pixel).
 void BM_BuildRenderer(benchmark::State& state) {
   const Scene scene = ReadScene(Config("scenes/room.yaml"));
   const Rig rig = ReadRig(scene.rig_path);
   RenderOptions o;
   o.threads = static_cast<int>(state.range(0));
+  if (state.range(1) == 1) o.texture_supersampling = 4;
+  if (state.range(1) == 2) {
+    o.psf_sigma_px = 1.5;
+    o.psf_samples = 2;
+  }
   const double cpu0 = ProcessCpuS();
   for (auto _ : state) {
     Renderer renderer(scene, rig, o);
@@ -92,7 +121,8 @@ void BM_BuildRenderer(benchmark::State& state) {
   state.counters["cpu_ms_all_threads"] =
       1e3 * (ProcessCpuS() - cpu0) / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_BuildRenderer)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_BuildRenderer)->Args({2, 0})->Args({2, 1})->Args({2, 2})->UseRealTime()
+    ->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace
 }  // namespace collinear

@@ -355,6 +355,8 @@ DatasetSummary WriteDataset(const DatasetOptions& options, std::ostream* progres
       y << YAML::Key << "stripe_width_m" << YAML::Value << scene.drill.stripe_width_m;
     }
     y << YAML::Key << "read_noise_dn" << YAML::Value << options.render.read_noise_dn;
+    y << YAML::Key << "texture_supersampling" << YAML::Value << options.render.texture_supersampling;
+    y << YAML::Key << "psf_sigma_px" << YAML::Value << options.render.psf_sigma_px;
     y << YAML::Key << "control_noise_px" << YAML::Value << options.control_noise_px;
     y << YAML::Key << "cameras" << YAML::Value << YAML::Flow << YAML::BeginSeq;
     for (const Camera& c : rig.cameras) y << c.name();

@@ -24,6 +24,7 @@ bool GeometryTrackerOptions::Check(std::string* error) const {
   if (!(accel_sigma_m_per_s2 > 0.0)) return fail("accel_sigma_m_per_s2 must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(rekey_rms_ratio > 0.0)) return fail("rekey_rms_ratio must be > 0");
+  if (!surface_normal.allFinite()) return fail("surface_normal must be finite");
   for (const Eigen::Vector3d& d : patch_offsets_m) {
     if (!d.allFinite()) return fail("patch_offsets_m must be finite");
   }
@@ -82,6 +83,7 @@ PhotometricWindowOptions WindowOptions(const GeometryTrackerOptions& o) {
   w.max_iterations = o.max_iterations;
   w.key_frame = o.key_frame;
   w.rekey_rms_ratio = o.rekey_rms_ratio;
+  w.surface_normal = o.surface_normal;
   return w;
 }
 
@@ -160,6 +162,7 @@ GeometryStep GeometryTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_
     PhotometricLessOptions lo;
     lo.patch_half_px = options_.patch_half_px;
     lo.pyramid_levels = options_.pyramid_levels;
+    lo.surface_normal = options_.surface_normal;
     const double dt_s = 1e-9 * static_cast<double>(t_ns - t_prev_ns_);
     const PhotometricLessResult r =
         SolvePhotometricMotionLess(rig_, X_, views, lo, velocity_m_per_s_ * dt_s);

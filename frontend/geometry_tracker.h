@@ -43,6 +43,9 @@ struct GeometryTrackerOptions {
   // Ceres: residuals against a key frame too, re-keyed over this raw rms (photometric_window.h).
   bool key_frame = true;
   double rekey_rms_ratio = 3.0;  // key rms / newest pair rms
+  // Normal of the target's surface at the tracked point (object frame, any length) for the
+  // affine patch warp; zero: the patch faces each camera (photometric_motion.h, PatchPlane).
+  Eigen::Vector3d surface_normal = Eigen::Vector3d::Zero();
 
   bool Check(std::string* error) const;
 };

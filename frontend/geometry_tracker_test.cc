@@ -1,6 +1,7 @@
 // Tracking from geometry against rendered truth (configs/scenes/stereo.yaml, the textured book
 // with its marker, rendered in-process by frontend/renderer.h): recovery of a known 3D motion by
-// both solvers (to 0.08 px-equivalent, see kRenderedTolerancePx for why not 0.01), with a camera
+// both solvers (to 0.08 px-equivalent on the default renders, see kRenderedTolerancePx; to 0.01
+// px-equivalent on lens-blurred float renders, see kLensBlurSigmaPx), with a camera
 // missing, with heavy lens distortion, the
 // one-camera rank deficiency, and the sliding window against the batch solve of the same frames.
 //
@@ -117,7 +118,65 @@ const Eigen::Vector3d kMotion(0.0012, -0.0042, 0.0029);
 // estimation/photometric_window_test.cc shows the solvers themselves at 1e-4 px and below.
 constexpr double kRenderedTolerancePx = 0.08;
 
-TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01Px) {
+// Issue 6 §3: recovery of a known 3D motion from a rendered image pair to 0.01 px-equivalent.
+// The default renders above stop at 0.03 px because the book cover's value-noise texture (1 cm
+// cells, a finer octave at 3.7 mm = 2.1 px at 2.3 m) reaches the pixel grid's Nyquist limit:
+// point sampling (0.035 px) or the pixel's area integral (RenderOptions::texture_supersampling 4:
+// 0.031 px) alias it, so no interpolating image model can shift one render onto the next. A lens
+// band-limits the image before the pixels sample it; rendered so (RenderOptions::psf_sigma_px,
+// the pixel box convolved with a Gaussian PSF) the pair is consistent. Measured on this pair
+// (float images), LESS / Ceres: sigma 0.7 px 0.015 / 0.018 px, 1.0 px 0.008 / 0.011 px,
+// 1.5 px 0.003 / 0.005 px. Float output removes the 8-bit quantisation, which is then the floor
+// (printed below, and bounded so that a regression shows).
+constexpr double kLensBlurSigmaPx = 1.5;
+TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRenders) {
+  Scenes& s = Shared();
+  const Rig stereo = Subset(s.three, {0, 1});
+  RenderOptions o = Clean();
+  o.psf_sigma_px = kLensBlurSigmaPx;
+  o.psf_samples = 2;  // 2 samples per px: sigma / 3 apart, far below the PSF's scale
+  o.float_output = true;
+  Renderer renderer(s.scene, stereo, o);
+  const std::vector<cv::Mat> a = Render(renderer, kStart, 0);
+  const std::vector<cv::Mat> b = Render(renderer, kStart + kMotion, 1);
+  ASSERT_EQ(a[0].type(), CV_32FC1);
+  // The same images as 8-bit digital numbers: what the Mono8 path writes (round, clamp).
+  std::vector<cv::Mat> a8(2), b8(2);
+  for (int c = 0; c < 2; ++c) {
+    a[c].convertTo(a8[c], CV_8U);
+    b[c].convertTo(b8[c], CV_8U);
+  }
+  const Eigen::Vector3d x0 = CoverPoint(kStart), x1 = CoverPoint(kStart + kMotion);
+  std::printf("motion %.2f px-equivalent\n", ErrorPx(stereo, x0, x1));
+  for (auto solver : {GeometryTrackerOptions::Solver::kLess, GeometryTrackerOptions::Solver::kCeres}) {
+    double px[2];
+    for (int eight = 0; eight < 2; ++eight) {
+      GeometryTracker tracker(stereo, Options(solver));
+      tracker.Start(eight ? a8 : a, x0, 0);
+      const GeometryStep step = tracker.Track(eight ? b8 : b, 100000000);
+      ASSERT_TRUE(step.ok) << GeometrySolverName(solver) << ": " << step.why;
+      px[eight] = ErrorPx(stereo, x1, step.X);
+      std::printf("%s, PSF sigma %.1f px, %s images: error %.4f px-equivalent (%.4f mm), rms %.3f "
+                  "%.3f grey levels\n",
+                  GeometrySolverName(solver), kLensBlurSigmaPx, eight ? "8-bit" : "float", px[eight],
+                  1e3 * (step.X - x1).norm(), step.photometric_rms[0], step.photometric_rms[1]);
+      if (!eight) {
+        for (int c = 0; c < 2; ++c) {
+          ASSERT_TRUE(step.pixels[c].has_value());
+          PixelPoint truth;
+          ASSERT_EQ(stereo.cameras[c].ProjectToPixel(x1, &truth), ProjectionStatus::kOk);
+          EXPECT_LT(std::hypot(step.pixels[c]->c - truth.c, step.pixels[c]->r - truth.r), 0.01)
+              << GeometrySolverName(solver) << " camera " << c;
+        }
+      }
+    }
+    EXPECT_LT(px[0], 0.01) << GeometrySolverName(solver);
+    // 8-bit rounding of these low-contrast images (the cover at ~60 DN): the quantisation floor.
+    EXPECT_LT(px[1], 0.03) << GeometrySolverName(solver);
+  }
+}
+
+TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionOnDefaultRenders) {
   Scenes& s = Shared();
   const std::vector<cv::Mat> a = Render(s.renderer, kStart, 0);
   const std::vector<cv::Mat> b = Render(s.renderer, kStart + kMotion, 1);

@@ -332,6 +332,22 @@ const Material& RegionMaterial(const Shape& s, int region) {
   }
 }
 
+// Whether the albedo at a hit varies inside a region (procedural noise): only such pixels need
+// area integration when their corners agree.
+bool Textured(const Prim& p, const Hit& h) {
+  const Shape& s = p.shape;
+  if (s.kind == ShapeKind::kRect && s.pattern != SurfacePattern::kPlain) return false;
+  const Material& m = RegionMaterial(s, h.region);
+  return m.texture != TextureKind::kSolid && m.texture_contrast > 0.0;
+}
+
+// Sample (a, b) of the regular m x m grid over pixel (x, y): the midpoint rule for the pixel's
+// box integral (textured interiors; no jitter, so that the grid moves with nothing and a
+// shifted texture gives a shifted image).
+inline PixelPoint GridSample(int x, int y, int a, int b, int m) {
+  return PixelPoint{x - 0.5 + (a + 0.5) / m, y - 0.5 + (b + 0.5) / m};
+}
+
 Vec3 RectAlbedo(const Shape& s, int region) {
   if (s.pattern == SurfacePattern::kChessboard) {
     return region == 1 ? Vec3(0.04, 0.04, 0.04) : Vec3(0.9, 0.9, 0.9);
@@ -462,6 +478,14 @@ bool RenderOptions::Check(std::string* error) const {
     return false;
   };
   if (supersampling < 1 || supersampling > 8) return fail("supersampling must lie in 1..8");
+  if (texture_supersampling < 1 || texture_supersampling > 8) {
+    return fail("texture_supersampling must lie in 1..8");
+  }
+  if (!(psf_sigma_px >= 0.0) || psf_sigma_px > 3.0) return fail("psf_sigma_px must lie in 0..3");
+  if (psf_samples < 2 || psf_samples > 8) return fail("psf_samples must lie in 2..8");
+  if (float_output && format != PixelFormat::kMono8) {
+    return fail("float_output needs format Mono8");
+  }
   if (!(exposure > 0.0) || !std::isfinite(exposure)) return fail("exposure must be positive");
   if (!(read_noise_dn >= 0.0)) return fail("read_noise_dn must not be negative");
   if (!(shot_noise_gain >= 0.0)) return fail("shot_noise_gain must not be negative");
@@ -493,6 +517,24 @@ class Renderer::Impl {
     for (int dn = 0; dn < 256; ++dn) {
       sigma_lut_[dn] = static_cast<float>(std::sqrt(
           options.read_noise_dn * options.read_noise_dn + options.shot_noise_gain * dn));
+    }
+    if (options.psf_sigma_px > 0.0) {
+      // Pixel x integrates fine samples at x + u_i, u_i = -M - 1/2 + (i + 1/2) / s, with the
+      // weights of (box of 1 px) * (Gaussian sigma): Phi((u + 1/2) / sigma) - Phi((u - 1/2) / sigma),
+      // times the sample spacing 1/s (normalised to sum 1).
+      const double sigma = options.psf_sigma_px;
+      const int s = options.psf_samples;
+      psf_margin_ = static_cast<int>(std::ceil(3.0 * sigma));
+      const int k = s * (2 * psf_margin_ + 1);
+      psf_weights_.resize(k);
+      double sum = 0.0;
+      auto phi = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+      for (int i = 0; i < k; ++i) {
+        const double u = -psf_margin_ - 0.5 + (i + 0.5) / s;
+        psf_weights_[i] = phi((u + 0.5) / sigma) - phi((u - 0.5) / sigma);
+        sum += psf_weights_[i];
+      }
+      for (double& w : psf_weights_) w /= sum;
     }
     cameras_.resize(rig.cameras.size());
     for (size_t k = 0; k < rig.cameras.size(); ++k) BuildCamera(static_cast<int>(k));
@@ -617,6 +659,21 @@ class Renderer::Impl {
       }
     });
     cc.radiance.resize(cc.center_rays.size());
+    if (options_.psf_sigma_px > 0.0) {
+      // Blocks of 4 x 4 tiles: the margin's samples are shared by more pixels.
+      constexpr int kBlock = 4 * kTile;
+      const int bx = (W + kBlock - 1) / kBlock, by = (H + kBlock - 1) / kBlock;
+      ParallelFor(bx * by, options_.threads, [&](int t) {
+        const int x0 = (t % bx) * kBlock, y0 = (t / bx) * kBlock;
+        const int x1 = std::min(W, x0 + kBlock), y1 = std::min(H, y0 + kBlock);
+        std::vector<Vec3f> out;
+        PsfBlock(cc, {}, {}, x0, y0, x1, y1, &out);
+        for (int y = y0; y < y1; ++y) {
+          for (int x = x0; x < x1; ++x) cc.radiance[y * W + x] = out[(y - y0) * (x1 - x0) + x - x0];
+        }
+      });
+      return;
+    }
     ParallelFor(H, options_.threads, [&](int y) {
       for (int x = 0; x < W; ++x) {
         const std::vector<int>* cand = &cc.tile_static[(y / kTile) * cc.tiles_x + x / kTile];
@@ -625,26 +682,91 @@ class Renderer::Impl {
                              c00 == cc.corner_region[(y + 1) * (W + 1) + x] &&
                              c00 == cc.corner_region[(y + 1) * (W + 1) + x + 1];
         Vec3 rgb = Vec3::Zero();
+        // The mean of n x n static rays at sample(x, y, a, b, n).
+        auto mean = [&](int n, PixelPoint (*sample)(int, int, int, int, int)) {
+          Vec3 sum = Vec3::Zero();
+          for (int b = 0; b < n; ++b) {
+            for (int a = 0; a < n; ++a) {
+              const Vec3 d = cc.camera.RayDirection(sample(x, y, a, b, n));
+              Hit h;
+              TraceStatic(cc.center, d, cand, &h);
+              sum += ShadeHit(nullptr, h, cc.center, d);
+            }
+          }
+          return Vec3(sum / (n * n));
+        };
         if (uniform) {
           const Vec3 d = cc.CenterRay(x, y);
           Hit h;
           TraceStatic(cc.center, d, cand, &h);
-          rgb = ShadeHit(nullptr, h, cc.center, d);
+          const int m = options_.texture_supersampling;
+          rgb = m > 1 && h.prim >= 0 && Textured(PrimOf(nullptr, h.prim), h)
+                    ? mean(m, &GridSample)
+                    : ShadeHit(nullptr, h, cc.center, d);
         } else {
-          const int n = options_.supersampling;
-          for (int b = 0; b < n; ++b) {
-            for (int a = 0; a < n; ++a) {
-              const Vec3 d = cc.camera.RayDirection(SubSample(x, y, a, b, n));
-              Hit h;
-              TraceStatic(cc.center, d, cand, &h);
-              rgb += ShadeHit(nullptr, h, cc.center, d);
-            }
-          }
-          rgb /= n * n;
+          rgb = mean(options_.supersampling, &SubSample);
         }
         cc.radiance[y * W + x] = rgb.cast<float>();
       }
     });
+  }
+
+  // PSF path: the radiance of pixels [x0, x1) x [y0, y1) from point samples on the fine grid
+  // (psf_samples per pixel) over the block and a margin of psf_margin_ pixels, filtered
+  // separably with psf_weights_. sets/masks: the moving shapes per time sample (empty: the
+  // static scene only); the samples of all time samples are averaged (motion blur).
+  void PsfBlock(const CameraCache& cc, const std::vector<const DynamicSet*>& sets,
+                const std::vector<uint64_t>& masks, int x0, int y0, int x1, int y1,
+                std::vector<Vec3f>* out) const {
+    const int s = options_.psf_samples, m = psf_margin_;
+    const int k = static_cast<int>(psf_weights_.size());
+    const int fw = (x1 - x0 + 2 * m) * s, fh = (y1 - y0 + 2 * m) * s;
+    const int fx0 = (x0 - m) * s, fy0 = (y0 - m) * s;  // global fine index of the first sample
+    std::vector<Vec3f> fine(static_cast<size_t>(fw) * fh);
+    for (int j = 0; j < fh; ++j) {
+      const double py = (fy0 + j + 0.5) / s - 0.5;
+      const int ty = std::clamp(static_cast<int>(std::lround(py)), 0, cc.rows - 1) / kTile;
+      for (int i = 0; i < fw; ++i) {
+        const double px = (fx0 + i + 0.5) / s - 0.5;
+        const int tx = std::clamp(static_cast<int>(std::lround(px)), 0, cc.cols - 1) / kTile;
+        const std::vector<int>* cand = &cc.tile_static[ty * cc.tiles_x + tx];
+        const Vec3 d = cc.camera.RayDirection(PixelPoint{px, py});
+        Hit hs;
+        TraceStatic(cc.center, d, cand, &hs);
+        if (sets.empty()) {
+          fine[static_cast<size_t>(j) * fw + i] = ShadeHit(nullptr, hs, cc.center, d).cast<float>();
+          continue;
+        }
+        Vec3 acc = Vec3::Zero();
+        for (size_t t = 0; t < sets.size(); ++t) {
+          Hit h = hs;
+          if (masks[t]) TraceDynamic(*sets[t], masks[t], cc.center, d, &h);
+          acc += ShadeHit(sets[t], h, cc.center, d);
+        }
+        fine[static_cast<size_t>(j) * fw + i] = (acc / static_cast<double>(sets.size())).cast<float>();
+      }
+    }
+    // Horizontal, then vertical: pixel x uses fine columns (x - x0) s .. (x - x0) s + k - 1.
+    const int ow = x1 - x0, oh = y1 - y0;
+    std::vector<Vec3f> horiz(static_cast<size_t>(ow) * fh);
+    for (int j = 0; j < fh; ++j) {
+      for (int x = 0; x < ow; ++x) {
+        Vec3 acc = Vec3::Zero();
+        const Vec3f* row = &fine[static_cast<size_t>(j) * fw + x * s];
+        for (int i = 0; i < k; ++i) acc += psf_weights_[i] * row[i].cast<double>();
+        horiz[static_cast<size_t>(j) * ow + x] = acc.cast<float>();
+      }
+    }
+    out->assign(static_cast<size_t>(ow) * oh, Vec3f::Zero());
+    for (int y = 0; y < oh; ++y) {
+      for (int x = 0; x < ow; ++x) {
+        Vec3 acc = Vec3::Zero();
+        for (int i = 0; i < k; ++i) {
+          acc += psf_weights_[i] * horiz[static_cast<size_t>(y * s + i) * ow + x].cast<double>();
+        }
+        (*out)[static_cast<size_t>(y) * ow + x] = acc.cast<float>();
+      }
+    }
   }
 
   DynamicSet MakeDynamicSet(const SceneState& state, double frac) const {
@@ -705,7 +827,23 @@ class Renderer::Impl {
       const Vec3 d = cc.CenterRay(x, y);
       Hit h;
       TraceDynamic(set, mask, cc.center, d, &h);
-      if (h.prim >= 0) return ShadeHit(&set, h, cc.center, d);
+      if (h.prim >= 0) {
+        const int m = options_.texture_supersampling;
+        if (m <= 1 || !Textured(PrimOf(&set, h.prim), h)) return ShadeHit(&set, h, cc.center, d);
+        // Area integration over the pixel; the corners agree, so every ray meets the moving
+        // shape (a ray that misses it falls back to the static scene).
+        Vec3 rgb = Vec3::Zero();
+        for (int b = 0; b < m; ++b) {
+          for (int a = 0; a < m; ++a) {
+            const Vec3 ds = cc.camera.RayDirection(GridSample(x, y, a, b, m));
+            Hit hs;
+            TraceDynamic(set, mask, cc.center, ds, &hs);
+            if (hs.prim < 0) TraceStatic(cc.center, ds, cand, &hs);
+            rgb += ShadeHit(&set, hs, cc.center, ds);
+          }
+        }
+        return rgb / (m * m);
+      }
     }
     const int n = options_.supersampling;
     Vec3 rgb = Vec3::Zero();
@@ -733,7 +871,9 @@ class Renderer::Impl {
     std::vector<std::vector<std::vector<uint64_t>>> masks(cameras_.size());
     for (size_t k = 0; k < cameras_.size(); ++k) {
       const CameraCache& cc = cameras_[k];
-      const int type = options_.format == PixelFormat::kRgb8 ? CV_8UC3 : CV_8UC1;
+      const int type = options_.float_output                    ? CV_32FC1
+                       : options_.format == PixelFormat::kRgb8 ? CV_8UC3
+                                                               : CV_8UC1;
       if ((*images)[k].rows != cc.rows || (*images)[k].cols != cc.cols ||
           (*images)[k].type() != type) {
         (*images)[k].create(cc.rows, cc.cols, type);
@@ -747,6 +887,11 @@ class Renderer::Impl {
           if (!SphereRect(cc, set.group_center[g], set.group_radius[g], &x0, &y0, &x1, &y1)) {
             continue;
           }
+          // The PSF spreads a shape's light psf_margin_ px beyond its image.
+          x0 = std::max(0, x0 - psf_margin_);
+          y0 = std::max(0, y0 - psf_margin_);
+          x1 = std::min(cc.cols - 1, x1 + psf_margin_);
+          y1 = std::min(cc.rows - 1, y1 + psf_margin_);
           for (int ty = y0 / kTile; ty <= y1 / kTile; ++ty) {
             for (int tx = x0 / kTile; tx <= x1 / kTile; ++tx) {
               masks[k][s][ty * cc.tiles_x + tx] |= uint64_t{1} << g;
@@ -765,6 +910,40 @@ class Renderer::Impl {
       const CameraCache& cc = cameras_[k];
       cv::Mat& img = (*images)[k];
       std::vector<Vec3f> row(cc.cols);
+      if (options_.psf_sigma_px > 0.0) {
+        const int y0 = ty * kTile, y1 = std::min(cc.rows, y0 + kTile);
+        std::vector<Vec3f> band(static_cast<size_t>(cc.cols) * (y1 - y0));
+        for (int y = y0; y < y1; ++y) {
+          std::copy(cc.radiance.begin() + static_cast<size_t>(y) * cc.cols,
+                    cc.radiance.begin() + static_cast<size_t>(y + 1) * cc.cols,
+                    band.begin() + static_cast<size_t>(y - y0) * cc.cols);
+        }
+        std::vector<const DynamicSet*> set_ptrs;
+        for (const DynamicSet& d : sets) set_ptrs.push_back(&d);
+        std::vector<uint64_t> tile_masks(samples);
+        std::vector<Vec3f> out;
+        for (int tx = 0; tx < cc.tiles_x; ++tx) {
+          bool any = false;
+          for (int sm = 0; sm < samples; ++sm) {
+            tile_masks[sm] = masks[k][sm][ty * cc.tiles_x + tx];
+            any |= tile_masks[sm] != 0;
+          }
+          if (!any) continue;
+          const int x0 = tx * kTile, x1 = std::min(cc.cols, x0 + kTile);
+          PsfBlock(cc, set_ptrs, tile_masks, x0, y0, x1, y1, &out);
+          for (int y = y0; y < y1; ++y) {
+            std::copy(out.begin() + static_cast<size_t>(y - y0) * (x1 - x0),
+                      out.begin() + static_cast<size_t>(y - y0 + 1) * (x1 - x0),
+                      band.begin() + static_cast<size_t>(y - y0) * cc.cols + x0);
+          }
+        }
+        for (int y = y0; y < y1; ++y) {
+          std::copy(band.begin() + static_cast<size_t>(y - y0) * cc.cols,
+                    band.begin() + static_cast<size_t>(y - y0 + 1) * cc.cols, row.begin());
+          WriteRow(cc, k, frame_index, y, gain, row, &img);
+        }
+        return;
+      }
       // Corner winners of the tiles of this row (per tile, per time sample).
       std::vector<int> winners(static_cast<size_t>(cc.tiles_x) * samples * (kTile + 1) *
                                (kTile + 1));
@@ -825,6 +1004,20 @@ class Renderer::Impl {
       v = std::nearbyint(v);
       return static_cast<uint8_t>(std::clamp(v, 0.0f, 255.0f));
     };
+    if (options_.float_output) {  // Mono8 (Check): unrounded DN, same noise as the 8-bit path
+      float* out = img->ptr<float>(y);
+      for (int x = 0; x < cc.cols; ++x) {
+        const Vec3f& c = row[x];
+        const float signal = g * (0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2]);
+        float v = signal;
+        if (noisy) {
+          const int level = static_cast<int>(std::clamp(signal, 0.0f, 255.0f));
+          v += sigma_lut_[level] * noise_[(start + x) & mask];
+        }
+        out[x] = v;
+      }
+      return;
+    }
     uint8_t* out = img->ptr<uint8_t>(y);
     switch (options_.format) {
       case PixelFormat::kMono8:
@@ -876,6 +1069,8 @@ class Renderer::Impl {
   std::vector<CameraCache> cameras_;
   std::vector<float> noise_;
   float sigma_lut_[256];
+  std::vector<double> psf_weights_;  // PSF path: 1D weights of the fine samples of one pixel
+  int psf_margin_ = 0;               // PSF path: kernel support beyond the pixel, px
 };
 
 Renderer::Renderer(const Scene& scene, const Rig& rig, const RenderOptions& options)

@@ -11,7 +11,10 @@
 // Per frame only the moving groups (the target, each occluder) are cast, in the tiles their
 // bounding spheres reach, over the cached background. A pixel whose four corners see the same
 // region (shape and painted band/ring/square) is shaded from its centre ray; a pixel whose
-// corners disagree is supersampled n x n with exact rays. Then light level, exposure, sensor noise
+// corners disagree is supersampled n x n with exact rays; with texture_supersampling m > 1 a
+// pixel inside a textured surface is integrated over its area with m x m rays. With
+// psf_sigma_px > 0 instead every pixel integrates the scene over its box convolved with a
+// Gaussian (optical blur), from a regular grid of point samples and a separable filter. Then light level, exposure, sensor noise
 // (seeded) and the output format (Mono8, RGB8, BayerRG8).
 //
 // Shading: radiance = albedo (procedural noise texture where the material has one) x (ambient +
@@ -36,6 +39,30 @@ namespace collinear {
 struct RenderOptions {
   PixelFormat format = PixelFormat::kMono8;
   int supersampling = 4;        // n: n x n samples in pixels whose corners disagree (1..8)
+  // m: area integration of textured surfaces. A pixel whose corners agree and whose centre ray
+  // hits a noise-textured surface is the mean of m x m rays on a regular grid over the pixel
+  // (the box integral of the texture by the midpoint rule) instead of its centre ray (point
+  // sampling, which aliases the texture: a moved render is then not a shifted copy). 1 = point
+  // sampling, the default of the recorded datasets (1..8).
+  int texture_supersampling = 1;
+  // Mono8 only: write CV_32FC1 images of unrounded digital numbers (sensor noise still added,
+  // no 8-bit quantisation, no clamp at 255), so that tests can separate rendering from
+  // quantisation. false = CV_8U as the format says.
+  bool float_output = false;
+  // Optical point spread function: a Gaussian of this sigma, px (0 = off). When > 0 every pixel
+  // is the integral of the scene's radiance over its box convolved with the Gaussian (a lens's
+  // blur on a pixel of 100 % fill factor), computed from point samples on a regular grid of
+  // psf_samples x psf_samples per pixel over the kernel's support (+-(3 sigma + 1/2) px) and
+  // their weights (the box-Gaussian integral). This band-limits edges and textures before the
+  // pixel grid samples them, so that a moved render is a shifted copy of the first to far below
+  // 0.01 px; it replaces the supersampling and texture_supersampling paths. Costs about
+  // psf_samples^2 (1 + 6 sigma)^2 rays per pixel in the tiles a moving shape can reach (and once
+  // for the static background).
+  double psf_sigma_px = 0.0;
+  // Grid samples per pixel and axis for the PSF integral (2..8). The grid's own sampling error
+  // is of the order exp(-2 pi^2 (psf_samples sigma)^2): psf_samples sigma >= 2 makes it
+  // negligible even for step edges (2 suffices from sigma 1 px).
+  int psf_samples = 4;
   double exposure = 0.9;        // digital numbers per unit radiance / 255 (white 0.92 -> ~211 DN)
   double read_noise_dn = 1.5;   // sensor read noise sigma, DN; 0 with shot_noise 0 = clean
   double shot_noise_gain = 0.05;  // shot noise variance per DN of signal, DN

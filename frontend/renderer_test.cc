@@ -3,7 +3,9 @@
 // the camera model (what truth_2d.csv holds) on clean images.
 #include "frontend/renderer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -391,6 +393,92 @@ TEST(RendererTest, BadOptionsAreRefused) {
   EXPECT_FALSE(o.Check(&error));
   EXPECT_NE(error.find("supersampling"), std::string::npos);
   EXPECT_THROW(Renderer(scene, rig, o), InputError);
+}
+
+TEST(RendererTest, NewOptionsAreChecked) {
+  std::string error;
+  RenderOptions o;
+  o.texture_supersampling = 9;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("texture_supersampling"), std::string::npos);
+  o = RenderOptions();
+  o.psf_sigma_px = -0.1;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("psf_sigma_px"), std::string::npos);
+  o = RenderOptions();
+  o.psf_samples = 1;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("psf_samples"), std::string::npos);
+  o = RenderOptions();
+  o.float_output = true;
+  o.format = PixelFormat::kRgb8;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("float_output"), std::string::npos);
+}
+
+// The float output is the Mono8 image before rounding: rounding it gives the Mono8 image back,
+// and it does carry fractions.
+SceneState FirstMockup(const Scene& scene) {
+  SceneState state;
+  state.target = scene.mockup_positions.at(0);
+  state.target_end = state.target;
+  return state;
+}
+
+TEST(RendererTest, FloatOutputIsTheUnroundedMono8Image) {
+  const Scene scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
+  const Rig rig = OneCamera("room_rig.yaml", "CAM2");
+  const SceneState state = FirstMockup(scene);
+  RenderOptions f = Clean();
+  f.float_output = true;
+  std::vector<cv::Mat> mono, fl;
+  Renderer(scene, rig, Clean()).Render(state, 0, &mono);
+  Renderer(scene, rig, f).Render(state, 0, &fl);
+  ASSERT_EQ(fl[0].type(), CV_32FC1);
+  int bad = 0, fractional = 0;
+  for (int y = 0; y < fl[0].rows; ++y) {
+    for (int x = 0; x < fl[0].cols; ++x) {
+      const float v = fl[0].at<float>(y, x);
+      bad += std::abs(std::clamp(v, 0.0f, 255.0f) - mono[0].at<uint8_t>(y, x)) > 0.5f + 1e-3f;
+      fractional += std::abs(v - std::nearbyint(v)) > 0.05f;
+    }
+  }
+  EXPECT_EQ(bad, 0);
+  EXPECT_GT(fractional, fl[0].rows * fl[0].cols / 2);
+}
+
+// The lens blur (psf_sigma_px) integrates a normalised kernel: the mean grey level stays, while
+// the steepest step between neighbouring pixels drops to about that of a Gaussian-blurred edge
+// (contrast / (sqrt(2 pi) sigma') with sigma'^2 = sigma^2 + 1/12 for the pixel box: 0.38 of the
+// contrast at sigma 1), where the sharp render steps by nearly the full contrast.
+TEST(RendererTest, LensBlurKeepsTheMeanAndSoftensEdges) {
+  const Scene scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
+  const Rig rig = OneCamera("room_rig.yaml", "CAM2");
+  const SceneState state = FirstMockup(scene);
+  RenderOptions sharp = Clean(), blurred = Clean();
+  sharp.float_output = blurred.float_output = true;
+  blurred.psf_sigma_px = 1.0;
+  blurred.psf_samples = 2;
+  std::vector<cv::Mat> a, b;
+  Renderer(scene, rig, sharp).Render(state, 0, &a);
+  Renderer(scene, rig, blurred).Render(state, 0, &b);
+  ASSERT_EQ(b[0].type(), CV_32FC1);
+  EXPECT_NEAR(cv::mean(b[0])[0], cv::mean(a[0])[0], 0.003 * cv::mean(a[0])[0]);
+  auto steepest = [](const cv::Mat& m) {
+    float s = 0.0f;
+    for (int y = 0; y < m.rows; ++y) {
+      for (int x = 0; x + 1 < m.cols; ++x) {
+        s = std::max(s, std::abs(m.at<float>(y, x + 1) - m.at<float>(y, x)));
+      }
+    }
+    return s;
+  };
+  double lo, hi;
+  cv::minMaxLoc(a[0], &lo, &hi);
+  const float sa = steepest(a[0]), sb = steepest(b[0]);
+  std::printf("steepest step: sharp %.1f, blurred %.1f DN (image range %.1f..%.1f)\n", sa, sb, lo, hi);
+  EXPECT_GT(sa, 0.6 * (hi - lo));
+  EXPECT_LT(sb, 0.42 * (hi - lo));
 }
 
 }  // namespace
