@@ -5,10 +5,19 @@
 //    NOT MET on our renders (measured 2026-12-13, s3-geomcore: last-frame difference 0.71 / 0.04 /
 //    0.16 mm at every window): LK itself is 0.275 / 0.095 / 0.180 mm from the truth there and
 //    geometry 0.99 / 0.13 / 0.02 mm, so 0.01 mm agreement would need both within ~0.005 mm
-//    (~0.003 px in the images) of the truth. The photometric solvers reach 0.002 px on exactly
-//    warped images (estimation/photometric_window_test.cc) but ~0.03 px on rendered pairs, whose
-//    residual of 0.45 grey levels no 3D motion removes (renderer sampling; the affine patch warp
-//    changes neither number, so the patch warp is not the cause): the renderer is the limit.
+//    (~0.002 px of disparity: 1 mm in X, the depth, is 0.17 px) of the truth.
+//    s4-render4 found that the texture is not what limits it here: the tracked point is the
+//    marker's centre, a black/white saddle, and at the TRUE motion the marker patch's residual
+//    is 6 DN rms (20 DN max) between two renders, on lens-blurred float renders too
+//    (RenderOptions::psf_sigma_px 1.5, float_output), where the cover texture 6 cm away is
+//    consistent to 0.01-0.03 DN and recovered to 0.003-0.005 px (frontend/geometry_tracker_test).
+//    Re-rendered with the lens blur (collinear render --psf_sigma_px=1.5 --psf_samples=2) the
+//    last-frame difference is 0.16 / 0.04 / 0.18 mm and both trackers' errors move together
+//    (LK - truth -0.60 / 0.14 / -0.02 mm, geometry - truth -0.44 / 0.10 / 0.16 mm): the
+//    images of the marker are not a moved copy of each other to 0.1 px; why is not found yet.
+//    Neither the surface normal of the affine warp (--geometry_normal=truth), nor tracking
+//    against frame 0 without re-keys (--geometry_rekey_ratio=1000), nor 8 x 8 edge samples
+//    changes this by more than ~0.1 mm.
 //    The check stays at the 0.01 mm and fails honestly;
 //  - the room experiments (target partly occluded in one camera, low texture in one view, a
 //    light change, heavy lens distortion; 30 frames each): tracking from geometry at windows 2, 5
