@@ -174,6 +174,43 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
     // 8-bit rounding of these low-contrast images (the cover at ~60 DN): the quantisation floor.
     EXPECT_LT(px[1], 0.03) << GeometrySolverName(solver);
   }
+  // The marker's saddle (190 DN of contrast) in the same renders: moved in the cover plane so
+  // that its image in CAM4 moves by exactly one pixel along c, the new render is the old one
+  // shifted by one pixel (no interpolation involved): measured 0.011 DN rms over the 15 x 15
+  // patch (the default renderer: 6.2 DN, its jittered edge samples). At a sub-pixel motion the
+  // solvers' residual at the true motion is ~6 DN on this patch instead (Table 4.4's limit,
+  // benchmarks/README.md "Session 4: render4"): not the renders.
+  TargetPose pose;
+  pose.position = kStart;
+  pose.direction = kCover;
+  const Eigen::Matrix<double, 3, 2> plane = TargetFrame(pose).leftCols<2>();
+  PixelPoint p0;
+  ASSERT_EQ(stereo.cameras[0].ProjectToPixel(kStart, &p0), ProjectionStatus::kOk);
+  Eigen::Vector3d motion = Eigen::Vector3d::Zero();
+  for (int it = 0; it < 6; ++it) {  // Newton: the image of kStart + motion at p0 + (1, 0)
+    PixelPoint p1;
+    Eigen::Matrix<double, 2, 3> j;
+    ASSERT_EQ(ProjectPixelWithJacobian(stereo.cameras[0], kStart + motion, &p1, &j),
+              ProjectionStatus::kOk);
+    motion -= plane * (j * plane).inverse() * Eigen::Vector2d(p1.c - p0.c - 1.0, p1.r - p0.r);
+  }
+  const std::vector<cv::Mat> c = Render(renderer, kStart + motion, 2);
+  const int c0 = static_cast<int>(std::lround(p0.c)), r0 = static_cast<int>(std::lround(p0.r));
+  double sse = 0.0, range_lo = 1e9, range_hi = -1e9;
+  for (int dr = -7; dr <= 7; ++dr) {
+    for (int dc = -7; dc <= 7; ++dc) {
+      const double v = a[0].at<float>(r0 + dr, c0 + dc);
+      const double e = c[0].at<float>(r0 + dr, c0 + dc + 1) - v;
+      sse += e * e;
+      range_lo = std::min(range_lo, v);
+      range_hi = std::max(range_hi, v);
+    }
+  }
+  const double rms = std::sqrt(sse / 225.0);
+  std::printf("marker patch (range %.0f..%.0f DN) moved by 1 px: rms %.3f DN against the shifted "
+              "render\n", range_lo, range_hi, rms);
+  EXPECT_GT(range_hi - range_lo, 150.0);  // the saddle is in the patch
+  EXPECT_LT(rms, 0.05);
 }
 
 TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionOnDefaultRenders) {
