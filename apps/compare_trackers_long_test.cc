@@ -14,10 +14,10 @@
 //    Re-rendered with the lens blur (collinear render --psf_sigma_px=1.5 --psf_samples=2) the
 //    last-frame difference is 0.16 / 0.04 / 0.18 mm and both trackers' errors move together
 //    (LK - truth -0.60 / 0.14 / -0.02 mm, geometry - truth -0.44 / 0.10 / 0.16 mm): the
-//    renders are shift-consistent there (a 1 px image shift of the marker: 0.011 DN rms, and
-//    the solvers' own residual at that integer-pixel truth 0.014 DN), but at sub-pixel motions
-//    the solvers' residual at the truth is 6 DN (4 DN even with a 3 px PSF): the limit is the
-//    solvers' sub-pixel sampling of the high-contrast saddle, not the renderer; not found yet.
+//    lens-blurred renders still carry the edge error of the PSF integral, which point-samples
+//    the marker's sharp edges (first order in the sample spacing: a shift by half a sample
+//    leaves 4.6 DN rms on the saddle at 2 samples/px, 2.0 DN at 4; benchmarks/README.md
+//    "Session 4: render4"); area-averaged PSF samples would make it second order (not done).
 //    Neither the surface normal of the affine warp (--geometry_normal=truth), nor tracking
 //    against frame 0 without re-keys (--geometry_rekey_ratio=1000), nor 8 x 8 edge samples
 //    changes this by more than ~0.1 mm.

@@ -177,9 +177,11 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
   // The marker's saddle (190 DN of contrast) in the same renders: moved in the cover plane so
   // that its image in CAM4 moves by exactly one pixel along c, the new render is the old one
   // shifted by one pixel (no interpolation involved): measured 0.011 DN rms over the 15 x 15
-  // patch (the default renderer: 6.2 DN, its jittered edge samples). At a sub-pixel motion the
-  // solvers' residual at the true motion is ~6 DN on this patch instead (Table 4.4's limit,
-  // benchmarks/README.md "Session 4: render4"): not the renders.
+  // patch (the default renderer: 6.2 DN, its jittered edge samples). This holds for shifts by
+  // multiples of the PSF's sample spacing (1 / psf_samples px) only: the PSF integral point-
+  // samples the sharp edge, an O(spacing) error, so a 1/4 px shift leaves 4.6 DN rms (2
+  // samples/px; 2.0 DN at 4 samples/px with a 1/8 px shift) - Table 4.4's remaining limit on the
+  // marker (benchmarks/README.md "Session 4: render4"). The cover texture has no such edges.
   TargetPose pose;
   pose.position = kStart;
   pose.direction = kCover;

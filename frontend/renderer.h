@@ -59,9 +59,10 @@ struct RenderOptions {
   // psf_samples^2 (1 + 6 sigma)^2 rays per pixel in the tiles a moving shape can reach (and once
   // for the static background).
   double psf_sigma_px = 0.0;
-  // Grid samples per pixel and axis for the PSF integral (2..8). The grid's own sampling error
-  // is of the order exp(-2 pi^2 (psf_samples sigma)^2): psf_samples sigma >= 2 makes it
-  // negligible even for step edges (2 suffices from sigma 1 px).
+  // Grid samples per pixel and axis for the PSF integral (2..8). On smooth radiance (textures)
+  // the grid's error is negligible from psf_samples sigma >= 2; at a sharp edge it is first
+  // order in the spacing (the edge is point-sampled): for a 190 DN edge and sigma 1.5 px, up to
+  // ~4.6 DN at 2 samples/px and ~2 DN at 4 when the edge sits half-way between samples.
   int psf_samples = 4;
   double exposure = 0.9;        // digital numbers per unit radiance / 255 (white 0.92 -> ~211 DN)
   double read_noise_dn = 1.5;   // sensor read noise sigma, DN; 0 with shot_noise 0 = clean
