@@ -1,6 +1,7 @@
 // Tracking from geometry against rendered truth (configs/scenes/stereo.yaml, the textured book
 // with its marker, rendered in-process by frontend/renderer.h): recovery of a known 3D motion by
-// both solvers (to 0.08 px-equivalent, see kRenderedTolerancePx for why not 0.01), with a camera
+// both solvers (to 0.08 px-equivalent on the default renders, see kRenderedTolerancePx; to 0.01
+// px-equivalent on lens-blurred float renders, see kLensBlurSigmaPx), with a camera
 // missing, with heavy lens distortion, the
 // one-camera rank deficiency, and the sliding window against the batch solve of the same frames.
 //
@@ -117,7 +118,104 @@ const Eigen::Vector3d kMotion(0.0012, -0.0042, 0.0029);
 // estimation/photometric_window_test.cc shows the solvers themselves at 1e-4 px and below.
 constexpr double kRenderedTolerancePx = 0.08;
 
-TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01Px) {
+// Issue 6 §3: recovery of a known 3D motion from a rendered image pair to 0.01 px-equivalent.
+// The default renders above stop at 0.03 px because the book cover's value-noise texture (1 cm
+// cells, a finer octave at 3.7 mm = 2.1 px at 2.3 m) reaches the pixel grid's Nyquist limit:
+// point sampling (0.035 px) or the pixel's area integral (RenderOptions::texture_supersampling 4:
+// 0.031 px) alias it, so no interpolating image model can shift one render onto the next. A lens
+// band-limits the image before the pixels sample it; rendered so (RenderOptions::psf_sigma_px,
+// the pixel box convolved with a Gaussian PSF) the pair is consistent. Measured on this pair
+// (float images), LESS / Ceres: sigma 0.7 px 0.015 / 0.018 px, 1.0 px 0.008 / 0.011 px,
+// 1.5 px 0.003 / 0.005 px. Float output removes the 8-bit quantisation, which is then the floor
+// (printed below, and bounded so that a regression shows).
+constexpr double kLensBlurSigmaPx = 1.5;
+TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRenders) {
+  Scenes& s = Shared();
+  const Rig stereo = Subset(s.three, {0, 1});
+  RenderOptions o = Clean();
+  o.psf_sigma_px = kLensBlurSigmaPx;
+  o.psf_samples = 2;  // 2 samples per px: sigma / 3 apart, far below the PSF's scale
+  o.float_output = true;
+  Renderer renderer(s.scene, stereo, o);
+  const std::vector<cv::Mat> a = Render(renderer, kStart, 0);
+  const std::vector<cv::Mat> b = Render(renderer, kStart + kMotion, 1);
+  ASSERT_EQ(a[0].type(), CV_32FC1);
+  // The same images as 8-bit digital numbers: what the Mono8 path writes (round, clamp).
+  std::vector<cv::Mat> a8(2), b8(2);
+  for (int c = 0; c < 2; ++c) {
+    a[c].convertTo(a8[c], CV_8U);
+    b[c].convertTo(b8[c], CV_8U);
+  }
+  const Eigen::Vector3d x0 = CoverPoint(kStart), x1 = CoverPoint(kStart + kMotion);
+  std::printf("motion %.2f px-equivalent\n", ErrorPx(stereo, x0, x1));
+  for (auto solver : {GeometryTrackerOptions::Solver::kLess, GeometryTrackerOptions::Solver::kCeres}) {
+    double px[2];
+    for (int eight = 0; eight < 2; ++eight) {
+      GeometryTracker tracker(stereo, Options(solver));
+      tracker.Start(eight ? a8 : a, x0, 0);
+      const GeometryStep step = tracker.Track(eight ? b8 : b, 100000000);
+      ASSERT_TRUE(step.ok) << GeometrySolverName(solver) << ": " << step.why;
+      px[eight] = ErrorPx(stereo, x1, step.X);
+      std::printf("%s, PSF sigma %.1f px, %s images: error %.4f px-equivalent (%.4f mm), rms %.3f "
+                  "%.3f grey levels\n",
+                  GeometrySolverName(solver), kLensBlurSigmaPx, eight ? "8-bit" : "float", px[eight],
+                  1e3 * (step.X - x1).norm(), step.photometric_rms[0], step.photometric_rms[1]);
+      if (!eight) {
+        for (int c = 0; c < 2; ++c) {
+          ASSERT_TRUE(step.pixels[c].has_value());
+          PixelPoint truth;
+          ASSERT_EQ(stereo.cameras[c].ProjectToPixel(x1, &truth), ProjectionStatus::kOk);
+          EXPECT_LT(std::hypot(step.pixels[c]->c - truth.c, step.pixels[c]->r - truth.r), 0.01)
+              << GeometrySolverName(solver) << " camera " << c;
+        }
+      }
+    }
+    EXPECT_LT(px[0], 0.01) << GeometrySolverName(solver);
+    // 8-bit rounding of these low-contrast images (the cover at ~60 DN): the quantisation floor.
+    EXPECT_LT(px[1], 0.03) << GeometrySolverName(solver);
+  }
+  // The marker's saddle (190 DN of contrast) in the same renders: moved in the cover plane so
+  // that its image in CAM4 moves by exactly one pixel along c, the new render is the old one
+  // shifted by one pixel (no interpolation involved): measured 0.011 DN rms over the 15 x 15
+  // patch (the default renderer: 6.2 DN, its jittered edge samples). This holds for shifts by
+  // multiples of the PSF's sample spacing (1 / psf_samples px) only: the PSF integral point-
+  // samples the sharp edge, an O(spacing) error, so a 1/4 px shift leaves 4.6 DN rms (2
+  // samples/px; 2.0 DN at 4 samples/px with a 1/8 px shift) - Table 4.4's remaining limit on the
+  // marker (benchmarks/README.md "Session 4: render4"). The cover texture has no such edges.
+  TargetPose pose;
+  pose.position = kStart;
+  pose.direction = kCover;
+  const Eigen::Matrix<double, 3, 2> plane = TargetFrame(pose).leftCols<2>();
+  PixelPoint p0;
+  ASSERT_EQ(stereo.cameras[0].ProjectToPixel(kStart, &p0), ProjectionStatus::kOk);
+  Eigen::Vector3d motion = Eigen::Vector3d::Zero();
+  for (int it = 0; it < 6; ++it) {  // Newton: the image of kStart + motion at p0 + (1, 0)
+    PixelPoint p1;
+    Eigen::Matrix<double, 2, 3> j;
+    ASSERT_EQ(ProjectPixelWithJacobian(stereo.cameras[0], kStart + motion, &p1, &j),
+              ProjectionStatus::kOk);
+    motion -= plane * (j * plane).inverse() * Eigen::Vector2d(p1.c - p0.c - 1.0, p1.r - p0.r);
+  }
+  const std::vector<cv::Mat> c = Render(renderer, kStart + motion, 2);
+  const int c0 = static_cast<int>(std::lround(p0.c)), r0 = static_cast<int>(std::lround(p0.r));
+  double sse = 0.0, range_lo = 1e9, range_hi = -1e9;
+  for (int dr = -7; dr <= 7; ++dr) {
+    for (int dc = -7; dc <= 7; ++dc) {
+      const double v = a[0].at<float>(r0 + dr, c0 + dc);
+      const double e = c[0].at<float>(r0 + dr, c0 + dc + 1) - v;
+      sse += e * e;
+      range_lo = std::min(range_lo, v);
+      range_hi = std::max(range_hi, v);
+    }
+  }
+  const double rms = std::sqrt(sse / 225.0);
+  std::printf("marker patch (range %.0f..%.0f DN) moved by 1 px: rms %.3f DN against the shifted "
+              "render\n", range_lo, range_hi, rms);
+  EXPECT_GT(range_hi - range_lo, 150.0);  // the saddle is in the patch
+  EXPECT_LT(rms, 0.05);
+}
+
+TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionOnDefaultRenders) {
   Scenes& s = Shared();
   const std::vector<cv::Mat> a = Render(s.renderer, kStart, 0);
   const std::vector<cv::Mat> b = Render(s.renderer, kStart + kMotion, 1);
