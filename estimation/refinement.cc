@@ -150,6 +150,24 @@ RefinementResult RefineMatches(const Rig& rig,
                                const std::optional<Eigen::Vector3d>& previous,
                                const ResearchFunction& research,
                                const RefinementOptions& options) {
+  ResearchBatchFunction batch;
+  if (research) {
+    batch = [&research](const std::vector<ResearchRequest>& requests,
+                        std::vector<std::optional<CameraMatch>>* found) {
+      for (size_t i = 0; i < requests.size(); ++i) {
+        CameraMatch m;
+        if (research(requests[i].camera, requests[i].predicted, &m)) (*found)[i] = m;
+      }
+    };
+  }
+  return RefineMatchesBatched(rig, matches, previous, batch, options);
+}
+
+RefinementResult RefineMatchesBatched(const Rig& rig,
+                                      const std::vector<CameraMatch>& matches,
+                                      const std::optional<Eigen::Vector3d>& previous,
+                                      const ResearchBatchFunction& research,
+                                      const RefinementOptions& options) {
   std::string error;
   if (!options.Check(&error)) throw InputError("", 0, "refinement options", error);
   const int num_cameras = static_cast<int>(rig.cameras.size());
@@ -191,6 +209,7 @@ RefinementResult RefineMatches(const Rig& rig,
   auto research_near = [&](const Eigen::Vector3d& point, const std::vector<int>& skip_cameras,
                            MatchClass cls) {
     if (!research) return;
+    std::vector<ResearchRequest> requests;  // in camera order
     for (int c = 0; c < num_cameras; ++c) {
       if (std::find(skip_cameras.begin(), skip_cameras.end(), c) != skip_cameras.end()) continue;
       PixelPoint predicted;
@@ -199,8 +218,15 @@ RefinementResult RefineMatches(const Rig& rig,
         continue;
       }
       out.cameras[c].predicted = predicted;
-      CameraMatch found;
-      if (!research(c, predicted, &found) || found.score < options.min_research_score) continue;
+      requests.push_back({c, predicted});
+    }
+    if (requests.empty()) return;
+    std::vector<std::optional<CameraMatch>> results(requests.size());
+    research(requests, &results);
+    for (size_t i = 0; i < requests.size(); ++i) {
+      if (!results[i] || results[i]->score < options.min_research_score) continue;
+      CameraMatch found = *results[i];
+      const int c = requests[i].camera;
       found.camera = c;
       refined.push_back(static_cast<int>(pool.size()));
       pool.push_back(found);

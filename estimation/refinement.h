@@ -74,6 +74,18 @@ struct RefinementOptions {
 using ResearchFunction =
     std::function<bool(int camera, const PixelPoint& predicted, CameraMatch* found)>;
 
+// One re-search of a batch: the camera and the projection to search near (px).
+struct ResearchRequest {
+  int camera = -1;
+  PixelPoint predicted;
+};
+// The re-searches of one refinement step together (each camera at most once), so that the
+// frontend may run them in parallel: fills (*found)[i] (sized like requests, all empty on entry)
+// when request i's camera found the target. The refinement consumes the results in camera order,
+// so the result does not depend on the order or the threads they ran in.
+using ResearchBatchFunction = std::function<void(const std::vector<ResearchRequest>& requests,
+                                                 std::vector<std::optional<CameraMatch>>* found)>;
+
 struct CameraRefinement {
   MatchClass match_class = MatchClass::kNone;
   bool used = false;                         // in the final adjustment
@@ -101,6 +113,14 @@ RefinementResult RefineMatches(const Rig& rig,
                                const std::optional<Eigen::Vector3d>& previous,
                                const ResearchFunction& research,
                                const RefinementOptions& options);
+
+// The same with the re-searches of a step handed over as one batch (research may be empty).
+// RefineMatches is this with `research` called request by request, in camera order.
+RefinementResult RefineMatchesBatched(const Rig& rig,
+                                      const std::vector<CameraMatch>& matches,
+                                      const std::optional<Eigen::Vector3d>& previous,
+                                      const ResearchBatchFunction& research,
+                                      const RefinementOptions& options);
 
 }  // namespace collinear
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
+#include <exception>
 #include <mutex>
 #include <cstdio>
 #include <ctime>
@@ -215,50 +216,37 @@ Tracker::~Tracker() {
   }
 }
 
-double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
-                            const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs) {
-  // The measurements to make, taken one by one (next) by whichever thread is free: the tracker's
-  // own thread, already running, and the cameras' workers, idle until the next set (a camera
-  // measured here answered this set, so its worker's queue is empty). On a loaded machine a
-  // worker's wake-up costs milliseconds: the tracker does not wait idle for it. Each camera's
-  // MeasureDrill runs once, on one thread, reading only its own stage's frame and buffers, so the
-  // results do not depend on which thread made them (tested against the serial path). The state
-  // is shared with the workers' tasks, which may run after this returned (and then find nothing
-  // left to take).
+void Tracker::ShareOut(const std::vector<int>& cameras, bool on_workers,
+                       const std::function<void(size_t i, bool on_worker)>& task) {
+  // The tasks, taken one by one (next) by whichever thread is free: the tracker's own thread,
+  // already running, and the cameras' workers, idle until the next set (a camera whose stage
+  // is asked here answered this set, so its worker's queue is empty). On a loaded machine a
+  // worker's wake-up costs milliseconds: the tracker does not wait idle for it. Each task runs
+  // once, on one thread, so the results do not depend on which thread made them (tested against
+  // the serial path). The state is shared with the workers' helpers, which may run after this
+  // returned (and then find nothing left to take, never calling `task`, whose captures may be
+  // gone by then).
   struct Shared {
-    std::vector<int> cameras;
-    Eigen::Vector3d centre, axis;
-    std::vector<DrillJob> results;
+    std::function<void(size_t, bool)> task;
+    size_t count = 0;
     std::atomic<size_t> next{0};
     std::mutex mutex;
     std::condition_variable all_done;
     size_t done = 0;
   };
+  if (cameras.empty()) return;
   auto shared = std::make_shared<Shared>();
-  shared->cameras = cameras;
-  shared->centre = centre;
-  shared->axis = axis;
-  shared->results.resize(cameras.size());
-  // Takes and makes measurements until none is left.
+  shared->task = task;
+  shared->count = cameras.size();
   const std::thread::id tracker_thread = std::this_thread::get_id();
-  auto work = [this, tracker_thread](Shared* sh) {
-    for (size_t i = sh->next++; i < sh->cameras.size(); i = sh->next++) {
-      DrillJob& job = sh->results[i];
-      job.on_worker = std::this_thread::get_id() != tracker_thread;
-      const double cpu0_ms = ThreadCpuMs();
-      try {
-        job.ok = workers_[sh->cameras[i]].processor->MeasureDrill(sh->centre, sh->axis,
-                                                                   &job.observation, &job.why);
-      } catch (const std::exception& e) {
-        job.ok = false;
-        job.why = e.what();
-      }
-      job.cpu_ms = ThreadCpuMs() - cpu0_ms;
+  auto work = [tracker_thread](Shared* sh) {
+    for (size_t i = sh->next++; i < sh->count; i = sh->next++) {
+      sh->task(i, std::this_thread::get_id() != tracker_thread);
       std::lock_guard<std::mutex> lock(sh->mutex);
-      if (++sh->done == sh->cameras.size()) sh->all_done.notify_all();
+      if (++sh->done == sh->count) sh->all_done.notify_all();
     }
   };
-  if (options_.drill_on_workers) {
+  if (on_workers) {
     // One helper per camera but the last (the tracker's thread is the last one's), on a worker
     // whose queue is empty: one that has not even started an earlier set's helper is not
     // getting a core now, and a push must not block the tracker. (Only this thread pushes.)
@@ -271,14 +259,31 @@ double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vect
     }
   }
   work(shared.get());
-  {
-    std::unique_lock<std::mutex> lock(shared->mutex);
-    shared->all_done.wait(lock, [&] { return shared->done == shared->cameras.size(); });
-  }
+  std::unique_lock<std::mutex> lock(shared->mutex);
+  shared->all_done.wait(lock, [&] { return shared->done == shared->count; });
+}
+
+double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
+                            const Eigen::Vector3d& axis, std::vector<DrillJob>* jobs) {
+  // Each camera's MeasureDrill reads only its own stage's frame and buffers.
+  std::vector<DrillJob> results(cameras.size());
+  ShareOut(cameras, options_.drill_on_workers, [&](size_t i, bool on_worker) {
+    DrillJob& job = results[i];
+    job.on_worker = on_worker;
+    const double cpu0_ms = ThreadCpuMs();
+    try {
+      job.ok = workers_[cameras[i]].processor->MeasureDrill(centre, axis, &job.observation,
+                                                            &job.why);
+    } catch (const std::exception& e) {
+      job.ok = false;
+      job.why = e.what();
+    }
+    job.cpu_ms = ThreadCpuMs() - cpu0_ms;
+  });
   double workers_cpu_ms = 0.0;
   for (size_t i = 0; i < cameras.size(); ++i) {
     DrillJob& job = (*jobs)[cameras[i]];
-    job = std::move(shared->results[i]);
+    job = std::move(results[i]);
     timer_.Add("drill cpu", job.cpu_ms);
     if (job.on_worker) workers_cpu_ms += job.cpu_ms;
   }
@@ -427,17 +432,49 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   }
   double research_ms = 0.0;
   bool researched = false;
-  const ResearchFunction research = [&](int camera, const PixelPoint& predicted,
-                                        CameraMatch* found) {
-    if (!answered[camera]) return false;
+  // The re-searches of a refinement step, of the cameras that answered this set, in parallel
+  // (research_on_workers): each camera's Research reads only its own stage's frame and buffers.
+  // The refinement consumes the results in camera order.
+  const ResearchBatchFunction research = [&](const std::vector<ResearchRequest>& requests,
+                                             std::vector<std::optional<CameraMatch>>* found) {
+    std::vector<size_t> asked;  // indices into requests
+    std::vector<int> cameras;
+    for (size_t i = 0; i < requests.size(); ++i) {
+      if (!answered[requests[i].camera]) continue;
+      asked.push_back(i);
+      cameras.push_back(requests[i].camera);
+    }
+    if (asked.empty()) return;
     const Clock::time_point tr = Clock::now();
-    const bool ok = workers_[camera].processor->Research(predicted, found);
+    std::vector<std::exception_ptr> errors(asked.size());
+    double workers_cpu_ms = 0.0;  // the workers' share, for the set's CPU time
+    std::mutex cpu_mutex;
+    ShareOut(cameras, options_.research_on_workers, [&](size_t j, bool on_worker) {
+      const double rcpu0_ms = ThreadCpuMs();
+      try {
+        CameraMatch m;
+        if (workers_[cameras[j]].processor->Research(requests[asked[j]].predicted, &m)) {
+          (*found)[asked[j]] = m;
+        }
+      } catch (...) {
+        errors[j] = std::current_exception();
+      }
+      if (on_worker) {
+        const double ms = ThreadCpuMs() - rcpu0_ms;
+        std::lock_guard<std::mutex> lock(cpu_mutex);
+        workers_cpu_ms += ms;
+      }
+    });
     research_ms += MsSince(tr);
+    cameras_cpu_ms += workers_cpu_ms;
     researched = true;
-    return ok;
+    // As the serial path would: the first camera's error, after every task finished.
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
   };
   const RefinementResult refined =
-      RefineMatches(rig_, chosen, previous_, research, options_.refinement);
+      RefineMatchesBatched(rig_, chosen, previous_, research, options_.refinement);
   timer_.Add("refinement", MsSince(t1));
   // The re-searches inside the refinement (part of it), in the sets that had any.
   if (researched) timer_.Add("research", research_ms);

@@ -194,6 +194,11 @@ struct TrackerOptions {
   // and the next set); false, one after another on the tracker's thread (the reference: the same
   // results, tested).
   bool drill_on_workers = true;
+  // The same for the refinement's re-searches (CameraProcessor::Research) of one step: all the
+  // cameras' re-searches of a step run in parallel on the tracker's thread and the cameras'
+  // workers (true), or one after another on the tracker's thread (false, the reference: the same
+  // results, tested).
+  bool research_on_workers = true;
   // With camera_timeout_ms == 0 (waiting for every camera anyway): the tracker's thread, rather
   // than wait idle for the cameras' workers to wake up, runs the Process of the cameras whose
   // workers have not started theirs (the same results, tested). Not with a camera timeout: there
@@ -254,6 +259,12 @@ class Tracker {
     double cpu_ms = 0.0;
     bool on_worker = false;  // made on a camera's worker, not the tracker's thread
   };
+  // Runs task(i, on_worker) once for every i < cameras.size(), each on one thread: this one and
+  // (when on_workers) the idle workers of cameras[0..size-2], each taking the next i left, and
+  // returns when all ran. on_worker: the task ran on a camera's worker, not this thread. A task
+  // for camera cameras[i] must touch only that camera's stage (or its own i's data).
+  void ShareOut(const std::vector<int>& cameras, bool on_workers,
+                const std::function<void(size_t i, bool on_worker)>& task);
   // MeasureDrill of every camera in `cameras` from the same guess, on this thread and (when
   // options_.drill_on_workers) the cameras' workers, into jobs[k] for each k in `cameras`.
   // Returns the CPU time the workers spent on them, ms.

@@ -78,7 +78,12 @@ Room RenderRoom(int first, int count) {
 }
 
 // The room's stages and tracker options as `collinear track` makes them from its defaults.
-std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool help_cameras) {
+// research_on_workers: the refinement's re-searches of a step in parallel; good_score: the
+// refinement's (0.8, its default and bench_tracker's, re-searches the cameras whose NCC is
+// 0.6-0.8); *research_sets: the sets that re-searched.
+std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool help_cameras,
+                                   bool research_on_workers, double good_score = 0.6,
+                                   int* research_sets = nullptr) {
   BwbProcessorOptions p;
   TemplateBankOptions& bank = p.frontend.detector.templates;
   bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
@@ -97,12 +102,18 @@ std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool he
   opt.drill.geometry.bit_length_m = w.scene.drill.bit_length_m;
   opt.camera_timeout_ms = 0.0;
   opt.refinement.max_sigma0_px = 5.0;
-  opt.refinement.good_score = 0.6;
+  opt.refinement.good_score = good_score;
   opt.drill_on_workers = drill_on_workers;
   opt.help_cameras = help_cameras;
+  opt.research_on_workers = research_on_workers;
   Tracker tracker(w.rig, std::move(stages), opt);
   std::vector<TrackRecord> out;
   for (const FrameSet& set : w.sets) out.push_back(tracker.Process(set));
+  if (research_sets) {
+    const auto& samples = tracker.timer().samples();
+    const auto it = samples.find("research");
+    *research_sets = it == samples.end() ? 0 : static_cast<int>(it->second.size());
+  }
   return out;
 }
 
@@ -152,18 +163,37 @@ TEST(TrackerScheduling, TheThreadsTheWorkRunsOnDoNotChangeTheRecords) {
   const Room w = RenderRoom(635, 6);
   // The reference: every Process on its camera's worker, the drill measurements one after
   // another on the tracker's thread.
-  const std::vector<TrackRecord> serial = TrackRoom(w, false, false);
+  const std::vector<TrackRecord> serial = TrackRoom(w, false, false, false);
   {
     SCOPED_TRACE("drill measurements on the tracker's and the workers' threads");
-    const auto [drill_fixes, measured] = ExpectSameRecords(w, serial, TrackRoom(w, true, false));
+    const auto [drill_fixes, measured] =
+        ExpectSameRecords(w, serial, TrackRoom(w, true, false, false));
     // Not vacuous: the drill path ran, with several cameras measured per set.
     EXPECT_GE(drill_fixes, 5);
     EXPECT_GE(measured, 3 * drill_fixes);
   }
   {
     SCOPED_TRACE("and the tracker's thread running cameras' Process (help_cameras)");
-    ExpectSameRecords(w, serial, TrackRoom(w, true, true));
+    ExpectSameRecords(w, serial, TrackRoom(w, true, true, false));
   }
+  {
+    SCOPED_TRACE("and the refinement's re-searches in parallel (research_on_workers)");
+    ExpectSameRecords(w, serial, TrackRoom(w, true, true, true));
+  }
+}
+
+TEST(TrackerScheduling, ParallelReSearchesDoNotChangeTheRecords) {
+  // With the refinement's default good_score (0.8) the room's NCC scores of 0.6-0.8 send
+  // cameras to re-search (bench_tracker: a fifth of the sets); the re-searches of a step run
+  // in parallel on the tracker's and the cameras' threads, the records stay bit-identical.
+  const Room w = RenderRoom(635, 6);
+  int serial_sets = 0, parallel_sets = 0;
+  const std::vector<TrackRecord> serial = TrackRoom(w, false, false, false, 0.8, &serial_sets);
+  const std::vector<TrackRecord> parallel = TrackRoom(w, true, true, true, 0.8, &parallel_sets);
+  ExpectSameRecords(w, serial, parallel);
+  // Not vacuous: sets re-searched, the same ones on both paths.
+  EXPECT_GE(serial_sets, 2);
+  EXPECT_EQ(serial_sets, parallel_sets);
 }
 
 // ---- Where MeasureDrill runs: a stand-in stage recording its threads -----------------------
