@@ -873,6 +873,8 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       timer_.Add("tip", MsSince(t2));
     }
   }
+  // Each answered camera's verdict (CameraProcessor::Feedback), given after the loop.
+  std::vector<std::optional<CameraRefinement>> feedback(n);
   for (int k = 0; k < n; ++k) {
     const CameraRefinement& cr = ref.cameras[k];
     CameraTrackState& cs = rec.cameras[k];
@@ -934,7 +936,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     cs.drill = drill_status[k];
     if (!answered[k]) continue;
     if (send_back[k]) {
-      workers_[k].processor->Feedback(CameraRefinement());
+      feedback[k] = CameraRefinement();
       continue;
     }
     if (drill && drill_status[k].rfind("used", 0) == 0) {
@@ -947,11 +949,32 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         CameraRefinement anchored = cr;
         anchored.used = true;
         anchored.pixel = p;
-        workers_[k].processor->Feedback(anchored);
+        feedback[k] = anchored;
         continue;
       }
     }
-    workers_[k].processor->Feedback(cr);
+    feedback[k] = cr;
+  }
+  {
+    // A camera left in detection whose refined point is not one of its candidates (a re-found
+    // match) picks its template by verifying every rotation there (CameraFrontend::SetRefined,
+    // ~2 ms): in parallel like the re-searches (research_on_workers). Each Feedback touches
+    // only its own stage.
+    std::vector<int> cameras;
+    for (int k = 0; k < n; ++k) {
+      if (feedback[k]) cameras.push_back(k);
+    }
+    std::vector<std::exception_ptr> errors(cameras.size());
+    ShareOut(cameras, options_.research_on_workers, [&](size_t j, bool) {
+      try {
+        workers_[cameras[j]].processor->Feedback(*feedback[cameras[j]]);
+      } catch (...) {
+        errors[j] = std::current_exception();
+      }
+    });
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
   }
   rec.drill_measured = drill_measured;
   if (drill) {

@@ -65,10 +65,11 @@ class CameraProcessor {
   // Runs on the camera's worker thread.
   virtual CameraOutput Process(const Frame& frame, const CameraHint& hint) = 0;
   // A small-window search near `predicted` in the frame last processed (refinement step 3/4).
-  // Runs on the tracker's thread after Process returned.
+  // Runs after Process returned, on the tracker's thread or another camera's worker
+  // (TrackerOptions::research_on_workers), never at the same time as another call of this stage.
   virtual bool Research(const PixelPoint& predicted, CameraMatch* found) = 0;
   // The refinement's verdict for this camera: the state for the next frame (tracking from the
-  // final pixel when there is one, else detection).
+  // final pixel when there is one, else detection). Runs like Research.
   virtual void Feedback(const CameraRefinement& refinement) = 0;
   // The model-based measurement of the drill (frontend/drill_measure.h) in the frame last
   // processed, from a 3D guess of the BWB centre and the unit axis (body -> bit), m. False with
@@ -194,10 +195,11 @@ struct TrackerOptions {
   // and the next set); false, one after another on the tracker's thread (the reference: the same
   // results, tested).
   bool drill_on_workers = true;
-  // The same for the refinement's re-searches (CameraProcessor::Research) of one step: all the
-  // cameras' re-searches of a step run in parallel on the tracker's thread and the cameras'
-  // workers (true), or one after another on the tracker's thread (false, the reference: the same
-  // results, tested).
+  // The same for the refinement's re-searches (CameraProcessor::Research) of one step and for
+  // the cameras' verdicts (CameraProcessor::Feedback) at the end of a set: each group runs in
+  // parallel on the tracker's thread and the cameras' workers (true), or one after another on
+  // the tracker's thread (false, the reference: the same results, tested). Both were the long
+  // sets' tail in bench_tracker's tracking mode (benchmarks/README.md, Session 4: p99).
   bool research_on_workers = true;
   // With camera_timeout_ms == 0 (waiting for every camera anyway): the tracker's thread, rather
   // than wait idle for the cameras' workers to wake up, runs the Process of the cameras whose
