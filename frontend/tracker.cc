@@ -958,14 +958,15 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   {
     // A camera left in detection whose refined point is not one of its candidates (a re-found
     // match) picks its template by verifying every rotation there (CameraFrontend::SetRefined,
-    // ~2 ms): in parallel like the re-searches (research_on_workers). Each Feedback touches
-    // only its own stage.
+    // ~2 ms): in parallel like the re-searches (research_on_workers), in the sets that
+    // re-searched (elsewhere each Feedback takes microseconds and waking the workers would cost
+    // more: measured, the median latency rose 1-3 ms). Each Feedback touches only its own stage.
     std::vector<int> cameras;
     for (int k = 0; k < n; ++k) {
       if (feedback[k]) cameras.push_back(k);
     }
     std::vector<std::exception_ptr> errors(cameras.size());
-    ShareOut(cameras, options_.research_on_workers, [&](size_t j, bool) {
+    ShareOut(cameras, options_.research_on_workers && researched, [&](size_t j, bool) {
       try {
         workers_[cameras[j]].processor->Feedback(*feedback[cameras[j]]);
       } catch (...) {
