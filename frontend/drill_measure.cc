@@ -400,7 +400,7 @@ bool FitLine(std::vector<AxisPoint>* points, Vec2* m, Vec2* u, double* rms) {
 struct EllipseFit {
   bool ok = false;
   std::vector<double> e0, sigma_e0;
-  double beta = 0, gamma = 0, sigma_gamma = 0, rms = 0;
+  double beta = 0, gamma = 0, sigma_beta = 0, sigma_gamma = 0, rms = 0;
 };
 
 EllipseFit FitEllipse(const std::vector<std::vector<double>>& x,       // [edge][lateral], NaN =
@@ -446,9 +446,38 @@ EllipseFit FitEllipse(const std::vector<std::vector<double>>& x,       // [edge]
   }
   fit.beta = sol(ne);
   fit.gamma = sol(ne + 1);
+  fit.sigma_beta = std::sqrt(cov(ne, ne));
   fit.sigma_gamma = std::sqrt(cov(ne + 1, ne + 1));
   fit.rms = std::sqrt(res.squaredNorm() / n);
   return fit;
+}
+
+// The slope dx/dl (px along ud per px along nd = Perp(ud), distorted pixels) that a stripe
+// edge's tangent has where the imaged axis crosses it, at the chuck's pixel cd, when the imaged
+// axis through cd with direction ud is the true one: the plane through the perspective centre and
+// the axis is the view's plane of symmetry, so the circle's tangent at its crossing with that
+// plane is along the plane's normal, and its image is the normal's image at cd. ~0, but not 0
+// off the optical axis (the central projection of the plane across the ray is not conformal)
+// and with the lens' distortion. False when a ray or projection fails.
+bool ExpectedEdgeSlope(const Camera& camera, const LensMap& lens, const Vec2& p0_ideal,
+                       const Vec2& u_ideal, const Vec2& cd, const Vec2& ud, double* slope) {
+  Vec2 far;
+  if (!lens.ToDistorted(p0_ideal + 20.0 * u_ideal, &far)) return false;
+  const Eigen::Vector3d r1 = camera.RayDirection(PixelPoint{cd.x(), cd.y()}).normalized();
+  const Eigen::Vector3d r2 = camera.RayDirection(PixelPoint{far.x(), far.y()}).normalized();
+  const Eigen::Vector3d normal = r1.cross(r2);
+  if (!(normal.norm() > 1e-12)) return false;
+  const Eigen::Vector3d P = camera.center() + r1;
+  PixelPoint a, b;
+  if (camera.ProjectToPixel(P, &a) != ProjectionStatus::kOk ||
+      camera.ProjectToPixel(P + 1e-4 * normal.normalized(), &b) != ProjectionStatus::kOk) {
+    return false;
+  }
+  const Vec2 t(b.c - a.c, b.r - a.r);
+  const double across = t.dot(Perp(ud));
+  if (!(std::abs(across) > 1e-12)) return false;
+  *slope = t.dot(ud) / across;
+  return true;
 }
 
 bool Fail(std::string* why, const std::string& message) {
@@ -492,6 +521,10 @@ bool DrillMeasureOptions::Check(std::string* error) const {
   if (!(axis_sigma_floor_px > 0)) return bad("axis_sigma_floor_px", "must be > 0");
   if (!(edge_sigma_floor_px > 0)) return bad("edge_sigma_floor_px", "must be > 0");
   if (!(edge_across_sigma_px > 0)) return bad("edge_across_sigma_px", "must be > 0");
+  if (!(max_edge_tilt_sigma > 0)) return bad("max_edge_tilt_sigma", "must be > 0");
+  if (!(edge_tilt_model_sigma_rad >= 0)) {
+    return bad("edge_tilt_model_sigma_rad", "must be >= 0");
+  }
   return true;
 }
 
@@ -524,12 +557,16 @@ bool GuessFromPose(const Camera& camera, const Eigen::Vector3d& C, const Eigen::
   return true;
 }
 
-bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
-                  const DrillParams& drill, const DrillImageGuess& guess,
-                  const DrillMeasureOptions& options, DrillImageObservation* out,
-                  std::string* why, DrillMeasureStats* stats) {
-  std::string error;
-  if (!options.Check(&error)) return Fail(why, error);
+namespace {
+
+// One measurement; allow_oblique: the line through the white stripe and the bit may replace the
+// chuck's. *tilt_rejected: rejected because the line disagrees with the stripe edges' tilt.
+bool MeasureDrillOnce(const cv::Mat& grey, const Camera& camera, int camera_index,
+                      const DrillParams& drill, const DrillImageGuess& guess,
+                      const DrillMeasureOptions& options, bool allow_oblique,
+                      DrillImageObservation* out, std::string* why, DrillMeasureStats* stats,
+                      bool* tilt_rejected) {
+  *tilt_rejected = false;
   if (grey.empty() || (grey.type() != CV_8UC1 && grey.type() != CV_32FC1)) {
     return Fail(why, "image must be CV_8UC1 or CV_32FC1");
   }
@@ -640,8 +677,10 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     ud = (cd2 - cd) / along_scale;
     return true;
   };
+  bool oblique_line = false;  // the line through the white stripe and the bit was taken
   for (int iter = 0; iter < options.iterations; ++iter) {
     const double search = iter == 0 ? 3.0 : 1.5;
+    oblique_line = false;
     points.clear();
     auto frame_at = [&](double s, Profile* p) {
       const Vec2 q = p0 + s * u;
@@ -766,7 +805,7 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
       bit_total += a.part == DrillPart::kBit;
       bit_kept += a.part == DrillPart::kBit && a.weight > 0;
     }
-    if (bit_total >= 3 && 2 * bit_kept < bit_total) {
+    if (allow_oblique && bit_total >= 3 && 2 * bit_kept < bit_total) {
       std::vector<AxisPoint> alt = points;
       for (AxisPoint& a : alt) a.weight = a.output ? 1.0 : 0.0;
       Vec2 m2, u2 = u;
@@ -788,6 +827,7 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
             if (!a.output) a.weight = 0.0;
           }
           points = alt;
+          oblique_line = true;
         }
       }
     }
@@ -885,6 +925,25 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
     if (stats) stats->num_axis_rejected = rejected;
   }
   if (contrast < options.min_contrast_dn) return Fail(why, "low contrast");
+  // The line's direction against the stripe edges' tilt (ExpectedEdgeSlope): a line through
+  // something else than the drill's axis turns the edges' tangents away from its normal's image.
+  double tilt = 0.0, tilt_sigma = 0.0;
+  {
+    double expected = 0.0;
+    if (ExpectedEdgeSlope(camera, lens, p0, u, cd, ud, &expected)) {
+      const double measured = edges12.beta / R_img;
+      tilt = std::atan(measured) - std::atan(expected);
+      tilt_sigma = std::hypot(edges12.sigma_beta / R_img, options.edge_tilt_model_sigma_rad);
+      if (stats) stats->oblique_line = oblique_line;
+      if (std::abs(tilt) > options.max_edge_tilt_sigma * tilt_sigma) {
+        *tilt_rejected = true;
+        std::ostringstream s;
+        s << "axis line " << tilt * 180.0 / M_PI << " deg off the stripe edges' tilt (sigma "
+          << tilt_sigma * 180.0 / M_PI << " deg): not the drill's axis?";
+        return Fail(why, s.str());
+      }
+    }
+  }
 
   // Edges 0 and 3 with the white stripe's ellipse (beta, gamma fixed).
   const double sw = f * W;
@@ -997,6 +1056,9 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
   obs.axis_dc = ud.x();
   obs.axis_dr = ud.y();
   if (stats) {
+    stats->oblique_line = oblique_line;
+    stats->edge_tilt_rad = tilt;
+    stats->edge_tilt_sigma_rad = tilt_sigma;
     stats->view_cos = view_cos;
     stats->sin_view = f;
     stats->contrast_dn = contrast;
@@ -1005,6 +1067,33 @@ bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
   *out = std::move(obs);
   if (why) why->clear();
   return true;
+}
+
+}  // namespace
+
+bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
+                  const DrillParams& drill, const DrillImageGuess& guess,
+                  const DrillMeasureOptions& options, DrillImageObservation* out,
+                  std::string* why, DrillMeasureStats* stats) {
+  std::string error;
+  if (!options.Check(&error)) return Fail(why, error);
+  bool tilt_rejected = false;
+  DrillMeasureStats local;
+  DrillMeasureStats* st = stats ? stats : &local;
+  if (MeasureDrillOnce(grey, camera, camera_index, drill, guess, options, true, out, why, st,
+                       &tilt_rejected)) {
+    return true;
+  }
+  // The line through the white stripe and the bit went through something else (on room1022
+  // frame 578 CAM2 it turned the 3D axis by 6.6 deg): the chuck's line instead, checked again.
+  if (!tilt_rejected || !st->oblique_line) return false;
+  const std::string first = why ? *why : "";
+  if (MeasureDrillOnce(grey, camera, camera_index, drill, guess, options, false, out, why, st,
+                       &tilt_rejected)) {
+    return true;
+  }
+  if (why) *why = first + "; without the oblique line: " + *why;
+  return false;
 }
 
 }  // namespace collinear

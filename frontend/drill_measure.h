@@ -77,6 +77,15 @@ struct DrillMeasureOptions {
   // |sin^2 + cos^2 - 1| of the stripe's width and its ellipse's curvature above this rejects.
   // (Loose: in close oblique views perspective makes the orthographic relation off by ~0.5.)
   double max_view_inconsistency = 0.8;
+  // The axis line's direction against the white stripe's edges: where the imaged axis crosses
+  // them their tangent is the image of the normal of the plane through the perspective centre and
+  // the axis (the view's plane of symmetry). A line turned from the axis by t turns the measured
+  // tangent (the ellipse fit's beta) by -t from that image. Rejected above this many sigmas, the
+  // sigma the fit's pooled with edge_tilt_model_sigma_rad (the shading and perspective's share,
+  // from room1022: correct lines' tilts are within +-0.6 deg, the fit's own sigmas 0.1-0.5 deg).
+  // When the rejected line was the oblique one (white stripe + bit), the chuck's line is tried.
+  double max_edge_tilt_sigma = 3.5;
+  double edge_tilt_model_sigma_rad = 0.005;
   double max_sample_sigma_px = 0.5;  // an axis profile fit less precise than this is dropped
   int min_axis_samples = 5;  // fewer (white stripe, nose, bit) reject the view
   // A nose or bit profile whose part differs from the background by less than this on either
@@ -109,6 +118,11 @@ struct DrillMeasureStats {
   double line_rms_px = 0.0;     // weighted rms of the axis samples about the fitted line
   int num_axis_rejected = 0;    // profiles rejected by the fit checks or the robust line fit
   PixelPoint chuck;             // the white stripe's midpoint on the axis (distorted), px
+  bool oblique_line = false;    // the line through the white stripe and the bit was taken
+  // The axis line's direction minus the stripe edges' (DrillMeasureOptions::max_edge_tilt_sigma)
+  // and its sigma, rad.
+  double edge_tilt_rad = 0.0;
+  double edge_tilt_sigma_rad = 0.0;
 };
 
 // Measures the drill in a grey image (CV_8UC1, or CV_32FC1 on the same 0..255 scale). false

@@ -24,6 +24,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "frontend/trajectory.h"
 #include "tests/drill_fixtures.h"
 #include "tests/test_support.h"
 
@@ -573,6 +574,84 @@ TEST_F(DrillMeasureTest, ObliqueBitSideViewsOfCam2) {
   EXPECT_GE(err.measured, 15);
   EXPECT_LT(err.AxisRms(), 0.08);
   EXPECT_LT(err.EdgeRms(), 0.07);
+}
+// The failure of room1022 frame 578 (seed 1): in CAM2's oblique bit-side view the line through
+// the white stripe and the bit samples (the "oblique" line, taken when the chuck's line misses
+// the bit) went through something else, 3.3 deg off in the image: with CAM3 the only other
+// camera, the 3D axis was 6.6 deg off and the tip 36 mm, with a sigma of 1.4 mm. The frame
+// rendered again exactly as the dataset was (same scene, trajectory, noise seed; grey from RGB8
+// as the tracker makes it), measured from the tracker's guess (the true centre, the previous
+// frame's true axis): without the check against the stripe edges' tilt the line is the wrong
+// one; with it (the default) the chuck's line is taken and agrees with the true imaged axis.
+TEST(DrillMeasureRoom1022, Frame578Cam2ObliqueLineThroughSomethingElseIsNotTaken) {
+  const Scene scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
+  RigReadOptions rro;
+  rro.require_image_geometry = true;
+  const Rig rig = ReadRigFile(scene.rig_path, rro).rig;
+  TrajectoryOptions to;
+  to.frames = 1022;
+  to.seed = 1;
+  const std::vector<TrajectorySample> traj = MakeTrajectory(scene, rig, to);
+  ASSERT_EQ(traj.size(), 1022u);
+  const int frame = 578, k = 2;
+  RenderOptions ro;
+  ro.format = PixelFormat::kRgb8;
+  ro.seed = 1;
+  Renderer renderer(scene, rig, ro);
+  SceneState state;
+  state.t_s = traj[frame].t_ns * 1e-9;
+  state.target = traj[frame].pose;
+  state.target_end = traj[frame].pose;
+  std::vector<cv::Mat> images;
+  renderer.Render(state, frame, &images);
+  cv::Mat grey;
+  cv::cvtColor(images[k], grey, cv::COLOR_RGB2GRAY);
+  const Camera& cam = rig.cameras[k];
+  const Eigen::Vector3d C = traj[frame].pose.position, a = traj[frame].pose.direction;
+  DrillImageGuess guess;
+  ASSERT_TRUE(GuessFromPose(cam, C, traj[frame - 1].pose.direction, &guess));
+  // The tracker's guess of that frame (logged: its point's projection 2.7 px right of and
+  // 1.3 px above the true centre's, with the previous frame's axis): from the true centre's
+  // projection the chuck's line keeps the bit and the oblique line is not tried.
+  guess.centre = {1051.560, 365.552};
+  guess.dir_c = -0.38193;
+  guess.dir_r = -0.92419;
+  guess.pixels_per_metre = 331.21;
+  guess.sin_view = 0.553;
+  const TrueView t = Truth(cam, scene.drill, C, a);
+  // The largest distance (px) of the output axis samples from the true imaged axis.
+  auto max_axis_error = [&](const DrillImageObservation& obs) {
+    Errors e;
+    e.Add(cam, t, obs, C, a);
+    return e.max_axis;
+  };
+  DrillMeasureOptions unchecked;
+  unchecked.max_edge_tilt_sigma = 1e9;
+  DrillImageObservation before, after;
+  std::string why;
+  DrillMeasureStats sb, sa;
+  ASSERT_TRUE(MeasureDrill(grey, cam, k, scene.drill, guess, unchecked, &before, &why, &sb))
+      << why;
+  const double before_px = max_axis_error(before);
+  ASSERT_TRUE(MeasureDrill(grey, cam, k, scene.drill, guess, DrillMeasureOptions(), &after, &why,
+                           &sa))
+      << why;
+  const double after_px = max_axis_error(after);
+  std::cout << "frame 578 CAM2: unchecked oblique " << sb.oblique_line << " tilt "
+            << sb.edge_tilt_rad * 180 / M_PI << " deg (sigma "
+            << sb.edge_tilt_sigma_rad * 180 / M_PI << "), max axis error " << before_px
+            << " px; checked oblique " << sa.oblique_line << " tilt "
+            << sa.edge_tilt_rad * 180 / M_PI << " deg, max axis error " << after_px << " px\n";
+  // The failure reproduced: the oblique line, its bit samples pixels off the true axis.
+  EXPECT_TRUE(sb.oblique_line);
+  EXPECT_GT(before_px, 3.0);
+  EXPECT_GT(std::abs(sb.edge_tilt_rad),
+            DrillMeasureOptions().max_edge_tilt_sigma * sb.edge_tilt_sigma_rad);
+  // Fixed: the chuck's line, on the true axis to a fraction of a pixel.
+  EXPECT_FALSE(sa.oblique_line);
+  EXPECT_LT(after_px, 0.5);
+  EXPECT_LT(std::abs(sa.edge_tilt_rad), DrillMeasureOptions().max_edge_tilt_sigma *
+                                            sa.edge_tilt_sigma_rad);
 }
 }  // namespace
 }  // namespace collinear

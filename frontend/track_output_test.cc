@@ -187,6 +187,44 @@ TEST(TrackReport, AccuracyAgainstTruthEqualsAnIndependentComputation) {
   EXPECT_TRUE(std::ifstream(dir + "/trajectory.png").good());
 }
 
+// The tip's rms(err/sigma) divides by the tip's own sigma (TrackRecord::tip_covariance), not the
+// BWB centre's: the make-demo report's tip ratios of 2.4/2.5/1.8 were errors of a 3 mm sigma
+// divided by the centre's 1 mm one. Fixes without a tip covariance are left out of the ratio.
+TEST(TrackReport, TipAccuracyIsNormalisedByTheTipCovariance) {
+  std::mt19937 rng(5);
+  const double bwb_sigma = 0.001, tip_sigma[3] = {0.003, 0.002, 0.0015};
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::map<int64_t, TruthRecord> truth;
+  std::vector<TrackRecord> records;
+  for (int i = 0; i < 2000; ++i) {
+    TruthRecord t;
+    t.frame = i;
+    t.bwb = {149.0, 246.0, 351.0};
+    t.tip = t.bwb + Eigen::Vector3d(0, 0, -0.3);
+    truth[i] = t;
+    TrackRecord r = Fix(i, t.bwb, bwb_sigma);
+    Eigen::Vector3d e;
+    for (int k = 0; k < 3; ++k) e[k] = tip_sigma[k] * unit(rng);
+    r.tip = t.tip + e;
+    if (i % 4 == 3) {
+      // No tip covariance, and a gross error that must not count in the ratio.
+      r.tip = t.tip + Eigen::Vector3d(0.05, 0.05, 0.05);
+    } else {
+      r.tip_covariance =
+          Eigen::Vector3d(tip_sigma[0] * tip_sigma[0], tip_sigma[1] * tip_sigma[1],
+                          tip_sigma[2] * tip_sigma[2])
+              .asDiagonal();
+    }
+    records.push_back(r);
+  }
+  const Accuracy a = CompareWithTruth(records, truth, true);
+  EXPECT_EQ(a.num_fixes, 2000);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.axis[k].normalized_rms, 1.0, 0.06) << k;
+  // No tip covariance at all: no ratio.
+  for (TrackRecord& r : records) r.tip_covariance.reset();
+  EXPECT_TRUE(std::isnan(CompareWithTruth(records, truth, true).axis[0].normalized_rms));
+}
+
 TEST(BoundedQueue, DeliversInOrderBlocksWhenFullAndDrainsAfterClose) {
   BoundedQueue<int> q(4);
   std::thread producer([&] {

@@ -45,6 +45,7 @@ Accuracy CompareWithTruth(const std::vector<TrackRecord>& records,
   Accuracy a;
   std::vector<double> norms;
   double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0}, nsum2[3] = {0, 0, 0};
+  int num_sigma[3] = {0, 0, 0};  // fixes with a sigma on that axis
   for (const TrackRecord& r : records) {
     const auto it = truth.find(r.frame);
     if (it == truth.end()) continue;
@@ -58,8 +59,13 @@ Accuracy CompareWithTruth(const std::vector<TrackRecord>& records,
       sum[k] += e[k];
       sum2[k] += e[k] * e[k];
       a.axis[k].max_abs_m = std::max(a.axis[k].max_abs_m, std::abs(e[k]));
-      const double s2 = r.covariance(k, k);
-      if (s2 > 0.0) nsum2[k] += e[k] * e[k] / s2;
+      // The tip's own covariance (the BWB centre's is 2-3x smaller: the axis' share is missing).
+      const double s2 = tip ? (r.tip_covariance ? (*r.tip_covariance)(k, k) : 0.0)
+                            : r.covariance(k, k);
+      if (s2 > 0.0) {
+        nsum2[k] += e[k] * e[k] / s2;
+        ++num_sigma[k];
+      }
     }
   }
   if (a.num_fixes == 0) return a;
@@ -67,7 +73,8 @@ Accuracy CompareWithTruth(const std::vector<TrackRecord>& records,
   for (int k = 0; k < 3; ++k) {
     a.axis[k].mean_m = sum[k] / a.num_fixes;
     a.axis[k].rms_m = std::sqrt(sum2[k] / a.num_fixes);
-    a.axis[k].normalized_rms = std::sqrt(nsum2[k] / a.num_fixes);
+    a.axis[k].normalized_rms =
+        num_sigma[k] > 0 ? std::sqrt(nsum2[k] / num_sigma[k]) : std::nan("");
     total2 += sum2[k];
   }
   a.rmse_3d_m = std::sqrt(total2 / a.num_fixes);

@@ -44,8 +44,9 @@ struct Accuracy {
   AxisAccuracy axis[3];
 };
 
-// Accuracy of the BWB centre (tip == false) or of the tip (tip == true; normalized_rms uses the
-// BWB covariance, reported as is).
+// Accuracy of the BWB centre (tip == false) or of the tip (tip == true). normalized_rms divides
+// each error by the sigma of what is compared (the tip's by TrackRecord::tip_covariance), over
+// the fixes that have one (NaN when none has).
 Accuracy CompareWithTruth(const std::vector<TrackRecord>& records,
                           const std::map<int64_t, TruthRecord>& truth,
                           bool tip);
