@@ -235,6 +235,10 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
   Errors err;
   int views = 0;
   int view_side_right = 0, view_side_known = 0;
+  // The stripe edges' tilt about the expected one (DrillMeasureStats::edge_tilt_rad): on right
+  // lines it is noise (the expectation, from the camera alone, is up to 4 deg off the line's
+  // normal in the room's corners).
+  double ss_tilt_z = 0.0, max_tilt_rad = 0.0;
   for (int pose = 0; pose < 12; ++pose) {
     const SceneState state = RandomPose(&rng);
     std::vector<cv::Mat> images;
@@ -255,6 +259,8 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
         continue;
       }
       EXPECT_EQ(obs.camera, k);
+      ss_tilt_z += std::pow(stats.edge_tilt_rad / stats.edge_tilt_sigma_rad, 2);
+      max_tilt_rad = std::max(max_tilt_rad, std::abs(stats.edge_tilt_rad));
       if (std::abs(t.view_cos) > 0.3) {
         ++view_side_known;
         view_side_right += (stats.view_cos > 0) == (t.view_cos > 0);
@@ -294,7 +300,9 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
             << err.n_edge << " (0/3: " << err.n_edge03 << ") rms along " << err.EdgeRms()
             << " px max " << err.max_edge << " across " << err.EdgeAcrossRms()
             << " rms(err/sigma) " << err.EdgeZ() << "\nview side right " << view_side_right
-            << " / " << view_side_known << "\n";
+            << " / " << view_side_known << "\nedge tilt rms(tilt/sigma) "
+            << std::sqrt(ss_tilt_z / std::max(1, err.measured)) << " max "
+            << max_tilt_rad * 180.0 / M_PI << " deg\n";
   for (int i = 0; i < 3; ++i) {
     const int m = std::max(1, err.n_width[i]);
     std::cout << "half-widths part " << i << ": " << err.n_width[i] << " bias "
@@ -315,6 +323,8 @@ TEST_F(DrillMeasureTest, RandomPosesFromPerturbedGuessesMatchTheTrueProjections)
   EXPECT_GT(err.EdgeZ(), 0.7);
   EXPECT_LT(err.EdgeZ(), 1.4);
   EXPECT_EQ(view_side_right, view_side_known);
+  EXPECT_LT(std::sqrt(ss_tilt_z / std::max(1, err.measured)), 1.3);
+  EXPECT_LT(max_tilt_rad, 1.5 * M_PI / 180.0);
 }
 
 // A pose of the drill seen by camera k from a chosen angle: centre at distance_m along the ray
