@@ -113,6 +113,118 @@ Eigen::Vector3d FuseRaysWithPrior(std::vector<TrackRay>* rays,
   }
 }
 
+// Recovery of a lost track (issue 5 §3: distractors and occluders). Without a refinement fix
+// (fewer than two cameras' matches agree: the others occluded or on distractors) and without a
+// recent drill fix to measure around, the drill measurement is tried from guesses made of what
+// is left: each camera whose best candidate is a strong match (kRecoveryMinScore), on its ray at
+// the last fix's distance from that camera, with the last axis turned into the plane of the
+// candidate's bit direction (its template angle); the measurement searches +-10 px around the
+// guess and copes with a wrong depth (the scale) and ~10 deg of axis, and one camera's chuck
+// width makes a monocular fix (DrillAdjustmentResult::monocular). On cluttered300 frames 27-32
+// and 262-267 the drill is visible in one or two cameras only, for up to 10 frame sets.
+// A drill fix far from the refinement's point and the prediction overrules the refinement only
+// when this many cameras are in both and agree (TrackerOptions::drill_max_match_offset_px).
+constexpr int kAgreeMinSharedCameras = 2;
+// A template-path fix (no drill fix, no fix re-made from the drill track) farther than this from
+// the drill track's last point, in their combined covariance (sqrt of the Mahalanobis distance),
+// carries the distance in its covariance: one of the two is wrong (cluttered300: matches on
+// distractors 53-114 mm off with 3-11 mm sigmas, 1-10 frame sets after a drill fix), and which
+// one the images do not say; the covariance covers either.
+constexpr double kTemplateMaxChi = 2.0;
+constexpr int kRecoveryMaxAgeSets = 30;     // the last fix is a guess of the depth this long
+constexpr double kRecoveryMinScore = 0.8;   // a candidate's NCC score at least this
+constexpr int kRecoveryMaxGuesses = 2;      // the strongest candidates tried, at most
+struct RecoveryGuess {
+  int camera = -1;
+  double score = 0.0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // m
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();    // unit, body -> bit
+};
+std::vector<RecoveryGuess> RecoveryGuesses(const Rig& rig, const std::vector<CameraOutput>& outputs,
+                                           const std::vector<bool>& answered,
+                                           const Eigen::Vector3d& last_xyz,
+                                           const Eigen::Vector3d& last_axis) {
+  std::vector<RecoveryGuess> guesses;
+  for (size_t k = 0; k < outputs.size() && k < rig.cameras.size(); ++k) {
+    if (!answered[k] || outputs[k].candidates.empty()) continue;
+    const CameraMatch& best = outputs[k].candidates.front();
+    if (!(best.score >= kRecoveryMinScore)) continue;
+    const Camera& cam = rig.cameras[k];
+    const Eigen::Vector3d v = cam.RayDirection(best.pixel);
+    const double range = v.dot(last_xyz - cam.center());
+    if (!(range > 0.1)) continue;  // the last fix behind or at the camera: no depth guess
+    RecoveryGuess g;
+    g.camera = static_cast<int>(k);
+    g.score = best.score;
+    g.centre = cam.center() + range * v;
+    g.axis = last_axis;
+    if (outputs[k].bit_along) {
+      // The axis lies in the plane of the two rays (the BWB's and the bit's image points): the
+      // last axis projected into it keeps its sign (it is the component along the plane).
+      const Eigen::Vector3d m = v.cross(cam.RayDirection(*outputs[k].bit_along));
+      if (m.norm() > 1e-9) {
+        const Eigen::Vector3d mu = m.normalized();
+        const Eigen::Vector3d in_plane = last_axis - mu * mu.dot(last_axis);
+        if (in_plane.norm() > 0.3) g.axis = in_plane.normalized();
+      }
+    }
+    guesses.push_back(g);
+  }
+  std::sort(guesses.begin(), guesses.end(),
+            [](const RecoveryGuess& a, const RecoveryGuess& b) { return a.score > b.score; });
+  if (guesses.size() > static_cast<size_t>(kRecoveryMaxGuesses)) {
+    guesses.resize(kRecoveryMaxGuesses);
+  }
+  return guesses;
+}
+
+// The drill adjustment of the cameras' measurements and BWB centres; when it fails (diverges:
+// one camera measured or matched something else, cluttered300 frames 44-47: CAM3's template
+// tracked an occluder next to the chuck, 10 px off) and there are three or more cameras, again
+// without each one in turn (never the only measured one), the result with the smallest
+// sigma0_hat kept and the left-out camera's *status said. Throws the full adjustment's
+// GeometryError when every one fails.
+DrillAdjustmentResult AdjustDrillLeavingOneOut(const Rig& rig,
+                                               const std::vector<DrillImageObservation>& obs,
+                                               const Eigen::Vector3d& centre_guess,
+                                               const Eigen::Vector3d& axis_guess,
+                                               const DrillAdjustmentOptions& options,
+                                               const DrillPrior& prior,
+                                               const std::vector<DrillCentreObservation>& centres,
+                                               std::vector<std::string>* status) {
+  try {
+    return AdjustDrill(rig, obs, centre_guess, axis_guess, options, prior, centres);
+  } catch (const GeometryError&) {
+    if (obs.size() + centres.size() < 3) throw;
+    std::optional<DrillAdjustmentResult> best;
+    int left_out = -1;
+    for (size_t j = 0; j < obs.size() + centres.size(); ++j) {
+      if (j < obs.size() && obs.size() == 1) continue;
+      std::vector<DrillImageObservation> rest_obs;
+      std::vector<DrillCentreObservation> rest_centres;
+      for (size_t i = 0; i < obs.size(); ++i) {
+        if (i != j) rest_obs.push_back(obs[i]);
+      }
+      for (size_t i = 0; i < centres.size(); ++i) {
+        if (obs.size() + i != j) rest_centres.push_back(centres[i]);
+      }
+      try {
+        DrillAdjustmentResult r = AdjustDrill(rig, rest_obs, centre_guess, axis_guess, options,
+                                              prior, rest_centres);
+        if (!best || r.sigma0_hat < best->sigma0_hat) {
+          best = std::move(r);
+          left_out = j < obs.size() ? obs[j].camera : centres[j - obs.size()].camera;
+        }
+      } catch (const GeometryError&) {
+      }
+    }
+    if (!best) throw;
+    (*status)[left_out] =
+        "dropped: the adjustment with every camera failed, without this one it converged";
+    return *best;
+  }
+}
+
 }  // namespace
 
 bool TrackerOptions::Check(std::string* error) const {
@@ -547,7 +659,13 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // The refinement's cameras whose matches the fix showed wrong: back to detection.
   std::vector<bool> send_back(n, false);
   bool drill_over_refinement = false;  // a drill fix used although far from the refinement's
-  if (options_.drill_model && (ref.has_fix || drill_recent)) {
+  // No refinement fix: the lost track may be recovered from single cameras' strong candidates
+  // (RecoveryGuesses) when there is a last fix to take the depth from.
+  const bool can_recover = options_.drill_model && !ref.has_fix && track_ &&
+                           sets_ - track_->set <= kRecoveryMaxAgeSets &&
+                           (last_drill_ || previous_axis_);
+  bool recovered = false;  // the drill fix was made from a recovery guess
+  if (options_.drill_model && (ref.has_fix || drill_recent || can_recover)) {
     const Clock::time_point t3 = Clock::now();
     std::optional<Eigen::Vector3d> axis;
     if (drill_recent) {
@@ -562,7 +680,11 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       } catch (const GeometryError&) {
       }
     }
-    Eigen::Vector3d first_guess = ref.has_fix ? ref.point : *predicted;
+    if (!axis && last_drill_) axis = last_drill_->axis;
+    Eigen::Vector3d first_guess = ref.has_fix ? ref.point : predicted.value_or(track_->xyz);
+    // A recovery guess's reference for the shift test: the last fix, and its age in frame sets.
+    std::optional<Eigen::Vector3d> recovery_reference;
+    double recovery_age = 1.0;
     if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
       first_guess = *predicted;
     }
@@ -638,8 +760,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         drill_status[obs.front().camera] = "measured, but one camera without a centre prior";
       } else if (!obs.empty()) {
         try {
-          DrillAdjustmentResult r =
-              AdjustDrill(rig_, obs, guess, *axis, options_.drill, prior, centres);
+          DrillAdjustmentResult r = AdjustDrillLeavingOneOut(rig_, obs, guess, *axis,
+                                                             options_.drill, prior, centres,
+                                                             &drill_status);
           // Off by at most drill_max_shift_m from the refinement's point, or from the prediction
           // per frame set since the last drill fix.
           double shift_m = ref.has_fix ? (r.centre - ref.point).norm()
@@ -648,9 +771,23 @@ TrackRecord Tracker::Process(const FrameSet& set) {
             shift_m = std::min(shift_m, (r.centre - *predicted).norm() /
                                             static_cast<double>(predicted_age));
           }
+          if (recovery_reference) {
+            // From the last fix, in the motion's sigma since and the fix's own (a single
+            // camera's depth is tens of mm uncertain): far only when far in both.
+            const Eigen::Vector3d d = r.centre - *recovery_reference;
+            const double sm = options_.track_prediction_sigma_m * recovery_age;
+            const Eigen::Matrix3d sd = options_.drill_sigma_scale * options_.drill_sigma_scale *
+                                           r.centre_covariance +
+                                       track_->covariance + Eigen::Matrix3d::Identity() * sm * sm;
+            const bool within = std::sqrt(d.dot(sd.ldlt().solve(d))) <= options_.track_min_chi;
+            shift_m = std::min(shift_m, within ? 0.0 : d.norm() / recovery_age);
+          }
           // Far from both: still right when the images agree with it (the refinement's
           // matches in the cameras both used are on the drill fix's projection), and then the
           // refinement's other cameras' matches are what moved its point.
+          // At least two such cameras (kAgreeMinSharedCameras): with one, the second camera
+          // of the drill fix is unchecked (cluttered300 frame 158: CAM2 agreed, CAM3 measured
+          // something 64 mm off, and the fix overruled CAM0's right match).
           std::vector<int> off_cameras;
           if (shift_m > options_.drill_max_shift_m && ref.has_fix && r.num_cameras_used() >= 2) {
             int shared = 0;
@@ -665,7 +802,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                       std::hypot(p.c - cr.pixel->c, p.r - cr.pixel->r) <=
                           options_.drill_max_match_offset_px;
             }
-            for (int k = 0; k < n && agree && shared >= 1; ++k) {
+            for (int k = 0; k < n && agree && shared >= kAgreeMinSharedCameras; ++k) {
               const CameraRefinement& cr = ref.cameras[k];
               if (!cr.used || !cr.pixel) continue;
               PixelPoint p;
@@ -676,7 +813,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                 off_cameras.push_back(k);
               }
             }
-            if (agree && shared >= 1) {
+            if (agree && shared >= kAgreeMinSharedCameras) {
               shift_m = 0.0;
               drill_over_refinement = true;
               for (int k : off_cameras) send_back[k] = true;
@@ -716,7 +853,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         }
       }
     };
-    if (axis) {
+    if (axis && (ref.has_fix || predicted)) {
       attempt(first_guess);
       // Measured around the prediction and no fix: the drill may have turned (on room1022 the
       // constant-velocity prediction misses by 75 mm at frame 340), and the refinement's point
@@ -731,6 +868,23 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         }
       }
     }
+    if (!drill && can_recover && axis) {
+      recovery_reference = track_->xyz;
+      recovery_age = static_cast<double>(std::max<int64_t>(1, sets_ - track_->set));
+      const std::vector<std::string> first = drill_status;
+      const int first_measured = drill_measured;
+      for (const RecoveryGuess& g :
+           RecoveryGuesses(rig_, outputs, answered, track_->xyz, *axis)) {
+        axis = g.axis;
+        attempt(g.centre);
+        if (drill) {
+          recovered = true;
+          break;
+        }
+        drill_status = first;
+        drill_measured = first_measured;
+      }
+    }
     timer_.Add("drill", MsSince(t3));
   }
 
@@ -739,6 +893,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::optional<Eigen::Vector3d> track_fix;
   Eigen::Matrix3d track_fix_covariance = Eigen::Matrix3d::Zero();
   std::string track_note;
+  int track_fix_rays = 0;  // the rays the re-made fix used
   // Far by distance and by the two covariances (the template path's with its floor).
   bool refinement_off_track = false;
   if (ref.has_fix && predicted) {
@@ -786,6 +941,15 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     track_fix = FuseRaysWithPrior(&rays, *predicted, predicted_covariance,
                                   options_.track_max_ray_chi, options_.track_min_chi,
                                   &track_fix_covariance);
+    // Every ray dropped: the fix is the prediction alone, carried forward; it is not a
+    // measurement, and is not fed back into the drill track (cluttered300 frames 205-207: at a
+    // sharp turn the constant-velocity prediction missed by 54 mm, and the next prediction,
+    // made from it, by 155 mm with a 24 mm sigma). Only one frame set ahead; older, the
+    // refinement's point stands, with the distance to the prediction in its covariance
+    // (kTemplateMaxChi), and its cameras go back to detection.
+    track_fix_rays = static_cast<int>(
+        std::count_if(rays.begin(), rays.end(), [](const TrackRay& t) { return t.used; }));
+    const bool stale_prediction_only = track_fix_rays == 0 && predicted_age > 1;
     char why[160];
     std::snprintf(why, sizeof(why),
                   "the refinement's point %.0f mm from the drill track's prediction: re-made "
@@ -795,7 +959,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     for (const TrackRay& t : rays) {
       if (!t.used) send_back[t.camera] = true;
     }
-    if (single_drill) {
+    if (stale_prediction_only && !single_drill) {
+      track_fix.reset();
+      track_note.clear();
+    } else if (single_drill) {
       const double drill_trace =
           options_.drill_sigma_scale * options_.drill_sigma_scale * drill->centre_covariance.trace();
       if (drill_trace <= track_fix_covariance.trace()) {
@@ -815,13 +982,44 @@ TrackRecord Tracker::Process(const FrameSet& set) {
 
   // Tip, from the (corrected) centre.
   rec.has_fix = ref.has_fix || drill.has_value();
-  rec.geometry = ref.has_fix ? GeometrySourceName(ref.geometry) : "drill prediction";
+  rec.geometry = ref.has_fix ? GeometrySourceName(ref.geometry)
+                 : recovered  ? "recovery"
+                              : "drill prediction";
+  std::string withheld;  // why a template-path fix is not given out
   if (rec.has_fix) {
     rec.xyz = ref.point;
     // The template path's matches carry offsets its covariance does not know of.
     const double floor = options_.template_sigma_floor_m;
     rec.covariance = ref.covariance + Eigen::Matrix3d::Identity() * (floor * floor);
     rec.sigma0_px = ref.sigma0_px;
+    if (ref.has_fix && !track_fix && !drill && track_ &&
+        sets_ - track_->set <= kRecoveryMaxAgeSets) {
+      // The drill track's prediction when there is one, else its last point with the motion's
+      // sigma per frame set since (kTemplateMaxChi).
+      Eigen::Vector3d reference = track_->xyz;
+      Eigen::Matrix3d reference_covariance;
+      if (predicted) {
+        reference = *predicted;
+        reference_covariance = predicted_covariance;
+      } else {
+        const double s =
+            options_.track_prediction_sigma_m * static_cast<double>(sets_ - track_->set);
+        reference_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
+      }
+      const Eigen::Vector3d d = ref.point - reference;
+      const Eigen::Matrix3d s = rec.covariance + reference_covariance;
+      if (std::sqrt(d.dot(s.ldlt().solve(d))) > kTemplateMaxChi) {
+        rec.covariance += d * d.transpose();
+        // Farther than a single camera's weakest drill fix may be uncertain: no fix.
+        if (d.norm() > options_.drill_monocular_max_sigma_m) {
+          char why[160];
+          std::snprintf(why, sizeof(why),
+                        "no fix: the template match's point is %.0f mm from the drill track's",
+                        d.norm() * 1e3);
+          withheld = why;
+        }
+      }
+    }
     if (track_fix) {
       rec.method = "drill track";
       rec.xyz = *track_fix;
@@ -916,7 +1114,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (send_back[k]) {
       char why[128];
       std::snprintf(why, sizeof(why), "its match does not fit the %s fix: back to detection",
-                    track_fix ? "drill track's" : "drill");
+                    track_fix ? "drill track's" : drill ? "drill" : "drill track's predicted");
       cs.status = why;
     } else if (track_fix && cr.used) {
       cs.status = track_note;
@@ -977,13 +1175,27 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (e) std::rethrow_exception(e);
     }
   }
+  if (!withheld.empty()) {
+    rec.has_fix = false;
+    rec.xyz.setZero();
+    rec.covariance.setZero();
+    rec.tip.reset();
+    rec.tip_covariance.reset();
+    rec.bwb_axis.reset();
+    rec.n_cameras = 0;
+    rec.observations.clear();
+    for (CameraTrackState& cs : rec.cameras) {
+      if (cs.used) cs.status = withheld;
+      cs.used = false;
+    }
+  }
   rec.drill_measured = drill_measured;
   if (drill) {
     rec.n_cameras = drill->num_cameras_used();
     last_drill_ = drill;
     last_drill_set_ = sets_;
   }
-  if (drill || track_fix) {
+  if (drill || (track_fix && track_fix_rays > 0)) {
     track_before_ = track_;
     track_ = TrackPoint{rec.xyz, rec.covariance, sets_};
   }

@@ -1,0 +1,130 @@
+// The tracker's recovery of a lost track (frontend/tracker.cc, RecoveryGuesses), with the real
+// camera stages (frontend/bwb_processor.h) on frames of the cluttered room rendered here: after
+// three frame sets seen by three cameras, every camera loses the drill for five sets (no fix,
+// and the last drill fix too old to measure around), then a single camera sees it again. With no
+// second camera there is no refinement fix; the recovery measures the drill around that camera's
+// strong detection at the last fix's distance, and its chuck's silhouette width makes a
+// monocular drill fix whose sigma covers its error. (Before it, those sets had no fix at all:
+// cluttered300 frames 27-32 and 262-267.)
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "estimation/rig_io.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+#include "frontend/tracker.h"
+#include "frontend/trajectory.h"
+#include "tests/room_tracker_fixtures.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+// The cluttered room's random walk (seed 2, as /work/scratch/cluttered300): frames 279-281 (the
+// drill seen by CAM0, CAM1 and CAM3 there), 282-286 with every camera's frame missing, 287-291
+// with CAM1's alone (the others missing).
+constexpr int kFirst = 279;
+constexpr int kFull = 3, kLost = 5, kSingle = 5;
+constexpr int kSingleCamera = 1;
+
+struct Sequence {
+  Scene scene;
+  Rig rig;
+  std::vector<TrajectorySample> samples;
+  std::vector<FrameSet> sets;
+};
+
+Sequence RenderSequence() {
+  Sequence w;
+  w.scene = ReadScene(testing::ConfigPath("scenes/room_cluttered.yaml"));
+  w.rig = ReadRig(w.scene.rig_path);
+  TrajectoryOptions t;
+  t.seed = 2;
+  t.frames = kFirst + kFull + kLost + kSingle;
+  const std::vector<TrajectorySample> all = MakeTrajectory(w.scene, w.rig, t);
+  RenderOptions o;
+  o.format = PixelFormat::kRgb8;
+  o.seed = 2;
+  Renderer renderer(w.scene, w.rig, o);
+  for (int i = 0; i < kFull + kLost + kSingle; ++i) {
+    const TrajectorySample& s = all[kFirst + i];
+    w.samples.push_back(s);
+    const bool lost = i >= kFull && i < kFull + kLost;
+    const bool single = i >= kFull + kLost;
+    std::vector<cv::Mat> images;
+    if (!lost) {
+      SceneState st;
+      st.t_s = s.t_ns * 1e-9;
+      st.target = s.pose;
+      st.target_end = s.pose;
+      renderer.Render(st, s.frame, &images);
+    }
+    FrameSet set;
+    set.index = i;
+    set.t_ns = s.t_ns;
+    for (size_t k = 0; k < w.rig.cameras.size(); ++k) {
+      Frame f;
+      f.camera = w.rig.cameras[k].name();
+      f.frame_id = s.frame;
+      f.t_ns = s.t_ns;
+      f.format = PixelFormat::kRgb8;
+      if (lost || (single && static_cast<int>(k) != kSingleCamera)) {
+        f.status = FrameStatus::kMissing;
+      } else {
+        f.image = images[k];
+      }
+      set.frames.push_back(f);
+    }
+    w.sets.push_back(std::move(set));
+  }
+  return w;
+}
+
+std::vector<TrackRecord> Track(const Sequence& w) {
+  Tracker tracker(w.rig, testing::SceneCameraStages(w.scene, w.rig),
+                  testing::SceneTrackerOptions(w.scene));
+  std::vector<TrackRecord> out;
+  for (const FrameSet& set : w.sets) out.push_back(tracker.Process(set));
+  return out;
+}
+
+TEST(TrackerRecovery, OneCameraAfterTheTrackWasLostMakesHonestDrillFixes) {
+  const Sequence w = RenderSequence();
+  const std::vector<TrackRecord> records = Track(w);
+  ASSERT_EQ(records.size(), w.sets.size());
+  // The three-camera sets: drill fixes, sub-millimetre.
+  for (int i = 0; i < kFull; ++i) {
+    SCOPED_TRACE("frame " + std::to_string(w.samples[i].frame));
+    ASSERT_TRUE(records[i].has_fix);
+    EXPECT_EQ(records[i].method, "drill");
+    EXPECT_LT((records[i].xyz - w.samples[i].pose.position).norm(), 0.002);
+  }
+  // No camera: no fix.
+  for (int i = kFull; i < kFull + kLost; ++i) EXPECT_FALSE(records[i].has_fix);
+  // One camera, the last drill fix six or more sets old: recovered.
+  int fixes = 0, recovered = 0;
+  for (int i = kFull + kLost; i < kFull + kLost + kSingle; ++i) {
+    const TrackRecord& r = records[i];
+    SCOPED_TRACE("frame " + std::to_string(w.samples[i].frame));
+    if (!r.has_fix) continue;
+    ++fixes;
+    recovered += r.geometry == "recovery";
+    EXPECT_EQ(r.method, "drill");
+    EXPECT_EQ(r.drill_cameras, 1);
+    const Eigen::Vector3d err = r.xyz - w.samples[i].pose.position;
+    // A single camera's depth from the chuck's width: tens of mm, and within 4 of its sigmas
+    // on every axis.
+    EXPECT_LT(err.norm(), 0.1);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_LT(std::abs(err(j)), 4.0 * std::sqrt(r.covariance(j, j))) << "axis " << j;
+    }
+  }
+  // The first such set is the recovery from the camera's detection; the next ones follow from
+  // the recovered fix (its prior and the camera re-anchored on it). Measured: 5 of 5 fixes.
+  EXPECT_GE(recovered, 1);
+  EXPECT_GE(fixes, 4);
+}
+
+}  // namespace
+}  // namespace collinear
