@@ -950,6 +950,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     track_fix_rays = static_cast<int>(
         std::count_if(rays.begin(), rays.end(), [](const TrackRay& t) { return t.used; }));
     const bool stale_prediction_only = track_fix_rays == 0 && predicted_age > 1;
+
     char why[160];
     std::snprintf(why, sizeof(why),
                   "the refinement's point %.0f mm from the drill track's prediction: re-made "
@@ -1024,6 +1025,13 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       rec.method = "drill track";
       rec.xyz = *track_fix;
       rec.covariance = track_fix_covariance;
+      if (track_fix_rays == 0) {
+        // The prediction alone, one set ahead: the refinement's point disagrees with it, and
+        // which one is wrong the images do not say (a sharp turn or a wrong lock). The
+        // distance joins its covariance, as a template fix's does (kTemplateMaxChi).
+        const Eigen::Vector3d d = ref.point - *track_fix;
+        rec.covariance += d * d.transpose();
+      }
     }
     if (drill) {
       rec.method = "drill";
