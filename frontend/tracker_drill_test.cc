@@ -319,7 +319,9 @@ void ExpectMonocularRun(const std::vector<StandInSettings>& s, int frames,
     ASSERT_TRUE(r.has_fix) << f << ": " << r.cameras[1].drill << " / " << r.cameras[1].status;
     ASSERT_EQ(r.method, "drill") << f;
     EXPECT_EQ(r.drill_cameras, cameras(f)) << f;
-    if (cameras(f) == 1) EXPECT_EQ(r.cameras[1].drill, "used") << f;
+    if (cameras(f) == 1) {
+      EXPECT_EQ(r.cameras[1].drill, "used") << f;
+    }
     const Eigen::Vector3d e = r.xyz - TruthAt(f);
     EXPECT_LT(e.dot(r.covariance.inverse() * e), 16.0) << f;
     EXPECT_LT(e.norm(), max_error_m) << f;

@@ -110,7 +110,9 @@ RunSummary RunTracker(const Rig& rig, const TrackerOptions& opt, StageTimer* tim
       EXPECT_EQ(o.c, *r.cameras[o.camera].c) << i;
       EXPECT_EQ(o.r, *r.cameras[o.camera].r) << i;
       EXPECT_GT(o.sigma_px, 0.0) << i;
-      if (i % 10 == 5) EXPECT_NE(o.camera, 1) << i;
+      if (i % 10 == 5) {
+        EXPECT_NE(o.camera, 1) << i;
+      }
     }
     if (!r.has_fix) continue;
     ++s.fixes;

@@ -56,7 +56,7 @@ inline double TrueHalfWidth(const Camera& cam, const Eigen::Vector3d& c, const E
   for (int side = 0; side < 2; ++side) {
     const Eigen::Vector3d g = c + radius_m * (ca * n + (side ? sa : -sa) * t);
     tt[side] = std::numeric_limits<double>::quiet_NaN();
-    Eigen::Vector2d prev;
+    Eigen::Vector2d prev = Eigen::Vector2d::Zero();  // read only once `have`
     bool have = false;
     for (int i = -80; i <= 320; ++i) {
       PixelPoint q;
