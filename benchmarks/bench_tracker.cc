@@ -54,6 +54,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/track_output.h"
@@ -163,11 +164,7 @@ size_t PingPong(int64_t i, size_t n) {
 
 BwbProcessorOptions StageOptions(const World& w, bool roi) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * w.scene.drill.bwb_radius_m;
-  bank.focal_length_mm = w.rig.cameras.front().iop().f();
-  bank.pixel_size_mm = w.rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(w.scene, w.rig);
   p.frontend.track_roi = roi;
   return p;
 }

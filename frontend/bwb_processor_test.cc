@@ -13,6 +13,7 @@
 #include <random>
 
 #include "estimation/rig_io.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -58,11 +59,7 @@ Sequence Render(PixelFormat format) {
 
 BwbProcessorOptions Options(const Sequence& s, bool local) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * s.scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * s.scene.drill.bwb_radius_m;
-  bank.focal_length_mm = s.rig.cameras.front().iop().f();
-  bank.pixel_size_mm = s.rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(s.scene, s.rig);
   p.local_research = local;
   p.frontend.local_detection = local;
   return p;

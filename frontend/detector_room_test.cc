@@ -10,6 +10,7 @@
 
 #include "estimation/rig_io.h"
 #include "frontend/detector.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -20,10 +21,7 @@ namespace {
 
 DetectorOptions RoomOptions(const Scene& scene, const Rig& rig) {
   DetectorOptions o;
-  o.templates.bwb.stripe_width_mm = 1e3 * scene.drill.stripe_width_m;
-  o.templates.bwb.chuck_radius_mm = 1e3 * scene.drill.bwb_radius_m;
-  o.templates.focal_length_mm = rig.cameras.front().iop().f();
-  o.templates.pixel_size_mm = rig.cameras.front().pixel_size_mm();
+  o.templates = SceneTemplateBankOptions(scene, rig);
   o.body_radius_mm = 1e3 * scene.drill.body_radius_m;
   o.body_length_mm = 1e3 * scene.drill.body_length_m;
   return o;

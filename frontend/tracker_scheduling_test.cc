@@ -18,6 +18,7 @@
 
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
@@ -85,11 +86,7 @@ std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool he
                                    bool research_on_workers, double good_score = 0.6,
                                    int* research_sets = nullptr) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * w.scene.drill.bwb_radius_m;
-  bank.focal_length_mm = w.rig.cameras.front().iop().f();
-  bank.pixel_size_mm = w.rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(w.scene, w.rig);
   p.drill = w.scene.drill;
   const auto detector = std::make_shared<const Detector>(p.frontend.detector);
   std::vector<std::unique_ptr<CameraProcessor>> stages;
