@@ -99,10 +99,7 @@ const World& TheWorld() {
     // Visible as the dataset writer decides it (frontend/dataset.cc): the first surface along the
     // ray through the BWB centre's projection is the striped chuck.
     auto all_see = [&](const TrajectorySample& s) {
-      SceneState st;
-      st.t_s = s.t_ns * 1e-9;
-      st.target = s.pose;
-      st.target_end = s.pose;
+      const SceneState st = StillSceneState(s);
       for (int k = 0; k < n_cams; ++k) {
         const Camera& cam = w->rig.cameras[k];
         PixelPoint p;
@@ -128,26 +125,7 @@ const World& TheWorld() {
               << ".." << best + n - 1 << ", the BWB centre visible in all " << n_cams
               << " cameras)\n";
     for (size_t i = 0; i < n; ++i) {
-      const TrajectorySample& s = w->samples[i];
-      SceneState st;
-      st.t_s = s.t_ns * 1e-9;
-      st.target = s.pose;
-      st.target_end = s.pose;
-      std::vector<cv::Mat> images;
-      renderer.Render(st, s.frame, &images);
-      FrameSet set;
-      set.index = static_cast<int64_t>(i);
-      set.t_ns = s.t_ns;
-      for (int k = 0; k < n_cams; ++k) {
-        Frame f;
-        f.camera = w->rig.cameras[k].name();
-        f.frame_id = s.frame;
-        f.t_ns = s.t_ns;
-        f.format = PixelFormat::kRgb8;
-        f.image = images[k];
-        set.frames.push_back(f);
-      }
-      w->sets.push_back(std::move(set));
+      w->sets.push_back(RenderFrameSet(&renderer, w->samples[i], static_cast<int64_t>(i)));
     }
     return w;
   }();

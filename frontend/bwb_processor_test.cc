@@ -47,12 +47,8 @@ Sequence Render(PixelFormat format) {
   o.seed = 2;
   Renderer renderer(s.scene, s.rig, o);
   for (const TrajectorySample& sample : s.samples) {
-    SceneState st;
-    st.t_s = sample.t_ns * 1e-9;
-    st.target = sample.pose;
-    st.target_end = sample.pose;
     s.images.emplace_back();
-    renderer.Render(st, sample.frame, &s.images.back());
+    renderer.Render(StillSceneState(sample), sample.frame, &s.images.back());
   }
   return s;
 }

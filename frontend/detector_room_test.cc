@@ -61,10 +61,7 @@ TEST_F(RoomDetectionTest, FindsTheBwbInTheCamerasThatSeeIt) {
   const std::vector<TrajectorySample> traj = MakeTrajectory(*scene_, *rig_, t);
   int visible = 0, within3 = 0, within8 = 0;
   for (const int i : {0, 60, 120, 180, 240, 299}) {
-    SceneState state;
-    state.t_s = traj[i].t_ns * 1e-9;
-    state.target = traj[i].pose;
-    state.target_end = traj[i].pose;
+    const SceneState state = StillSceneState(traj[i]);
     std::vector<cv::Mat> images;
     renderer_->Render(state, i, &images);
     for (size_t k = 0; k < rig_->cameras.size(); ++k) {

@@ -55,25 +55,7 @@ Room RenderRoom(int first, int count) {
   for (int i = first; i < first + count; ++i) {
     const TrajectorySample& s = all[i];
     w.samples.push_back(s);
-    SceneState st;
-    st.t_s = s.t_ns * 1e-9;
-    st.target = s.pose;
-    st.target_end = s.pose;
-    std::vector<cv::Mat> images;
-    renderer.Render(st, s.frame, &images);
-    FrameSet set;
-    set.index = i - first;
-    set.t_ns = s.t_ns;
-    for (size_t k = 0; k < w.rig.cameras.size(); ++k) {
-      Frame f;
-      f.camera = w.rig.cameras[k].name();
-      f.frame_id = s.frame;
-      f.t_ns = s.t_ns;
-      f.format = PixelFormat::kRgb8;
-      f.image = images[k];
-      set.frames.push_back(f);
-    }
-    w.sets.push_back(std::move(set));
+    w.sets.push_back(RenderFrameSet(&renderer, s, i - first));
   }
   return w;
 }
