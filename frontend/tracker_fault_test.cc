@@ -126,6 +126,7 @@ bool BackForTen(const FaultRun& run) { return testing::BackInTheFixFor(run, 1, 1
 
 TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   FaultScenario sc = BaseScenario();
+  // 1 s after the rig served its first frame (~10 sets), however long the source took to connect.
   sc.rig.stalls.push_back(ParseStallFault("CAM1:2s@1s"));
   sc.done = BackForTen;
   sc.max_run_s = 25.0;

@@ -275,6 +275,7 @@ struct VirtualRig::Impl {
   std::thread fault_thread;
   std::condition_variable fault_cv;
   bool stop_faults = false;
+  int64_t first_served_ns = 0;  // steady time of the first frame served, 0 before; guarded by mu
 
   cv::Mat LoadImage(int camera, int frame, PixelFormat format) const {
     const std::string path = DatasetFramePath(options.dataset_dir, names[camera], frame);
@@ -329,6 +330,10 @@ struct VirtualRig::Impl {
     }
     cam->last_index = index;
     ++cam->served;
+    if (first_served_ns == 0) {
+      first_served_ns = now;
+      fault_cv.notify_all();  // the stall schedule counts from here
+    }
     return index;
   }
 
@@ -444,7 +449,17 @@ struct VirtualRig::Impl {
     return device;
   }
 
-  void FaultLoop(int64_t start_ns) {
+  // The stalls, timed from the first frame served (the host's first trigger or, in free run, its
+  // AcquisitionStart), not from Start(): how long the host takes to connect (seconds under load)
+  // must not eat into the schedule.
+  void FaultLoop() {
+    int64_t start_ns = 0;
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      fault_cv.wait(lock, [this] { return stop_faults || first_served_ns != 0; });
+      if (stop_faults) return;
+      start_ns = first_served_ns;
+    }
     struct Event {
       int64_t t_ns;
       int camera;
@@ -605,10 +620,10 @@ void VirtualRig::Start() {
     m.running = true;
     m.stop_faults = false;
     m.stop_monitor = false;
+    m.first_served_ns = 0;
   }
   m.monitor_thread = std::thread([&m] { m.TriggerMonitor(); });
-  const int64_t start_ns = SteadyNs();
-  if (!m.options.stalls.empty()) m.fault_thread = std::thread([&m, start_ns] { m.FaultLoop(start_ns); });
+  if (!m.options.stalls.empty()) m.fault_thread = std::thread([&m] { m.FaultLoop(); });
 }
 
 void VirtualRig::Stop() {

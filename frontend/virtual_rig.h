@@ -68,7 +68,7 @@ std::string DatasetFramePath(const std::string& dir, const std::string& camera, 
 // A camera that stops answering for a while and comes back (--stall=CAM2:5s@10s).
 struct StallFault {
   std::string camera;
-  double start_s = 0.0;     // seconds after VirtualRig::Start when it goes silent
+  double start_s = 0.0;     // seconds after the rig served its first frame when it goes silent
   double duration_s = 0.0;  // seconds of silence
 };
 // Parses "CAM:<duration>s@<start>s" (the 's' suffixes optional). Throws InputError.
