@@ -338,10 +338,10 @@ struct VirtualRig::Impl {
   }
 
   // Records when each camera's TriggerSoftware register was set (by a GVCP write from the
-  // host), polling every 0.5 ms, so that a frame's scene time is its trigger's even when the
-  // fake camera's thread serves it late. Under `mu`, so that a reading races neither the
-  // device's destruction nor Fill's consumption of it (the device clears the register before
-  // calling Fill).
+  // host), polling every 1 ms (well inside the half period that tells epochs apart), so that a
+  // frame's scene time is its trigger's even when the fake camera's thread serves it late (up to
+  // 1 / trigger_poll_hz). Under `mu`, so that a reading races neither the device's destruction
+  // nor Fill's consumption of it (the device clears the register before calling Fill).
   void TriggerMonitor() {
     std::unique_lock<std::mutex> lock(mu);
     while (!stop_monitor) {
@@ -356,7 +356,7 @@ struct VirtualRig::Impl {
           cam->trigger_ns = now;
         }
       }
-      monitor_cv.wait_for(lock, std::chrono::microseconds(500));
+      monitor_cv.wait_for(lock, std::chrono::milliseconds(1));
     }
   }
 

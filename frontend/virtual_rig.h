@@ -91,7 +91,13 @@ struct VirtualRigOptions {
   double lost_packet_ratio = 0.0;           // GVSP packets dropped at random on every camera, 0..1
   std::vector<StallFault> stalls;           // cameras that go silent and come back
   std::vector<LagFault> lags;               // cameras that serve an older scene frame
-  double trigger_poll_hz = 500.0;  // how often a camera in trigger mode checks for a trigger, Hz
+  // How often a camera in trigger mode checks for a trigger, Hz: a triggered frame is sent at the
+  // next check, up to 1 / trigger_poll_hz after its trigger (its scene time is the trigger's all
+  // the same, see TriggerMonitor). Aravis 0.8's fake camera sleeps in whole milliseconds to the
+  // next check and spins for the rest, about 1 ms per check: at 500 Hz each camera spun half a
+  // core (on this 2-core machine, 4 cameras took ~40% of the cores from the tracker at 20 sets/s);
+  // at 100 Hz a tenth, for at most 10 ms more per frame (benchmarks/README.md, Session 5: tidy5).
+  double trigger_poll_hz = 100.0;
   int packet_size_bytes = 0;  // GevSCPSPacketSize the devices start with, bytes; 0: Aravis'
                               // default (the host may change it unless it keeps the camera's)
   bool add_loopback_addresses = true;  // run `ip addr add A/32 dev lo` for missing addresses
