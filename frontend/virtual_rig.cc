@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -228,11 +229,15 @@ cv::Mat ToSensorFormat(const cv::Mat& image, PixelFormat format) {
     for (int r = 0; r < image.rows; ++r) {
       const uint8_t* src = image.ptr<uint8_t>(r);
       uint8_t* dst = bayer.ptr<uint8_t>(r);
-      for (int c = 0; c < image.cols; ++c) {
-        // RGGB: R at (even, even), B at (odd, odd), G elsewhere; the source is B, G, R.
-        const int channel = (r % 2 == 0) ? (c % 2 == 0 ? 2 : 1) : (c % 2 == 0 ? 1 : 0);
-        dst[c] = src[c * step + channel];
+      // RGGB: R at (even, even), B at (odd, odd), G elsewhere; the source is B, G, R.
+      const int even = r % 2 == 0 ? 2 : 1;  // channel at even columns
+      const int odd = r % 2 == 0 ? 1 : 0;   // channel at odd columns
+      int c = 0;
+      for (; c + 1 < image.cols; c += 2) {
+        dst[c] = src[c * step + even];
+        dst[c + 1] = src[(c + 1) * step + odd];
       }
+      if (c < image.cols) dst[c] = src[c * step + even];
     }
     return bayer;
   }
@@ -574,10 +579,31 @@ VirtualRig::VirtualRig(const VirtualRigOptions& options) : impl_(new Impl) {
   const int64_t bytes = static_cast<int64_t>(m.width) * m.height * m.n_frames *
                         static_cast<int64_t>(m.names.size());
   if (bytes <= options.max_cache_bytes) {
-    for (auto& cam : m.cameras) {
-      for (int f = 0; f < m.n_frames; ++f) {
-        cam->cache.push_back(m.LoadImage(cam->index, f, options.pixel_format));
+    // PNG decoding is the start-up's cost (150 frames x 4 RGB8 cameras: ~55 s of one core at
+    // load 10): on every core. A bad image throws the error of the first one in camera-major
+    // order, as a serial load would.
+    const int n_jobs = m.n_frames * static_cast<int>(m.cameras.size());
+    for (auto& cam : m.cameras) cam->cache.resize(m.n_frames);
+    std::vector<std::exception_ptr> errors(n_jobs);
+    std::atomic<int> next{0};
+    auto load = [&] {
+      for (int j = next++; j < n_jobs; j = next++) {
+        Impl::Camera& cam = *m.cameras[j / m.n_frames];
+        try {
+          cam.cache[j % m.n_frames] = m.LoadImage(cam.index, j % m.n_frames, options.pixel_format);
+        } catch (...) {
+          errors[j] = std::current_exception();
+        }
       }
+    };
+    const int n_threads =
+        std::max(1, std::min<int>(std::thread::hardware_concurrency(), std::min(n_jobs, 8)));
+    std::vector<std::thread> threads;
+    for (int t = 1; t < n_threads; ++t) threads.emplace_back(load);
+    load();
+    for (std::thread& t : threads) t.join();
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
     }
   }
 }
