@@ -309,15 +309,19 @@ struct VirtualRig::Impl {
 
   // The scene index of the frame a camera is about to serve. The scene time of a frame is the
   // time of its trigger (as seen by TriggerMonitor; the fill time in free run, or when the
-  // monitor missed it). Triggers of all cameras within half a nominal frame period of each other
-  // form one epoch and share its scene index (a software trigger broadcast reaches all cameras
-  // within a millisecond or so); a trigger outside the recent epochs, or a second one for the
-  // same camera, opens the next epoch. A camera that missed triggers (stalled, busy) therefore
+  // monitor missed it). Triggers of all cameras within 3/4 of a nominal frame period of each
+  // other form one epoch and share its scene index; a trigger outside the recent epochs, or a
+  // second one for the same camera, opens the next epoch. A software trigger broadcast reaches
+  // all cameras within a millisecond or so on a quiet machine, but the host's per-camera threads
+  // send it: at load 12 on two cores they spread over more than half a period (50 ms at 10 Hz),
+  // and a camera whose trigger came last was put in the next epoch, out of step
+  // (tracker_fault_test failed 3 of 6 runs; 0 of 12 with 3/4). Wider would take a camera that
+  // skipped a set (its worker busy) into the epoch before its own. A camera that missed triggers (stalled, busy) therefore
   // joins the others' scene time again by itself, and a frame served late (Aravis' fake camera
   // serves the first triggered frame of an acquisition up to 100 ms late) keeps its trigger's.
   int64_t NextSceneIndex(Camera* cam) {
     const int64_t now = SteadyNs();
-    const int64_t window_ns = static_cast<int64_t>(0.5e9 / options.fps);
+    const int64_t window_ns = static_cast<int64_t>(0.75e9 / options.fps);
     std::lock_guard<std::mutex> lock(mu);
     int64_t t = now;
     if (cam->trigger_ns != 0 && now - cam->trigger_ns < 1000000000) t = cam->trigger_ns;

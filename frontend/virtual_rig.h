@@ -7,8 +7,8 @@
 // Mono8 or BayerRG8, ExposureTimeAbs and AcquisitionFrameRate as GenICam features, TriggerMode
 // On + TriggerSource Software supported. The images are the dataset's PNGs, looping at the end.
 //
-// Scene time: a frame shows the scene at its trigger's time. Triggers of all cameras within half
-// a nominal frame period (1 / (2 fps)) of each other form one epoch and show the same dataset
+// Scene time: a frame shows the scene at its trigger's time. Triggers of all cameras within 3/4
+// of a nominal frame period (0.75 / fps) of each other form one epoch and show the same dataset
 // frame; each new epoch advances the scene index by one (looping over the dataset). So a software
 // trigger sent to all cameras yields frames of the same scene index, and a camera that missed
 // triggers (a stall) joins the others again by itself. In free run the fill time stands for the
