@@ -54,6 +54,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/track_output.h"
@@ -98,10 +99,7 @@ const World& TheWorld() {
     // Visible as the dataset writer decides it (frontend/dataset.cc): the first surface along the
     // ray through the BWB centre's projection is the striped chuck.
     auto all_see = [&](const TrajectorySample& s) {
-      SceneState st;
-      st.t_s = s.t_ns * 1e-9;
-      st.target = s.pose;
-      st.target_end = s.pose;
+      const SceneState st = StillSceneState(s);
       for (int k = 0; k < n_cams; ++k) {
         const Camera& cam = w->rig.cameras[k];
         PixelPoint p;
@@ -127,26 +125,7 @@ const World& TheWorld() {
               << ".." << best + n - 1 << ", the BWB centre visible in all " << n_cams
               << " cameras)\n";
     for (size_t i = 0; i < n; ++i) {
-      const TrajectorySample& s = w->samples[i];
-      SceneState st;
-      st.t_s = s.t_ns * 1e-9;
-      st.target = s.pose;
-      st.target_end = s.pose;
-      std::vector<cv::Mat> images;
-      renderer.Render(st, s.frame, &images);
-      FrameSet set;
-      set.index = static_cast<int64_t>(i);
-      set.t_ns = s.t_ns;
-      for (int k = 0; k < n_cams; ++k) {
-        Frame f;
-        f.camera = w->rig.cameras[k].name();
-        f.frame_id = s.frame;
-        f.t_ns = s.t_ns;
-        f.format = PixelFormat::kRgb8;
-        f.image = images[k];
-        set.frames.push_back(f);
-      }
-      w->sets.push_back(std::move(set));
+      w->sets.push_back(RenderFrameSet(&renderer, w->samples[i], static_cast<int64_t>(i)));
     }
     return w;
   }();
@@ -163,11 +142,7 @@ size_t PingPong(int64_t i, size_t n) {
 
 BwbProcessorOptions StageOptions(const World& w, bool roi) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * w.scene.drill.bwb_radius_m;
-  bank.focal_length_mm = w.rig.cameras.front().iop().f();
-  bank.pixel_size_mm = w.rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(w.scene, w.rig);
   p.frontend.track_roi = roi;
   return p;
 }

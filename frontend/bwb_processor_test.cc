@@ -13,6 +13,7 @@
 #include <random>
 
 #include "estimation/rig_io.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -46,23 +47,15 @@ Sequence Render(PixelFormat format) {
   o.seed = 2;
   Renderer renderer(s.scene, s.rig, o);
   for (const TrajectorySample& sample : s.samples) {
-    SceneState st;
-    st.t_s = sample.t_ns * 1e-9;
-    st.target = sample.pose;
-    st.target_end = sample.pose;
     s.images.emplace_back();
-    renderer.Render(st, sample.frame, &s.images.back());
+    renderer.Render(StillSceneState(sample), sample.frame, &s.images.back());
   }
   return s;
 }
 
 BwbProcessorOptions Options(const Sequence& s, bool local) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * s.scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * s.scene.drill.bwb_radius_m;
-  bank.focal_length_mm = s.rig.cameras.front().iop().f();
-  bank.pixel_size_mm = s.rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(s.scene, s.rig);
   p.local_research = local;
   p.frontend.local_detection = local;
   return p;

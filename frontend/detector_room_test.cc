@@ -10,6 +10,7 @@
 
 #include "estimation/rig_io.h"
 #include "frontend/detector.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -20,10 +21,7 @@ namespace {
 
 DetectorOptions RoomOptions(const Scene& scene, const Rig& rig) {
   DetectorOptions o;
-  o.templates.bwb.stripe_width_mm = 1e3 * scene.drill.stripe_width_m;
-  o.templates.bwb.chuck_radius_mm = 1e3 * scene.drill.bwb_radius_m;
-  o.templates.focal_length_mm = rig.cameras.front().iop().f();
-  o.templates.pixel_size_mm = rig.cameras.front().pixel_size_mm();
+  o.templates = SceneTemplateBankOptions(scene, rig);
   o.body_radius_mm = 1e3 * scene.drill.body_radius_m;
   o.body_length_mm = 1e3 * scene.drill.body_length_m;
   return o;
@@ -63,10 +61,7 @@ TEST_F(RoomDetectionTest, FindsTheBwbInTheCamerasThatSeeIt) {
   const std::vector<TrajectorySample> traj = MakeTrajectory(*scene_, *rig_, t);
   int visible = 0, within3 = 0, within8 = 0;
   for (const int i : {0, 60, 120, 180, 240, 299}) {
-    SceneState state;
-    state.t_s = traj[i].t_ns * 1e-9;
-    state.target = traj[i].pose;
-    state.target_end = traj[i].pose;
+    const SceneState state = StillSceneState(traj[i]);
     std::vector<cv::Mat> images;
     renderer_->Render(state, i, &images);
     for (size_t k = 0; k < rig_->cameras.size(); ++k) {

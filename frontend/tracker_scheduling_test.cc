@@ -18,6 +18,7 @@
 
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
@@ -54,25 +55,7 @@ Room RenderRoom(int first, int count) {
   for (int i = first; i < first + count; ++i) {
     const TrajectorySample& s = all[i];
     w.samples.push_back(s);
-    SceneState st;
-    st.t_s = s.t_ns * 1e-9;
-    st.target = s.pose;
-    st.target_end = s.pose;
-    std::vector<cv::Mat> images;
-    renderer.Render(st, s.frame, &images);
-    FrameSet set;
-    set.index = i - first;
-    set.t_ns = s.t_ns;
-    for (size_t k = 0; k < w.rig.cameras.size(); ++k) {
-      Frame f;
-      f.camera = w.rig.cameras[k].name();
-      f.frame_id = s.frame;
-      f.t_ns = s.t_ns;
-      f.format = PixelFormat::kRgb8;
-      f.image = images[k];
-      set.frames.push_back(f);
-    }
-    w.sets.push_back(std::move(set));
+    w.sets.push_back(RenderFrameSet(&renderer, s, i - first));
   }
   return w;
 }
@@ -85,11 +68,7 @@ std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool he
                                    bool research_on_workers, double good_score = 0.6,
                                    int* research_sets = nullptr) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * w.scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * w.scene.drill.bwb_radius_m;
-  bank.focal_length_mm = w.rig.cameras.front().iop().f();
-  bank.pixel_size_mm = w.rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(w.scene, w.rig);
   p.drill = w.scene.drill;
   const auto detector = std::make_shared<const Detector>(p.frontend.detector);
   std::vector<std::unique_ptr<CameraProcessor>> stages;

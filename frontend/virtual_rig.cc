@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -228,11 +229,15 @@ cv::Mat ToSensorFormat(const cv::Mat& image, PixelFormat format) {
     for (int r = 0; r < image.rows; ++r) {
       const uint8_t* src = image.ptr<uint8_t>(r);
       uint8_t* dst = bayer.ptr<uint8_t>(r);
-      for (int c = 0; c < image.cols; ++c) {
-        // RGGB: R at (even, even), B at (odd, odd), G elsewhere; the source is B, G, R.
-        const int channel = (r % 2 == 0) ? (c % 2 == 0 ? 2 : 1) : (c % 2 == 0 ? 1 : 0);
-        dst[c] = src[c * step + channel];
+      // RGGB: R at (even, even), B at (odd, odd), G elsewhere; the source is B, G, R.
+      const int even = r % 2 == 0 ? 2 : 1;  // channel at even columns
+      const int odd = r % 2 == 0 ? 1 : 0;   // channel at odd columns
+      int c = 0;
+      for (; c + 1 < image.cols; c += 2) {
+        dst[c] = src[c * step + even];
+        dst[c + 1] = src[(c + 1) * step + odd];
       }
+      if (c < image.cols) dst[c] = src[c * step + even];
     }
     return bayer;
   }
@@ -275,6 +280,7 @@ struct VirtualRig::Impl {
   std::thread fault_thread;
   std::condition_variable fault_cv;
   bool stop_faults = false;
+  int64_t first_served_ns = 0;  // steady time of the first frame served, 0 before; guarded by mu
 
   cv::Mat LoadImage(int camera, int frame, PixelFormat format) const {
     const std::string path = DatasetFramePath(options.dataset_dir, names[camera], frame);
@@ -303,15 +309,19 @@ struct VirtualRig::Impl {
 
   // The scene index of the frame a camera is about to serve. The scene time of a frame is the
   // time of its trigger (as seen by TriggerMonitor; the fill time in free run, or when the
-  // monitor missed it). Triggers of all cameras within half a nominal frame period of each other
-  // form one epoch and share its scene index (a software trigger broadcast reaches all cameras
-  // within a millisecond or so); a trigger outside the recent epochs, or a second one for the
-  // same camera, opens the next epoch. A camera that missed triggers (stalled, busy) therefore
+  // monitor missed it). Triggers of all cameras within 3/4 of a nominal frame period of each
+  // other form one epoch and share its scene index; a trigger outside the recent epochs, or a
+  // second one for the same camera, opens the next epoch. A software trigger broadcast reaches
+  // all cameras within a millisecond or so on a quiet machine, but the host's per-camera threads
+  // send it: at load 12 on two cores they spread over more than half a period (50 ms at 10 Hz),
+  // and a camera whose trigger came last was put in the next epoch, out of step
+  // (tracker_fault_test failed 3 of 6 runs; 0 of 12 with 3/4). Wider would take a camera that
+  // skipped a set (its worker busy) into the epoch before its own. A camera that missed triggers (stalled, busy) therefore
   // joins the others' scene time again by itself, and a frame served late (Aravis' fake camera
   // serves the first triggered frame of an acquisition up to 100 ms late) keeps its trigger's.
   int64_t NextSceneIndex(Camera* cam) {
     const int64_t now = SteadyNs();
-    const int64_t window_ns = static_cast<int64_t>(0.5e9 / options.fps);
+    const int64_t window_ns = static_cast<int64_t>(0.75e9 / options.fps);
     std::lock_guard<std::mutex> lock(mu);
     int64_t t = now;
     if (cam->trigger_ns != 0 && now - cam->trigger_ns < 1000000000) t = cam->trigger_ns;
@@ -329,14 +339,18 @@ struct VirtualRig::Impl {
     }
     cam->last_index = index;
     ++cam->served;
+    if (first_served_ns == 0) {
+      first_served_ns = now;
+      fault_cv.notify_all();  // the stall schedule counts from here
+    }
     return index;
   }
 
   // Records when each camera's TriggerSoftware register was set (by a GVCP write from the
-  // host), polling every 0.5 ms, so that a frame's scene time is its trigger's even when the
-  // fake camera's thread serves it late. Under `mu`, so that a reading races neither the
-  // device's destruction nor Fill's consumption of it (the device clears the register before
-  // calling Fill).
+  // host), polling every 1 ms (well inside the half period that tells epochs apart), so that a
+  // frame's scene time is its trigger's even when the fake camera's thread serves it late (up to
+  // 1 / trigger_poll_hz). Under `mu`, so that a reading races neither the device's destruction
+  // nor Fill's consumption of it (the device clears the register before calling Fill).
   void TriggerMonitor() {
     std::unique_lock<std::mutex> lock(mu);
     while (!stop_monitor) {
@@ -351,7 +365,7 @@ struct VirtualRig::Impl {
           cam->trigger_ns = now;
         }
       }
-      monitor_cv.wait_for(lock, std::chrono::microseconds(500));
+      monitor_cv.wait_for(lock, std::chrono::milliseconds(1));
     }
   }
 
@@ -444,7 +458,17 @@ struct VirtualRig::Impl {
     return device;
   }
 
-  void FaultLoop(int64_t start_ns) {
+  // The stalls, timed from the first frame served (the host's first trigger or, in free run, its
+  // AcquisitionStart), not from Start(): how long the host takes to connect (seconds under load)
+  // must not eat into the schedule.
+  void FaultLoop() {
+    int64_t start_ns = 0;
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      fault_cv.wait(lock, [this] { return stop_faults || first_served_ns != 0; });
+      if (stop_faults) return;
+      start_ns = first_served_ns;
+    }
     struct Event {
       int64_t t_ns;
       int camera;
@@ -559,10 +583,31 @@ VirtualRig::VirtualRig(const VirtualRigOptions& options) : impl_(new Impl) {
   const int64_t bytes = static_cast<int64_t>(m.width) * m.height * m.n_frames *
                         static_cast<int64_t>(m.names.size());
   if (bytes <= options.max_cache_bytes) {
-    for (auto& cam : m.cameras) {
-      for (int f = 0; f < m.n_frames; ++f) {
-        cam->cache.push_back(m.LoadImage(cam->index, f, options.pixel_format));
+    // PNG decoding is the start-up's cost (150 frames x 4 RGB8 cameras: ~55 s of one core at
+    // load 10): on every core. A bad image throws the error of the first one in camera-major
+    // order, as a serial load would.
+    const int n_jobs = m.n_frames * static_cast<int>(m.cameras.size());
+    for (auto& cam : m.cameras) cam->cache.resize(m.n_frames);
+    std::vector<std::exception_ptr> errors(n_jobs);
+    std::atomic<int> next{0};
+    auto load = [&] {
+      for (int j = next++; j < n_jobs; j = next++) {
+        Impl::Camera& cam = *m.cameras[j / m.n_frames];
+        try {
+          cam.cache[j % m.n_frames] = m.LoadImage(cam.index, j % m.n_frames, options.pixel_format);
+        } catch (...) {
+          errors[j] = std::current_exception();
+        }
       }
+    };
+    const int n_threads =
+        std::max(1, std::min<int>(std::thread::hardware_concurrency(), std::min(n_jobs, 8)));
+    std::vector<std::thread> threads;
+    for (int t = 1; t < n_threads; ++t) threads.emplace_back(load);
+    load();
+    for (std::thread& t : threads) t.join();
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
     }
   }
 }
@@ -605,10 +650,10 @@ void VirtualRig::Start() {
     m.running = true;
     m.stop_faults = false;
     m.stop_monitor = false;
+    m.first_served_ns = 0;
   }
   m.monitor_thread = std::thread([&m] { m.TriggerMonitor(); });
-  const int64_t start_ns = SteadyNs();
-  if (!m.options.stalls.empty()) m.fault_thread = std::thread([&m, start_ns] { m.FaultLoop(start_ns); });
+  if (!m.options.stalls.empty()) m.fault_thread = std::thread([&m] { m.FaultLoop(); });
 }
 
 void VirtualRig::Stop() {
