@@ -535,6 +535,14 @@ class Renderer::Impl {
         sum += psf_weights_[i];
       }
       for (double& w : psf_weights_) w /= sum;
+      // d/du of the same kernel, for the first moments of the exact-edge cells (PsfCells):
+      // (phi((u + 1/2) / sigma) - phi((u - 1/2) / sigma)) / sigma, on the same normalisation.
+      psf_dweights_.resize(k);
+      auto density = [](double z) { return std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI); };
+      for (int i = 0; i < k; ++i) {
+        const double u = -psf_margin_ - 0.5 + (i + 0.5) / s;
+        psf_dweights_[i] = (density((u + 0.5) / sigma) - density((u - 0.5) / sigma)) / sigma / sum;
+      }
     }
     cameras_.resize(rig.cameras.size());
     for (size_t k = 0; k < rig.cameras.size(); ++k) BuildCamera(static_cast<int>(k));
@@ -719,9 +727,12 @@ class Renderer::Impl {
                 const std::vector<uint64_t>& masks, int x0, int y0, int x1, int y1,
                 std::vector<Vec3f>* out) const {
     const int s = options_.psf_samples, m = psf_margin_;
-    const int k = static_cast<int>(psf_weights_.size());
     const int fw = (x1 - x0 + 2 * m) * s, fh = (y1 - y0 + 2 * m) * s;
     const int fx0 = (x0 - m) * s, fy0 = (y0 - m) * s;  // global fine index of the first sample
+    if (options_.psf_exact_edges) {
+      PsfBlockExact(cc, sets, masks, x0, y0, x1, y1, out);
+      return;
+    }
     std::vector<Vec3f> fine(static_cast<size_t>(fw) * fh);
     for (int j = 0; j < fh; ++j) {
       const double py = (fy0 + j + 0.5) / s - 0.5;
@@ -746,15 +757,33 @@ class Renderer::Impl {
         fine[static_cast<size_t>(j) * fw + i] = (acc / static_cast<double>(sets.size())).cast<float>();
       }
     }
-    // Horizontal, then vertical: pixel x uses fine columns (x - x0) s .. (x - x0) s + k - 1.
-    const int ow = x1 - x0, oh = y1 - y0;
-    std::vector<Vec3f> horiz(static_cast<size_t>(ow) * fh);
+    PsfFilter(fine, nullptr, nullptr, fw, fh, x1 - x0, y1 - y0, out);
+  }
+
+  // The separable PSF filter of the fine cells of PsfBlock to the block's pixels (ow x oh):
+  // pixel x uses fine columns x s .. x s + k - 1 (and rows likewise). v: the cells' values;
+  // mx, my (exact-edge path, else null): their first moments, weighed with the kernel's
+  // derivative - horizontally w v + w' mx and w my, then vertically w and w' on those.
+  void PsfFilter(const std::vector<Vec3f>& v, const std::vector<Vec3f>* mx,
+                 const std::vector<Vec3f>* my, int fw, int fh, int ow, int oh,
+                 std::vector<Vec3f>* out) const {
+    const int s = options_.psf_samples;
+    const int k = static_cast<int>(psf_weights_.size());
+    const bool moments = mx != nullptr && my != nullptr;
+    std::vector<Vec3f> h1(static_cast<size_t>(ow) * fh), h2(moments ? h1.size() : 0);
     for (int j = 0; j < fh; ++j) {
       for (int x = 0; x < ow; ++x) {
-        Vec3 acc = Vec3::Zero();
-        const Vec3f* row = &fine[static_cast<size_t>(j) * fw + x * s];
-        for (int i = 0; i < k; ++i) acc += psf_weights_[i] * row[i].cast<double>();
-        horiz[static_cast<size_t>(j) * ow + x] = acc.cast<float>();
+        Vec3 a = Vec3::Zero(), b = Vec3::Zero();
+        const size_t base = static_cast<size_t>(j) * fw + x * s;
+        for (int i = 0; i < k; ++i) a += psf_weights_[i] * v[base + i].cast<double>();
+        if (moments) {
+          for (int i = 0; i < k; ++i) {
+            a += psf_dweights_[i] * (*mx)[base + i].cast<double>();
+            b += psf_weights_[i] * (*my)[base + i].cast<double>();
+          }
+          h2[static_cast<size_t>(j) * ow + x] = b.cast<float>();
+        }
+        h1[static_cast<size_t>(j) * ow + x] = a.cast<float>();
       }
     }
     out->assign(static_cast<size_t>(ow) * oh, Vec3f::Zero());
@@ -762,11 +791,253 @@ class Renderer::Impl {
       for (int x = 0; x < ow; ++x) {
         Vec3 acc = Vec3::Zero();
         for (int i = 0; i < k; ++i) {
-          acc += psf_weights_[i] * horiz[static_cast<size_t>(y * s + i) * ow + x].cast<double>();
+          const size_t idx = static_cast<size_t>(y * s + i) * ow + x;
+          acc += psf_weights_[i] * h1[idx].cast<double>();
+          if (moments) acc += psf_dweights_[i] * h2[idx].cast<double>();
         }
         (*out)[static_cast<size_t>(y) * ow + x] = acc.cast<float>();
       }
     }
+  }
+
+  // ---------------------------------------------------------------- exact-edge PSF cells
+  // What one ray sees: the region id (RegionId) and the shaded radiance.
+  struct Sample {
+    int region = -1;
+    Vec3 radiance = Vec3::Zero();
+  };
+
+  Sample CastAt(const CameraCache& cc, const DynamicSet* set, uint64_t mask, double px,
+                double py) const {
+    const int tx = std::clamp(static_cast<int>(std::lround(px)), 0, cc.cols - 1) / kTile;
+    const int ty = std::clamp(static_cast<int>(std::lround(py)), 0, cc.rows - 1) / kTile;
+    const Vec3 d = cc.camera.RayDirection(PixelPoint{px, py});
+    Hit h;
+    TraceStatic(cc.center, d, &cc.tile_static[ty * cc.tiles_x + tx], &h);
+    if (set != nullptr && mask != 0) TraceDynamic(*set, mask, cc.center, d, &h);
+    return {RegionId(h), ShadeHit(set, h, cc.center, d)};
+  }
+
+  // The moments of the radiance L over one square fine cell of side h px centred at c:
+  // v = mean of L, mx / my = mean of (x - c.x) L / (y - c.y) L, px.
+  struct Moments {
+    Vec3 v = Vec3::Zero(), mx = Vec3::Zero(), my = Vec3::Zero();
+  };
+
+  // Where the region changes along the segment a -> b (ids differ at the ends), as a fraction of
+  // the way, by bisection on ray casts: 14 halvings, h / 16384 (3e-5 px at 2 samples/px).
+  double Crossing(const CameraCache& cc, const DynamicSet* set, uint64_t mask,
+                  const Eigen::Vector2d& a, const Eigen::Vector2d& b, int region_a) const {
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 14; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      const Eigen::Vector2d p = a + mid * (b - a);
+      (CastAt(cc, set, mask, p.x(), p.y()).region == region_a ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  }
+
+  // Moments of the cell centred at c (pixel coordinates) of side h from its corner samples q,
+  // in the order (-,-), (+,-), (+,+), (-,+) (x = column, y = row). crossing(k), when given,
+  // returns the cached Crossing along side k (corner k -> corner k + 1).
+  //  - corners agree: the bilinear interpolant of the corners (the trapezoid rule; second order
+  //    on smooth radiance, like the midpoint rule of the point-sampled path);
+  //  - two regions whose boundary crosses two sides: the boundary is the straight segment
+  //    between the two crossings (found by bisection), each side's area and centroid are exact
+  //    for it (shoelace), and each region is shaded at its centroid. The error is that of the
+  //    segment against the true (curved) boundary: second order in h, where point sampling
+  //    is first order (a half-sample shift of a sharp edge moved the integral by up to h/2);
+  //  - anything else (three or four regions, as at the marker's saddle; a boundary crossing all
+  //    four sides): four sub-cells, recursively, to depth 3; below that a 4 x 4 midpoint grid.
+  Moments CellMoments(const CameraCache& cc, const DynamicSet* set, uint64_t mask,
+                      const Eigen::Vector2d& c, double h, const Sample* q, int depth,
+                      const std::function<double(int)>* crossing) const {
+    const Eigen::Vector2d off[4] = {{-0.5, -0.5}, {0.5, -0.5}, {0.5, 0.5}, {-0.5, 0.5}};
+    Moments m;
+    int differing_sides = 0;
+    for (int k = 0; k < 4; ++k) differing_sides += q[k].region != q[(k + 1) % 4].region;
+    if (differing_sides == 0) {
+      m.v = 0.25 * (q[0].radiance + q[1].radiance + q[2].radiance + q[3].radiance);
+      m.mx = h / 24.0 * ((q[1].radiance + q[2].radiance) - (q[0].radiance + q[3].radiance));
+      m.my = h / 24.0 * ((q[2].radiance + q[3].radiance) - (q[0].radiance + q[1].radiance));
+      return m;
+    }
+    int other = -1;  // the second region, when there are exactly two
+    bool two = true;
+    for (int k = 1; k < 4; ++k) {
+      if (q[k].region == q[0].region) continue;
+      if (other == -1 || q[k].region == other) {
+        other = q[k].region;
+      } else {
+        two = false;
+      }
+    }
+    if (two && differing_sides == 2) {
+      // Polygon of region A = q[0].region, in cell-local coordinates (px about c).
+      std::vector<Eigen::Vector2d> poly;
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector2d pk = h * off[k], pn = h * off[(k + 1) % 4];
+        if (q[k].region == q[0].region) poly.push_back(pk);
+        if (q[k].region != q[(k + 1) % 4].region) {
+          const double t = crossing ? (*crossing)(k)
+                                    : Crossing(cc, set, mask, c + pk, c + pn, q[k].region);
+          poly.push_back(pk + t * (pn - pk));
+        }
+      }
+      double a2 = 0.0;  // twice the signed area
+      Eigen::Vector2d g = Eigen::Vector2d::Zero();
+      for (size_t i = 0; i < poly.size(); ++i) {
+        const Eigen::Vector2d& u = poly[i];
+        const Eigen::Vector2d& w = poly[(i + 1) % poly.size()];
+        const double cr = u.x() * w.y() - w.x() * u.y();
+        a2 += cr;
+        g += (u + w) * cr;
+      }
+      const double cell = h * h;
+      const double area_a = std::clamp(0.5 * std::abs(a2), 0.0, cell);
+      const Eigen::Vector2d g_a = std::abs(a2) > 1e-12 * cell ? Eigen::Vector2d(g / (3.0 * a2))
+                                                              : Eigen::Vector2d(h * off[0]);
+      const double area_b = cell - area_a;
+      // The cell's first moment about its centre is zero: area_a g_a + area_b g_b = 0.
+      const Eigen::Vector2d g_b =
+          area_b > 1e-12 * cell ? Eigen::Vector2d(-area_a * g_a / area_b) : Eigen::Vector2d::Zero();
+      // Each region shaded at its centroid (its corners' mean if the centroid ray sees another
+      // region: a curved boundary).
+      auto shade = [&](int region, double area, const Eigen::Vector2d& centroid) -> Vec3 {
+        Vec3 mean = Vec3::Zero();
+        int n = 0;
+        for (int k = 0; k < 4; ++k) {
+          if (q[k].region == region) {
+            mean += q[k].radiance;
+            ++n;
+          }
+        }
+        mean /= std::max(1, n);
+        if (area <= 1e-6 * cell) return mean;
+        const Sample s = CastAt(cc, set, mask, c.x() + centroid.x(), c.y() + centroid.y());
+        return s.region == region ? s.radiance : mean;
+      };
+      const Vec3 l_a = shade(q[0].region, area_a, g_a), l_b = shade(other, area_b, g_b);
+      m.v = (area_a * l_a + area_b * l_b) / cell;
+      m.mx = (area_a * g_a.x() * l_a + area_b * g_b.x() * l_b) / cell;
+      m.my = (area_a * g_a.y() * l_a + area_b * g_b.y() * l_b) / cell;
+      return m;
+    }
+    if (depth >= 3) {
+      constexpr int n = 4;
+      for (int b = 0; b < n; ++b) {
+        for (int a = 0; a < n; ++a) {
+          const double dx = h * ((a + 0.5) / n - 0.5), dy = h * ((b + 0.5) / n - 0.5);
+          const Vec3 l = CastAt(cc, set, mask, c.x() + dx, c.y() + dy).radiance;
+          m.v += l / (n * n);
+          m.mx += dx * l / (n * n);
+          m.my += dy * l / (n * n);
+        }
+      }
+      return m;
+    }
+    // Four sub-cells: the side midpoints and the centre.
+    Sample mid[4], centre = CastAt(cc, set, mask, c.x(), c.y());
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d p = c + 0.5 * h * (off[k] + off[(k + 1) % 4]);
+      mid[k] = CastAt(cc, set, mask, p.x(), p.y());
+    }
+    const Sample sub[4][4] = {{q[0], mid[0], centre, mid[3]},
+                              {mid[0], q[1], mid[1], centre},
+                              {centre, mid[1], q[2], mid[2]},
+                              {mid[3], centre, mid[2], q[3]}};
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d o = 0.5 * h * off[k];
+      const Moments sm = CellMoments(cc, set, mask, c + o, 0.5 * h, sub[k], depth + 1, nullptr);
+      m.v += 0.25 * sm.v;
+      m.mx += 0.25 * (sm.mx + o.x() * sm.v);
+      m.my += 0.25 * (sm.my + o.y() * sm.v);
+    }
+    return m;
+  }
+
+  // The exact-edge PSF path (RenderOptions::psf_exact_edges): the fine cells of PsfBlock, each
+  // integrated over its own area (CellMoments) instead of point-sampled at its centre, and the
+  // separable filter applied to the cell means and, with the kernel's derivative, to their
+  // first moments: integral over the cell of L K = h^2 (K(c) v + dK/dx(c) mx + dK/dy(c) my) up
+  // to second order, so the sub-cell position of an edge reaches the pixel.
+  void PsfBlockExact(const CameraCache& cc, const std::vector<const DynamicSet*>& sets,
+                     const std::vector<uint64_t>& masks, int x0, int y0, int x1, int y1,
+                     std::vector<Vec3f>* out) const {
+    const int s = options_.psf_samples, mg = psf_margin_;
+    const int fw = (x1 - x0 + 2 * mg) * s, fh = (y1 - y0 + 2 * mg) * s;
+    const int fx0 = (x0 - mg) * s, fy0 = (y0 - mg) * s;
+    const double h = 1.0 / s;
+    // Lattice point (i, j) = corner of the fine cells, pixel coordinates.
+    auto lattice = [&](int i, int j) {
+      return Eigen::Vector2d(static_cast<double>(fx0 + i) / s - 0.5,
+                             static_cast<double>(fy0 + j) / s - 0.5);
+    };
+    std::vector<Vec3f> cv(static_cast<size_t>(fw) * fh, Vec3f::Zero()), cmx(cv.size(), Vec3f::Zero()),
+        cmy(cv.size(), Vec3f::Zero());
+    const size_t lw = fw + 1;
+    std::vector<Sample> lat(lw * (fh + 1));
+    std::vector<float> cross_h(static_cast<size_t>(fw) * (fh + 1)), cross_v(lw * fh);
+    const int passes = sets.empty() ? 1 : static_cast<int>(sets.size());
+    for (int t = 0; t < passes; ++t) {
+      const DynamicSet* set = sets.empty() ? nullptr : sets[t];
+      const uint64_t mask = sets.empty() ? 0 : masks[t];
+      for (int j = 0; j <= fh; ++j) {
+        for (int i = 0; i <= fw; ++i) {
+          const Eigen::Vector2d p = lattice(i, j);
+          lat[j * lw + i] = CastAt(cc, set, mask, p.x(), p.y());
+        }
+      }
+      std::fill(cross_h.begin(), cross_h.end(), -1.0f);
+      std::fill(cross_v.begin(), cross_v.end(), -1.0f);
+      // Side crossings are shared by neighbouring cells: cached, always bisected from the lower
+      // lattice index, so both cells see the same boundary point.
+      auto horizontal = [&](int i, int j) {  // (i, j) -> (i + 1, j)
+        float& c = cross_h[static_cast<size_t>(j) * fw + i];
+        if (c < 0.0f) {
+          c = static_cast<float>(
+              Crossing(cc, set, mask, lattice(i, j), lattice(i + 1, j), lat[j * lw + i].region));
+        }
+        return static_cast<double>(c);
+      };
+      auto vertical = [&](int i, int j) {  // (i, j) -> (i, j + 1)
+        float& c = cross_v[static_cast<size_t>(j) * lw + i];
+        if (c < 0.0f) {
+          c = static_cast<float>(
+              Crossing(cc, set, mask, lattice(i, j), lattice(i, j + 1), lat[j * lw + i].region));
+        }
+        return static_cast<double>(c);
+      };
+      for (int j = 0; j < fh; ++j) {
+        for (int i = 0; i < fw; ++i) {
+          const Sample q[4] = {lat[j * lw + i], lat[j * lw + i + 1], lat[(j + 1) * lw + i + 1],
+                               lat[(j + 1) * lw + i]};
+          const Eigen::Vector2d c = lattice(i, j) + Eigen::Vector2d(0.5 * h, 0.5 * h);
+          const size_t idx = static_cast<size_t>(j) * fw + i;
+          if (q[0].region == q[1].region && q[0].region == q[2].region &&
+              q[0].region == q[3].region) {  // the common case: no boundary, no crossings
+            const Moments mo = CellMoments(cc, set, mask, c, h, q, 0, nullptr);
+            cv[idx] += (mo.v / passes).cast<float>();
+            cmx[idx] += (mo.mx / passes).cast<float>();
+            cmy[idx] += (mo.my / passes).cast<float>();
+            continue;
+          }
+          const std::function<double(int)> crossing = [&](int side) {
+            switch (side) {
+              case 0: return horizontal(i, j);
+              case 1: return vertical(i + 1, j);
+              case 2: return 1.0 - horizontal(i, j + 1);
+              default: return 1.0 - vertical(i, j);
+            }
+          };
+          const Moments mo = CellMoments(cc, set, mask, c, h, q, 0, &crossing);
+          cv[idx] += (mo.v / passes).cast<float>();
+          cmx[idx] += (mo.mx / passes).cast<float>();
+          cmy[idx] += (mo.my / passes).cast<float>();
+        }
+      }
+    }
+    PsfFilter(cv, &cmx, &cmy, fw, fh, x1 - x0, y1 - y0, out);
   }
 
   DynamicSet MakeDynamicSet(const SceneState& state, double frac) const {
@@ -1070,6 +1341,7 @@ class Renderer::Impl {
   std::vector<float> noise_;
   float sigma_lut_[256];
   std::vector<double> psf_weights_;  // PSF path: 1D weights of the fine samples of one pixel
+  std::vector<double> psf_dweights_;  // PSF path: their derivatives along the axis, per px
   int psf_margin_ = 0;               // PSF path: kernel support beyond the pixel, px
 };
 

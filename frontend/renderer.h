@@ -14,8 +14,9 @@
 // corners disagree is supersampled n x n with exact rays; with texture_supersampling m > 1 a
 // pixel inside a textured surface is integrated over its area with m x m rays. With
 // psf_sigma_px > 0 instead every pixel integrates the scene over its box convolved with a
-// Gaussian (optical blur), from a regular grid of point samples and a separable filter. Then light level, exposure, sensor noise
-// (seeded) and the output format (Mono8, RGB8, BayerRG8).
+// Gaussian (optical blur), from a regular grid of cells, each integrated over its area (exact
+// at straight edges, psf_exact_edges), and a separable filter. Then light level, exposure,
+// sensor noise (seeded) and the output format (Mono8, RGB8, BayerRG8).
 //
 // Shading: radiance = albedo (procedural noise texture where the material has one) x (ambient +
 // (1 - ambient) |n . ray|), a light at the camera, scaled by the scene's light level.
@@ -60,10 +61,22 @@ struct RenderOptions {
   // for the static background).
   double psf_sigma_px = 0.0;
   // Grid samples per pixel and axis for the PSF integral (2..8). On smooth radiance (textures)
-  // the grid's error is negligible from psf_samples sigma >= 2; at a sharp edge it is first
-  // order in the spacing (the edge is point-sampled): for a 190 DN edge and sigma 1.5 px, up to
-  // ~4.6 DN at 2 samples/px and ~2 DN at 4 when the edge sits half-way between samples.
+  // the grid's error is negligible from psf_samples sigma >= 2. At a sharp edge point sampling
+  // (psf_exact_edges = false) is first order in the spacing: for a 190 DN edge and sigma 1.5 px,
+  // up to ~4.6 DN rms at 2 samples/px and ~2 DN at 4 when the edge sits half-way between
+  // samples.
   int psf_samples = 4;
+  // PSF path: integrate every grid cell (1 / psf_samples px square) over its own area instead of
+  // point-sampling its centre. A cell whose corners see one region is the bilinear mean of its
+  // corners; a cell crossed by one boundary between two regions is split along the straight
+  // segment between the boundary's crossings of the cell's sides (found by bisection), each part
+  // shaded at its centroid; other cells (three or more regions: the marker's saddle) are split
+  // in four, recursively. The filter also weighs each cell's first moments with the kernel's
+  // derivative. The edge error is then second order in the spacing (a sub-pixel shift of the
+  // marker stays a shifted copy to ~0.01 DN; see renderer_test's
+  // LensBlurredMarkerMovedBySubPixelIsTheShiftedRender). false = the point-sampled grid of
+  // session 4, kept for comparison.
+  bool psf_exact_edges = true;
   double exposure = 0.9;        // digital numbers per unit radiance / 255 (white 0.92 -> ~211 DN)
   double read_noise_dn = 1.5;   // sensor read noise sigma, DN; 0 with shot_noise 0 = clean
   double shot_noise_gain = 0.05;  // shot noise variance per DN of signal, DN

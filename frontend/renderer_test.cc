@@ -4,6 +4,7 @@
 #include "frontend/renderer.h"
 
 #include <algorithm>
+#include <complex>
 #include <cmath>
 #include <cstdio>
 
@@ -479,6 +480,135 @@ TEST(RendererTest, LensBlurKeepsTheMeanAndSoftensEdges) {
   std::printf("steepest step: sharp %.1f, blurred %.1f DN (image range %.1f..%.1f)\n", sa, sb, lo, hi);
   EXPECT_GT(sa, 0.6 * (hi - lo));
   EXPECT_LT(sb, 0.42 * (hi - lo));
+}
+
+
+// ---------------------------------------------------------------- sub-pixel shift consistency
+// A window of a camera: the pixels [c0, c0 + cols) x [r0, r0 + rows) of cam (c0, r0 may carry
+// fractions) as a camera of its own. Only the principal point moves, so that every pixel sees
+// the ray of cam's pixel (c + c0, r + r0), lens distortion included (it is about the principal
+// point): a render of the window is cam's image sampled on a grid shifted by (c0, r0).
+Camera Window(const Camera& cam, double c0, double r0, int cols, int rows) {
+  Camera w(cam.name() + "_window", cam.iop(), cam.eop(), ImageSize{cols, rows},
+           cam.pixel_size_mm());
+  const PhotoPoint a = cam.PixelToPhoto(PixelPoint{c0, r0});
+  const PhotoPoint b = w.PixelToPhoto(PixelPoint{0.0, 0.0});
+  Iop iop = cam.iop();
+  iop.xo() += b.x - a.x;
+  iop.yo() += b.y - a.y;
+  w.set_iop(iop);
+  return w;
+}
+
+// img sampled at (c + dc, r + dr) by band-limited (sinc) interpolation: a DFT along each axis
+// of the mirror-extended image (period 2 n, continuous, so the periodic extension adds no
+// jump). Exact for a band-limited image up to the mirror's slope discontinuity at the borders,
+// whose effect decays away from them; the lens-blurred renders are band-limited to ~1e-5 at
+// the Nyquist frequency (sigma 1.5 px).
+cv::Mat SincShift(const cv::Mat& img, double dc, double dr) {
+  auto shift_rows = [](const cv::Mat& in, double d) {
+    const int n = in.cols, big = 2 * n;
+    cv::Mat ext(in.rows, big, CV_64FC2);
+    for (int y = 0; y < in.rows; ++y) {
+      for (int x = 0; x < big; ++x) {
+        ext.at<cv::Vec2d>(y, x) = {in.at<double>(y, x < n ? x : big - 1 - x), 0.0};
+      }
+    }
+    cv::Mat spec;
+    cv::dft(ext, spec, cv::DFT_ROWS);
+    for (int y = 0; y < in.rows; ++y) {
+      for (int k = 0; k < big; ++k) {
+        const int f = k <= big / 2 ? k : k - big;
+        const std::complex<double> z(spec.at<cv::Vec2d>(y, k)[0], spec.at<cv::Vec2d>(y, k)[1]);
+        // The Nyquist bin is shared by +-f: its real (cosine) part keeps the result real.
+        const std::complex<double> phase =
+            2 * f == big ? std::complex<double>(std::cos(M_PI * d), 0.0)
+                         : std::polar(1.0, 2.0 * M_PI * f * d / big);
+        const std::complex<double> r = z * phase;
+        spec.at<cv::Vec2d>(y, k) = {r.real(), r.imag()};
+      }
+    }
+    cv::Mat back;
+    cv::idft(spec, back, cv::DFT_ROWS | cv::DFT_SCALE);
+    cv::Mat out(in.rows, n, CV_64F);
+    for (int y = 0; y < in.rows; ++y) {
+      for (int x = 0; x < n; ++x) out.at<double>(y, x) = back.at<cv::Vec2d>(y, x)[0];
+    }
+    return out;
+  };
+  cv::Mat d;
+  img.convertTo(d, CV_64F);
+  const cv::Mat rows_done = shift_rows(d, dc);
+  return cv::Mat(shift_rows(cv::Mat(rows_done.t()), dr).t());
+}
+
+// The lens-blur mode's edge integral (issue 6 §3, Table 4.4's limit found in session 4): the
+// book's marker, a black/white quadrant saddle (~190 DN of contrast), rendered by two windows
+// of CAM4 whose pixel grids differ by (delta, delta) px must be the same image shifted by delta:
+// window B = window A sampled at (c + delta, r + delta), compared with SincShift of window A
+// over the 15 x 15 patch at the saddle (what the trackers follow). Before: the PSF's grid cells
+// were point-sampled at their centres, a first-order error in the spacing h = 1/psf_samples at
+// sharp edges: exact for delta a multiple of h (the grids coincide), 4-5 DN rms for delta = h/2.
+// After (psf_exact_edges): every cell integrated over its area with the boundary's sub-cell
+// position; measured (sigma 1.5 px, 2 samples/px; the printout has the numbers).
+// delta = h (grids coincide) checks the sinc reference itself.
+TEST(RendererTest, LensBlurredMarkerMovedBySubPixelIsTheShiftedRender) {
+  const Scene scene = ReadScene(testing::ConfigPath("scenes/stereo.yaml"));
+  const Camera cam = OneCamera("stereo_rig.yaml", "CAM4").cameras[0];
+  SceneState state;
+  state.target.position = Eigen::Vector3d(146.726187, 246.223044, 351.503914);  // Table 4.4's end
+  state.target.direction = Eigen::Vector3d(1.0, -0.12, 0.05).normalized();    // the cover normal
+  state.target_end = state.target;
+  PixelPoint saddle;
+  ASSERT_EQ(cam.ProjectToPixel(state.target.position, &saddle), ProjectionStatus::kOk);
+  constexpr int kSize = 128, kHalfPatch = 7;
+  const double c0 = std::round(saddle.c) - kSize / 2, r0 = std::round(saddle.r) - kSize / 2;
+  const int pc = static_cast<int>(std::round(saddle.c - c0));
+  const int pr = static_cast<int>(std::round(saddle.r - r0));
+  auto rms_at_saddle = [&](bool exact, double delta, double* range) {
+    Rig rig;
+    rig.cameras = {Window(cam, c0, r0, kSize, kSize),
+                   Window(cam, c0 + delta, r0 + delta, kSize, kSize)};
+    // The windows are pure shifts of the camera (an independent check of Window).
+    PixelPoint pa, pb;
+    EXPECT_EQ(rig.cameras[0].ProjectToPixel(state.target.position, &pa), ProjectionStatus::kOk);
+    EXPECT_EQ(rig.cameras[1].ProjectToPixel(state.target.position, &pb), ProjectionStatus::kOk);
+    EXPECT_NEAR(pa.c, saddle.c - c0, 1e-9);
+    EXPECT_NEAR(pa.r, saddle.r - r0, 1e-9);
+    EXPECT_NEAR(pb.c, saddle.c - c0 - delta, 1e-9);
+    EXPECT_NEAR(pb.r, saddle.r - r0 - delta, 1e-9);
+    RenderOptions o = Clean();
+    o.float_output = true;
+    o.psf_sigma_px = 1.5;
+    o.psf_samples = 2;
+    o.psf_exact_edges = exact;
+    std::vector<cv::Mat> img;
+    Renderer(scene, rig, o).Render(state, 0, &img);
+    const cv::Mat shifted = SincShift(img[0], delta, delta);
+    double sse = 0.0, lo = 1e9, hi = -1e9;
+    for (int r = pr - kHalfPatch; r <= pr + kHalfPatch; ++r) {
+      for (int c = pc - kHalfPatch; c <= pc + kHalfPatch; ++c) {
+        const double e = img[1].at<float>(r, c) - shifted.at<double>(r, c);
+        sse += e * e;
+        lo = std::min(lo, static_cast<double>(img[1].at<float>(r, c)));
+        hi = std::max(hi, static_cast<double>(img[1].at<float>(r, c)));
+      }
+    }
+    *range = hi - lo;
+    const double rms = std::sqrt(sse / ((2 * kHalfPatch + 1) * (2 * kHalfPatch + 1)));
+    std::printf("%s PSF cells, shift %.3f px: rms %.4f DN at the saddle (patch range %.0f DN)\n",
+                exact ? "area-integrated" : "point-sampled", delta, rms, *range);
+    return rms;
+  };
+  double range = 0.0;
+  // The grids coincide: both paths, and the reference, are consistent.
+  EXPECT_LT(rms_at_saddle(false, 0.5, &range), 0.05);
+  EXPECT_GT(range, 150.0);  // the saddle is in the patch
+  EXPECT_LT(rms_at_saddle(true, 0.5, &range), 0.05);
+  // Half a cell: point sampling fails, the area integral holds.
+  EXPECT_GT(rms_at_saddle(false, 0.25, &range), 1.0);
+  EXPECT_LT(rms_at_saddle(true, 0.25, &range), 0.05);
+  EXPECT_LT(rms_at_saddle(true, 0.1, &range), 0.05);
 }
 
 }  // namespace
