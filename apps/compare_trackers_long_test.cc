@@ -2,25 +2,35 @@
 //  - Table 4.4: on the clean stereo book sequence (90 frames, 0.1956 m) tracking from geometry and
 //    LK-then-triangulation agree to 0.01 mm in X, Y and Z at the last frame (the dissertation's
 //    Table 4.4 compares the last frame; the per-frame difference, its Figure 4.8, is printed).
-//    NOT MET on our renders (measured 2026-12-13, s3-geomcore: last-frame difference 0.71 / 0.04 /
-//    0.16 mm at every window): LK itself is 0.275 / 0.095 / 0.180 mm from the truth there and
-//    geometry 0.99 / 0.13 / 0.02 mm, so 0.01 mm agreement would need both within ~0.005 mm
-//    (~0.002 px of disparity: 1 mm in X, the depth, is 0.17 px) of the truth.
-//    s4-render4 found that the texture is not what limits it here: the tracked point is the
-//    marker's centre, a black/white saddle, and at the TRUE motion the marker patch's residual
-//    is 6 DN rms (20 DN max) between two renders, on lens-blurred float renders too
-//    (RenderOptions::psf_sigma_px 1.5, float_output), where the cover texture 6 cm away is
-//    consistent to 0.01-0.03 DN and recovered to 0.003-0.005 px (frontend/geometry_tracker_test).
-//    Re-rendered with the lens blur (collinear render --psf_sigma_px=1.5 --psf_samples=2) the
-//    last-frame difference is 0.16 / 0.04 / 0.18 mm and both trackers' errors move together
-//    (LK - truth -0.60 / 0.14 / -0.02 mm, geometry - truth -0.44 / 0.10 / 0.16 mm): the
-//    lens-blurred renders still carry the edge error of the PSF integral, which point-samples
-//    the marker's sharp edges (first order in the sample spacing: a shift by half a sample
-//    leaves 4.6 DN rms on the saddle at 2 samples/px, 2.0 DN at 4; benchmarks/README.md
-//    "Session 4: render4"); area-averaged PSF samples would make it second order (not done).
-//    Neither the surface normal of the affine warp (--geometry_normal=truth), nor tracking
-//    against frame 0 without re-keys (--geometry_rekey_ratio=1000), nor 8 x 8 edge samples
-//    changes this by more than ~0.1 mm.
+//    Rendered with the lens blur (collinear render --psf_sigma_px=1.5 --psf_samples=2, whose
+//    PSF cells are integrated exactly at edges since s5-blur5), clean, 8-bit. NOT MET, nearly:
+//    measured 2026-12-13 (s5-blur5) last-frame geometry - LK -0.0100 / -0.0053 / +0.0134 mm at
+//    windows 2, 5 and 10 (Z fails), against LK - truth +0.039 / +0.002 / -0.011 mm and
+//    geometry - truth +0.029 / -0.003 / +0.002 mm; per frame |geometry - LK| <= 0.028 / 0.005 /
+//    0.015 mm, both trackers' 3D RMSE 0.03 mm over the 89 frames.
+//    History: on the default renders (point-sampled texture, 4 x 4 jittered edge samples) the
+//    difference was 0.71 / 0.04 / 0.16 mm (s3-geomcore); with the session-4 lens blur, which
+//    point-sampled the PSF grid, 0.16 / 0.04 / 0.18 mm: the marker's saddle (the tracked point,
+//    190 DN of contrast) moved by half a grid cell left 4-7 DN rms at the true motion (first-order
+//    edge error). The exact-edge cells bring that to 0.014 DN (frontend/renderer_test
+//    LensBlurredMarkerMovedBySubPixelIsTheShiftedRender), and the difference fell 15-fold.
+//    What remains is not the images (measured, benchmarks/README.md "Session 5: blur5"):
+//    re-rendered at 4 samples/px the last-frame difference is -0.0117 / -0.0059 / +0.0150 mm;
+//    without the 8-bit rounding (frontend/table44_float_long_test: the same frames as float DN,
+//    in-process) tracking from geometry is as far from the truth as on the 8-bit images (rms
+//    over the 89 frames 0.025 / 0.006 / 0.005 mm both), and its last frame is still
+//    +0.0013 / -0.0071 / +0.0127 mm from LK's. Nor the trackers' settings: LK's convergence
+//    (--epsilon_px=0.0001 --iterations=100: last frame -0.0095 / -0.0051 / +0.0131 mm), the
+//    geometry tracker's re-keying (--geometry_rekey_ratio=1000: -0.0022 / -0.0051 / +0.0127)
+//    or plane normal (--geometry_normal=truth: -0.0016 / -0.0046 / +0.0127), and on the float
+//    frames its iterations (50 per level), patch (21 x 21), loss (none) or brightness model
+//    (none), each within 0.0004 mm rms of the default. Both trackers' errors against the truth
+//    move together from frame to frame (X, the depth: +0.02 +- 0.02 mm, 0.003 px of
+//    disparity), and geometry - LK drifts in Z by ~0.00015 mm per frame, which is LK's: LK -
+//    truth in Z averages -0.0004 mm over frames 1-29 and -0.0084 over 60-89, geometry - truth
+//    +0.0031 and +0.0036 (LK chains consecutive frames, the geometry tracker keeps a key frame). Not identified further (candidates: the trackers' image resampling,
+//    bilinear in LK and Catmull-Rom in the geometry solvers, whose residual at the true motion
+//    on the marker is ~0.2 DN against the render's 0.014 DN).
 //    The check stays at the 0.01 mm and fails honestly;
 //  - the room experiments (target partly occluded in one camera, low texture in one view, a
 //    light change, heavy lens distortion; 30 frames each): tracking from geometry at windows 2, 5
@@ -62,7 +72,8 @@ TEST(CompareTrackersLongTest, Table44GeometryAgreesWithLkToAHundredthOfAMillimet
   if (!HaveGeometryTracker()) GTEST_SKIP() << "built without frontend/geometry_tracker.h";
   const std::string dir = Render(testing::MakeTempDir("table44_") + "/book90",
                                  "--scene=configs/scenes/stereo.yaml --trajectory=book "
-                                 "--noise_dn=0 --shot_noise=0");
+                                 "--noise_dn=0 --shot_noise=0 --psf_sigma_px=1.5 "
+                                 "--psf_samples=2");
   const testing::TrackedRuns runs = Compare(dir);
   const auto truth = ReadTruth(dir + "/truth.csv");
   const auto& lk = runs.at({"lk+intersection", 0});
@@ -93,13 +104,16 @@ TEST(CompareTrackersLongTest, Table44GeometryAgreesWithLkToAHundredthOfAMillimet
                                          << ": last frame |geometry - LK| " << 1e3 * std::abs(last[a])
                                          << " mm (see the header for why this is not met)";
     }
-    // Both against the truth: the total motion to the last frame.
+    // Both against the truth: the total motion to the last frame (measured 0.029 mm).
     const Eigen::Vector3d true_motion = truth.at(89).bwb - truth.at(0).bwb;
-    EXPECT_LT(((geo.back().X - geo.front().X) - true_motion).norm(), 2e-3) << "window " << w;
+    EXPECT_LT(((geo.back().X - geo.front().X) - true_motion).norm(), 1e-4) << "window " << w;
+    // What the exact-edge lens blur achieved (measured 0.028 / 0.005 / 0.015 mm): a regression
+    // of the renderer or the trackers shows here even while the 0.01 mm check above fails.
+    EXPECT_LT(max_diff.maxCoeff(), 0.05e-3) << "window " << w;
   }
   const Eigen::Vector3d true_motion = truth.at(89).bwb - truth.at(0).bwb;
   EXPECT_NEAR(true_motion.norm(), 0.1956, 1e-6);
-  EXPECT_LT(((lk.back().X - lk.front().X) - true_motion).norm(), 2e-3);
+  EXPECT_LT(((lk.back().X - lk.front().X) - true_motion).norm(), 1e-4);  // measured 0.040 mm
 }
 
 class RoomExperiment : public ::testing::TestWithParam<const char*> {};

@@ -76,6 +76,10 @@ DEFINE_int32(geometry_sample_step, 1,
              "against accuracy)");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
 DECLARE_string(geometry_solver);
+// The LK path's convergence: the lk subcommand's flags (apps/lk_main.cc; defaults = the
+// LucasKanadeOptions defaults, 0.01 px and 30).
+DECLARE_double(epsilon_px);
+DECLARE_int32(iterations);
 
 namespace collinear {
 namespace apps {
@@ -213,8 +217,11 @@ int CompareTrackersMain() {
 
   std::vector<Contender> contenders;
   Eigen::Vector3d truth_axis = Eigen::Vector3d::UnitZ();  // the truth's bit direction at frame 0
+  PointTrackerOptions lk_options;
+  lk_options.lk.epsilon_px = FLAGS_epsilon_px;
+  lk_options.lk.max_iterations = FLAGS_iterations;
   contenders.push_back(MakeContender(
-      "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, PointTrackerOptions{})));
+      "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, lk_options)));
 #ifdef COLLINEAR_HAVE_GEOMETRY_TRACKER
   if (FLAGS_geometry_solver != "ceres" && FLAGS_geometry_solver != "less") {
     throw InputError("", 0, "geometry_solver", "ceres or less, got '" + FLAGS_geometry_solver + "'");

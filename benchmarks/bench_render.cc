@@ -32,6 +32,7 @@ struct Sampling {
   int texture_supersampling = 1;
   double psf_sigma_px = 0.0;
   int psf_samples = 4;
+  bool psf_exact_edges = true;  // false: the point-sampled PSF grid of session 4
 };
 
 void RenderFrames(benchmark::State& state, const std::string& scene_name, PixelFormat format,
@@ -42,6 +43,7 @@ void RenderFrames(benchmark::State& state, const std::string& scene_name, PixelF
   o.texture_supersampling = sampling.texture_supersampling;
   o.psf_sigma_px = sampling.psf_sigma_px;
   o.psf_samples = sampling.psf_samples;
+  o.psf_exact_edges = sampling.psf_exact_edges;
   o.format = format;
   o.threads = static_cast<int>(state.range(0));
   o.motion_blur_samples = motion_blur;
@@ -99,6 +101,15 @@ void BM_RenderFrameSetLensBlur(benchmark::State& state) {
                Sampling{1, 0.1 * static_cast<double>(state.range(1)), 2});
 }
 BENCHMARK(BM_RenderFrameSetLensBlur)->Args({2, 10})->Args({2, 15})->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// The same with the PSF grid point-sampled (psf_exact_edges false), for the exact edges' cost.
+void BM_RenderFrameSetLensBlurPointSampled(benchmark::State& state) {
+  Sampling s{1, 0.1 * static_cast<double>(state.range(1)), 2};
+  s.psf_exact_edges = false;
+  RenderFrames(state, "room.yaml", PixelFormat::kMono8, 1, s);
+}
+BENCHMARK(BM_RenderFrameSetLensBlurPointSampled)->Args({2, 15})->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 // The one-off cost: ray tables and the anti-aliased static background of four cameras.
