@@ -5,9 +5,10 @@
 //    Rendered with the lens blur (collinear render --psf_sigma_px=1.5 --psf_samples=2, whose
 //    PSF cells are integrated exactly at edges since s5-blur5), clean, 8-bit. NOT MET, nearly:
 //    measured 2026-12-13 (s5-blur5) last-frame geometry - LK -0.0100 / -0.0053 / +0.0134 mm at
-//    windows 2, 5 and 10 (Z fails), against LK - truth +0.039 / +0.002 / -0.011 mm and
-//    geometry - truth +0.029 / -0.003 / +0.002 mm; per frame |geometry - LK| <= 0.028 / 0.005 /
-//    0.015 mm, both trackers' 3D RMSE 0.03 mm over the 89 frames.
+//    windows 2, 5 and 10 (X fails by 0.00002 mm: -0.010019; Z by 0.0034), against LK - truth
+//    +0.039 / +0.002 / -0.011 mm and geometry - truth +0.029 / -0.003 / +0.002 mm; per frame
+//    |geometry - LK| <= 0.028 / 0.005 / 0.015 mm, both trackers' 3D RMSE 0.03 mm over the 89
+//    frames.
 //    History: on the default renders (point-sampled texture, 4 x 4 jittered edge samples) the
 //    difference was 0.71 / 0.04 / 0.16 mm (s3-geomcore); with the session-4 lens blur, which
 //    point-sampled the PSF grid, 0.16 / 0.04 / 0.18 mm: the marker's saddle (the tracked point,
