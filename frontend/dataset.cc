@@ -357,6 +357,10 @@ DatasetSummary WriteDataset(const DatasetOptions& options, std::ostream* progres
     y << YAML::Key << "read_noise_dn" << YAML::Value << options.render.read_noise_dn;
     y << YAML::Key << "texture_supersampling" << YAML::Value << options.render.texture_supersampling;
     y << YAML::Key << "psf_sigma_px" << YAML::Value << options.render.psf_sigma_px;
+    // The PSF grid and its cell integral (they decide the render's sub-pixel consistency; the
+    // reader does not read render options, so datasets without these keys stay readable).
+    y << YAML::Key << "psf_samples" << YAML::Value << options.render.psf_samples;
+    y << YAML::Key << "psf_exact_edges" << YAML::Value << options.render.psf_exact_edges;
     y << YAML::Key << "control_noise_px" << YAML::Value << options.control_noise_px;
     y << YAML::Key << "cameras" << YAML::Value << YAML::Flow << YAML::BeginSeq;
     for (const Camera& c : rig.cameras) y << c.name();

@@ -62,6 +62,9 @@ class DatasetTest : public ::testing::Test {
         SceneWithCameras(*dir_, "room.yaml", "room_rig.yaml", {"CAM1", "CAM3"}));
     DatasetOptions o = SmallDataset(*scene_, *dir_ + "/ds");
     o.render.format = PixelFormat::kBayerRg8;
+    // Not the defaults, so that dataset.yaml shows them recorded (unused at psf_sigma_px 0).
+    o.render.psf_samples = 3;
+    o.render.psf_exact_edges = false;
     WriteDataset(o, nullptr);
   }
   static void TearDownTestSuite() {
@@ -94,6 +97,42 @@ TEST_F(DatasetTest, FolderHasEveryFile) {
   std::ifstream truth(ds + "/truth.csv");
   std::getline(truth, header);
   EXPECT_EQ(header, "frame,X,Y,Z,tip_X,tip_Y,tip_Z,dir_X,dir_Y,dir_Z");
+}
+
+TEST_F(DatasetTest, DescriptionRecordsTheLensBlurOptions) {
+  std::ifstream in(*dir_ + "/ds/dataset.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string yaml = text.str();
+  EXPECT_TRUE(std::regex_search(yaml, std::regex("(^|\\n)psf_sigma_px: 0\\n"))) << yaml;
+  EXPECT_TRUE(std::regex_search(yaml, std::regex("(^|\\n)psf_samples: 3\\n"))) << yaml;
+  EXPECT_TRUE(std::regex_search(yaml, std::regex("(^|\\n)psf_exact_edges: false\\n"))) << yaml;
+  // The reader reads it back (it does not need these keys: older datasets lack them).
+  const RecordedDatasetSource source(*dir_ + "/ds");
+  EXPECT_EQ(source.CameraNames().size(), 2u);
+}
+
+TEST_F(DatasetTest, ReadsADescriptionWithoutTheLensBlurKeys) {
+  const std::string dir = *dir_ + "/old";
+  fs::create_directories(dir);
+  fs::copy(*dir_ + "/ds", dir + "/ds", fs::copy_options::recursive);
+  // dataset.yaml as written before psf_samples / psf_exact_edges were recorded.
+  std::ifstream in(dir + "/ds/dataset.yaml");
+  std::string line, old;
+  while (std::getline(in, line)) {
+    if (line.rfind("psf_samples:", 0) != 0 && line.rfind("psf_exact_edges:", 0) != 0) {
+      old += line + "\n";
+    }
+  }
+  in.close();
+  ASSERT_EQ(old.find("psf_samples"), std::string::npos);
+  std::ofstream(dir + "/ds/dataset.yaml") << old;
+  const RecordedDatasetSource source(dir + "/ds");
+  FrameSet set;
+  source.Read(0, &set);
+  ASSERT_EQ(set.frames.size(), 2u);
+  EXPECT_EQ(set.frames[0].status, FrameStatus::kOk);
+  EXPECT_EQ(set.frames[1].status, FrameStatus::kOk);
 }
 
 TEST_F(DatasetTest, Truth2dIsTheProjectionOfTheTruth) {

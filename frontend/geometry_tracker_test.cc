@@ -125,9 +125,12 @@ constexpr double kRenderedTolerancePx = 0.08;
 // 0.031 px) alias it, so no interpolating image model can shift one render onto the next. A lens
 // band-limits the image before the pixels sample it; rendered so (RenderOptions::psf_sigma_px,
 // the pixel box convolved with a Gaussian PSF) the pair is consistent. Measured on this pair
-// (float images), LESS / Ceres: sigma 0.7 px 0.015 / 0.018 px, 1.0 px 0.008 / 0.011 px,
-// 1.5 px 0.003 / 0.005 px. Float output removes the 8-bit quantisation, which is then the floor
-// (printed below, and bounded so that a regression shows).
+// with the exact-edge PSF cells (psf_exact_edges, the default since s5-blur5), LESS / Ceres:
+// float images 0.0033 / 0.0048 px-equivalent (0.011 / 0.031 mm), 8-bit 0.0078 / 0.0127 px
+// (photometric rms 0.01-0.03 DN float, 0.30-0.34 DN 8-bit). With the session-4 point-sampled
+// PSF cells: sigma 0.7 px 0.015 / 0.018 px, 1.0 px 0.008 / 0.011 px, 1.5 px 0.003 / 0.005 px
+// (float), 8-bit 0.0073 / 0.0064 px. Float output removes the 8-bit quantisation, which is then
+// the floor (printed below, and bounded so that a regression shows).
 constexpr double kLensBlurSigmaPx = 1.5;
 TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRenders) {
   Scenes& s = Shared();
@@ -176,12 +179,13 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
   }
   // The marker's saddle (190 DN of contrast) in the same renders: moved in the cover plane so
   // that its image in CAM4 moves by exactly one pixel along c, the new render is the old one
-  // shifted by one pixel (no interpolation involved): measured 0.011 DN rms over the 15 x 15
-  // patch (the default renderer: 6.2 DN, its jittered edge samples). This holds for shifts by
-  // multiples of the PSF's sample spacing (1 / psf_samples px) only: the PSF integral point-
-  // samples the sharp edge, an O(spacing) error, so a 1/4 px shift leaves 4.6 DN rms (2
-  // samples/px; 2.0 DN at 4 samples/px with a 1/8 px shift) - Table 4.4's remaining limit on the
-  // marker (benchmarks/README.md "Session 4: render4"). The cover texture has no such edges.
+  // shifted by one pixel (no interpolation involved): measured 0.018 DN rms over the 15 x 15
+  // patch (the default renderer: 6.2 DN, its jittered edge samples). With the exact-edge PSF
+  // cells this holds for sub-cell shifts too: frontend/renderer_test
+  // LensBlurredMarkerMovedBySubPixelIsTheShiftedRender measures 0.014 DN rms at a 1/4 px shift
+  // (2 samples/px), where the session-4 point-sampled cells (an O(spacing) edge error) left
+  // 4.6-7.2 DN (benchmarks/README.md "Session 4: render4", "Session 5: blur5"). The cover
+  // texture has no such edges.
   TargetPose pose;
   pose.position = kStart;
   pose.direction = kCover;
