@@ -74,6 +74,9 @@ DEFINE_string(geometry_model, "auto",
 DEFINE_int32(geometry_sample_step, 1,
              "compare-trackers: chuck model: sample every n-th pixel of the model's image (speed "
              "against accuracy)");
+DEFINE_string(lk_interpolation, "bilinear",
+              "compare-trackers: the LK path's sub-pixel interpolation, bilinear (as OpenCV) or "
+              "catmull_rom (bicubic, as the geometry tracker's)");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
 DECLARE_string(geometry_solver);
 // The LK path's convergence: the lk subcommand's flags (apps/lk_main.cc; defaults = the
@@ -220,6 +223,12 @@ int CompareTrackersMain() {
   PointTrackerOptions lk_options;
   lk_options.lk.epsilon_px = FLAGS_epsilon_px;
   lk_options.lk.max_iterations = FLAGS_iterations;
+  try {
+    lk_options.lk.interpolation = LkInterpolationFromName(FLAGS_lk_interpolation);
+  } catch (const InputError&) {
+    throw InputError("", 0, "lk_interpolation",
+                     "bilinear or catmull_rom, got '" + FLAGS_lk_interpolation + "'");
+  }
   contenders.push_back(MakeContender(
       "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, lk_options)));
 #ifdef COLLINEAR_HAVE_GEOMETRY_TRACKER

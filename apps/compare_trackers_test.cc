@@ -2,6 +2,8 @@
 // trajectory, clean): the table and the per-frame CSV, scored here against truth.csv; bad flags.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -81,6 +83,35 @@ TEST(CompareTrackersTest, BadFlagsAreInputErrors) {
   EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
                                     " --geometry_model=patch", &out), 2) << out;
   EXPECT_NE(out.find("geometry_model"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                    " --lk_interpolation=cubic", &out), 2) << out;
+  EXPECT_NE(out.find("lk_interpolation"), std::string::npos) << out;
+}
+
+// --lk_interpolation reaches the LK path: Catmull-Rom tracks the clean book as well as the
+// default (every frame within 5 mm) and gives other fixes than bilinear interpolation.
+TEST(CompareTrackersTest, LkInterpolationOption) {
+  const std::string dir = TinyBook();
+  const auto truth = ReadTruth(dir + "/truth.csv");
+  std::vector<std::vector<testing::TrackedFrame>> lk;
+  for (const char* method : {"bilinear", "catmull_rom"}) {
+    const std::string csv = dir + "_lk_" + method + ".csv";
+    std::string out;
+    ASSERT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                      " --windows=2 --lk_interpolation=" + method +
+                                      " --output=" + csv, &out), 0) << out;
+    const testing::TrackedRuns runs = testing::ReadPerFrame(csv);
+    const auto it = runs.find({"lk+intersection", 0});
+    ASSERT_NE(it, runs.end()) << method;
+    ASSERT_EQ(it->second.size(), 10u) << method;
+    EXPECT_EQ(testing::ScoreRun(it->second, truth, 5e-3).success, 9) << method;
+    lk.push_back(it->second);
+  }
+  double largest_m = 0.0;
+  for (size_t f = 1; f < 10; ++f) largest_m = std::max(largest_m, (lk[0][f].X - lk[1][f].X).norm());
+  std::printf("largest bilinear - catmull-rom LK fix difference: %.4f mm\n", 1e3 * largest_m);
+  EXPECT_GT(largest_m, 1e-7);  // the option changes the LK fixes
+  EXPECT_LT(largest_m, 5e-3);
 }
 
 }  // namespace

@@ -27,6 +27,23 @@ LkGradient LkGradientFromName(const std::string& name) {
   throw InputError("", 0, "gradient", "unknown gradient '" + name + "' (scharr, central)");
 }
 
+const char* LkInterpolationName(LkInterpolation interpolation) {
+  switch (interpolation) {
+    case LkInterpolation::kBilinear:
+      return "bilinear";
+    case LkInterpolation::kCatmullRom:
+      return "catmull_rom";
+  }
+  return "?";
+}
+
+LkInterpolation LkInterpolationFromName(const std::string& name) {
+  if (name == "bilinear") return LkInterpolation::kBilinear;
+  if (name == "catmull_rom") return LkInterpolation::kCatmullRom;
+  throw InputError("", 0, "interpolation",
+                   "unknown interpolation '" + name + "' (bilinear, catmull_rom)");
+}
+
 bool LucasKanadeOptions::Check(std::string* error) const {
   auto fail = [error](const std::string& what) {
     if (error != nullptr) *error = what;
@@ -148,10 +165,60 @@ namespace {
 int WindowStride(int width) { return (width + 3) / 4 * 4; }
 
 // Whether `rows` x `stride` samples (plus the one extra column and row that bilinear
-// interpolation reads) at integer top-left (x, y) of a level lie inside its padded image.
-bool InsidePadded(const LkPyramid::Level& level, int border, int x, int y, int stride, int rows) {
-  return x + border >= 0 && y + border >= 0 && x + border + stride + 1 <= level.image.cols &&
-         y + border + rows + 1 <= level.image.rows;
+// interpolation reads, and one more on every side for Catmull-Rom) at integer top-left (x, y) of
+// a level lie inside its padded image.
+bool InsidePadded(const LkPyramid::Level& level,
+                  int border,
+                  int x,
+                  int y,
+                  int stride,
+                  int rows,
+                  LkInterpolation interpolation) {
+  const int m = interpolation == LkInterpolation::kCatmullRom ? 1 : 0;
+  return x + border - m >= 0 && y + border - m >= 0 &&
+         x + border + stride + 1 + m <= level.image.cols &&
+         y + border + rows + 1 + m <= level.image.rows;
+}
+
+// Catmull-Rom weights of the samples at -1, 0, 1, 2 for an offset t in [0, 1).
+inline void CatmullRomWeights(float t, float w[4]) {
+  const float t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5f * (-t3 + 2.f * t2 - t);
+  w[1] = 0.5f * (3.f * t3 - 5.f * t2 + 2.f);
+  w[2] = 0.5f * (-3.f * t3 + 4.f * t2 + t);
+  w[3] = 0.5f * (t3 - t2);
+}
+
+// Catmull-Rom samples of src at (x + a + i, y + b + j), as SampleWindow (separable: rows first).
+void SampleWindowCatmullRom(const cv::Mat& src,
+                            int border,
+                            int x,
+                            int y,
+                            float a,
+                            float b,
+                            int rows,
+                            int stride,
+                            float* dst) {
+  float wx[4], wy[4];
+  CatmullRomWeights(a, wx);
+  CatmullRomWeights(b, wy);
+  thread_local std::vector<float> h;
+  h.resize(static_cast<size_t>(rows + 3) * stride);
+  for (int j = 0; j < rows + 3; ++j) {
+    const uchar* s = src.ptr<uchar>(y + border + j - 1) + x + border - 1;
+    float* hj = h.data() + static_cast<size_t>(j) * stride;
+    for (int i = 0; i < stride; ++i) {
+      hj[i] = wx[0] * s[i] + wx[1] * s[i + 1] + wx[2] * s[i + 2] + wx[3] * s[i + 3];
+    }
+  }
+  for (int j = 0; j < rows; ++j) {
+    const float* h0 = h.data() + static_cast<size_t>(j) * stride;
+    float* d = dst + j * stride;
+    for (int i = 0; i < stride; ++i) {
+      d[i] = wy[0] * h0[i] + wy[1] * h0[i + stride] + wy[2] * h0[i + 2 * stride] +
+             wy[3] * h0[i + 3 * stride];
+    }
+  }
 }
 
 inline cv::v_float32x4 LoadU8(const uchar* p) {
@@ -168,7 +235,12 @@ void SampleWindow(const cv::Mat& src,
                   float b,
                   int rows,
                   int stride,
+                  LkInterpolation interpolation,
                   float* dst) {
+  if (interpolation == LkInterpolation::kCatmullRom) {
+    SampleWindowCatmullRom(src, border, x, y, a, b, rows, stride, dst);
+    return;
+  }
   const cv::v_float32x4 w00 = cv::v_setall_f32((1.f - a) * (1.f - b));
   const cv::v_float32x4 w01 = cv::v_setall_f32(a * (1.f - b));
   const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - a) * b);
@@ -202,7 +274,9 @@ bool SampleLkWindow(const LkPyramid::Level& level,
   const float py = static_cast<float>(centre.r) - half;
   const int x = static_cast<int>(std::floor(px));
   const int y = static_cast<int>(std::floor(py));
-  if (!InsidePadded(level, border, x - 1, y - 1, pstride, w + 2)) return false;
+  if (!InsidePadded(level, border, x - 1, y - 1, pstride, w + 2, options.interpolation)) {
+    return false;
+  }
   window->size = w;
   window->stride = stride;
   window->patch.resize(static_cast<size_t>(w + 2) * pstride);
@@ -212,7 +286,7 @@ bool SampleLkWindow(const LkPyramid::Level& level,
   window->grad_x.assign(static_cast<size_t>(w) * stride, 0.f);
   window->grad_y.assign(static_cast<size_t>(w) * stride, 0.f);
   SampleWindow(level.image, border, x - 1, y - 1, px - x, py - y, w + 2, pstride,
-               window->patch.data());
+               options.interpolation, window->patch.data());
   const float* p = window->patch.data();
   float* vs = window->vs.data();
   float* vd = window->vd.data();
@@ -320,7 +394,7 @@ LkTrack TrackPoint(const LkPyramid& prev,
     for (; it < options.max_iterations; ++it) {
       const int iqx = static_cast<int>(std::floor(qx)) - B.x0;  // in the level's ROI
       const int iqy = static_cast<int>(std::floor(qy)) - B.y0;
-      if (!InsidePadded(B, border, iqx, iqy, stride, w)) {
+      if (!InsidePadded(B, border, iqx, iqy, stride, w, options.interpolation)) {
         if (l == 0) track.tracked = false;
         break;
       }
@@ -330,7 +404,16 @@ LkTrack TrackPoint(const LkPyramid& prev,
       const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - qa) * qb);
       const cv::v_float32x4 w11 = cv::v_setall_f32(qa * qb);
       cv::v_float32x4 b1 = cv::v_setzero_f32(), b2 = b1;
-      for (int j = 0; j < w; ++j) {
+      if (options.interpolation == LkInterpolation::kCatmullRom) {
+        scratch->resize(static_cast<size_t>(w) * stride);
+        SampleWindowCatmullRom(B.image, border, iqx, iqy, qa, qb, w, stride, scratch->data());
+        for (int k = 0; k < w * stride; k += 4) {
+          const cv::v_float32x4 diff = cv::v_load(iw + k) - cv::v_load(scratch->data() + k);
+          b1 = cv::v_muladd(diff, cv::v_load(ixw + k), b1);
+          b2 = cv::v_muladd(diff, cv::v_load(iyw + k), b2);
+        }
+      }
+      for (int j = 0; options.interpolation == LkInterpolation::kBilinear && j < w; ++j) {
         const uchar* s0 = B.image.ptr<uchar>(iqy + border + j) + iqx + border;
         const uchar* s1 = s0 + B.image.step;
         const float* a_row = iw + j * stride;
@@ -382,7 +465,9 @@ LkTrack TrackPoint(const LkPyramid& prev,
   const float qx = cx - half, qy = cy - half;
   const int iqx = static_cast<int>(std::floor(qx)) - B0.x0;
   const int iqy = static_cast<int>(std::floor(qy)) - B0.y0;
-  if (track.tracked && !InsidePadded(B0, border, iqx, iqy, stride, w)) track.tracked = false;
+  if (track.tracked && !InsidePadded(B0, border, iqx, iqy, stride, w, options.interpolation)) {
+    track.tracked = false;
+  }
   if (!track.tracked) {
     track.error = std::numeric_limits<float>::infinity();
     return track;
@@ -390,7 +475,7 @@ LkTrack TrackPoint(const LkPyramid& prev,
   scratch->resize(static_cast<size_t>(w) * stride);
   float* bw = scratch->data();
   SampleWindow(B0.image, border, iqx, iqy, qx - std::floor(qx), qy - std::floor(qy), w, stride,
-               bw);
+               options.interpolation, bw);
   const float* iw = win->image.data();
   double sum = 0.0;
   for (int j = 0; j < w; ++j) {

@@ -43,6 +43,16 @@ const char* LkGradientName(LkGradient gradient);  // "scharr", "central"
 // Throws InputError for an unknown name.
 LkGradient LkGradientFromName(const std::string& name);
 
+// How the tracker samples the images between pixel centres (both images' windows, the gradient
+// patch and the final error).
+enum class LkInterpolation {
+  kBilinear,    // as cv::calcOpticalFlowPyrLK (the default)
+  kCatmullRom,  // bicubic Catmull-Rom (= ceres::BiCubicInterpolator, the geometry tracker's)
+};
+const char* LkInterpolationName(LkInterpolation interpolation);  // "bilinear", "catmull_rom"
+// Throws InputError for an unknown name.
+LkInterpolation LkInterpolationFromName(const std::string& name);
+
 struct LucasKanadeOptions {
   // Side of the square integration window, pixels (odd, >= 3). OpenCV's default is 21.
   int window_size = 21;
@@ -59,6 +69,11 @@ struct LucasKanadeOptions {
   double min_eigenvalue = 0.1;
   // Gradient operator on each level.
   LkGradient gradient = LkGradient::kScharr;
+  // Sub-pixel sampling. Bilinear interpolation is a low-pass filter whose response depends on
+  // the sub-pixel offset, so on sharp (barely band-limited) edges the matched windows differ by
+  // more than the motion; Catmull-Rom's is flatter (benchmarks/README.md "Session 5: blur5b":
+  // Table 4.4 at PSF 1.5 px, geometry - LK at the last frame 0.0134 -> 0.0055 mm in Z).
+  LkInterpolation interpolation = LkInterpolation::kBilinear;
 
   // False with a message naming the bad field.
   bool Check(std::string* error) const;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -325,6 +327,10 @@ TEST(LucasKanadeTest, OptionsCheckAndBadInput) {
   EXPECT_EQ(LkGradientFromName("central"), LkGradient::kCentralDifference);
   EXPECT_STREQ(LkGradientName(LkGradient::kScharr), "scharr");
   EXPECT_THROW(LkGradientFromName("sobel"), InputError);
+  EXPECT_EQ(LucasKanadeOptions().interpolation, LkInterpolation::kBilinear);  // OpenCV's
+  EXPECT_EQ(LkInterpolationFromName("catmull_rom"), LkInterpolation::kCatmullRom);
+  EXPECT_STREQ(LkInterpolationName(LkInterpolation::kBilinear), "bilinear");
+  EXPECT_THROW(LkInterpolationFromName("cubic"), InputError);
   LkPyramid pyramid;
   EXPECT_THROW(pyramid.Build(cv::Mat(10, 10, CV_16UC1), LucasKanadeOptions()), InputError);
   EXPECT_THROW(pyramid.Build(cv::Mat(), LucasKanadeOptions()), InputError);
@@ -345,11 +351,39 @@ double Bilinear(const cv::Mat& m, double x, double y) {
          (1 - a) * b * m.at<float>(iy + 1, ix) + a * b * m.at<float>(iy + 1, ix + 1);
 }
 
+// Catmull-Rom as the cubic Hermite spline through the samples with central-difference slopes
+// (the form of ceres::BiCubicInterpolator), independent of the tracker's weight polynomials.
+double Hermite(double f_1, double f0, double f1, double f2, double t) {
+  const double m0 = 0.5 * (f1 - f_1), m1 = 0.5 * (f2 - f0);
+  const double t2 = t * t, t3 = t2 * t;
+  return (2 * t3 - 3 * t2 + 1) * f0 + (t3 - 2 * t2 + t) * m0 + (-2 * t3 + 3 * t2) * f1 +
+         (t3 - t2) * m1;
+}
+double CatmullRom(const cv::Mat& m, double x, double y) {
+  const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
+  double row[4];
+  for (int j = -1; j <= 2; ++j) {
+    const float* p = m.ptr<float>(iy + j) + ix;
+    row[j + 1] = Hermite(p[-1], p[0], p[1], p[2], x - ix);
+  }
+  return Hermite(row[0], row[1], row[2], row[3], y - iy);
+}
+
+// Both interpolations: the kernels commute with the Catmull-Rom spline as with bilinear
+// sampling (both are shift-invariant linear filters at a fixed offset).
 TEST(LucasKanadeTest, WindowGradientsEqualSampledGradientImages) {
   const cv::Mat a = testing::SineTexture(23).Render(200, 150);
-  for (LkGradient kind : {LkGradient::kScharr, LkGradient::kCentralDifference}) {
+  for (const auto& [kind, interpolation] :
+       {std::pair{LkGradient::kScharr, LkInterpolation::kBilinear},
+        std::pair{LkGradient::kCentralDifference, LkInterpolation::kBilinear},
+        std::pair{LkGradient::kScharr, LkInterpolation::kCatmullRom}}) {
+    const bool cubic = interpolation == LkInterpolation::kCatmullRom;
+    auto sample = [cubic](const cv::Mat& m, double x, double y) {
+      return cubic ? CatmullRom(m, x, y) : Bilinear(m, x, y);
+    };
     LucasKanadeOptions options;
     options.gradient = kind;
+    options.interpolation = interpolation;
     LkPyramid pyramid;
     pyramid.Build(a, options);
     ASSERT_EQ(pyramid.num_levels(), 3);  // level 3 (25 x 19) would be smaller than the window
@@ -371,19 +405,52 @@ TEST(LucasKanadeTest, WindowGradientsEqualSampledGradientImages) {
         LkWindow window;
         ASSERT_TRUE(SampleLkWindow(level, b, centre, options, &window));
         const int half = (options.window_size - 1) / 2;
-        double worst = 0.0;
+        double worst = 0.0, from_bilinear = 0.0;
         for (int j = 0; j < window.size; ++j) {
           for (int i = 0; i < window.size; ++i) {
             const double x = centre.c - half + i + b, y = centre.r - half + j + b;
             const int k = j * window.stride + i;
-            worst = std::max(worst, std::abs(window.image[k] - Bilinear(image, x, y)));
-            worst = std::max(worst, std::abs(window.grad_x[k] - Bilinear(gx, x, y)));
-            worst = std::max(worst, std::abs(window.grad_y[k] - Bilinear(gy, x, y)));
+            worst = std::max(worst, std::abs(window.image[k] - sample(image, x, y)));
+            worst = std::max(worst, std::abs(window.grad_x[k] - sample(gx, x, y)));
+            worst = std::max(worst, std::abs(window.grad_y[k] - sample(gy, x, y)));
+            from_bilinear =
+                std::max(from_bilinear, std::abs(window.image[k] - Bilinear(image, x, y)));
           }
         }
-        EXPECT_LT(worst, 1e-3) << "level " << l << " " << LkGradientName(kind);
+        const std::string what = "level " + std::to_string(l) + " " + LkGradientName(kind) +
+                                 " " + LkInterpolationName(interpolation);
+        EXPECT_LT(worst, 1e-3) << what;
+        // The Catmull-Rom windows are not the bilinear ones.
+        if (cubic) EXPECT_GT(from_bilinear, 0.1) << what;
       }
     }
+  }
+}
+
+// Sub-pixel shifts of a smooth texture, noise-free (8-bit rounding only): both interpolations
+// track to a few hundredths of a pixel, and Catmull-Rom, whose response depends less on the
+// sub-pixel offset, is the more accurate.
+TEST(LucasKanadeTest, CatmullRomTracksSubPixelShifts) {
+  const SineTexture texture(11);
+  const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 50, 12, 9);
+  const cv::Mat a = texture.Render(kCols, kRows);
+  for (const cv::Vec2d shift : {cv::Vec2d(0.25, 0.0), cv::Vec2d(0.5, -0.5),
+                                cv::Vec2d(-1.37, 0.81), cv::Vec2d(3.71, 2.29)}) {
+    const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), shift, 0.0, 1);
+    std::vector<PixelPoint> truth;
+    for (const PixelPoint& p : points) {
+      truth.push_back(WarpPoint(p, kCols, kRows, cv::Matx22d::eye(), shift));
+    }
+    LucasKanadeOptions options;
+    options.epsilon_px = 1e-4;
+    const Accuracy bilinear = Ours(a, b, points, truth, options);
+    options.interpolation = LkInterpolation::kCatmullRom;
+    const Accuracy cubic = Ours(a, b, points, truth, options);
+    std::printf("shift (%5.2f, %5.2f): bilinear rms %.4f max %.4f | catmull-rom rms %.4f max %.4f\n",
+                shift[0], shift[1], bilinear.rms_px, bilinear.max_px, cubic.rms_px, cubic.max_px);
+    EXPECT_EQ(cubic.tracked, static_cast<int>(points.size()));
+    EXPECT_LT(cubic.rms_px, 0.01);
+    EXPECT_LT(cubic.rms_px, bilinear.rms_px);
   }
 }
 
