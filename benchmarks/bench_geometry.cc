@@ -8,7 +8,9 @@
 //                            1 = the reduced Levenberg-Marquardt (PhotometricSolver); arg 5
 //                            (Ceres only): 0 = the older factors linearised (relinearize_px =
 //                            1e-3, the default since session 4), 1 = every factor evaluated by
-//                            Ceres at every iteration (relinearize_px = 0, the form before)
+//                            Ceres at every iteration (relinearize_px = 0, the form before),
+//                            2 = linearised but without the models kept across Add()
+//                            (keep_linearization = false, the session-4 form)
 //   BM_GeometryLess          one LESS pair step (3 levels, 4 cameras), pyramids prebuilt
 //   BM_GeometryPyramids      the float pyramids of one 4-camera frame set (3 levels), what the
 //                            tracker adds per frame on top of the solve
@@ -99,7 +101,8 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   o.marginalize_oldest = state.range(1) == 0;
   o.key_frame = state.range(2) != 0;  // 0: consecutive pairs only (the form before the key frame)
   o.solver = state.range(3) != 0 ? PhotometricSolver::kReducedLm : PhotometricSolver::kCeres;
-  if (state.range(4) != 0) o.relinearize_px = 0.0;
+  if (state.range(4) == 1) o.relinearize_px = 0.0;
+  if (state.range(4) == 2) o.keep_linearization = false;
   // Fill the window with K - 1 frames ending at frame kFrames - 2.
   PhotometricWindow base(d.rig, o);
   const int first = kFrames - 1 - k;
@@ -116,10 +119,11 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   state.counters["err_px"] = PxError(d.rig, d.truth[kFrames - 1], step.position);
   state.counters["iterations"] = step.iterations;
   state.counters["ok"] = step.ok;
+  state.counters["kept"] = step.kept_factors;
 }
 BENCHMARK(BM_GeometryWindowAdd)
     ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0, 1}, {0}})
-    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0}, {1}})
+    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0}, {1, 2}})
     ->Unit(benchmark::kMillisecond);
 
 void BM_GeometryLess(benchmark::State& state) {

@@ -141,6 +141,9 @@ class PairCost : public ceres::CostFunction {
     return Compute(parameters, residuals, jacobians, true);
   }
 
+  // The target patches inside both images when the factor was built (offsets from the point, m).
+  const std::vector<Eigen::Vector3d>& offsets() const { return offsets_m_; }
+
   // Raw (not robustified) residuals, for the rms.
   bool Raw(double const* const* parameters, double* residuals) const {
     return Compute(parameters, residuals, nullptr, false);
@@ -356,6 +359,8 @@ struct Factor {
   int camera = -1;  // pair factors: the camera; -1 otherwise
   int pair = -1;    // pair factors: index of the later frame of the pair
   int key = -1;     // key factors: index of the frame tied to the key frame
+  // Pair and key factors: PhotometricFrameState::id of the earlier (key) and the later frame.
+  std::array<int64_t, 2> ids{{-1, -1}};
 };
 
 struct Builder {
@@ -428,6 +433,7 @@ struct Builder {
         f.cost = std::move(cost);
         f.camera = c;
         f.pair = static_cast<int>(k);
+        f.ids = {frames[k - 1]->id, next.id};
         out->push_back(std::move(f));
       }
     }
@@ -455,6 +461,7 @@ struct Builder {
         f.cost = std::move(cost);
         f.camera = c;
         f.key = static_cast<int>(k);
+        f.ids = {key.id, next.id};
         out->push_back(std::move(f));
       }
     }
@@ -614,9 +621,11 @@ void PhotometricWindow::Start(const PhotometricFrame& frame,
                               int64_t t_ns) {
   frames_.clear();
   prior_.reset();
+  cache_.reset();
   PhotometricFrameState s;
   s.images = frame;
   s.t_ns = t_ns;
+  s.id = next_id_++;
   for (int k = 0; k < 3; ++k) s.position[k] = position[k];
   s.brightness.assign(rig_.cameras.size(), {1.0, 0.0});
   s.fixed = true;
@@ -670,7 +679,113 @@ struct SolveResult {
   std::vector<double*> positions;  // the free position blocks, in the order of s's columns
   Eigen::MatrixXd s;  // J^T J of the positions with the brightness eliminated, at the solution
   bool linearized = false;
+  int kept = 0;  // older factors that started from a model kept from the previous Add()
 };
+
+}  // namespace
+
+// The pair and key factors' Gauss-Newton models kept from one Add() to the next
+// (keep_linearization): each with the factor it belongs to (kind, camera, the two frames' ids,
+// which of its positions were free, its patches) and the point it was formed at.
+struct PhotometricWindow::LinearizationCache {
+  struct Entry {
+    bool key = false;  // a key factor (else a consecutive pair)
+    int camera = -1;
+    std::array<int64_t, 2> ids{{-1, -1}};
+    std::array<bool, 2> free{{false, false}};
+    std::vector<Eigen::Vector3d> offsets;
+    std::shared_ptr<const FactorNormal> normal;  // h, g, cost, rows (columns: not used)
+    Eigen::VectorXd at;  // free positions then brightness, where normal was formed
+  };
+  std::vector<Entry> entries;
+};
+
+namespace {
+
+using LinearizationCache = PhotometricWindow::LinearizationCache;
+
+bool IsConstant(const std::vector<double*>& constant, const double* block) {
+  return std::find(constant.begin(), constant.end(), block) != constant.end();
+}
+
+// The kept model of a pair or key factor, or null (not kept, or its patches or free blocks
+// changed since).
+const LinearizationCache::Entry* FindKept(const LinearizationCache& cache,
+                                          const Factor& f,
+                                          const std::vector<double*>& constant) {
+  if (f.camera < 0 || f.ids[0] < 0 || f.ids[1] < 0) return nullptr;
+  const std::array<bool, 2> free = {!IsConstant(constant, f.blocks[0]), !IsConstant(constant, f.blocks[1])};
+  for (const LinearizationCache::Entry& e : cache.entries) {
+    if (e.ids != f.ids || e.camera != f.camera || e.key != (f.key >= 0) || e.free != free) continue;
+    const PairCost& cost = static_cast<const PairCost&>(*f.cost);
+    if (e.normal->rows != cost.num_residuals() || e.offsets != cost.offsets()) return nullptr;
+    return &e;
+  }
+  return nullptr;
+}
+
+// The entry keeping normal (formed at `at`) of the pair or key factor f.
+LinearizationCache::Entry KeptEntry(const Factor& f,
+                                    const std::vector<double*>& constant,
+                                    std::shared_ptr<const FactorNormal> normal,
+                                    Eigen::VectorXd at) {
+  LinearizationCache::Entry e;
+  e.key = f.key >= 0;
+  e.camera = f.camera;
+  e.ids = f.ids;
+  e.free = {!IsConstant(constant, f.blocks[0]), !IsConstant(constant, f.blocks[1])};
+  e.offsets = static_cast<const PairCost&>(*f.cost).offsets();
+  e.normal = std::move(normal);
+  e.at = std::move(at);
+  return e;
+}
+
+// Adds the kept model of the pair or key factor f, re-expanded at the current point (exact for
+// the quadratic: g' = g + H d), to the dense normal equations over `blocks` (first columns
+// `start`; the factor's other blocks held), as DenseNormal would add its fresh linearisation.
+// False (nothing added) when f's model is not kept.
+bool AddKeptNormal(const LinearizationCache& cache,
+                   const Factor& f,
+                   const std::vector<double*>& constant,
+                   const std::vector<double*>& blocks,
+                   const std::vector<int>& start,
+                   Eigen::MatrixXd* h,
+                   Eigen::VectorXd* g) {
+  const LinearizationCache::Entry* e = FindKept(cache, f, constant);
+  if (e == nullptr) return false;
+  std::vector<const double*> local;  // the model's blocks: free positions, then brightness
+  std::vector<int> size;
+  for (size_t b = 0; b < 2; ++b) {
+    if (!e->free[b]) continue;
+    local.push_back(f.blocks[b]);
+    size.push_back(3);
+  }
+  if (f.blocks.size() > 2) {
+    local.push_back(f.blocks[2]);
+    size.push_back(2);
+  }
+  int width = 0;
+  for (int w : size) width += w;
+  if (e->normal->h.rows() != width || e->at.size() != width) return false;
+  Eigen::VectorXd d(width);
+  std::vector<int> from(local.size()), to(local.size(), -1);
+  for (size_t i = 0, col = 0; i < local.size(); col += size[i], ++i) {
+    from[i] = static_cast<int>(col);
+    for (int k = 0; k < size[i]; ++k) d[col + k] = local[i][k] - e->at[col + k];
+    const auto at = std::find(blocks.begin(), blocks.end(), local[i]);
+    if (at != blocks.end()) to[i] = start[at - blocks.begin()];
+  }
+  const Eigen::VectorXd gl = e->normal->g + e->normal->h * d;
+  for (size_t i = 0; i < local.size(); ++i) {
+    if (to[i] < 0) continue;
+    g->segment(to[i], size[i]) += gl.segment(from[i], size[i]);
+    for (size_t j = 0; j < local.size(); ++j) {
+      if (to[j] < 0) continue;
+      h->block(to[i], to[j], size[i], size[j]) += e->normal->h.block(from[i], from[j], size[i], size[j]);
+    }
+  }
+  return true;
+}
 
 std::vector<Factor*> Pointers(std::vector<Factor>& factors) {
   std::vector<Factor*> out;
@@ -990,8 +1105,11 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
                                       double* newest,
                                       int max_iterations,
                                       double relinearize_px,
-                                      double stop_step_px) {
+                                      double stop_step_px,
+                                      const LinearizationCache* kept,
+                                      std::shared_ptr<const LinearizationCache>* keep) {
   SolveResult out;
+  if (keep != nullptr) keep->reset();
   std::vector<double*> brightness;
   FreeBlocks(factors, constant, &out.positions, &brightness);
   const auto it = std::find(out.positions.begin(), out.positions.end(), newest);
@@ -1056,6 +1174,38 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
     return m;
   };
   std::vector<char> stale(older.size(), 1);
+  // The models kept from the previous Add() (keep_linearization): a factor whose positions are
+  // still within relinearize_px of its model's point starts from that model instead of being
+  // re-sampled; this is the rule below between the rounds, carried across frames.
+  if (kept != nullptr) {
+    for (size_t fi = 0; fi < older.size(); ++fi) {
+      const Factor& f = *older[fi];
+      const LinearizationCache::Entry* e = FindKept(*kept, f, constant);
+      if (e == nullptr) continue;
+      auto normal = std::make_shared<FactorNormal>(*e->normal);
+      normal->columns.clear();
+      for (size_t b = 0; b < 2; ++b) {
+        if (!e->free[b]) continue;
+        const auto at = std::find(older_positions.begin(), older_positions.end(), f.blocks[b]);
+        if (at == older_positions.end()) break;
+        normal->columns.push_back(static_cast<int>(at - older_positions.begin()) * 3);
+      }
+      normal->brightness = f.blocks.size() > 2 ? f.blocks[2] : nullptr;
+      const int width = static_cast<int>(normal->columns.size()) * 3 + (normal->brightness != nullptr ? 2 : 0);
+      if (normal->h.rows() != width || e->at.size() != width) continue;
+      const Eigen::VectorXd now = point_of(*normal);
+      bool moved = false;
+      for (size_t a = 0; a < normal->columns.size(); ++a) {
+        const Eigen::Vector3d d = now.segment<3>(3 * a) - e->at.segment<3>(3 * a);
+        if (px_moved(normal->columns[a] / 3, d) >= relinearize_px) moved = true;
+      }
+      if (moved) continue;
+      base[fi] = std::move(normal);
+      base_at[fi] = e->at;
+      stale[fi] = 0;
+      ++out.kept;
+    }
+  }
   Linearization lin_old;
   double final_cost = 0.0;
   for (int round = 0; round < kRelinearizeRounds; ++round) {
@@ -1180,6 +1330,21 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
     out.cost = final_cost;
     out.rows = all.rows;
     out.linearized = true;
+    // Keep the pair and key factors' models for the next Add(): the older ones where they were
+    // last formed, the newest ones at this solution.
+    if (keep != nullptr) {
+      auto cache = std::make_shared<LinearizationCache>();
+      for (size_t fi = 0; fi < older.size(); ++fi) {
+        if (older[fi]->camera < 0) continue;
+        cache->entries.push_back(KeptEntry(*older[fi], constant, base[fi], base_at[fi]));
+      }
+      for (size_t fi = 0; fi < active.size(); ++fi) {
+        if (active[fi]->camera < 0) continue;
+        cache->entries.push_back(KeptEntry(*active[fi], constant, lin_active.normals[fi],
+                                           point_of(*lin_active.normals[fi])));
+      }
+      *keep = std::move(cache);
+    }
   }
   return out;
 }
@@ -1210,6 +1375,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   PhotometricFrameState s;
   s.images = frame;
   s.t_ns = t_ns;
+  s.id = next_id_++;
   s.brightness.assign(n_cams, {1.0, 0.0});
   {
     const PhotometricFrameState& last = frames_.back();
@@ -1271,12 +1437,15 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     if (f->fixed) constant.push_back(f->position.data());
   }
   SolveResult solved;
+  std::shared_ptr<const LinearizationCache> kept = std::move(cache_);
   if (newest_cameras > 0 && options_.solver == PhotometricSolver::kCeres &&
       options_.relinearize_px > 0.0) {
     solved = SolveCeresLinearizedOlder(rig_, factors, constant, all[newest]->position.data(),
                                        options_.max_iterations, options_.relinearize_px,
-                                       kStopStepPx);
+                                       kStopStepPx, kept.get(),
+                                       options_.keep_linearization ? &cache_ : nullptr);
     step.iterations += solved.iterations;
+    step.kept_factors += solved.kept;
   } else if (newest_cameras > 0) {
     solved = Solve(options_.solver, factors, constant, options_.max_iterations, true);
     step.iterations += solved.iterations;
@@ -1331,6 +1500,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
       last.is_key = true;
       key_.images = last.images;
       key_.t_ns = last.t_ns;
+      key_.id = last.id;
       key_.position = last.position;
       ++rekeys_;
     }
@@ -1348,7 +1518,7 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   }
   if (static_cast<int>(frames_.size()) >= options_.window) {
     if (options_.marginalize_oldest) {
-      Marginalize();
+      step.kept_factors += Marginalize();
     } else {
       prior_.reset();
       frames_.pop_front();
@@ -1360,10 +1530,10 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
   return step;
 }
 
-void PhotometricWindow::Marginalize() {
+int PhotometricWindow::Marginalize() {
   std::vector<PhotometricFrameState*> all;
   for (PhotometricFrameState& f : frames_) all.push_back(&f);
-  if (all.size() < 2) return;
+  if (all.size() < 2) return 0;
   Builder builder(rig_, options_, offsets_);
   // The factors touching the oldest position: its pair, its velocity triple, the old prior.
   std::vector<PhotometricFrameState*> head(all.begin(), all.begin() + std::min<size_t>(3, all.size()));
@@ -1401,11 +1571,23 @@ void PhotometricWindow::Marginalize() {
     blocks.push_back(all[k]->position.data());
     sizes.push_back(3);
   }
-  std::vector<Factor*> ptrs;
-  for (Factor& f : factors) ptrs.push_back(&f);
+  // The pair and key factors from the models kept by this Add's solve (keep_linearization;
+  // formed within relinearize_px of the solution), the others evaluated here.
+  std::vector<double*> constant = {key_.position.data()};
+  for (PhotometricFrameState* f : all) {
+    if (f->fixed) constant.push_back(f->position.data());
+  }
+  std::vector<int> start(blocks.size(), 0);
+  for (size_t i = 1; i < blocks.size(); ++i) start[i] = start[i - 1] + sizes[i - 1];
+  std::vector<Factor*> evaluate, kept;
+  for (Factor& f : factors) {
+    const bool have = cache_ != nullptr && FindKept(*cache_, f, constant) != nullptr;
+    (have ? kept : evaluate).push_back(&f);
+  }
   Eigen::MatrixXd h;
   Eigen::VectorXd g;
-  DenseNormal(ptrs, blocks, sizes, &h, &g);
+  DenseNormal(evaluate, blocks, sizes, &h, &g);
+  for (Factor* f : kept) AddKeptNormal(*cache_, *f, constant, blocks, start, &h, &g);
   const int nk = kept_frames * 3;
   Eigen::MatrixXd hk = h.bottomRightCorner(nk, nk);
   Eigen::VectorXd gk = g.tail(nk);
@@ -1429,6 +1611,7 @@ void PhotometricWindow::Marginalize() {
   }
   prior_ = GaussianPrior(hk, gk, lin);
   frames_.pop_front();
+  return static_cast<int>(kept.size());
 }
 
 int PhotometricWindow::ResolveForBenchmark(const std::vector<Eigen::Vector3d>& initial) {

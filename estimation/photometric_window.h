@@ -118,6 +118,12 @@ struct PhotometricWindowOptions {
   // from its linearisation point (px-equivalent, PxEquivalent; >= 0). 0: Ceres evaluates every
   // factor at every iteration (the form before session 4).
   double relinearize_px = 1e-3;
+  // With relinearize_px > 0: the older factors' Gauss-Newton models are kept from one Add() to
+  // the next (the pair and key factors of the frames that stay in the window, formed at the
+  // previous solve's solution or last linearisation point) and re-linearised only where a position
+  // has moved more than relinearize_px from where the model was formed, by the same rule as within
+  // one solve. false: every Add() first re-linearises all older factors (the form of session 4).
+  bool keep_linearization = true;
 
   bool Check(std::string* error) const;
 };
@@ -132,6 +138,9 @@ struct PhotometricWindowStep {
   std::vector<double> photometric_rms;    // per rig camera, newest pair, grey levels (raw)
   double sigma0 = 0.0;                    // sqrt(2 cost / (residuals - unknowns)), level 0
   int iterations = 0;                     // Ceres iterations, all levels
+  // Level 0: pair and key factors whose model kept from the previous Add() was used instead of
+  // re-sampling them (keep_linearization), in the solve and the marginalisation.
+  int kept_factors = 0;
   double solve_ms = 0.0;                  // wall time of Add()
 };
 
@@ -146,6 +155,9 @@ struct PhotometricFrameState {
   std::vector<std::array<double, 2>> key_brightness;
   bool fixed = false;
   bool is_key = false;  // this frame is the key frame (no key residual to itself)
+  // Serial number of the frame in its window (from Start(), -1 outside a window): names the
+  // frame's factors in the kept linearisation (keep_linearization).
+  int64_t id = -1;
 };
 
 class PhotometricWindow {
@@ -172,9 +184,11 @@ class PhotometricWindow {
   int ResolveForBenchmark(const std::vector<Eigen::Vector3d>& initial);
 
   struct MarginalPrior;
+  struct LinearizationCache;
 
  private:
-  void Marginalize();
+  // Returns the factors whose kept model was used (PhotometricWindowStep::kept_factors).
+  int Marginalize();
 
   Rig rig_;
   PhotometricWindowOptions options_;
@@ -184,6 +198,10 @@ class PhotometricWindow {
   // The key frame (key_frame): its images and its position, held constant in every solve.
   PhotometricFrameState key_;
   int rekeys_ = 0;
+  int64_t next_id_ = 0;  // id of the next frame added
+  // The pair and key factors' models at the end of the last Add() (keep_linearization); shared
+  // and immutable, so that a copy of the window (the benchmark) can reuse it.
+  std::shared_ptr<const LinearizationCache> cache_;
 };
 
 // All frames in one problem (the same factors as the window at level 0, no marginalisation):

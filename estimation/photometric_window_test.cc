@@ -575,6 +575,64 @@ TEST(PhotometricSolversTest, LinearizedOlderFactorsAgreeWithTheFullCeresSolve) {
   EXPECT_NE(error.find("relinearize_px"), std::string::npos);
 }
 
+// The older factors' models kept from one Add() to the next (keep_linearization, the default)
+// against the same linearised window re-sampling every older factor at the start of each Add()
+// (false, the form of session 4), and both against the full Ceres solve (relinearize_px = 0):
+// the same 12 noisy frames as above, marginalising and fixing the oldest frame.
+TEST(PhotometricSolversTest, KeptLinearizationAgreesWithReSamplingEveryAdd) {
+  const Rig rig = Stereo();
+  const Eigen::Vector3d x(146.726187, 246.223044, 351.503914);
+  std::vector<Eigen::Vector3d> truth;
+  const std::vector<PhotometricFrame> frames = WobbleSequence(rig, x, 12, 1.0f, &truth);
+  for (const bool marginalize : {true, false}) {
+    for (const int window : {3, 5, 10}) {
+      std::vector<Eigen::Vector3d> result[3];  // kept, re-sampled, full Ceres
+      int kept = 0, kept_other = 0;
+      for (int form = 0; form < 3; ++form) {
+        PhotometricWindowOptions o;
+        o.window = window;
+        o.pyramid_levels = 2;
+        o.marginalize_oldest = marginalize;
+        o.keep_linearization = form == 0;
+        o.relinearize_px = form == 2 ? 0.0 : 1e-3;
+        PhotometricWindow w(rig, o);
+        w.Start(frames[0], x, 0);
+        for (size_t k = 1; k < frames.size(); ++k) {
+          const PhotometricWindowStep step = w.Add(frames[k], static_cast<int64_t>(k) * 100000000LL);
+          EXPECT_TRUE(step.ok) << step.why;
+          result[form].push_back(step.position);
+          (form == 0 ? kept : kept_other) += step.kept_factors;
+        }
+      }
+      double worst = 0.0, worst_full = 0.0, worst_truth[3] = {0.0, 0.0, 0.0};
+      for (size_t k = 0; k < result[0].size(); ++k) {
+        worst = std::max(worst, PxEquivalent(rig, result[1][k], result[0][k] - result[1][k]));
+        worst_full = std::max(worst_full, PxEquivalent(rig, result[2][k], result[0][k] - result[2][k]));
+        for (int i = 0; i < 3; ++i) {
+          worst_truth[i] = std::max(worst_truth[i], PxEquivalent(rig, truth[k + 1], result[i][k] - truth[k + 1]));
+        }
+      }
+      std::printf("K=%d %s: kept vs re-sampled worst frame %.2e px-equivalent, vs full Ceres %.2e; "
+                  "%d factors from kept models over the 11 frames; from the truth "
+                  "%.4f / %.4f / %.4f px\n",
+                  window, marginalize ? "marginalised" : "fixed", worst, worst_full, kept,
+                  worst_truth[0], worst_truth[1], worst_truth[2]);
+      // The kept models are used, more than 3 per frame for K >= 5 (measured 124 / 190 factors
+      // marginalised, 72 / 172 fixed, for K = 5 / 10; K = 3 re-linearises most of its two older
+      // frames: 80 / 16), and never by the re-sampling form. Measured differences: kept vs
+      // re-sampled 2.6e-5 / 1.2e-5 / 1.9e-5 px (K = 3 / 5 / 10 marginalised), vs full Ceres
+      // 2.2e-4 / 2.6e-4 / 3.4e-4 px, all 0.038 px from the truth.
+      EXPECT_EQ(kept_other, 0);
+      if (window >= 5) {
+        EXPECT_GT(kept, 3 * 11) << "K=" << window;
+      }
+      EXPECT_LT(worst, 2e-4) << "K=" << window;
+      EXPECT_LT(worst_full, 2e-3) << "K=" << window;
+      EXPECT_LT(worst_truth[0], 1.1 * worst_truth[2] + 1e-3) << "K=" << window;
+    }
+  }
+}
+
 TEST(PhotometricOptionsTest, CheckNamesTheField) {
   PhotometricWindowOptions o;
   std::string error;
