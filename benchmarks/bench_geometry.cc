@@ -9,8 +9,10 @@
 //                            (Ceres only): 0 = the older factors linearised (relinearize_px =
 //                            1e-3, the default since session 4), 1 = every factor evaluated by
 //                            Ceres at every iteration (relinearize_px = 0, the form before),
-//                            2 = linearised but without the models kept across Add()
-//                            (keep_linearization = false, the session-4 form)
+//                            2 = the session-4 form: linearised, but without the models kept
+//                            across Add() (keep_linearization = false) and the coarse levels
+//                            solved by Ceres (coarse_solver = Ceres); 3 = the models kept, the
+//                            coarse levels by Ceres
 //   BM_GeometryLess          one LESS pair step (3 levels, 4 cameras), pyramids prebuilt
 //   BM_GeometryPyramids      the float pyramids of one 4-camera frame set (3 levels), what the
 //                            tracker adds per frame on top of the solve
@@ -103,6 +105,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
   o.solver = state.range(3) != 0 ? PhotometricSolver::kReducedLm : PhotometricSolver::kCeres;
   if (state.range(4) == 1) o.relinearize_px = 0.0;
   if (state.range(4) == 2) o.keep_linearization = false;
+  if (state.range(4) >= 1) o.coarse_solver = o.solver;
   // Fill the window with K - 1 frames ending at frame kFrames - 2.
   PhotometricWindow base(d.rig, o);
   const int first = kFrames - 1 - k;
@@ -123,7 +126,7 @@ void BM_GeometryWindowAdd(benchmark::State& state) {
 }
 BENCHMARK(BM_GeometryWindowAdd)
     ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0, 1}, {0}})
-    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0}, {1, 2}})
+    ->ArgsProduct({{2, 5, 10}, {0, 1}, {1, 0}, {0}, {1, 2, 3}})
     ->Unit(benchmark::kMillisecond);
 
 void BM_GeometryLess(benchmark::State& state) {

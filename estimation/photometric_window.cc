@@ -1413,9 +1413,9 @@ PhotometricWindowStep PhotometricWindow::Add(const PhotometricFrame& frame, int6
     builder.Velocity(all, newest, &factors);
     std::vector<double*> constant = {key_.position.data()};
     for (size_t k = 0; k < newest; ++k) constant.push_back(all[k]->position.data());
-    step.iterations +=
-        Solve(options_.solver, factors, constant, std::min(options_.max_iterations, kCoarseIterations))
-            .iterations;
+    step.iterations += Solve(options_.coarse_solver, factors, constant,
+                             std::min(options_.max_iterations, kCoarseIterations))
+                           .iterations;
   }
   // Level 0: the whole window.
   std::vector<Factor> factors;

@@ -31,10 +31,13 @@
 // normal equations (PhotometricSolver). With Ceres at level 0 (relinearize_px > 0, the default)
 // the factors that do not touch the newest frame enter as one linearised Gaussian factor on the
 // older positions, re-linearised where they moved (photometric_window.cc,
-// SolveCeresLinearizedOlder): every frame costs about the same whatever K. The covariance of the newest position comes from one
+// SolveCeresLinearizedOlder): every frame costs about the same whatever K; with
+// keep_linearization those factors' models are also kept from one Add() to the next, so that a
+// frame re-samples only the older factors whose positions moved. The covariance of the newest position comes from one
 // linearisation at the solution, brightness eliminated (Schur complement), either way.
 // Pyramids: on the coarse levels only the newest position (and its brightness) is solved, from
-// the newest pair, the older ones held; level 0 solves the whole window. The coarse levels are
+// the newest pair, the older ones held (by options.coarse_solver, the reduced LM by default);
+// level 0 solves the whole window. The coarse levels are
 // there to catch a motion larger than the patch from the constant-velocity prediction; the
 // window's accuracy comes from level 0.
 //
@@ -124,6 +127,11 @@ struct PhotometricWindowOptions {
   // has moved more than relinearize_px from where the model was formed, by the same rule as within
   // one solve. false: every Add() first re-linearises all older factors (the form of session 4).
   bool keep_linearization = true;
+  // The solver of the coarse pyramid levels, where only the newest position and its pair's and
+  // key's brightness are free (a 3-unknown problem of ~8 factors): the reduced LM by default,
+  // whatever `solver` is, because Ceres' per-solve and per-iteration overhead there cost as much
+  // as the residuals (bench_geometry, session 5); level 0, which gives the estimate, uses `solver`.
+  PhotometricSolver coarse_solver = PhotometricSolver::kReducedLm;
 
   bool Check(std::string* error) const;
 };
