@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
+#include <map>
+#include <tuple>
 
 #include "estimation/errors.h"
 #include "estimation/photometric_motion.h"
@@ -697,7 +699,14 @@ struct PhotometricWindow::LinearizationCache {
     std::shared_ptr<const FactorNormal> normal;  // h, g, cost, rows (columns: not used)
     Eigen::VectorXd at;  // free positions then brightness, where normal was formed
   };
+  using Name = std::tuple<int64_t, int64_t, int, bool>;  // ids, camera, key
   std::vector<Entry> entries;
+  std::map<Name, size_t> index;  // into entries
+
+  void Add(Entry e) {
+    index[Name(e.ids[0], e.ids[1], e.camera, e.key)] = entries.size();
+    entries.push_back(std::move(e));
+  }
 };
 
 namespace {
@@ -715,13 +724,14 @@ const LinearizationCache::Entry* FindKept(const LinearizationCache& cache,
                                           const std::vector<double*>& constant) {
   if (f.camera < 0 || f.ids[0] < 0 || f.ids[1] < 0) return nullptr;
   const std::array<bool, 2> free = {!IsConstant(constant, f.blocks[0]), !IsConstant(constant, f.blocks[1])};
-  for (const LinearizationCache::Entry& e : cache.entries) {
-    if (e.ids != f.ids || e.camera != f.camera || e.key != (f.key >= 0) || e.free != free) continue;
-    const PairCost& cost = static_cast<const PairCost&>(*f.cost);
-    if (e.normal->rows != cost.num_residuals() || e.offsets != cost.offsets()) return nullptr;
-    return &e;
+  const auto it = cache.index.find(LinearizationCache::Name(f.ids[0], f.ids[1], f.camera, f.key >= 0));
+  if (it == cache.index.end()) return nullptr;
+  const LinearizationCache::Entry& e = cache.entries[it->second];
+  const PairCost& cost = static_cast<const PairCost&>(*f.cost);
+  if (e.free != free || e.normal->rows != cost.num_residuals() || e.offsets != cost.offsets()) {
+    return nullptr;
   }
-  return nullptr;
+  return &e;
 }
 
 // The entry keeping normal (formed at `at`) of the pair or key factor f.
@@ -1336,12 +1346,12 @@ SolveResult SolveCeresLinearizedOlder(const Rig& rig,
       auto cache = std::make_shared<LinearizationCache>();
       for (size_t fi = 0; fi < older.size(); ++fi) {
         if (older[fi]->camera < 0) continue;
-        cache->entries.push_back(KeptEntry(*older[fi], constant, base[fi], base_at[fi]));
+        cache->Add(KeptEntry(*older[fi], constant, base[fi], base_at[fi]));
       }
       for (size_t fi = 0; fi < active.size(); ++fi) {
         if (active[fi]->camera < 0) continue;
-        cache->entries.push_back(KeptEntry(*active[fi], constant, lin_active.normals[fi],
-                                           point_of(*lin_active.normals[fi])));
+        cache->Add(KeptEntry(*active[fi], constant, lin_active.normals[fi],
+                             point_of(*lin_active.normals[fi])));
       }
       *keep = std::move(cache);
     }
