@@ -146,7 +146,7 @@ class BwbProcessor : public CameraProcessor {
 
   void Feedback(const CameraRefinement& r) override {
     if (r.used && r.pixel && !frame_.image.empty()) {
-      frontend_.SetRefined(*r.pixel);
+      frontend_.SetRefined(*r.pixel, researched_);  // a re-found match's template too
     } else {
       frontend_.SetLost();
     }

@@ -297,7 +297,7 @@ void CameraFrontend::Track(const Frame& frame,
   lost();
 }
 
-void CameraFrontend::SetRefined(const PixelPoint& point) {
+void CameraFrontend::SetRefined(const PixelPoint& point, const std::vector<Candidate>& found) {
   if (last_grey_.empty()) throw std::logic_error("SetRefined before any good frame");
   if (last_local_ && mode_ == CameraMode::kDetection) {
     // Detected in a window's images: the grey pixels the verification below and the next
@@ -308,14 +308,18 @@ void CameraFrontend::SetRefined(const PixelPoint& point) {
     last_local_ = false;
   }
   if (mode_ == CameraMode::kDetection) {
-    // The template of the chosen candidate, or the best one at the refined point.
+    // The template of the chosen candidate (detection's or the re-search's), or the best one at
+    // the refined point.
     const Candidate* nearest = nullptr;
     double best = std::numeric_limits<double>::infinity();
-    for (const Candidate& c : last_candidates_) {
-      const double d = std::hypot(c.point.c - point.c, c.point.r - point.r);
-      if (d < best) {
-        best = d;
-        nearest = &c;
+    for (const std::vector<Candidate>* list :
+         std::initializer_list<const std::vector<Candidate>*>{&last_candidates_, &found}) {
+      for (const Candidate& c : *list) {
+        const double d = std::hypot(c.point.c - point.c, c.point.r - point.r);
+        if (d < best) {
+          best = d;
+          nearest = &c;
+        }
       }
     }
     if (nearest != nullptr && best <= options_.refined_match_radius_px) {
@@ -329,14 +333,45 @@ void CameraFrontend::SetRefined(const PixelPoint& point) {
       } else {
         for (int s = 0; s < bank.num_scales(); ++s) scales.push_back(s);
       }
+      // last_grey_ may be the tracked region of interest (a loss in tracking).
+      const PixelPoint at{point.c - last_origin_.x, point.r - last_origin_.y};
+      const int num_angles = bank.num_angles();
       double top = -2.0;
       for (int s : scales) {
-        for (int a = 0; a < bank.num_angles(); ++a) {
-          // last_grey_ may be the tracked region of interest (a loss in tracking).
-          const PixelPoint at{point.c - last_origin_.x, point.r - last_origin_.y};
-          const Candidate v = detector_->Verify(last_grey_, at, s, a, 0, 0);
-          if (v.score > top) {
-            top = v.score;
+        std::vector<double> score(num_angles, -3.0);  // -3: not verified yet
+        auto verify = [&](int a) {
+          a = ((a % num_angles) + num_angles) % num_angles;
+          if (score[a] < -2.5) score[a] = detector_->Verify(last_grey_, at, s, a, 0, 0).score;
+          return score[a];
+        };
+        // Verifying all the rotations costs ~2 ms. The pattern's angle at the point is within
+        // a few steps of that of the frame's nearest candidate (a few pixels away in the same
+        // image), or of the angle tracked up to a loss: climb from it to the nearest local peak
+        // of rho over the angles (they wrap at 180 deg). From a candidate that peak is taken; from
+        // the last tracked angle (an earlier frame) only when it passes the tracking threshold;
+        // else all the angles are verified.
+        int peak = -1;
+        if (scales.size() == 1 && (nearest != nullptr || angle_known_)) {
+          peak = nearest != nullptr ? nearest->angle_index : angle_index_;
+          for (int steps = 0; steps < num_angles; ++steps) {
+            const double here = verify(peak);
+            const double down = verify(peak - 1), up = verify(peak + 1);
+            if (here >= down && here >= up) break;
+            peak = (peak + (down > up ? num_angles - 1 : 1)) % num_angles;
+          }
+          if (nearest == nullptr && !(verify(peak) >= options_.track_min_score)) peak = -1;
+        }
+        if (peak >= 0) {
+          if (score[peak] > top) {
+            top = score[peak];
+            scale_index_ = s;
+            angle_index_ = peak;
+          }
+          continue;
+        }
+        for (int a = 0; a < num_angles; ++a) {
+          if (verify(a) > top) {
+            top = score[a];
             scale_index_ = s;
             angle_index_ = a;
           }
@@ -345,6 +380,7 @@ void CameraFrontend::SetRefined(const PixelPoint& point) {
     }
   }
   point_ = point;
+  angle_known_ = true;
   mode_ = CameraMode::kTracking;
 }
 

@@ -116,8 +116,9 @@ class CameraFrontend {
 
   // The refinement's feedback for the last processed frame: the target is at `point` in it (a
   // chosen candidate, a match found around a projection, or a corrected tracked point). The next
-  // frame is tracked from there.
-  void SetRefined(const PixelPoint& point);
+  // frame is tracked from there. found: candidates found in that frame after Process (the
+  // re-search's), whose templates are adopted like detection's candidates'.
+  void SetRefined(const PixelPoint& point, const std::vector<Candidate>& found = {});
   // The refinement rejected this camera's observation of the last frame: detect next frame.
   void SetLost();
 
@@ -180,6 +181,7 @@ class CameraFrontend {
   PixelPoint point_;
   int scale_index_ = 0;
   int angle_index_ = 0;
+  bool angle_known_ = false;  // angle_index_ was set from an image (tracking or SetRefined)
 };
 
 }  // namespace collinear

@@ -134,6 +134,54 @@ TEST(CameraFrontendTest, PredictionRestrictsDetectionAndRefinedPointWithoutCandi
   EXPECT_EQ(r.mode, CameraMode::kDetection);
 }
 
+// A refined point that is not one of detection's candidates (the refinement's re-search found
+// the drill): the re-search's candidate's template is adopted when the point is that candidate;
+// a few pixels from it, the angles are climbed from the candidate's to the peak of rho, the
+// same template as verifying every angle there (the reference, without a candidate).
+TEST(CameraFrontendTest, RefinedPointTakesTheReSearchsTemplateOrClimbsToTheBestAngle) {
+  const Frame f0 = MakeFrame(0, Truth(0), Angle(0));
+  const Frame f1 = MakeFrame(1, Truth(1), Angle(1));
+  const PixelPoint refined{Truth(0).c + 0.2, Truth(0).r - 0.3};
+  auto track_from = [&](const std::vector<Candidate>& found) {
+    CameraFrontend f("CAM0", CameraFrontendOptions());
+    // Detection in a window away from the drill: no candidate of its own.
+    const CameraResult d = f.Process(f0, PixelPoint{400.0, 300.0}, kDistanceM);
+    EXPECT_EQ(d.status, CameraStatus::kNotFound);
+    f.SetRefined(refined, found);
+    return f.Process(f1);
+  };
+  CameraFrontend probe("CAM0", CameraFrontendOptions());
+  const TemplateBank& bank = probe.detector().bank();
+  const double step_deg = 180.0 / bank.num_angles();
+  // A candidate two angle steps off the drill's (30 deg), at `offset` px along the rows.
+  auto found_at = [&](double offset) {
+    Candidate c;
+    c.point = {refined.c + offset, refined.r};
+    c.scale_index = bank.ScaleForDistance(kDistanceM);
+    c.angle_index = static_cast<int>(std::lround(Angle(0) / step_deg)) + 2;
+    c.angle_deg = c.angle_index * step_deg;
+    c.score = 0.7;
+    return c;
+  };
+  const CameraResult reference = track_from({});
+  const CameraResult climbed = track_from({found_at(6.0)});
+  const CameraResult adopted = track_from({found_at(1.0)});
+  std::printf("frame 1 verified at %.0f / %.0f / %.0f deg, rho %.3f / %.3f / %.3f (every angle / "
+              "climbed / adopted)\n",
+              reference.angle_deg, climbed.angle_deg, adopted.angle_deg, reference.score,
+              climbed.score, adopted.score);
+  ASSERT_EQ(reference.status, CameraStatus::kTracked) << reference.score;
+  // The drill's angle (32 deg in frame 1) within the verification's +-1 step of the template.
+  EXPECT_NEAR(reference.angle_deg, Angle(1), step_deg);
+  ASSERT_EQ(climbed.status, CameraStatus::kTracked) << climbed.score;
+  EXPECT_EQ(climbed.angle_deg, reference.angle_deg);
+  EXPECT_EQ(climbed.score, reference.score);
+  EXPECT_EQ(climbed.point->c, reference.point->c);
+  EXPECT_EQ(climbed.point->r, reference.point->r);
+  // Adopted: frame 1 is verified with the candidate's angle +-1 step, not the drill's.
+  EXPECT_GE(adopted.angle_deg, found_at(1.0).angle_deg - step_deg - 1e-9) << adopted.score;
+}
+
 // Tracking on the region of interest gives exactly what tracking on the whole frame gives (the
 // ROI pyramid equals the whole frame's there, and the NCC runs on the same pixels), in RGB8, Mono8
 // and BayerRG8 frames larger than the ROI, with and without predictions, and the drill far from
