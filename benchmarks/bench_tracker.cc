@@ -47,6 +47,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -262,6 +263,9 @@ void RunTracker(benchmark::State& state, Mode mode) {
   std::vector<double> latency, all_tracking_latency, output_ms;
   // COLLINEAR_BENCH_VERBOSE=1: one line per frame set on stderr (modes, scores, errors).
   const bool verbose = std::getenv("COLLINEAR_BENCH_VERBOSE") != nullptr;
+  // ... and with it the set's latency and each tracker stage's time in that set (the sum of the
+  // samples the set added, ms; camera stages summed over the cameras), for the long sets' profile.
+  std::map<std::string, size_t> seen;
   FrameSet set;
   for (auto _ : state) {
     const size_t j = PingPong(i++, w.sets.size());
@@ -287,6 +291,13 @@ void RunTracker(benchmark::State& state, Mode mode) {
         std::fprintf(stderr, " %s %s %.2f d=(%.1f,%.1f) %s%s |", c.camera.c_str(), c.mode.c_str(),
                      c.score, c.c ? *c.c - t.c : 0.0, c.r ? *c.r - t.r : 0.0,
                      c.match_class.c_str(), c.used ? "" : " unused");
+      }
+      std::fprintf(stderr, " latency %.2f ms:", r.latency_ms);
+      for (const auto& [stage, v] : tracker.timer().samples()) {
+        double sum = 0.0;
+        for (size_t q = seen[stage]; q < v.size(); ++q) sum += v[q];
+        if (v.size() > seen[stage]) std::fprintf(stderr, " %s=%.2f", stage.c_str(), sum);
+        seen[stage] = v.size();
       }
       std::fprintf(stderr, "\n");
     }

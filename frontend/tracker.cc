@@ -226,6 +226,8 @@ void Tracker::ShareOut(const std::vector<int>& cameras, bool on_workers,
   // the serial path). The state is shared with the workers' helpers, which may run after this
   // returned (and then find nothing left to take, never calling `task`, whose captures may be
   // gone by then).
+  // A task's exception is kept (a worker's thread must not end in one) and, as the serial path
+  // would have it, the first task's (by i) is rethrown here once every task has finished.
   struct Shared {
     std::function<void(size_t, bool)> task;
     size_t count = 0;
@@ -233,15 +235,21 @@ void Tracker::ShareOut(const std::vector<int>& cameras, bool on_workers,
     std::mutex mutex;
     std::condition_variable all_done;
     size_t done = 0;
+    std::vector<std::exception_ptr> errors;  // per task
   };
   if (cameras.empty()) return;
   auto shared = std::make_shared<Shared>();
   shared->task = task;
   shared->count = cameras.size();
+  shared->errors.resize(cameras.size());
   const std::thread::id tracker_thread = std::this_thread::get_id();
   auto work = [tracker_thread](Shared* sh) {
     for (size_t i = sh->next++; i < sh->count; i = sh->next++) {
-      sh->task(i, std::this_thread::get_id() != tracker_thread);
+      try {
+        sh->task(i, std::this_thread::get_id() != tracker_thread);
+      } catch (...) {
+        sh->errors[i] = std::current_exception();
+      }
       std::lock_guard<std::mutex> lock(sh->mutex);
       if (++sh->done == sh->count) sh->all_done.notify_all();
     }
@@ -259,8 +267,13 @@ void Tracker::ShareOut(const std::vector<int>& cameras, bool on_workers,
     }
   }
   work(shared.get());
-  std::unique_lock<std::mutex> lock(shared->mutex);
-  shared->all_done.wait(lock, [&] { return shared->done == shared->count; });
+  {
+    std::unique_lock<std::mutex> lock(shared->mutex);
+    shared->all_done.wait(lock, [&] { return shared->done == shared->count; });
+  }
+  for (const std::exception_ptr& e : shared->errors) {
+    if (e) std::rethrow_exception(e);
+  }
 }
 
 double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vector3d& centre,
@@ -446,18 +459,14 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     if (asked.empty()) return;
     const Clock::time_point tr = Clock::now();
-    std::vector<std::exception_ptr> errors(asked.size());
     double workers_cpu_ms = 0.0;  // the workers' share, for the set's CPU time
     std::mutex cpu_mutex;
+    // A camera's error propagates from ShareOut (the first camera's, after all finished).
     ShareOut(cameras, options_.research_on_workers, [&](size_t j, bool on_worker) {
       const double rcpu0_ms = ThreadCpuMs();
-      try {
-        CameraMatch m;
-        if (workers_[cameras[j]].processor->Research(requests[asked[j]].predicted, &m)) {
-          (*found)[asked[j]] = m;
-        }
-      } catch (...) {
-        errors[j] = std::current_exception();
+      CameraMatch m;
+      if (workers_[cameras[j]].processor->Research(requests[asked[j]].predicted, &m)) {
+        (*found)[asked[j]] = m;
       }
       if (on_worker) {
         const double ms = ThreadCpuMs() - rcpu0_ms;
@@ -468,10 +477,6 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     research_ms += MsSince(tr);
     cameras_cpu_ms += workers_cpu_ms;
     researched = true;
-    // As the serial path would: the first camera's error, after every task finished.
-    for (const std::exception_ptr& e : errors) {
-      if (e) std::rethrow_exception(e);
-    }
   };
   const RefinementResult refined =
       RefineMatchesBatched(rig_, chosen, previous_, research, options_.refinement);
@@ -965,17 +970,11 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     for (int k = 0; k < n; ++k) {
       if (feedback[k]) cameras.push_back(k);
     }
-    std::vector<std::exception_ptr> errors(cameras.size());
+    const Clock::time_point tf = Clock::now();
     ShareOut(cameras, options_.research_on_workers && researched, [&](size_t j, bool) {
-      try {
-        workers_[cameras[j]].processor->Feedback(*feedback[cameras[j]]);
-      } catch (...) {
-        errors[j] = std::current_exception();
-      }
+      workers_[cameras[j]].processor->Feedback(*feedback[cameras[j]]);
     });
-    for (const std::exception_ptr& e : errors) {
-      if (e) std::rethrow_exception(e);
-    }
+    timer_.Add("feedback", MsSince(tf));
   }
   rec.drill_measured = drill_measured;
   if (drill) {

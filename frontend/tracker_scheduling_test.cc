@@ -14,6 +14,8 @@
 #include <atomic>
 #include <chrono>
 #include <set>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "estimation/rig_io.h"
@@ -322,6 +324,92 @@ TEST(TrackerScheduling, WaitingForEveryCameraTheTrackersThreadRunsSomeProcess) {
   for (int64_t i = 1; i <= 5; ++i) {
     ASSERT_TRUE(timed_tracker->Process(testing::ImagelessFrameSet(rig, i)).has_fix);
     for (ThreadRecorder* c : rec2) EXPECT_NE(c->process_thread, std::this_thread::get_id());
+  }
+}
+
+// ---- Errors of the work shared out (Tracker::ShareOut) ------------------------------------
+
+// A stand-in whose re-search and verdict throw when armed; `lost`: no candidate (re-searched).
+class ThrowingStage : public CameraProcessor {
+ public:
+  ThrowingStage(const Camera& cam, int index, bool lost) : cam_(cam), index_(index), lost_(lost) {}
+  CameraOutput Process(const Frame&, const CameraHint&) override {
+    CameraOutput out;
+    out.mode = lost_ ? "detection" : "tracking";
+    if (lost_) return out;
+    CameraMatch m;
+    cam_.ProjectToPixel(ThreadRecorder::kPoint, &m.pixel);
+    m.score = 0.9;
+    m.sigma_px = 0.3;
+    m.from_tracking = true;
+    out.candidates.push_back(m);
+    return out;
+  }
+  bool Research(const PixelPoint&, CameraMatch*) override {
+    ++researched;
+    if (throw_research) throw std::runtime_error("research " + std::to_string(index_));
+    return false;
+  }
+  void Feedback(const CameraRefinement&) override {
+    ++fed_back;
+    if (throw_feedback) throw std::runtime_error("feedback " + std::to_string(index_));
+  }
+  std::atomic<bool> throw_research{false}, throw_feedback{false};
+  std::atomic<int> researched{0}, fed_back{0};
+
+ private:
+  Camera cam_;
+  int index_;
+  bool lost_;
+};
+
+// What Process throws, "" when it returns.
+std::string ProcessError(Tracker* tracker, const FrameSet& set) {
+  try {
+    tracker->Process(set);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TrackerScheduling, AReSearchOrFeedbackErrorReachesTheCallerFirstCameraFirst) {
+  const Rig rig = ReadRig(testing::ConfigPath("room_rig.yaml"));
+  for (const bool on_workers : {true, false}) {
+    SCOPED_TRACE(on_workers ? "on the workers" : "serial");
+    TrackerOptions opt;
+    opt.camera_timeout_ms = 0.0;
+    opt.drill_model = false;
+    opt.research_on_workers = on_workers;
+    std::vector<ThrowingStage*> st;
+    std::vector<std::unique_ptr<CameraProcessor>> stages;
+    for (size_t k = 0; k < rig.cameras.size(); ++k) {
+      // Cameras 1 and 3 lost: re-searched near the fix of cameras 0 and 2.
+      auto s = std::make_unique<ThrowingStage>(rig.cameras[k], static_cast<int>(k), k % 2 == 1);
+      st.push_back(s.get());
+      stages.push_back(std::move(s));
+    }
+    Tracker tracker(rig, std::move(stages), opt);
+    // Both re-searches throw: every one ran, the first camera's error is the one reported.
+    st[1]->throw_research = true;
+    st[3]->throw_research = true;
+    EXPECT_EQ(ProcessError(&tracker, testing::ImagelessFrameSet(rig, 1)), "research 1");
+    EXPECT_EQ(st[1]->researched, 1);
+    EXPECT_EQ(st[3]->researched, 1);
+    st[1]->throw_research = false;
+    st[3]->throw_research = false;
+    // The verdicts of cameras 2 and 3 throw (in a set that re-searched: given in parallel).
+    st[2]->throw_feedback = true;
+    st[3]->throw_feedback = true;
+    EXPECT_EQ(ProcessError(&tracker, testing::ImagelessFrameSet(rig, 2)), "feedback 2");
+    for (ThrowingStage* s : st) EXPECT_EQ(s->fed_back, 1);
+    st[2]->throw_feedback = false;
+    st[3]->throw_feedback = false;
+    // The tracker and its workers carry on.
+    const TrackRecord r = tracker.Process(testing::ImagelessFrameSet(rig, 3));
+    EXPECT_TRUE(r.has_fix);
+    EXPECT_EQ(r.n_cameras, 2);
+    for (ThrowingStage* s : st) EXPECT_EQ(s->fed_back, 2);
   }
 }
 
