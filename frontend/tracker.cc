@@ -962,16 +962,23 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   }
   {
     // A camera left in detection whose refined point is not one of its candidates (a re-found
-    // match) picks its template by verifying every rotation there (CameraFrontend::SetRefined,
-    // ~2 ms): in parallel like the re-searches (research_on_workers), in the sets that
-    // re-searched (elsewhere each Feedback takes microseconds and waking the workers would cost
-    // more: measured, the median latency rose 1-3 ms). Each Feedback touches only its own stage.
+    // match) may pick its template by verifying rotations there (CameraFrontend::SetRefined: a
+    // few near a candidate's angle, ~0.1 ms; all of them without one, ~2 ms); a tracked camera's
+    // Feedback takes microseconds, and waking the workers costs more (measured: the median
+    // latency rose 1-3 ms when every set shared them out). So they are shared out like the
+    // re-searches (research_on_workers) only in sets that re-searched and with at least two
+    // cameras not tracked: one such camera's work cannot be split. Each Feedback touches only its
+    // own stage.
     std::vector<int> cameras;
+    int untracked = 0;
     for (int k = 0; k < n; ++k) {
-      if (feedback[k]) cameras.push_back(k);
+      if (!feedback[k]) continue;
+      cameras.push_back(k);
+      untracked += !(outputs[k].mode == "tracking" && !outputs[k].candidates.empty());
     }
+    const bool share = options_.research_on_workers && researched && untracked >= 2;
     const Clock::time_point tf = Clock::now();
-    ShareOut(cameras, options_.research_on_workers && researched, [&](size_t j, bool) {
+    ShareOut(cameras, share, [&](size_t j, bool) {
       workers_[cameras[j]].processor->Feedback(*feedback[cameras[j]]);
     });
     timer_.Add("feedback", MsSince(tf));
