@@ -20,6 +20,9 @@
 //                               CameraFrontendOptions::local_detection off: the re-search and the
 //                               detection around a prediction on the whole frame's grey and mask
 //                               (the reference for frontend/window_images.h; same results).
+//   BM_TrackerTrackingAllAngles BM_TrackerTracking with CameraFrontendOptions::refined_angle_climb
+//                               off: a re-found camera's SetRefined verifies every template angle
+//                               (the reference for the climb, as main before session 5).
 //   BM_DatasetSourceDecode      reading /work/scratch/room1022 (PNG decoding), for comparison.
 //
 // The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
@@ -199,13 +202,14 @@ enum class Mode {
   kDetectionFullFrame,
   kTrackingWholeImages,   // kTracking with the re-search and detection on whole-frame images
   kDetectionWholeImages,  // kDetection likewise
+  kTrackingAllAngles,     // kTracking with SetRefined verifying every angle (the reference)
 };
 
 void RunTracker(benchmark::State& state, Mode mode) {
   const World& w = TheWorld();
   const int n_cams = static_cast<int>(w.rig.cameras.size());
   const bool tracking = mode == Mode::kTracking || mode == Mode::kTrackingWholeFrame ||
-                        mode == Mode::kTrackingWholeImages;
+                        mode == Mode::kTrackingWholeImages || mode == Mode::kTrackingAllAngles;
   BwbProcessorOptions popt = StageOptions(w, mode != Mode::kTrackingWholeFrame);
   if (mode == Mode::kTrackingWholeImages || mode == Mode::kDetectionWholeImages) {
     // The reference: grey and colour mask of the whole frame for every window-restricted
@@ -213,6 +217,9 @@ void RunTracker(benchmark::State& state, Mode mode) {
     popt.local_research = false;
     popt.frontend.local_detection = false;
   }
+  // The reference for CameraFrontendOptions::refined_angle_climb (the re-found cameras'
+  // template search in Feedback).
+  if (mode == Mode::kTrackingAllAngles) popt.frontend.refined_angle_climb = false;
   const auto detector = std::make_shared<const Detector>(popt.frontend.detector);
   std::vector<std::unique_ptr<CameraProcessor>> stages;
   for (int k = 0; k < n_cams; ++k) {
@@ -351,7 +358,8 @@ void RunTracker(benchmark::State& state, Mode mode) {
   if (std::getenv("COLLINEAR_BENCH_TABLE") != nullptr) {
     static const char* const kModes[] = {"tracking",           "tracking whole frame",
                                          "detection",          "detection full frame",
-                                         "tracking whole images", "detection whole images"};
+                                         "tracking whole images", "detection whole images",
+                                         "tracking all angles"};
     std::fprintf(stderr, "%s mode (%ld sets):\n%s", kModes[static_cast<int>(mode)], (long)sets,
                  tracker.timer().Table().c_str());
   }
@@ -367,6 +375,9 @@ void BM_TrackerTrackingWholeImages(benchmark::State& state) {
 }
 void BM_TrackerDetectionWholeImages(benchmark::State& state) {
   RunTracker(state, Mode::kDetectionWholeImages);
+}
+void BM_TrackerTrackingAllAngles(benchmark::State& state) {
+  RunTracker(state, Mode::kTrackingAllAngles);
 }
 void BM_TrackerDetectionFullFrame(benchmark::State& state) {
   RunTracker(state, Mode::kDetectionFullFrame);
@@ -399,6 +410,7 @@ BENCHMARK(BM_TrackerTrackingWholeFrame)->Unit(benchmark::kMillisecond)->MinTime(
 BENCHMARK(BM_TrackerDetection)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetectionFullFrame)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerTrackingWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerTrackingAllAngles)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetectionWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 
 }  // namespace

@@ -351,7 +351,8 @@ void CameraFrontend::SetRefined(const PixelPoint& point, const std::vector<Candi
         // the last tracked angle (an earlier frame) only when it passes the tracking threshold;
         // else all the angles are verified.
         int peak = -1;
-        if (scales.size() == 1 && (nearest != nullptr || angle_known_)) {
+        if (options_.refined_angle_climb && scales.size() == 1 &&
+            (nearest != nullptr || angle_known_)) {
           peak = nearest != nullptr ? nearest->angle_index : angle_index_;
           for (int steps = 0; steps < num_angles; ++steps) {
             const double here = verify(peak);

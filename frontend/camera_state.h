@@ -79,6 +79,10 @@ struct CameraFrontendOptions {
   // SetRefined adopts the scale and angle of a candidate within this distance, pixels; farther
   // from every candidate, they are searched at the refined point.
   double refined_match_radius_px = 3.0;
+  // ... and off every candidate, climb the angles from the nearest candidate's (or the last
+  // tracked one's) to the nearest peak of rho (a few verifications); false: verify every angle
+  // there (the reference, ~2 ms on the room's frames).
+  bool refined_angle_climb = true;
 
   bool Check(std::string* error) const;
 };

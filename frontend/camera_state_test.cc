@@ -137,13 +137,15 @@ TEST(CameraFrontendTest, PredictionRestrictsDetectionAndRefinedPointWithoutCandi
 // A refined point that is not one of detection's candidates (the refinement's re-search found
 // the drill): the re-search's candidate's template is adopted when the point is that candidate;
 // a few pixels from it, the angles are climbed from the candidate's to the peak of rho, the
-// same template as verifying every angle there (the reference, without a candidate).
+// same template as verifying every angle there (refined_angle_climb off, the reference).
 TEST(CameraFrontendTest, RefinedPointTakesTheReSearchsTemplateOrClimbsToTheBestAngle) {
   const Frame f0 = MakeFrame(0, Truth(0), Angle(0));
   const Frame f1 = MakeFrame(1, Truth(1), Angle(1));
   const PixelPoint refined{Truth(0).c + 0.2, Truth(0).r - 0.3};
-  auto track_from = [&](const std::vector<Candidate>& found) {
-    CameraFrontend f("CAM0", CameraFrontendOptions());
+  auto track_from = [&](const std::vector<Candidate>& found, bool climb = true) {
+    CameraFrontendOptions options;
+    options.refined_angle_climb = climb;
+    CameraFrontend f("CAM0", options);
     // Detection in a window away from the drill: no candidate of its own.
     const CameraResult d = f.Process(f0, PixelPoint{400.0, 300.0}, kDistanceM);
     EXPECT_EQ(d.status, CameraStatus::kNotFound);
@@ -163,7 +165,7 @@ TEST(CameraFrontendTest, RefinedPointTakesTheReSearchsTemplateOrClimbsToTheBestA
     c.score = 0.7;
     return c;
   };
-  const CameraResult reference = track_from({});
+  const CameraResult reference = track_from({found_at(6.0)}, false);
   const CameraResult climbed = track_from({found_at(6.0)});
   const CameraResult adopted = track_from({found_at(1.0)});
   std::printf("frame 1 verified at %.0f / %.0f / %.0f deg, rho %.3f / %.3f / %.3f (every angle / "
