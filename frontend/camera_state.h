@@ -79,6 +79,10 @@ struct CameraFrontendOptions {
   // SetRefined adopts the scale and angle of a candidate within this distance, pixels; farther
   // from every candidate, they are searched at the refined point.
   double refined_match_radius_px = 3.0;
+  // ... and off every candidate, climb the angles from the nearest candidate's (or the last
+  // tracked one's) to the nearest peak of rho (a few verifications); false: verify every angle
+  // there (the reference, ~2 ms on the room's frames).
+  bool refined_angle_climb = true;
 
   bool Check(std::string* error) const;
 };
@@ -116,8 +120,9 @@ class CameraFrontend {
 
   // The refinement's feedback for the last processed frame: the target is at `point` in it (a
   // chosen candidate, a match found around a projection, or a corrected tracked point). The next
-  // frame is tracked from there.
-  void SetRefined(const PixelPoint& point);
+  // frame is tracked from there. found: candidates found in that frame after Process (the
+  // re-search's), whose templates are adopted like detection's candidates'.
+  void SetRefined(const PixelPoint& point, const std::vector<Candidate>& found = {});
   // The refinement rejected this camera's observation of the last frame: detect next frame.
   void SetLost();
 
@@ -180,6 +185,7 @@ class CameraFrontend {
   PixelPoint point_;
   int scale_index_ = 0;
   int angle_index_ = 0;
+  bool angle_known_ = false;  // angle_index_ was set from an image (tracking or SetRefined)
 };
 
 }  // namespace collinear
