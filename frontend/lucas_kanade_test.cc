@@ -421,7 +421,9 @@ TEST(LucasKanadeTest, WindowGradientsEqualSampledGradientImages) {
                                  " " + LkInterpolationName(interpolation);
         EXPECT_LT(worst, 1e-3) << what;
         // The Catmull-Rom windows are not the bilinear ones.
-        if (cubic) EXPECT_GT(from_bilinear, 0.1) << what;
+        if (cubic) {
+          EXPECT_GT(from_bilinear, 0.1) << what;
+        }
       }
     }
   }
@@ -434,7 +436,7 @@ TEST(LucasKanadeTest, CatmullRomTracksSubPixelShifts) {
   const SineTexture texture(11);
   const std::vector<PixelPoint> points = GridPoints(kCols, kRows, 50, 12, 9);
   const cv::Mat a = texture.Render(kCols, kRows);
-  for (const cv::Vec2d shift : {cv::Vec2d(0.25, 0.0), cv::Vec2d(0.5, -0.5),
+  for (const cv::Vec2d& shift : {cv::Vec2d(0.25, 0.0), cv::Vec2d(0.5, -0.5),
                                 cv::Vec2d(-1.37, 0.81), cv::Vec2d(3.71, 2.29)}) {
     const cv::Mat b = texture.Render(kCols, kRows, cv::Matx22d::eye(), shift, 0.0, 1);
     std::vector<PixelPoint> truth;
