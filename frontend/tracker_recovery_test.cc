@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "estimation/rig_io.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
@@ -53,29 +54,27 @@ Sequence RenderSequence() {
     w.samples.push_back(s);
     const bool lost = i >= kFull && i < kFull + kLost;
     const bool single = i >= kFull + kLost;
-    std::vector<cv::Mat> images;
-    if (!lost) {
-      SceneState st;
-      st.t_s = s.t_ns * 1e-9;
-      st.target = s.pose;
-      st.target_end = s.pose;
-      renderer.Render(st, s.frame, &images);
-    }
     FrameSet set;
-    set.index = i;
-    set.t_ns = s.t_ns;
-    for (size_t k = 0; k < w.rig.cameras.size(); ++k) {
-      Frame f;
-      f.camera = w.rig.cameras[k].name();
-      f.frame_id = s.frame;
-      f.t_ns = s.t_ns;
-      f.format = PixelFormat::kRgb8;
-      if (lost || (single && static_cast<int>(k) != kSingleCamera)) {
+    if (lost) {  // nothing rendered: every camera's frame missing
+      set.index = i;
+      set.t_ns = s.t_ns;
+      for (const Camera& cam : w.rig.cameras) {
+        Frame f;
+        f.camera = cam.name();
+        f.frame_id = s.frame;
+        f.t_ns = s.t_ns;
+        f.format = PixelFormat::kRgb8;
         f.status = FrameStatus::kMissing;
-      } else {
-        f.image = images[k];
+        set.frames.push_back(f);
       }
-      set.frames.push_back(f);
+    } else {
+      set = RenderFrameSet(&renderer, s, i);
+      for (size_t k = 0; k < set.frames.size(); ++k) {
+        if (single && static_cast<int>(k) != kSingleCamera) {
+          set.frames[k].status = FrameStatus::kMissing;
+          set.frames[k].image = cv::Mat();
+        }
+      }
     }
     w.sets.push_back(std::move(set));
   }

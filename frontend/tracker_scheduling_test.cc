@@ -26,6 +26,7 @@
 #include "frontend/tracker.h"
 #include "frontend/trajectory.h"
 #include "tests/frame_set_fixtures.h"
+#include "tests/room_tracker_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -69,25 +70,12 @@ Room RenderRoom(int first, int count) {
 std::vector<TrackRecord> TrackRoom(const Room& w, bool drill_on_workers, bool help_cameras,
                                    bool research_on_workers, double good_score = 0.6,
                                    int* research_sets = nullptr) {
-  BwbProcessorOptions p;
-  p.frontend.detector.templates = SceneTemplateBankOptions(w.scene, w.rig);
-  p.drill = w.scene.drill;
-  const auto detector = std::make_shared<const Detector>(p.frontend.detector);
-  std::vector<std::unique_ptr<CameraProcessor>> stages;
-  for (const Camera& cam : w.rig.cameras) stages.push_back(MakeBwbProcessor(cam, p, detector));
-  TrackerOptions opt;
-  opt.tip.bit_length_m = w.scene.drill.bit_length_m;
-  opt.bwb.radius_m = w.scene.drill.bwb_radius_m;
-  opt.drill.geometry.radius_m = w.scene.drill.bwb_radius_m;
-  opt.drill.geometry.stripe_width_m = w.scene.drill.stripe_width_m;
-  opt.drill.geometry.bit_length_m = w.scene.drill.bit_length_m;
-  opt.camera_timeout_ms = 0.0;
-  opt.refinement.max_sigma0_px = 5.0;
+  TrackerOptions opt = testing::SceneTrackerOptions(w.scene);
   opt.refinement.good_score = good_score;
   opt.drill_on_workers = drill_on_workers;
   opt.help_cameras = help_cameras;
   opt.research_on_workers = research_on_workers;
-  Tracker tracker(w.rig, std::move(stages), opt);
+  Tracker tracker(w.rig, testing::SceneCameraStages(w.scene, w.rig), opt);
   std::vector<TrackRecord> out;
   for (const FrameSet& set : w.sets) out.push_back(tracker.Process(set));
   if (research_sets) {

@@ -9,6 +9,7 @@
 
 #include "estimation/camera.h"
 #include "frontend/bwb_processor.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
 
@@ -19,11 +20,7 @@ namespace testing {
 inline std::vector<std::unique_ptr<CameraProcessor>> SceneCameraStages(const Scene& scene,
                                                                        const Rig& rig) {
   BwbProcessorOptions p;
-  TemplateBankOptions& bank = p.frontend.detector.templates;
-  bank.bwb.stripe_width_mm = 1e3 * scene.drill.stripe_width_m;
-  bank.bwb.chuck_radius_mm = 1e3 * scene.drill.bwb_radius_m;
-  bank.focal_length_mm = rig.cameras.front().iop().f();
-  bank.pixel_size_mm = rig.cameras.front().pixel_size_mm();
+  p.frontend.detector.templates = SceneTemplateBankOptions(scene, rig);
   p.drill = scene.drill;
   const auto detector = std::make_shared<const Detector>(p.frontend.detector);
   std::vector<std::unique_ptr<CameraProcessor>> stages;
