@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -66,9 +68,21 @@ DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
-DEFINE_int32(source_queue_sets, collinear::GigeSourceOptions().queue_sets,
+DEFINE_int32(source_queue_sets, -1,
              "gige/virtual: frame sets captured ahead of the tracker, absorbing its transient "
-             "stalls (0: none, a set the tracker is late for is dropped)");
+             "stalls (0: none, a set the tracker is late for is dropped; -1: half a second of "
+             "sets at the set rate, at least 5)");
+// Off by default: on the loaded 2-core machine the trigger (the source's capture thread, four
+// workers and four GVCP round trips) often took longer than the lead, and a trigger that misses
+// the check waits a whole period (transfer median 27 ms against 13 ms unlocked at 30 Hz, load 9),
+// for 0.06 cores saved (benchmarks/README.md, Session 6: rate6).
+DEFINE_bool(trigger_lock, false,
+            "virtual: the virtual cameras look for a trigger once per frame set and the source "
+            "triggers each set trigger_lead_ms before that look (false: they look at 100 Hz, "
+            "each look ~0.5 ms of spinning, and a frame leaves up to 10 ms after its trigger)");
+DEFINE_double(trigger_lead_ms, 6.0,
+              "virtual with --trigger_lock: trigger this long before the cameras' check, ms "
+              "(at most 0.4 of a period)");
 DEFINE_string(smoother, "none",
               "none, or window: the 3D track re-estimated over the last --window frame sets "
               "with a constant-velocity prior (CSV/JSON carry it, the report compares it)");
@@ -167,6 +181,26 @@ void CheckRigMatchesSource(const Rig& rig, const std::vector<std::string>& names
   }
 }
 
+// --source_queue_sets, with -1 = half a second of sets (at least 5). A whole-frame detection
+// stretch (a camera that lost the drill, tens of ms per set) slows the tracker for a second or
+// so; a queue as long in time at every rate, as 5 sets were at 10 Hz, absorbs it instead of
+// dropping sets (benchmarks/README.md, Session 6: rate6).
+int QueueSets(double fps) {
+  if (FLAGS_source_queue_sets >= 0) return FLAGS_source_queue_sets;
+  return std::max(5, static_cast<int>(std::ceil(0.5 * fps)));
+}
+
+int64_t SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+int64_t RealNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
 }  // namespace
 
 int TrackMain() {
@@ -214,7 +248,13 @@ int TrackMain() {
     g.frame_timeout_ms = FLAGS_camera_timeout_ms > 0 ? static_cast<int>(FLAGS_camera_timeout_ms * 2.5)
                                                      : 500;
     g.max_sets = FLAGS_frames;
-    g.queue_sets = FLAGS_source_queue_sets;
+    g.queue_sets = QueueSets(g.fps);
+    if (loopback && FLAGS_trigger_lock) {
+      // The virtual rig's cameras check for a trigger at g.fps on the wall-clock grid
+      // (VirtualRigOptions::trigger_poll_hz): the schedule is phase-locked to it.
+      g.trigger_grid_hz = g.fps;
+      g.trigger_grid_lead_ms = std::min(FLAGS_trigger_lead_ms, 0.4e3 / g.fps);
+    }
     auto s = std::make_unique<GigeFrameSource>(g);
     gige = s.get();
     frames = std::move(s);
@@ -255,6 +295,9 @@ int TrackMain() {
     // Large GVSP packets: the fake cameras cannot resend lost ones (virtual_rig.h).
     v.packet_size_bytes = 65000;
     v.lost_packet_ratio = FLAGS_lost_packet_ratio;
+    // One trigger check per set, the source's schedule locked to it (--trigger_lock): a check
+    // costs a fake camera ~1 ms of spinning (virtual_rig.h), 100 per second unlocked.
+    if (FLAGS_trigger_lock) v.trigger_poll_hz = fps;
     for (const std::string& s : SplitComma(FLAGS_stall)) v.stalls.push_back(ParseStallFault(s));
     for (const std::string& s : SplitComma(FLAGS_lag)) v.lags.push_back(ParseLagFault(s));
     virtual_rig = std::make_unique<VirtualRig>(v);
@@ -340,11 +383,16 @@ int TrackMain() {
   MosaicSink mosaic(FLAGS_display, fps > 0 ? fps : 10.0);
 
   std::vector<TrackRecord> records;
+  // A live set's wait between its last frame's arrival and the tracker taking it (the source's
+  // queue of sets), and its transfer (trigger -> last frame in), ms: the end-to-end latency's
+  // parts besides the tracker's own.
+  std::vector<double> queue_wait_ms, transfer_ms;
   const auto start = std::chrono::steady_clock::now();
   FrameSet set;
   int64_t n = 0;
   while (!g_stop && (FLAGS_frames == 0 || n < FLAGS_frames) && frames->Next(&set)) {
     CheckFrameSizes(rig, set, rig_path);
+    const int64_t taken_steady_ns = SteadyNowNs();
     TrackRecord rec = tracker.Process(set);
     // The dataset frame shown, so that truth can be matched: a recorded dataset's frames carry
     // its frame index; the virtual rig's carry the scene time (virtual_rig.h), here the median
@@ -373,6 +421,17 @@ int TrackMain() {
       rec.smoothed_xyz = est.xyz;
       rec.smoothed_covariance = est.covariance;
       rec.smoother_ms = est.solve_ms;
+    }
+    if (gige != nullptr) {
+      // FrameSet::t_ns of a GigE set is the host (system clock) time of its trigger.
+      rec.e2e_latency_ms = (RealNowNs() - set.t_ns) * 1e-6;
+      int64_t last_in_ns = 0;
+      for (const Frame& f : set.frames) last_in_ns = std::max(last_in_ns, f.received_t_ns);
+      if (last_in_ns > 0) {
+        queue_wait_ms.push_back((taken_steady_ns - last_in_ns) * 1e-6);
+        // Both clocks advance together: the trigger's steady time is the taking time less its age.
+        transfer_ms.push_back(((RealNowNs() - set.t_ns) - (SteadyNowNs() - last_in_ns)) * 1e-6);
+      }
     }
     writer.Write(rec);
     mosaic.Show(set, rec);
@@ -403,14 +462,28 @@ int TrackMain() {
     // tracker.
     report << "served at " << (fps > 0 ? fps : 10.0) << " sets/s: " << gige->DroppedSets()
            << " frame sets dropped by processing ("
-           << (FLAGS_source_queue_sets > 0
-                   ? "queue of " + std::to_string(FLAGS_source_queue_sets) + " sets full"
+           << (QueueSets(fps > 0 ? fps : 10.0) > 0
+                   ? "queue of " + std::to_string(QueueSets(fps > 0 ? fps : 10.0)) + " sets full"
                    : std::string("no queue: asked for more than half a period late"))
            << ")";
-    if (FLAGS_source_queue_sets > 0) {
+    if (QueueSets(fps > 0 ? fps : 10.0) > 0) {
       report << ", " << gige->LateSets() << " triggered late by the source itself";
     }
     report << "\n";
+    if (!transfer_ms.empty()) {
+      std::sort(transfer_ms.begin(), transfer_ms.end());
+      std::sort(queue_wait_ms.begin(), queue_wait_ms.end());
+      auto pct = [](const std::vector<double>& v, double p) {
+        return v[std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * v.size()))];
+      };
+      char line[200];
+      std::snprintf(line, sizeof(line),
+                    "end to end = transfer (trigger -> last frame in) median %.2f / p99 %.2f ms "
+                    "+ queue wait median %.2f / p99 %.2f ms + the tracker's latency\n",
+                    pct(transfer_ms, 50), pct(transfer_ms, 99), pct(queue_wait_ms, 50),
+                    pct(queue_wait_ms, 99));
+      report << line;
+    }
     report << "GigE cameras:\n";
     for (const GigeCameraStats& s : gige->Stats()) {
       report << "  " << s.name << " (" << s.id << "): " << s.ok << " complete, " << s.incomplete

@@ -7,14 +7,17 @@
 //   bench_gige [--benchmark_filter=...]      (as root: runs in a private network namespace)
 #include <benchmark/benchmark.h>
 #include <sched.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
+#include <vector>
 
 #include "frontend/gige_source.h"
 #include "frontend/virtual_rig.h"
@@ -102,6 +105,100 @@ void RateArgs(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_VirtualRig4Cameras)
     ->Apply(RateArgs)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// The live job's serving side alone: the virtual rig and GigE source configured exactly as
+// `collinear track --source=virtual:` configures them (BayerRG8, 65000-byte GVSP packets set by
+// the rig, a queue of 5 sets, 60 ms frame retention, 500 ms deadline), with a consumer that only
+// takes the sets (no tracking). args: set rate (Hz), trigger checks per set (the fake cameras'
+// trigger_poll_hz = rate x this; 0: the rig's default, 100 Hz), phase lock (> 0: the source's
+// schedule aligned to the fake cameras' check grid, GigeSourceOptions::trigger_grid_hz, with
+// this lead in tenths of a millisecond; 0: not aligned).
+// Counters: delivered sets/s, sets dropped (queue full) and triggered late by the source,
+// incomplete / missing frames, the end-to-end latency trigger -> set in the consumer's hands
+// p50 / p99 (ms) and the process's CPU in cores.
+void BM_VirtualRigServeOnly(benchmark::State& state) {
+  const double rate_hz = static_cast<double>(state.range(0));
+  VirtualRigOptions ro;
+  ro.dataset_dir = g_dataset;
+  ro.fps = rate_hz;
+  ro.first_address = "127.0.0.10";
+  ro.pixel_format = PixelFormat::kBayerRg8;
+  ro.packet_size_bytes = 65000;
+  if (state.range(1) > 0) ro.trigger_poll_hz = rate_hz * static_cast<double>(state.range(1));
+  VirtualRig rig(ro);
+  rig.Start();
+  GigeSourceOptions so;
+  so.cameras = rig.Addresses();
+  so.names = rig.CameraNames();
+  so.fps = rate_hz;
+  so.frame_retention_ms = 60;
+  so.frame_timeout_ms = 500;
+  if (state.range(2) > 0) {
+    so.trigger_grid_hz = ro.trigger_poll_hz;
+    so.trigger_grid_lead_ms = 0.1 * static_cast<double>(state.range(2));
+  }
+  const int64_t n_sets = static_cast<int64_t>(5.0 * rate_hz) + 5;  // 5 s of sets + warm-up
+  so.max_sets = n_sets;
+  GigeFrameSource source(so);
+  FrameSet set;
+  std::vector<double> latency_ms;
+  int64_t delivered = 0;
+  rusage r0{};
+  getrusage(RUSAGE_SELF, &r0);
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    while (source.Next(&set)) {
+      const double ms = (std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count() -
+                         set.t_ns) *
+                        1e-6;
+      if (delivered++ >= 5) latency_ms.push_back(ms);
+    }
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  rusage r1{};
+  getrusage(RUSAGE_SELF, &r1);
+  auto cpu_s = [](const rusage& r) {
+    return r.ru_utime.tv_sec + r.ru_stime.tv_sec + 1e-6 * (r.ru_utime.tv_usec + r.ru_stime.tv_usec);
+  };
+  int64_t incomplete = 0, missing = 0;
+  for (const GigeCameraStats& s : source.Stats()) {
+    incomplete += s.incomplete;
+    missing += s.missing + s.errors;
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  auto pct = [&](double p) {
+    if (latency_ms.empty()) return 0.0;
+    return latency_ms[std::min(latency_ms.size() - 1,
+                               static_cast<size_t>(p / 100.0 * latency_ms.size()))];
+  };
+  state.counters["asked_hz"] = rate_hz;
+  state.counters["poll_hz"] = ro.trigger_poll_hz;
+  state.counters["sets_hz"] = delivered / elapsed_s;
+  state.counters["delivered"] = static_cast<double>(delivered);
+  state.counters["dropped"] = static_cast<double>(source.DroppedSets());
+  state.counters["late"] = static_cast<double>(source.LateSets());
+  state.counters["incomplete"] = static_cast<double>(incomplete);
+  state.counters["missing"] = static_cast<double>(missing);
+  state.counters["e2e_p50_ms"] = pct(50);
+  state.counters["e2e_p99_ms"] = pct(99);
+  state.counters["cores"] = (cpu_s(r1) - cpu_s(r0)) / elapsed_s;
+}
+
+void ServeOnlyArgs(benchmark::internal::Benchmark* b) {
+  for (int rate : {30, 45, 60, 80, 100, 120, 150}) {
+    b->Args({rate, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
+    b->Args({rate, 1, 60});  // one check per set, phase-locked, triggered 6 ms ahead (track's)
+  }
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms"});
+}
+BENCHMARK(BM_VirtualRigServeOnly)
+    ->Apply(ServeOnlyArgs)
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
@@ -93,6 +94,13 @@ bool GigeSourceOptions::Check(std::string* error) const {
     *error = "max_sets: negative";
   } else if (queue_sets < 0) {
     *error = "queue_sets: negative";
+  } else if (!(trigger_grid_hz >= 0.0 && trigger_grid_hz <= 10000.0)) {
+    *error = "trigger_grid_hz: must be in [0, 10000] Hz";
+  } else if (trigger_grid_hz > 0.0 && fps > trigger_grid_hz) {
+    *error = "trigger_grid_hz: below fps (the grid cannot serve more sets than it has instants)";
+  } else if (trigger_grid_hz > 0.0 &&
+             !(trigger_grid_lead_ms >= 0.0 && trigger_grid_lead_ms * 1e-3 < 1.0 / trigger_grid_hz)) {
+    *error = "trigger_grid_lead_ms: must be in [0, one grid period)";
   } else {
     for (const std::string& id : cameras) {
       if (!IsIpv4Address(id) && !allow_discovery) {
@@ -151,18 +159,63 @@ struct GigeFrameSource::Impl {
 
   bool QueueMode() const { return options.queue_sets > 0 && options.fps > 0.0; }
 
+  // The cameras' trigger-check grid period, ns (whole microseconds, as Aravis' fake camera
+  // computes it: 1000000 / frequency, truncated); 0 without a grid.
+  int64_t GridNs() const {
+    if (options.trigger_grid_hz <= 0.0) return 0;
+    return static_cast<int64_t>(1e6 / options.trigger_grid_hz) * 1000;
+  }
+  // The set period, ns: 1 / fps, or with a grid the whole number of grid periods nearest to it.
+  int64_t PeriodNs() const {
+    const int64_t grid = GridNs();
+    if (grid == 0) return static_cast<int64_t>(1e9 / options.fps);
+    return grid * std::max<int64_t>(1, std::llround(options.trigger_grid_hz / options.fps));
+  }
+  // With a grid: the steady time nearest to t_ns that is trigger_grid_lead_ms before a grid
+  // instant of the real-time clock (the grid's clock); t_ns itself without one.
+  int64_t SnapToGrid(int64_t t_ns) const {
+    const int64_t grid = GridNs();
+    if (grid == 0) return t_ns;
+    const int64_t real_minus_steady =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(
+            std::chrono::system_clock::now().time_since_epoch())
+            .count() -
+        SteadyNs();
+    const int64_t lead = static_cast<int64_t>(options.trigger_grid_lead_ms * 1e6);
+    const int64_t real = t_ns + real_minus_steady + lead;
+    const int64_t instant = (real + grid / 2) / grid * grid;
+    return instant - lead - real_minus_steady;
+  }
+
   // Waits until set `index` is due (fps > 0), counting it late when it is asked for more than
   // half a period after that; false when a stop was requested meanwhile.
   bool Pace(int64_t index) {
     if (options.fps <= 0.0) return true;
-    const int64_t period_ns = static_cast<int64_t>(1e9 / options.fps);
+    const int64_t period_ns = PeriodNs();
     const int64_t now = SteadyNs();
     if (index > 0 && now - (schedule_start_ns + index * period_ns) > period_ns / 2) ++late_sets;
     if (index == 0 || now - (schedule_start_ns + (index - 1) * period_ns) > 2 * period_ns) {
-      // First set, or fell behind by more than a period: restart the schedule from now.
+      // First set, or fell behind by more than a period: restart the schedule from now (with a
+      // grid, from its next instant).
       schedule_start_ns = now - index * period_ns;
+      if (GridNs() > 0) {
+        int64_t due = SnapToGrid(now);
+        if (due < now) due += GridNs();
+        schedule_start_ns = due - index * period_ns;
+      }
     }
-    const int64_t due = schedule_start_ns + index * period_ns;
+    // Follows the grid's (real-time) clock should it drift from the steady one.
+    schedule_start_ns += SnapToGrid(schedule_start_ns + index * period_ns) -
+                         (schedule_start_ns + index * period_ns);
+    int64_t due = schedule_start_ns + index * period_ns;
+    if (GridNs() > 0 && due + static_cast<int64_t>(options.trigger_grid_lead_ms * 1e6) < now) {
+      // The grid's look for this set has passed: a trigger now would wait for the next look
+      // anyway, and the set after it would be asked for late again. Trigger a lead before that
+      // next look instead, so that the schedule stays locked (the lateness is counted above).
+      due = SnapToGrid(now);
+      while (due < now) due += GridNs();
+      schedule_start_ns = due - index * period_ns;
+    }
     if (due <= now) return !stop_requested;
     std::unique_lock<std::mutex> lock(stop_mu);
     stop_cv.wait_for(lock, std::chrono::nanoseconds(due - now),

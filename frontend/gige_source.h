@@ -64,6 +64,16 @@ struct GigeSourceOptions {
   // shared 2-core machine (load 7-10) the live demo at 10 Hz dropped 1-3 of 200 sets with 3 and
   // none with 5 (benchmarks/README.md, "Live (perf3)").
   int queue_sets = 5;
+  // Cameras that look for a trigger only at the instants of a wall-clock grid (Aravis 0.8's fake
+  // camera, i.e. the virtual rig: every 1 / trigger_poll_hz s of CLOCK_REALTIME, whole
+  // microseconds): the grid's rate, Hz, and the schedule (fps > 0) is phase-locked to it, each
+  // set triggered trigger_grid_lead_ms before a grid instant, the set period a whole number of
+  // grid periods, so that a triggered frame leaves the camera trigger_grid_lead_ms after its
+  // trigger instead of up to a grid period later. 0: no grid (real cameras act on a trigger
+  // when it arrives). With the grid at the set rate, a camera checks once per set instead of at
+  // 100 Hz, each check costing it ~1 ms of spinning (virtual_rig.h, trigger_poll_hz).
+  double trigger_grid_hz = 0.0;
+  double trigger_grid_lead_ms = 3.0;  // trigger this long before a grid instant, ms (< a period)
 
   bool Check(std::string* error) const;
 };

@@ -8,6 +8,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <iterator>
@@ -324,6 +325,66 @@ TEST(GigeFrameSource, SlowConsumerDropsSetsAndStaysCurrent) {
   // 10 sets took 1.5 s, 30 of the schedule: about 20 were dropped, all counted.
   EXPECT_GE(gaps, 12);
   EXPECT_GE(source.DroppedSets(), gaps);
+}
+
+// The trigger schedule phase-locked to the cameras' trigger-check grid (trigger_grid_hz): the
+// virtual cameras look for a trigger only every 1 / trigger_poll_hz s of the wall clock (here
+// 100 ms, once per set), so an unlocked trigger waits up to a period (50 ms on average) for its
+// frame to leave; locked, each set is triggered trigger_grid_lead_ms (20 ms) before a look, and
+// its frames are in lead + transfer after the trigger. Each camera still serves the same scene
+// frame, one new one per set, and each look sends at most one frame.
+TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTrigger) {
+  VirtualRigOptions ro = RigOptions("127.0.0.50");
+  ro.trigger_poll_hz = 10.0;  // the grid: once per 100 ms set
+  ro.packet_size_bytes = 65000;  // as the live path: ~20 packets a frame, not ~930
+  VirtualRig rig(ro);
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions o = SourceOptions(rig);
+  o.fps = 10.0;
+  o.queue_sets = 0;  // Next() triggers: its return time minus the trigger time is the capture's
+  o.trigger_grid_hz = 10.0;
+  o.trigger_grid_lead_ms = 20.0;
+  GigeFrameSource source(o);
+  FrameSet set;
+  std::vector<double> capture_ms;
+  std::vector<int> frames;
+  for (int k = 0; k < 16; ++k) {
+    ASSERT_TRUE(source.Next(&set));
+    capture_ms.push_back((g_get_real_time() * 1000 - set.t_ns) * 1e-6);
+    ASSERT_EQ(set.frames.size(), 2u);
+    for (const Frame& f : set.frames) ASSERT_EQ(f.status, FrameStatus::kOk) << "set " << k;
+    const int frame = SceneFrameOf(rig, 0, set.frames[0].image);
+    EXPECT_EQ(SceneFrameOf(rig, 1, set.frames[1].image), frame) << "set " << k;
+    frames.push_back(frame);
+    if (k > 0) {
+      // Triggered a whole number of grid periods (100 ms) apart, on the same phase of the grid.
+      EXPECT_EQ(frame, (frames[k - 1] + 1) % rig.FrameCount()) << "set " << k;
+    }
+  }
+  // The first sets of an acquisition come late in Aravis' fake camera (virtual_rig.cc); then
+  // lead 20 ms + the transfer of two 1292 x 964 frames in 65000-byte packets on loopback (a few
+  // ms, more when the machine is loaded). Unlocked, the median would be ~50 ms + the transfer.
+  std::vector<double> tail(capture_ms.begin() + 4, capture_ms.end());
+  std::sort(tail.begin(), tail.end());
+  EXPECT_GE(tail.front(), 19.0) << "a frame cannot leave before the grid's look";
+  EXPECT_LT(tail[tail.size() / 2], 40.0) << "median capture time, ms";
+  for (const VirtualCameraStats& s : rig.Stats()) EXPECT_EQ(s.frames_served, 16) << s.name;
+}
+
+TEST(GigeSourceOptions, TriggerGridNeedsAsManyLooksAsSetsAndALeadWithinAPeriod) {
+  GigeSourceOptions o;
+  o.cameras = {"127.0.0.1"};
+  o.fps = 30.0;
+  o.trigger_grid_hz = 20.0;
+  std::string error;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_EQ(error.rfind("trigger_grid_hz", 0), 0u) << error;
+  o.trigger_grid_hz = 30.0;
+  o.trigger_grid_lead_ms = 40.0;  // the grid's period is 33.3 ms
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_EQ(error.rfind("trigger_grid_lead_ms", 0), 0u) << error;
+  o.trigger_grid_lead_ms = 6.0;
+  EXPECT_TRUE(o.Check(&error)) << error;
 }
 
 TEST(GigeFrameSource, LaggingCameraServesThePreviousSceneFrame) {

@@ -115,6 +115,7 @@ std::string TrackJsonLine(const TrackRecord& r) {
   }
   out << ",\"geometry\":" << JsonString(r.geometry) << ",\"n_cameras\":" << r.n_cameras
       << ",\"latency_ms\":" << Fmt(r.latency_ms, 3);
+  if (r.e2e_latency_ms >= 0.0) out << ",\"e2e_latency_ms\":" << Fmt(r.e2e_latency_ms, 3);
   if (r.smoother_on && r.has_smoothed) {
     out << ",\"smoothed_xyz\":[" << Fmt(r.smoothed_xyz.x(), 6) << ","
         << Fmt(r.smoothed_xyz.y(), 6) << "," << Fmt(r.smoothed_xyz.z(), 6)

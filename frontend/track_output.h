@@ -62,6 +62,10 @@ struct TrackRecord {
   double sigma0_px = 0.0;
   std::string geometry;                              // "current", "previous", "none"
   double latency_ms = 0.0;                           // frame set complete -> result, ms
+  // End to end, a live source's trigger (its FrameSet::t_ns, host clock) -> result, ms: the GigE
+  // transfer, the wait in the source's queue of sets and latency_ms; < 0 when the source has no
+  // trigger time (a recorded dataset). JSON "e2e_latency_ms" when known; not in the CSV.
+  double e2e_latency_ms = -1.0;
   std::vector<CameraTrackState> cameras;
   std::vector<UsedObservation> observations;         // the adjustment's, camera order
   // The sliding-window smoother's filtered estimate of this frame (--smoother=window).

@@ -149,6 +149,32 @@ TEST(TrackOutput, JsonLinesReachAUdpListenerOnLoopback) {
   EXPECT_THROW(TrackWriter{bad}, std::exception);
 }
 
+// A live source's end-to-end latency (trigger -> result): in the JSON when known, absent when
+// not (a recorded dataset), and its median / p99 in the report over the sets that have it.
+TEST(TrackOutput, EndToEndLatencyInTheJsonAndTheReportOnlyWhenKnown) {
+  TrackRecord r = Fix(3, {149.0, 246.0, 351.0}, 0.001);
+  EXPECT_EQ(TrackJsonLine(r).find("e2e_latency_ms"), std::string::npos) << TrackJsonLine(r);
+  EXPECT_EQ(FormatTrackReport({r}, nullptr, StageTimer(), 1.0).find("end to end"),
+            std::string::npos);
+  std::vector<TrackRecord> records;
+  for (int i = 0; i < 100; ++i) {
+    TrackRecord live = Fix(i, {149.0, 246.0, 351.0}, 0.001);
+    live.e2e_latency_ms = 10.0 + i;  // 10 .. 109 ms
+    records.push_back(live);
+  }
+  records.push_back(r);  // one without: not counted
+  EXPECT_NE(TrackJsonLine(records[7]).find("\"latency_ms\":1.500,\"e2e_latency_ms\":17.000"),
+            std::string::npos)
+      << TrackJsonLine(records[7]);
+  const std::string report = FormatTrackReport(records, nullptr, StageTimer(), 1.0);
+  // PercentileOf interpolates: median of 10..109 = 59.5, p99 = 10 + 0.99 * 99 = 108.01.
+  EXPECT_NE(report.find("latency trigger -> 3D (end to end, 100 sets): median 59.50 ms, "
+                        "p99 108.01 ms"),
+            std::string::npos)
+      << report;
+  EXPECT_EQ(TrackCsvLine(records[7]).find("17.000"), std::string::npos) << "not in the CSV";
+}
+
 TEST(TrackReport, AccuracyAgainstTruthEqualsAnIndependentComputation) {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 0.001);

@@ -204,10 +204,11 @@ std::string FormatTrackReport(const std::vector<TrackRecord>& records,
                               double wall_s) {
   std::ostringstream out;
   int fixes = 0;
-  std::vector<double> latency;
+  std::vector<double> latency, e2e_latency;
   for (const TrackRecord& r : records) {
     fixes += r.has_fix;
     latency.push_back(r.latency_ms);
+    if (r.e2e_latency_ms >= 0.0) e2e_latency.push_back(r.e2e_latency_ms);
   }
   char line[200];
   std::snprintf(line, sizeof(line),
@@ -218,6 +219,14 @@ std::string FormatTrackReport(const std::vector<TrackRecord>& records,
   if (!latency.empty()) {
     std::snprintf(line, sizeof(line), "latency frame set -> 3D: median %.2f ms, p99 %.2f ms\n",
                   PercentileOf(latency, 50), PercentileOf(latency, 99));
+    out << line;
+  }
+  if (!e2e_latency.empty()) {
+    // A live source: from the trigger, with the transfer and the wait in the queue of sets.
+    std::snprintf(line, sizeof(line),
+                  "latency trigger -> 3D (end to end, %zu sets): median %.2f ms, p99 %.2f ms\n",
+                  e2e_latency.size(), PercentileOf(e2e_latency, 50),
+                  PercentileOf(e2e_latency, 99));
     out << line;
   }
   out << "timing per stage:\n" << timer.Table();
