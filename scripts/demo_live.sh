@@ -9,7 +9,7 @@
 #                                         DEMO_TRACK_ARGS (more `collinear track` flags, e.g.
 #                                         --camera_timeout_ms=0 to wait for slow camera stages,
 #                                         --source_queue_sets=0 to drop a set the tracker is late
-#                                         for instead of queueing up to 5,
+#                                         for instead of queueing up to half a second of sets,
 #                                         or --lost_packet_ratio=0.02 --stall=CAM1:5s@3s)
 #
 # The virtual rig needs its own network namespace (Aravis binds a discovery socket that could
