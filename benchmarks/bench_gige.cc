@@ -116,7 +116,8 @@ BENCHMARK(BM_VirtualRig4Cameras)
 // trigger_poll_hz = rate x this; 0: the rig's default, 100 Hz), phase lock (> 0: the source's
 // schedule aligned to the fake cameras' check grid, GigeSourceOptions::trigger_grid_hz, with
 // this lead in tenths of a millisecond; 0: not aligned).
-// Counters: delivered sets/s, sets dropped (queue full) and triggered late by the source,
+// Counters: delivered sets/s (sets_hz from the first request, steady_sets_hz from the 5th set),
+// sets dropped (queue full) and triggered late by the source,
 // incomplete / missing frames, the end-to-end latency trigger -> set in the consumer's hands
 // p50 / p99 (ms) and the process's CPU in cores.
 void BM_VirtualRigServeOnly(benchmark::State& state) {
@@ -149,6 +150,7 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   rusage r0{};
   getrusage(RUSAGE_SELF, &r0);
   const auto start = std::chrono::steady_clock::now();
+  auto steady_start = start;  // after the acquisition's slow first sets
   for (auto _ : state) {
     while (source.Next(&set)) {
       const double ms = (std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -157,6 +159,7 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
                          set.t_ns) *
                         1e-6;
       if (delivered++ >= 5) latency_ms.push_back(ms);
+      if (delivered == 5) steady_start = std::chrono::steady_clock::now();
     }
   }
   const double elapsed_s =
@@ -180,6 +183,10 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   state.counters["asked_hz"] = rate_hz;
   state.counters["poll_hz"] = ro.trigger_poll_hz;
   state.counters["sets_hz"] = delivered / elapsed_s;
+  // From the 5th set on: the rate the rig keeps once the acquisition runs.
+  state.counters["steady_sets_hz"] =
+      (delivered - 5) /
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - steady_start).count();
   state.counters["delivered"] = static_cast<double>(delivered);
   state.counters["dropped"] = static_cast<double>(source.DroppedSets());
   state.counters["late"] = static_cast<double>(source.LateSets());
