@@ -140,8 +140,11 @@ class BwbProcessor : public CameraProcessor {
       *why = "unusable image";
       return false;
     }
+    // BayerRG8: the silhouettes are fitted on the raw mosaic's sites, per colour (no
+    // demosaicing error; drill_measure.h), the rest on the demosaiced grey.
+    const cv::Mat* mosaic = frame_.format == PixelFormat::kBayerRg8 ? &frame_.image : nullptr;
     return collinear::MeasureDrill(drill_grey_, camera_, -1, options_.drill, guess,
-                                   options_.drill_measure, out, why);
+                                   options_.drill_measure, out, why, nullptr, mosaic);
   }
 
   void Feedback(const CameraRefinement& r) override {

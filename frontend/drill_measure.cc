@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -113,17 +114,24 @@ double SqrtAntiderivative(double u) {
   return table[i] + f * (table[i + 1] - table[i]);
 }
 
+// Samples carry a channel: 0 for a grey image; on a raw BayerRG8 mosaic 0, 1, 2 = the site's
+// R, G, B, each channel with its own levels (P, Q, BL, BR) and the shared (t0, R).
+constexpr int kMaxChannels = 3;
+using SilhouetteCoef = std::array<Eigen::Vector4d, kMaxChannels>;
+
 class SilhouetteModel {
  public:
-  SilhouetteModel(const std::vector<double>& t, const std::vector<double>& y, double half_box)
-      : t_(t), y_(y), h_(half_box), rows_(t.size()) {}
+  SilhouetteModel(const std::vector<double>& t, const std::vector<double>& y,
+                  const std::vector<int>& channel, int num_channels, double half_box)
+      : t_(t), y_(y), ch_(channel), nch_(num_channels), h_(half_box), rows_(t.size()) {}
 
-  // Residuals after the linear solve; coef = (P, Q, BL, BR).
-  void Evaluate(double t0, double radius, Eigen::VectorXd* res, Eigen::Vector4d* coef) const {
+  // Residuals after the linear solve; coef[c] = (P, Q, BL, BR) of channel c.
+  void Evaluate(double t0, double radius, Eigen::VectorXd* res, SilhouetteCoef* coef) const {
     const int n = static_cast<int>(t_.size());
     const double inv_box = 1.0 / (2 * h_), lo = t0 - radius, hi = t0 + radius;
-    Eigen::Matrix4d N = Eigen::Matrix4d::Zero();
-    Eigen::Vector4d b = Eigen::Vector4d::Zero();
+    Eigen::Matrix4d N[kMaxChannels];
+    Eigen::Vector4d b[kMaxChannels];
+    for (int c = 0; c < nch_; ++c) N[c].setZero(), b[c].setZero();
     for (int i = 0; i < n; ++i) {
       const double a = t_[i] - h_, e = t_[i] + h_;
       const double ua = std::clamp((a - t0) / radius, -1.0, 1.0);
@@ -137,59 +145,101 @@ class SilhouetteModel {
       // N += row row^T and b += y row on the upper triangle, skipping the row's zeros (most
       // samples lie wholly on one background or inside): the same sums, term by term, as the
       // full outer product (a zero term adds nothing), in a fraction of the time.
+      const int c = ch_[i];
       for (int j = 0; j < 4; ++j) {
         const double rj = row(j);
         if (rj == 0.0) continue;
-        b(j) += y_[i] * rj;
-        for (int l = j; l < 4; ++l) N(j, l) += rj * row(l);
+        b[c](j) += y_[i] * rj;
+        for (int l = j; l < 4; ++l) N[c](j, l) += rj * row(l);
       }
     }
-    for (int j = 0; j < 4; ++j) {
-      for (int l = j + 1; l < 4; ++l) N(l, j) = N(j, l);
+    for (int c = 0; c < nch_; ++c) {
+      for (int j = 0; j < 4; ++j) {
+        for (int l = j + 1; l < 4; ++l) N[c](l, j) = N[c](j, l);
+      }
+      N[c].diagonal().array() += 1e-9 * (N[c].trace() + 1.0);
+      (*coef)[c] = N[c].ldlt().solve(b[c]);
     }
-    N.diagonal().array() += 1e-9 * (N.trace() + 1.0);
-    *coef = N.ldlt().solve(b);
     res->resize(n);
-    for (int i = 0; i < n; ++i) (*res)(i) = y_[i] - rows_[i].dot(*coef);
+    for (int i = 0; i < n; ++i) (*res)(i) = y_[i] - rows_[i].dot((*coef)[ch_[i]]);
   }
 
  private:
   const std::vector<double>& t_;
   const std::vector<double>& y_;
+  const std::vector<int>& ch_;
+  int nch_;
   double h_;
   mutable std::vector<Eigen::Vector4d> rows_;
 };
 
 // curve_px (1 - sqrt(1 - (t / radius_px)^2)), so it stays inside one stripe in oblique views.
-SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radius_px,
-                            double search_px, double band_px, double max_width_error,
-                            double curve_px) {
+// mosaic: a raw BayerRG8 frame (R at even rows and columns); then the fit reads its sites
+// instead of the grey image.
+SilhouetteFit FitSilhouette(const Sampler& image, const cv::Mat* mosaic, const Profile& p,
+                            double radius_px, double search_px, double band_px,
+                            double max_width_error, double curve_px) {
   SilhouetteFit fit;
   const double step = 0.5, outside = 2.5;
   const double half = radius_px + search_px + outside;
   const int n = static_cast<int>(std::floor(half / step));
   std::vector<double> t, y;
+  std::vector<int> channel;
   t.reserve(2 * n + 1);
   y.reserve(2 * n + 1);
-  const int num_band = band_px >= 0.75 ? 3 : 1;
-  for (int i = -n; i <= n; ++i) {
-    const double ti = i * step;
+  int num_channels = 1;
+  double half_box = 0.6;  // pixel + bilinear interpolation
+  auto bend_at = [&](double ti) {
     const double tn = std::min(1.0, std::abs(ti) / radius_px);
-    const double bend = curve_px * (1.0 - std::sqrt(1.0 - tn * tn));
-    double sum = 0.0;
-    for (int k = 0; k < num_band; ++k) {
-      const double s = num_band == 1 ? 0.0 : (k - 1) * band_px;
-      double v;
-      if (!image.At(p.base + ti * p.dir + (s + bend) * p.side, &v)) return fit;
-      sum += v;
+    return curve_px * (1.0 - std::sqrt(1.0 - tn * tn));
+  };
+  if (mosaic != nullptr) {
+    // The raw sites within the band (as far from the profile's line as the grey path's three
+    // lines reach), each at its own t, in its own channel: no demosaicing, no interpolation.
+    num_channels = kMaxChannels;
+    half_box = 0.5;  // the pixel's box
+    const double reach = (band_px >= 0.75 ? band_px : 0.0) + 0.5;
+    const double bend_max = std::abs(curve_px);
+    const Vec2 a = p.base - half * p.dir, b = p.base + half * p.dir;
+    const double ext = reach + bend_max + 1.0;
+    const int x0 = static_cast<int>(std::floor(std::min(a.x(), b.x()) - ext));
+    const int x1 = static_cast<int>(std::ceil(std::max(a.x(), b.x()) + ext));
+    const int y0 = static_cast<int>(std::floor(std::min(a.y(), b.y()) - ext));
+    const int y1 = static_cast<int>(std::ceil(std::max(a.y(), b.y()) + ext));
+    if (x0 < 0 || y0 < 0 || x1 >= mosaic->cols || y1 >= mosaic->rows) return fit;
+    for (int yy = y0; yy <= y1; ++yy) {
+      const uint8_t* row = mosaic->ptr<uint8_t>(yy);
+      for (int xx = x0; xx <= x1; ++xx) {
+        const Vec2 d(xx - p.base.x(), yy - p.base.y());
+        const double ti = d.dot(p.dir);
+        if (std::abs(ti) > half) continue;
+        if (std::abs(d.dot(p.side) - bend_at(ti)) > reach) continue;
+        t.push_back(ti);
+        y.push_back(row[xx]);
+        channel.push_back((yy & 1) == 0 ? (xx & 1) : 1 + (xx & 1));
+      }
     }
-    t.push_back(ti);
-    y.push_back(sum / num_band);
+  } else {
+    const int num_band = band_px >= 0.75 ? 3 : 1;
+    for (int i = -n; i <= n; ++i) {
+      const double ti = i * step;
+      const double bend = bend_at(ti);
+      double sum = 0.0;
+      for (int k = 0; k < num_band; ++k) {
+        const double s = num_band == 1 ? 0.0 : (k - 1) * band_px;
+        double v;
+        if (!image.At(p.base + ti * p.dir + (s + bend) * p.side, &v)) return fit;
+        sum += v;
+      }
+      t.push_back(ti);
+      y.push_back(sum / num_band);
+      channel.push_back(0);
+    }
   }
-  const SilhouetteModel model(t, y, 0.6);
+  const SilhouetteModel model(t, y, channel, num_channels, half_box);
   double t0 = 0.0, radius = radius_px;
   Eigen::VectorXd res, res_t, res_r;
-  Eigen::Vector4d coef;
+  SilhouetteCoef coef;
   // Start at the best of a coarse scan: Gauss-Newton from the search's centre can lock on one
   // silhouette when the part is low-contrast against its background.
   double cost = std::numeric_limits<double>::infinity();
@@ -207,7 +257,7 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   const double eps = 1e-3;
   Eigen::Matrix<double, Eigen::Dynamic, 2> J(t.size(), 2);
   for (int iter = 0; iter < 10; ++iter) {
-    Eigen::Vector4d c2;
+    SilhouetteCoef c2;
     model.Evaluate(t0 + eps, radius, &res_t, &c2);
     model.Evaluate(t0, radius + eps, &res_r, &c2);
     J.col(0) = (res_t - res) / eps;
@@ -221,7 +271,7 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
       const Eigen::Vector2d delta = -H.ldlt().solve(g);
       const double nt0 = t0 + delta(0), nr = std::max(0.3 * radius_px, radius + delta(1));
       Eigen::VectorXd nres;
-      Eigen::Vector4d ncoef;
+      SilhouetteCoef ncoef;
       model.Evaluate(nt0, nr, &nres, &ncoef);
       const double ncost = nres.squaredNorm();
       if (ncost < cost) {
@@ -238,10 +288,10 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   }
   if (std::abs(t0) > search_px + 0.5) return fit;
   if (std::abs(radius / radius_px - 1.0) > max_width_error) return fit;
-  const int dof = static_cast<int>(t.size()) - 6;
+  const int dof = static_cast<int>(t.size()) - 4 * num_channels - 2;
   if (dof < 3) return fit;
   {
-    Eigen::Vector4d c2;
+    SilhouetteCoef c2;
     model.Evaluate(t0 + eps, radius, &res_t, &c2);
     model.Evaluate(t0, radius + eps, &res_r, &c2);
     J.col(0) = (res_t - res) / eps;
@@ -254,9 +304,14 @@ SilhouetteFit FitSilhouette(const Sampler& image, const Profile& p, double radiu
   fit.radius = radius;
   fit.sigma_t0 = std::sqrt(std::max(0.0, cov(0, 0)));
   fit.sigma_radius = std::sqrt(std::max(0.0, cov(1, 1)));
-  fit.inside = coef(0) + 0.785 * coef(1);
-  fit.left = coef(2);
-  fit.right = coef(3);
+  // Grey levels: the channels' with RGB2GRAY's weights (the grey image's scale).
+  const double w[kMaxChannels] = {0.299, 0.587, 0.114};
+  for (int c = 0; c < num_channels; ++c) {
+    const double wc = num_channels == 1 ? 1.0 : w[c];
+    fit.inside += wc * (coef[c](0) + 0.785 * coef[c](1));
+    fit.left += wc * coef[c](2);
+    fit.right += wc * coef[c](3);
+  }
   fit.rms = std::sqrt(cost / t.size());
   return fit;
 }
@@ -564,6 +619,7 @@ namespace {
 bool MeasureDrillOnce(const cv::Mat& grey, const Camera& camera, int camera_index,
                       const DrillParams& drill, const DrillImageGuess& guess,
                       const DrillMeasureOptions& options, bool allow_oblique,
+                      const cv::Mat* mosaic,
                       DrillImageObservation* out, std::string* why, DrillMeasureStats* stats,
                       bool* tilt_rejected) {
   *tilt_rejected = false;
@@ -698,10 +754,9 @@ bool MeasureDrillOnce(const cv::Mat& grey, const Camera& camera, int camera_inde
                            double bend = 0.0, double station_search = -1.0) {
       Profile p;
       if (!frame_at(s, &p)) return;
-      const SilhouetteFit fit =
-          FitSilhouette(image, p, radius, station_search > 0 ? station_search : search, band,
-                        part == DrillPart::kChuck ? width_error : options.max_width_error,
-                        bend);
+      const SilhouetteFit fit = FitSilhouette(
+          image, mosaic, p, radius, station_search > 0 ? station_search : search, band,
+          part == DrillPart::kChuck ? width_error : options.max_width_error, bend);
       if (!fit.ok || fit.sigma_t0 > options.max_sample_sigma_px) return;
       // A part stands out from the background on both sides (texture makes fake cylinders).
       if (part != DrillPart::kChuck &&
@@ -1074,22 +1129,26 @@ bool MeasureDrillOnce(const cv::Mat& grey, const Camera& camera, int camera_inde
 bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
                   const DrillParams& drill, const DrillImageGuess& guess,
                   const DrillMeasureOptions& options, DrillImageObservation* out,
-                  std::string* why, DrillMeasureStats* stats) {
+                  std::string* why, DrillMeasureStats* stats, const cv::Mat* bayer_mosaic) {
   std::string error;
   if (!options.Check(&error)) return Fail(why, error);
+  if (bayer_mosaic != nullptr &&
+      (bayer_mosaic->type() != CV_8UC1 || bayer_mosaic->size() != grey.size())) {
+    return Fail(why, "the Bayer mosaic must be CV_8UC1 of the grey image's size");
+  }
   bool tilt_rejected = false;
   DrillMeasureStats local;
   DrillMeasureStats* st = stats ? stats : &local;
-  if (MeasureDrillOnce(grey, camera, camera_index, drill, guess, options, true, out, why, st,
-                       &tilt_rejected)) {
+  if (MeasureDrillOnce(grey, camera, camera_index, drill, guess, options, true, bayer_mosaic, out,
+                       why, st, &tilt_rejected)) {
     return true;
   }
   // The line through the white stripe and the bit went through something else (on room1022
   // frame 578 CAM2 it turned the 3D axis by 6.6 deg): the chuck's line instead, checked again.
   if (!tilt_rejected || !st->oblique_line) return false;
   const std::string first = why ? *why : "";
-  if (MeasureDrillOnce(grey, camera, camera_index, drill, guess, options, false, out, why, st,
-                       &tilt_rejected)) {
+  if (MeasureDrillOnce(grey, camera, camera_index, drill, guess, options, false, bayer_mosaic, out,
+                       why, st, &tilt_rejected)) {
     return true;
   }
   if (why) *why = first + "; without the oblique line: " + *why;

@@ -131,10 +131,21 @@ struct DrillMeasureStats {
 // silhouettes not consistent with the chuck. On success *out holds camera_index, the axis
 // samples (chuck, nose, bit), the edge samples (1 and 2, and 0 or 3 when valid) and the measured
 // image direction.
+// bayer_mosaic: the raw BayerRG8 frame (CV_8UC1, R at even rows and columns, grey's size and
+// pixel coordinates) that grey was demosaiced from, or null. Given, the silhouette profiles (the
+// axis samples) are fitted on its raw sites, each colour with its own levels (P, Q, BL, BR) and
+// the shared (t0, R), instead of on grey. Why: demosaicing (bilinear, edge-aware, any) moves a
+// silhouette against a coloured background by an amount that depends on where it falls on the
+// 2 px colour grid; along a line close to a row or column that phase drifts slowly, so the
+// samples' errors are correlated and tilt the axis line, which the fits' residuals do not see
+// (the demo's BayerRG8 two-camera tips: 1.47 mm, rms(err/sigma) 1.46 / 1.41 / 1.54; on the raw
+// sites 0.67 mm, 0.86 / 0.95 / 0.93; drill_measure_bayer_test). The stripe edges (black / white,
+// neutral) stay on grey.
 bool MeasureDrill(const cv::Mat& grey, const Camera& camera, int camera_index,
                   const DrillParams& drill, const DrillImageGuess& guess,
                   const DrillMeasureOptions& options, DrillImageObservation* out,
-                  std::string* why, DrillMeasureStats* stats = nullptr);
+                  std::string* why, DrillMeasureStats* stats = nullptr,
+                  const cv::Mat* bayer_mosaic = nullptr);
 
 }  // namespace collinear
 

@@ -26,6 +26,7 @@
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
 #include "tests/drill_fixtures.h"
+#include "tests/drill_poses.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -33,10 +34,7 @@ namespace {
 
 using Vec2 = Eigen::Vector2d;
 
-Vec2 ToIdeal(const Camera& cam, const PixelPoint& px) {
-  const PixelPoint q = cam.PhotoToPixel(cam.CorrectPhoto(cam.PixelToPhoto(px)));
-  return Vec2(q.c, q.r);
-}
+using testing::ToIdeal;
 
 // The truth of one view.
 struct TrueView {
@@ -160,36 +158,13 @@ class DrillMeasureTest : public ::testing::Test {
 
   // Random poses inside the tracking volume, bit tilted 10-80 deg from the vertical.
   static SceneState RandomPose(std::mt19937* rng) {
-    std::uniform_real_distribution<double> uni(0.0, 1.0);
-    SceneState state;
-    const Eigen::Vector3d lo = scene_->volume_min, hi = scene_->volume_max;
-    for (int i = 0; i < 3; ++i) state.target.position[i] = lo[i] + (hi[i] - lo[i]) * uni(*rng);
-    const double tilt = (10.0 + 70.0 * uni(*rng)) * M_PI / 180.0;
-    const double azimuth = 2 * M_PI * uni(*rng);
-    const double down = uni(*rng) < 0.7 ? -1.0 : 1.0;
-    state.target.direction = Eigen::Vector3d(std::sin(tilt) * std::cos(azimuth),
-                                             std::sin(tilt) * std::sin(azimuth),
-                                             down * std::cos(tilt));
-    state.target.roll_rad = 2 * M_PI * uni(*rng);
-    state.target_end = state.target;
-    return state;
+    return testing::RandomDrillPose(*scene_, rng);
   }
 
   // The guess: the true projection moved by 8 px and the direction turned by 10 deg.
   static DrillImageGuess Perturbed(const Camera& cam, const SceneState& state, std::mt19937* rng,
                                    bool with_sin_view) {
-    DrillImageGuess guess;
-    EXPECT_TRUE(GuessFromPose(cam, state.target.position, state.target.direction, &guess));
-    std::uniform_real_distribution<double> uni(0.0, 2 * M_PI);
-    const double phi = uni(*rng);
-    guess.centre.c += 8.0 * std::cos(phi);
-    guess.centre.r += 8.0 * std::sin(phi);
-    const double turn = (uni(*rng) < M_PI ? 10.0 : -10.0) * M_PI / 180.0;
-    const double dc = guess.dir_c, dr = guess.dir_r;
-    guess.dir_c = std::cos(turn) * dc - std::sin(turn) * dr;
-    guess.dir_r = std::sin(turn) * dc + std::cos(turn) * dr;
-    if (!with_sin_view) guess.sin_view = -1;
-    return guess;
+    return testing::PerturbedGuess(cam, state, rng, 8.0, 10.0, with_sin_view);
   }
 
   // Whether the chuck's stripes face the camera unoccluded: the rays through the true E_1, E_2
