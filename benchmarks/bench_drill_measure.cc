@@ -3,6 +3,9 @@
 // pose's guess moved by 8 px and turned by 10 deg. Argument: 1 = the guess knows sin(view)
 // (a 3D prior, GuessFromPose), 0 = unknown (searched over three foreshortenings).
 // Counters: ok = share of calls that measured, axis / edges = samples per call.
+// BM_MeasureDrillBayer: the same pose rendered as RGB8 and mosaicked to BayerRG8 (as the virtual
+// rig serves it), the bilinear demosaic's grey; argument 1 = the raw mosaic given (silhouettes on
+// its sites, per colour, drill_measure.h), 0 = grey only (the path before).
 // Run from the source folder, or set COLLINEAR_SOURCE_DIR.
 #include <benchmark/benchmark.h>
 
@@ -15,6 +18,9 @@
 #include "frontend/drill_measure.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "frontend/virtual_rig.h"
+
+#include <opencv2/imgproc.hpp>
 
 namespace collinear {
 namespace {
@@ -28,6 +34,7 @@ struct View {
   const Camera* camera;
   int index;
   cv::Mat image;
+  cv::Mat bayer_grey, mosaic;  // the RGB8 render's BayerRG8 mosaic and its demosaiced grey
   DrillImageGuess guess;
 };
 
@@ -48,13 +55,21 @@ const Fixture& TheFixture() {
     state.target.position = Eigen::Vector3d(149.85, 246.75, 351.4);
     state.target.direction = Eigen::Vector3d(0.55, 0.6, -0.58).normalized();
     state.target_end = state.target;
-    std::vector<cv::Mat> images;
+    std::vector<cv::Mat> images, colour;
     renderer.Render(state, 0, &images);
+    RenderOptions ro;
+    ro.format = PixelFormat::kRgb8;
+    Renderer(f->scene, f->rig, ro).Render(state, 0, &colour);
     for (int k = 0; k < static_cast<int>(f->rig.cameras.size()); ++k) {
       View v;
       v.camera = &f->rig.cameras[k];
       v.index = k;
       v.image = images[k];
+      cv::Mat bgr, rgb;
+      cv::cvtColor(colour[k], bgr, cv::COLOR_RGB2BGR);
+      v.mosaic = ToSensorFormat(bgr, PixelFormat::kBayerRg8);
+      cv::cvtColor(v.mosaic, rgb, cv::COLOR_BayerBG2RGB);
+      cv::cvtColor(rgb, v.bayer_grey, cv::COLOR_RGB2GRAY);
       if (!GuessFromPose(*v.camera, state.target.position, state.target.direction, &v.guess)) {
         continue;
       }
@@ -98,6 +113,26 @@ void BM_MeasureDrill(benchmark::State& state) {
   state.counters["views"] = static_cast<double>(f.views.size());
 }
 BENCHMARK(BM_MeasureDrill)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+void BM_MeasureDrillBayer(benchmark::State& state) {
+  const Fixture& f = TheFixture();
+  const bool raw = state.range(0) != 0;
+  const DrillMeasureOptions options;
+  int64_t calls = 0, ok = 0;
+  size_t i = 0;
+  for (auto _ : state) {
+    const View& v = f.views[i++ % f.views.size()];
+    DrillImageObservation obs;
+    std::string why;
+    const bool measured = MeasureDrill(v.bayer_grey, *v.camera, v.index, f.scene.drill, v.guess,
+                                       options, &obs, &why, nullptr, raw ? &v.mosaic : nullptr);
+    benchmark::DoNotOptimize(measured);
+    ++calls;
+    ok += measured;
+  }
+  state.counters["ok"] = static_cast<double>(ok) / std::max<int64_t>(1, calls);
+}
+BENCHMARK(BM_MeasureDrillBayer)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace collinear
