@@ -207,9 +207,27 @@ SilhouetteFit FitSilhouette(const Sampler& image, const cv::Mat* mosaic, const P
     const int y0 = static_cast<int>(std::floor(std::min(a.y(), b.y()) - ext));
     const int y1 = static_cast<int>(std::ceil(std::max(a.y(), b.y()) + ext));
     if (x0 < 0 || y0 < 0 || x1 >= mosaic->cols || y1 >= mosaic->rows) return fit;
+    // Per row, only the columns inside both slabs |t| <= half and |s| <= reach + bend_max (a
+    // superset of the band; the exact tests follow).
+    auto slab = [](double ux, double uy, double lim, double dy, double* lo, double* hi) {
+      if (std::abs(ux) < 1e-12) {
+        if (std::abs(dy * uy) > lim) *lo = 1, *hi = 0;  // empty
+        return;
+      }
+      const double e1 = (-lim - dy * uy) / ux, e2 = (lim - dy * uy) / ux;
+      *lo = std::max(*lo, std::min(e1, e2));
+      *hi = std::min(*hi, std::max(e1, e2));
+    };
     for (int yy = y0; yy <= y1; ++yy) {
       const uint8_t* row = mosaic->ptr<uint8_t>(yy);
-      for (int xx = x0; xx <= x1; ++xx) {
+      const double dy = yy - p.base.y();
+      double lo = x0 - p.base.x(), hi = x1 - p.base.x();
+      slab(p.dir.x(), p.dir.y(), half, dy, &lo, &hi);
+      slab(p.side.x(), p.side.y(), reach + bend_max, dy, &lo, &hi);
+      if (lo > hi) continue;
+      const int xa = std::max(x0, static_cast<int>(std::floor(p.base.x() + lo)));
+      const int xb = std::min(x1, static_cast<int>(std::ceil(p.base.x() + hi)));
+      for (int xx = xa; xx <= xb; ++xx) {
         const Vec2 d(xx - p.base.x(), yy - p.base.y());
         const double ti = d.dot(p.dir);
         if (std::abs(ti) > half) continue;
