@@ -23,10 +23,19 @@
 //   BM_TrackerTrackingAllAngles BM_TrackerTracking with CameraFrontendOptions::refined_angle_climb
 //                               off: a re-found camera's SetRefined verifies every template angle
 //                               (the reference for the climb, as main before session 5).
+//   BM_TrackerTrackingGeometry  BM_TrackerTracking with the joint tracking stage of
+//                               `collinear track --tracker=geometry` (frontend/geometry_stage.h,
+//                               its defaults: Ceres window of 5, images of a region around the
+//                               target): its solve's projections start the cameras' LK.
+//                               Counters geometry_predicted_share (sets whose cameras started
+//                               from the joint solve) and geometry_lost (solves that said lost).
+//   BM_TrackerTrackingGeometryWholeFrame the same with GeometryStageOptions::roi = false (grey
+//                               and pyramids of the whole frames: the stage before session 6).
 //   BM_DatasetSourceDecode      reading /work/scratch/room1022 (PNG decoding), for comparison.
 //
 // The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
-// continuous. Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
+// continuous (reversing at the ends), with the set's time 100 ms per set, always increasing (the
+// geometry stage's constant-velocity prior needs a forward clock; the other modes do not use it). Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
 // median and p99; output_ms, the median time to format the record's CSV and JSON lines; the
 // per-stage medians from the tracker's StageTimer (camera stages per camera
 // and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
@@ -58,6 +67,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
+#include "frontend/geometry_stage.h"
 #include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
@@ -178,13 +188,18 @@ enum class Mode {
   kTrackingWholeImages,   // kTracking with the re-search and detection on whole-frame images
   kDetectionWholeImages,  // kDetection likewise
   kTrackingAllAngles,     // kTracking with SetRefined verifying every angle (the reference)
+  kTrackingGeometry,      // kTracking with the geometry stage (--tracker=geometry)
+  kTrackingGeometryWholeFrame,  // ... its images of the whole frames (the reference)
 };
 
 void RunTracker(benchmark::State& state, Mode mode) {
   const World& w = TheWorld();
   const int n_cams = static_cast<int>(w.rig.cameras.size());
+  const bool geometry =
+      mode == Mode::kTrackingGeometry || mode == Mode::kTrackingGeometryWholeFrame;
   const bool tracking = mode == Mode::kTracking || mode == Mode::kTrackingWholeFrame ||
-                        mode == Mode::kTrackingWholeImages || mode == Mode::kTrackingAllAngles;
+                        mode == Mode::kTrackingWholeImages || mode == Mode::kTrackingAllAngles ||
+                        geometry;
   BwbProcessorOptions popt = StageOptions(w, mode != Mode::kTrackingWholeFrame);
   if (mode == Mode::kTrackingWholeImages || mode == Mode::kDetectionWholeImages) {
     // The reference: grey and colour mask of the whole frame for every window-restricted
@@ -237,6 +252,13 @@ void RunTracker(benchmark::State& state, Mode mode) {
   topt.refinement.max_sigma0_px = 5.0;
   topt.refinement.good_score = 0.6;
   topt.refinement.min_research_score = std::min(topt.refinement.min_research_score, 0.6);
+  std::shared_ptr<MotionStage> motion;
+  if (geometry) {
+    GeometryStageOptions g;  // `collinear track --tracker=geometry`'s defaults
+    g.roi = mode == Mode::kTrackingGeometry;
+    motion = MakeGeometryStage(w.rig, g);
+    topt.motion_stage = motion;
+  }
   Tracker tracker(w.rig, std::move(stages), topt);
 
   int64_t i = tracking ? 1 : 0;  // tracking: frame 0 seeded the cameras
@@ -253,6 +275,7 @@ void RunTracker(benchmark::State& state, Mode mode) {
     const size_t j = PingPong(i++, w.sets.size());
     set = w.sets[j];  // shares the pixels
     set.index = sets;
+    set.t_ns = w.sets[0].t_ns + sets * 100000000LL;
     const TrackRecord r = tracker.Process(set);
     latency.push_back(r.latency_ms);
     // The output stage: the record's CSV line and JSON line as `collinear track` streams them
@@ -320,6 +343,11 @@ void RunTracker(benchmark::State& state, Mode mode) {
       camera_frames > 0 ? static_cast<double>(tracking_frames) / camera_frames : 0.0;
   state.counters["fix_share"] = sets > 0 ? static_cast<double>(fixes) / sets : 0.0;
   state.counters["rmse_mm"] = fixes > 0 ? 1e3 * std::sqrt(sum_err2 / fixes) : 0.0;
+  if (motion) {
+    state.counters["geometry_predicted_share"] =
+        sets > 0 ? static_cast<double>(motion->predicted()) / sets : 0.0;
+    state.counters["geometry_lost"] = motion->lost();
+  }
   // Per stage: median and p99, wall clock; "camera cpu", "tracker cpu" and "set cpu" are the
   // threads' CPU time (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), "camera wake-up" the hand-off
   // to a camera's worker: on a shared machine a wall-clock p99 far above its CPU-time p99 is
@@ -334,7 +362,8 @@ void RunTracker(benchmark::State& state, Mode mode) {
     static const char* const kModes[] = {"tracking",           "tracking whole frame",
                                          "detection",          "detection full frame",
                                          "tracking whole images", "detection whole images",
-                                         "tracking all angles"};
+                                         "tracking all angles", "tracking geometry",
+                                         "tracking geometry whole frame"};
     std::fprintf(stderr, "%s mode (%ld sets):\n%s", kModes[static_cast<int>(mode)], (long)sets,
                  tracker.timer().Table().c_str());
   }
@@ -353,6 +382,12 @@ void BM_TrackerDetectionWholeImages(benchmark::State& state) {
 }
 void BM_TrackerTrackingAllAngles(benchmark::State& state) {
   RunTracker(state, Mode::kTrackingAllAngles);
+}
+void BM_TrackerTrackingGeometry(benchmark::State& state) {
+  RunTracker(state, Mode::kTrackingGeometry);
+}
+void BM_TrackerTrackingGeometryWholeFrame(benchmark::State& state) {
+  RunTracker(state, Mode::kTrackingGeometryWholeFrame);
 }
 void BM_TrackerDetectionFullFrame(benchmark::State& state) {
   RunTracker(state, Mode::kDetectionFullFrame);
@@ -387,6 +422,11 @@ BENCHMARK(BM_TrackerDetectionFullFrame)->Unit(benchmark::kMillisecond)->MinTime(
 BENCHMARK(BM_TrackerTrackingWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerTrackingAllAngles)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetectionWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerTrackingGeometry)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_TrackerTrackingGeometryWholeFrame)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace collinear

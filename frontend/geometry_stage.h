@@ -8,15 +8,31 @@
 // the previous fix did).
 //
 // The stage follows the refinement's fixes: it (re)starts from the final 3D point of a frame set
-// when it was not tracking, when its own solve failed, or when the refinement moved the point by
-// more than restart_m from its solution (the verified NCC peaks disagree with the photometric
-// solution); a frame set without a fix stops it until the next fix.
+// when it was not tracking, when its own solve failed or said it is lost, or when the refinement
+// moved the point by more than restart_m from its solution (the verified NCC peaks disagree with
+// the photometric solution); a frame set without a fix stops it until the next fix.
+//
+// Lost: a solve whose newest position is not determined by the images (its largest standard
+// deviation above lost_max_sigma_m: the target's texture gone, e.g. behind an occluder, which
+// the affine brightness of each camera can otherwise fit by a flat patch), whose patches do not
+// match (the window's sigma0, the rms of its normalised residuals, above lost_max_sigma0, or
+// fewer than lost_min_cameras cameras with a photometric rms of at most lost_max_rms), or whose
+// solution left the images' regions (below) does not predict: the cameras start from the
+// previous fix's projection, and the stage restarts from the refinement's next fix.
+//
+// Speed (issue 5 section 3 targets): the stage converts and filters only a region of each frame
+// around the target (roi = true): the projections of the last solution and of its
+// constant-velocity prediction, widened by what the coarsest level's patch reaches plus
+// roi_slack_px for a motion off the prediction. Its pyramid values are the whole frame's there
+// (the region is aligned to the pyramid's subsampling; the filters' edge effects lie in a
+// margin outside the region used), kept in frame-sized buffers re-used from frame to frame.
 #ifndef COLLINEAR_FRONTEND_GEOMETRY_STAGE_H_
 #define COLLINEAR_FRONTEND_GEOMETRY_STAGE_H_
 
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -40,6 +56,10 @@ class MotionStage {
   // Frame sets the joint solve gave the cameras their start, and frame sets it was asked for.
   virtual int predicted() const = 0;
   virtual int attempted() const = 0;
+  // Solves that said the track is lost (see above), of those attempted.
+  virtual int lost() const { return 0; }
+  // The stage's own timing since the last call (stage name, ms), for the tracker's StageTimer.
+  virtual std::vector<std::pair<std::string, double>> TakeTimes() { return {}; }
 };
 
 struct GeometryStageOptions {
@@ -48,6 +68,22 @@ struct GeometryStageOptions {
   // The stage restarts from the refinement's point when it differs from the solution by more
   // than this, m.
   double restart_m = 0.01;
+  // Lost (see above): the newest position's largest standard deviation, m; the window's sigma0,
+  // grey levels; the photometric rms of a camera's newest pair that still counts it as
+  // matching, grey levels; the cameras needed. Defaults from room1022 frames 225-345 (lock/s230,
+  // benchmarks/README.md, Session 6: geo6): with the point patch at the BWB centre, solutions
+  // 20-100 mm from the refinement's fix came with sigma0 17.5-26, good ones (< 10 mm) with
+  // 7-17 (a few bad ones too: sigma0 separates only roughly); per-camera rms reach 54 on good
+  // solutions; the largest sigma stays below 0.5 mm on every solve with images.
+  double lost_max_sigma_m = 0.003;
+  double lost_max_sigma0 = 17.5;
+  double lost_max_rms = 60.0;
+  int lost_min_cameras = 2;
+  // Images of a region around the target only (above); false: the whole frames (the reference).
+  bool roi = true;
+  // The region's allowance for a motion off the constant-velocity prediction, px (level 0),
+  // besides the coarsest level's patch reach; at least half the predicted image motion is added.
+  double roi_slack_px = 40.0;
 
   bool Check(std::string* error) const;
 };

@@ -110,7 +110,11 @@ PhotometricFrame GeometryTracker::Pyramids(const std::vector<cv::Mat>& grey) con
 void GeometryTracker::Start(const std::vector<cv::Mat>& grey,
                             const Eigen::Vector3d& X,
                             int64_t t_ns) {
-  const PhotometricFrame frame = Pyramids(grey);
+  Start(Pyramids(grey), X, t_ns);
+}
+
+void GeometryTracker::Start(const PhotometricFrame& frame, const Eigen::Vector3d& X,
+                            int64_t t_ns) {
   if (window_ != nullptr) {
     window_->Start(frame, X, t_ns);
   } else {
@@ -122,10 +126,10 @@ void GeometryTracker::Start(const std::vector<cv::Mat>& grey,
   started_ = true;
 }
 
-void GeometryTracker::FillPixels(const std::vector<cv::Mat>& grey, GeometryStep* step) const {
+void GeometryTracker::FillPixels(const PhotometricFrame& frame, GeometryStep* step) const {
   step->pixels.assign(rig_.cameras.size(), std::nullopt);
   for (size_t c = 0; c < rig_.cameras.size(); ++c) {
-    if (c >= grey.size() || grey[c].empty()) continue;
+    if (c >= frame.size() || frame[c] == nullptr) continue;
     PixelPoint p;
     if (rig_.cameras[c].ProjectToPixel(step->X, &p) == ProjectionStatus::kOk &&
         rig_.cameras[c].InImage(p)) {
@@ -135,12 +139,20 @@ void GeometryTracker::FillPixels(const std::vector<cv::Mat>& grey, GeometryStep*
 }
 
 GeometryStep GeometryTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_ns) {
+  if (!started_) {
+    GeometryStep step;
+    step.why = "not started";
+    return step;
+  }
+  return Track(Pyramids(grey), t_ns);
+}
+
+GeometryStep GeometryTracker::Track(const PhotometricFrame& frame, int64_t t_ns) {
   GeometryStep step;
   if (!started_) {
     step.why = "not started";
     return step;
   }
-  const PhotometricFrame frame = Pyramids(grey);
   if (window_ != nullptr) {
     const PhotometricWindowStep w = window_->Add(frame, t_ns);
     step.ok = w.ok;
@@ -184,7 +196,7 @@ GeometryStep GeometryTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
   t_prev_ns_ = t_ns;
-  FillPixels(grey, &step);
+  FillPixels(frame, &step);
   return step;
 }
 

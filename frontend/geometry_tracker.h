@@ -77,11 +77,17 @@ class GeometryTracker {
   // at 3D point X (m) in this frame (its projections are the initial 2D positions).
   void Start(const std::vector<cv::Mat>& grey, const Eigen::Vector3d& X, int64_t t_ns);
   GeometryStep Track(const std::vector<cv::Mat>& grey, int64_t t_ns);
+  // The same from pyramids the caller made (null: camera missing this frame), e.g. of a region
+  // around the target only (frontend/geometry_stage.cc): level 0 must be the whole frame's size
+  // in the camera's pixel coordinates.
+  void Start(const PhotometricFrame& frame, const Eigen::Vector3d& X, int64_t t_ns);
+  GeometryStep Track(const PhotometricFrame& frame, int64_t t_ns);
   bool started() const { return started_; }
+  const GeometryTrackerOptions& options() const { return options_; }
 
  private:
   PhotometricFrame Pyramids(const std::vector<cv::Mat>& grey) const;
-  void FillPixels(const std::vector<cv::Mat>& grey, GeometryStep* step) const;
+  void FillPixels(const PhotometricFrame& frame, GeometryStep* step) const;
 
   Rig rig_;
   GeometryTrackerOptions options_;

@@ -441,6 +441,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     const Clock::time_point tg = Clock::now();
     joint = options_.motion_stage->Predict(set);
     timer_.Add("geometry", MsSince(tg));
+    for (const auto& [stage, ms] : options_.motion_stage->TakeTimes()) timer_.Add(stage, ms);
   }
 
   // Dispatch every camera that is free and has a frame.
@@ -1223,7 +1224,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   // The refinement's point was wrong: the fix's.
   if (drill_over_refinement) previous_ = drill->centre;
   if (track_fix) previous_ = track_fix;
-  if (options_.motion_stage) options_.motion_stage->Feedback(set, previous_);
+  if (options_.motion_stage) {
+    options_.motion_stage->Feedback(set, previous_);
+    for (const auto& [stage, ms] : options_.motion_stage->TakeTimes()) timer_.Add(stage, ms);
+  }
   rec.latency_ms = MsSince(t0);
   timer_.Add("total", rec.latency_ms);
   // CPU time: the tracker's thread, and with the cameras' workers the set's whole cost.
