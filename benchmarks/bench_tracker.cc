@@ -39,7 +39,9 @@
 // median and p99; output_ms, the median time to format the record's CSV and JSON lines; the
 // per-stage medians from the tracker's StageTimer (camera stages per camera
 // and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
-// fix_share and rmse_mm against the truth, so that a fast but wrong run shows; and, over the
+// fix_share and rmse_mm against the truth, so that a fast but wrong run shows (rmse_2cycles_mm
+// and fixes_2cycles: over the first two periods of the replay only, the same frames whatever
+// the rate, for comparing modes); and, over the
 // frame sets in which all four cameras were in tracking mode (a camera whose verification fails
 // detects in the next set), their share, latency median/p99 and sustained rate. Every stage has
 // its median (<stage>_ms) and p99 (<stage>_p99_ms), wall clock, next to the CPU-time ones
@@ -256,12 +258,19 @@ void RunTracker(benchmark::State& state, Mode mode) {
   if (geometry) {
     GeometryStageOptions g;  // `collinear track --tracker=geometry`'s defaults
     g.roi = mode == Mode::kTrackingGeometry;
+    // The benchmark's argument, when given: the window solve's iterations per level.
+    if (state.range(0) > 0) g.max_iterations = static_cast<int>(state.range(0));
     motion = MakeGeometryStage(w.rig, g);
     topt.motion_stage = motion;
   }
   Tracker tracker(w.rig, std::move(stages), topt);
 
   int64_t i = tracking ? 1 : 0;  // tracking: frame 0 seeded the cameras
+  // The first two periods of the replay (forth and back twice): the same frames in every mode,
+  // whatever the rate, for comparing the modes' accuracy (rmse_2cycles_mm).
+  const int64_t period = 2 * static_cast<int64_t>(w.sets.size()) - 2;
+  int64_t fixes_2cycles = 0;
+  double sum_err2_2cycles = 0.0;
   int64_t sets = 0, camera_frames = 0, tracking_frames = 0, fixes = 0;
   double sum_err2 = 0.0;
   std::vector<double> latency, all_tracking_latency, output_ms;
@@ -317,6 +326,10 @@ void RunTracker(benchmark::State& state, Mode mode) {
     if (r.has_fix) {
       ++fixes;
       sum_err2 += (r.xyz - w.samples[j].pose.position).squaredNorm();
+      if (sets < 2 * period) {
+        ++fixes_2cycles;
+        sum_err2_2cycles += (r.xyz - w.samples[j].pose.position).squaredNorm();
+      }
     }
   }
   state.SetItemsProcessed(sets);
@@ -343,6 +356,9 @@ void RunTracker(benchmark::State& state, Mode mode) {
       camera_frames > 0 ? static_cast<double>(tracking_frames) / camera_frames : 0.0;
   state.counters["fix_share"] = sets > 0 ? static_cast<double>(fixes) / sets : 0.0;
   state.counters["rmse_mm"] = fixes > 0 ? 1e3 * std::sqrt(sum_err2 / fixes) : 0.0;
+  state.counters["rmse_2cycles_mm"] =
+      fixes_2cycles > 0 ? 1e3 * std::sqrt(sum_err2_2cycles / fixes_2cycles) : 0.0;
+  state.counters["fixes_2cycles"] = static_cast<double>(fixes_2cycles);
   if (motion) {
     state.counters["geometry_predicted_share"] =
         sets > 0 ? static_cast<double>(motion->predicted()) / sets : 0.0;
@@ -422,8 +438,16 @@ BENCHMARK(BM_TrackerDetectionFullFrame)->Unit(benchmark::kMillisecond)->MinTime(
 BENCHMARK(BM_TrackerTrackingWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerTrackingAllAngles)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetectionWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
-BENCHMARK(BM_TrackerTrackingGeometry)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+// Argument: the window solve's iterations per level (GeometryStageOptions::max_iterations; 10
+// is the default, 3 a cheaper prediction that the cameras' LK then refines).
+BENCHMARK(BM_TrackerTrackingGeometry)
+    ->Arg(10)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0)
+    ->UseRealTime();
 BENCHMARK(BM_TrackerTrackingGeometryWholeFrame)
+    ->Arg(10)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(3.0)
     ->UseRealTime();

@@ -71,11 +71,15 @@ double MsSince(Clock::time_point t0) {
 // of the demosaicing (2 px) and of each pyrDown (2 level pixels, i.e. 2^(l+1) level-0 px).
 class RoiPyramids {
  public:
-  // reserve: the pyramids made at the first call (the window's frames, its key frame and the
-  // frame being added), so that no frame-sized buffer is allocated and first touched (page
-  // faults: tens of ms for four cameras) while tracking.
+  // reserve: the pyramids made up front (Reserve) or at the first call (the window's frames,
+  // its key frame and the frame being added), so that no frame-sized buffer is allocated and
+  // first touched while tracking (page faults: 0.2-1.8 s for 4 x 7 pyramids of 1292 x 964 on
+  // this machine under load, once).
   RoiPyramids(int levels, int reserve) : levels_(std::max(levels, 1)), reserve_(reserve) {}
   size_t pool_size() const { return pool_.size(); }
+  void Reserve(int rows, int cols) {
+    if (pool_.empty() && rows > 0 && cols > 0) Free(rows, cols);
+  }
 
   int align() const { return 1 << levels_; }
   int margin() const { return 2 * (1 << levels_) + 2; }
@@ -199,6 +203,14 @@ class GeometryStage : public MotionStage {
     // (level 0), with room for the affine warp's stretch.
     reach_px_ = 1.5 * (g.patch_half_px + 3) * (1 << (g.pyramid_levels - 1));
     verbose_ = std::getenv("COLLINEAR_GEOMETRY_VERBOSE") != nullptr;
+    // The region pyramids' buffers now (the tracker is made before the first frame set), not in
+    // the first frame set's latency.
+    if (options_.roi) {
+      for (size_t k = 0; k < rig_.cameras.size(); ++k) {
+        const ImageSize& size = rig_.cameras[k].image_size();
+        rois_[k].Reserve(size.rows, size.cols);
+      }
+    }
   }
 
   std::optional<std::vector<std::optional<PixelPoint>>> Predict(const FrameSet& set) override {
@@ -396,6 +408,7 @@ std::shared_ptr<MotionStage> MakeGeometryStage(const Rig& rig, const GeometrySta
   if (!options.Check(&error)) throw InputError("", 0, "geometry stage options", error);
   GeometryTrackerOptions g;
   g.window = options.window;
+  g.max_iterations = options.max_iterations;
   g.solver = options.solver == "less" ? GeometryTrackerOptions::Solver::kLess
                                       : GeometryTrackerOptions::Solver::kCeres;
   if (!g.Check(&error)) throw InputError("", 0, "geometry tracker options", error);

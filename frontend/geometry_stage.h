@@ -81,6 +81,9 @@ struct GeometryStageOptions {
   int lost_min_cameras = 2;
   // Images of a region around the target only (above); false: the whole frames (the reference).
   bool roi = true;
+  // Iterations of the window solve per pyramid level (GeometryTrackerOptions::max_iterations;
+  // the coarse levels use at most 4 of them).
+  int max_iterations = 10;
   // The region's allowance for a motion off the constant-velocity prediction, px (level 0),
   // besides the coarsest level's patch reach; at least half the predicted image motion is added.
   double roi_slack_px = 40.0;

@@ -141,6 +141,30 @@ TEST(GeometryStageTest, FactoryErrors) {
   o = GeometryStageOptions{};
   o.solver = "magic";
   EXPECT_THROW(MakeGeometryStage(rig, o), InputError);
+  // The loss tests' and the region's options name themselves.
+  const auto names = [&](GeometryStageOptions bad, const std::string& field) {
+    std::string error;
+    EXPECT_FALSE(bad.Check(&error)) << field;
+    EXPECT_NE(error.find(field), std::string::npos) << error;
+  };
+  o = GeometryStageOptions{};
+  o.lost_max_sigma_m = 0.0;
+  names(o, "lost_max_sigma_m");
+  o = GeometryStageOptions{};
+  o.lost_max_sigma0 = -1.0;
+  names(o, "lost_max_sigma0");
+  o = GeometryStageOptions{};
+  o.lost_max_rms = 0.0;
+  names(o, "lost_max_rms");
+  o = GeometryStageOptions{};
+  o.lost_min_cameras = 0;
+  names(o, "lost_min_cameras");
+  o = GeometryStageOptions{};
+  o.roi_slack_px = -1.0;
+  names(o, "roi_slack_px");
+  o = GeometryStageOptions{};
+  o.max_iterations = 0;
+  EXPECT_THROW(MakeGeometryStage(rig, o), InputError);
   o = GeometryStageOptions{};
   if (HaveGeometryTracker()) {
     EXPECT_NE(MakeGeometryStage(rig, o), nullptr);
