@@ -396,6 +396,11 @@ int TrackMain() {
   }
   report << FormatTrackReport(records, has_truth ? &truth : nullptr, tracker.timer(), wall_s)
          << FormatCameraHealth(SummarizeCameraHealth(records));
+  if (topt.motion_stage) {
+    const MotionStage& m = *topt.motion_stage;
+    report << "geometry stage: asked in " << m.attempted() << " frame sets, started the cameras in "
+           << m.predicted() << ", said lost in " << m.lost() << "\n";
+  }
   if (gige != nullptr) {
     // Issue 5 "zero frame sets dropped by processing": a set of the served schedule the
     // tracker was not ready for (the source's queue of sets full, or without a queue, the set

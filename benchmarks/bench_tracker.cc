@@ -35,7 +35,8 @@
 //
 // The frame sets are replayed forth and back (0..N-1, N-2..1, ...) so that the motion stays
 // continuous (reversing at the ends), with the set's time 100 ms per set, always increasing (the
-// geometry stage's constant-velocity prior needs a forward clock; the other modes do not use it). Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
+// geometry stage's constant-velocity prior needs a forward clock; the other modes do not use
+// it). Counters: frame_sets_per_s; the tracker's own latency (frame set in -> record out)
 // median and p99; output_ms, the median time to format the record's CSV and JSON lines; the
 // per-stage medians from the tracker's StageTimer (camera stages per camera
 // and frame, the rest per frame set); tracking_share (camera frames processed in tracking mode),
@@ -260,6 +261,7 @@ void RunTracker(benchmark::State& state, Mode mode) {
     g.roi = mode == Mode::kTrackingGeometry;
     // The benchmark's argument, when given: the window solve's iterations per level.
     if (state.range(0) > 0) g.max_iterations = static_cast<int>(state.range(0));
+    g.key_frame = state.range(1) != 0;
     motion = MakeGeometryStage(w.rig, g);
     topt.motion_stage = motion;
   }
@@ -438,18 +440,23 @@ BENCHMARK(BM_TrackerDetectionFullFrame)->Unit(benchmark::kMillisecond)->MinTime(
 BENCHMARK(BM_TrackerTrackingWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerTrackingAllAngles)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_TrackerDetectionWholeImages)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
-// Argument: the window solve's iterations per level (GeometryStageOptions::max_iterations; 10
-// is the default, 3 a cheaper prediction that the cameras' LK then refines).
+// Arguments: the window solve's iterations per level (GeometryStageOptions::max_iterations; 10
+// is the default, 3 a cheaper prediction that the cameras' LK then refines) and key_frame (0,
+// the stage's default: consecutive pairs only; 1: residuals against a key frame too, about
+// twice the residuals).
+// A fixed 250 frame sets (about four periods of the replay), so that rmse_2cycles_mm always
+// covers the same frames as BM_TrackerTracking's at any rate.
 BENCHMARK(BM_TrackerTrackingGeometry)
-    ->Arg(10)
-    ->Arg(3)
+    ->Args({10, 0})
+    ->Args({10, 1})
+    ->Args({3, 0})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(3.0)
+    ->Iterations(250)
     ->UseRealTime();
 BENCHMARK(BM_TrackerTrackingGeometryWholeFrame)
-    ->Arg(10)
+    ->Args({10, 0})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(3.0)
+    ->Iterations(250)
     ->UseRealTime();
 
 }  // namespace

@@ -409,6 +409,7 @@ std::shared_ptr<MotionStage> MakeGeometryStage(const Rig& rig, const GeometrySta
   GeometryTrackerOptions g;
   g.window = options.window;
   g.max_iterations = options.max_iterations;
+  g.key_frame = options.key_frame;
   g.solver = options.solver == "less" ? GeometryTrackerOptions::Solver::kLess
                                       : GeometryTrackerOptions::Solver::kCeres;
   if (!g.Check(&error)) throw InputError("", 0, "geometry tracker options", error);

@@ -84,6 +84,13 @@ struct GeometryStageOptions {
   // Iterations of the window solve per pyramid level (GeometryTrackerOptions::max_iterations;
   // the coarse levels use at most 4 of them).
   int max_iterations = 10;
+  // Residuals against a key frame too (GeometryTrackerOptions::key_frame). Off for the stage:
+  // the refinement's fixes re-anchor it (restart_m) where the key frame would stop the drift of
+  // a long free-running track, and without them the window has about half the residuals. In
+  // bench_tracker (250 sets, load ~10, benchmarks/README.md, Session 6: geo6) off gave the same
+  // fixes (RMSE 0.2487 mm either way), a joint start in 70.8 % of the sets against 69.2 %, and the
+  // solve 3.4 / 5.1 ms median / p99 against 6.9 / 35 ms.
+  bool key_frame = false;
   // The region's allowance for a motion off the constant-velocity prediction, px (level 0),
   // besides the coarsest level's patch reach; at least half the predicted image motion is added.
   double roi_slack_px = 40.0;
