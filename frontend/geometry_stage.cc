@@ -231,7 +231,7 @@ class GeometryStage : public MotionStage {
     }
     times_.emplace_back("geometry images", MsSince(t0));
     const Clock::time_point t1 = Clock::now();
-    step_ = tracker_.Track(frame, set.t_ns);
+    step_ = tracker_.TrackPyramids(frame, set.t_ns);
     times_.emplace_back("geometry solve", MsSince(t1));
     std::string why = step_->why;
     const bool lost = !step_->ok || Lost(*step_, frame, &why);
@@ -272,7 +272,7 @@ class GeometryStage : public MotionStage {
     if (!agrees) {
       const Clock::time_point t0 = Clock::now();
       const PhotometricFrame frame = options_.roi ? RoiFrame(set, {*fix}) : WholeFrame(set);
-      tracker_.Start(frame, *fix, set.t_ns);
+      tracker_.StartPyramids(frame, *fix, set.t_ns);
       times_.emplace_back("geometry restart", MsSince(t0));
       active_ = true;
       last_X_ = *fix;

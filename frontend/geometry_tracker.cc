@@ -110,10 +110,10 @@ PhotometricFrame GeometryTracker::Pyramids(const std::vector<cv::Mat>& grey) con
 void GeometryTracker::Start(const std::vector<cv::Mat>& grey,
                             const Eigen::Vector3d& X,
                             int64_t t_ns) {
-  Start(Pyramids(grey), X, t_ns);
+  StartPyramids(Pyramids(grey), X, t_ns);
 }
 
-void GeometryTracker::Start(const PhotometricFrame& frame, const Eigen::Vector3d& X,
+void GeometryTracker::StartPyramids(const PhotometricFrame& frame, const Eigen::Vector3d& X,
                             int64_t t_ns) {
   if (window_ != nullptr) {
     window_->Start(frame, X, t_ns);
@@ -144,10 +144,10 @@ GeometryStep GeometryTracker::Track(const std::vector<cv::Mat>& grey, int64_t t_
     step.why = "not started";
     return step;
   }
-  return Track(Pyramids(grey), t_ns);
+  return TrackPyramids(Pyramids(grey), t_ns);
 }
 
-GeometryStep GeometryTracker::Track(const PhotometricFrame& frame, int64_t t_ns) {
+GeometryStep GeometryTracker::TrackPyramids(const PhotometricFrame& frame, int64_t t_ns) {
   GeometryStep step;
   if (!started_) {
     step.why = "not started";

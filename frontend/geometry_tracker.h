@@ -80,8 +80,9 @@ class GeometryTracker {
   // The same from pyramids the caller made (null: camera missing this frame), e.g. of a region
   // around the target only (frontend/geometry_stage.cc): level 0 must be the whole frame's size
   // in the camera's pixel coordinates.
-  void Start(const PhotometricFrame& frame, const Eigen::Vector3d& X, int64_t t_ns);
-  GeometryStep Track(const PhotometricFrame& frame, int64_t t_ns);
+  // (Named apart from Start/Track: a braced list of images would be ambiguous.)
+  void StartPyramids(const PhotometricFrame& frame, const Eigen::Vector3d& X, int64_t t_ns);
+  GeometryStep TrackPyramids(const PhotometricFrame& frame, int64_t t_ns);
   bool started() const { return started_; }
   const GeometryTrackerOptions& options() const { return options_; }
 
