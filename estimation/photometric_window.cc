@@ -13,6 +13,7 @@
 
 #include "estimation/errors.h"
 #include "estimation/photometric_motion.h"
+#include "estimation/photometric_sampling.h"
 
 namespace collinear {
 
@@ -122,13 +123,12 @@ class PairCost : public ceres::CostFunction {
       : camera_(camera),
         prev_(prev),
         next_(next),
-        prev_sampler_(*prev),
-        next_sampler_(*next),
         offsets_m_(std::move(offsets_m)),
         planes_(std::move(planes)),
         pixels_(pixels),
         scale_(scale),
         half_px_(half_px),
+        patch_half_px_(static_cast<int>(half_px)),
         robust_(robust),
         affine_(affine) {
     set_num_residuals(static_cast<int>(offsets_m_.size() * pixels_->size()));
@@ -160,6 +160,7 @@ class PairCost : public ceres::CostFunction {
     bool ok = false;     // every patch projects and lies inside the image
     std::array<double, 3> x{};
     std::vector<double> f;
+    std::vector<double> g_c, g_r;  // the image gradient, grey levels per level pixel
     std::vector<Eigen::RowVector3d> d;
   };
 
@@ -175,10 +176,11 @@ class PairCost : public ceres::CostFunction {
     for (int k = 0; k < 3; ++k) side.x[k] = x[k];
     const size_t np = pixels_->size();
     side.f.resize(offsets_m_.size() * np);
+    side.g_c.resize(offsets_m_.size() * np);
+    side.g_r.resize(offsets_m_.size() * np);
     side.d.resize(offsets_m_.size() * np);
     const Eigen::Map<const Eigen::Vector3d> xm(x);
     const PhotometricImage& image = later ? *next_ : *prev_;
-    const PhotometricSampler& sampler = later ? next_sampler_ : prev_sampler_;
     for (size_t j = 0; j < offsets_m_.size(); ++j) {
       PatchWarp w;
       if (later) {
@@ -192,14 +194,13 @@ class PairCost : public ceres::CostFunction {
       const double c0 = w.centre.c * scale_, r0 = w.centre.r * scale_;
       if (!image.Contains(c0, r0, w.Extent(half_px_))) return side;
       const Eigen::Matrix<double, 2, 3> jc = w.d_centre * scale_;
+      SamplePatch(image, c0, r0, w.a, patch_half_px_, &side.f[j * np], &side.g_c[j * np],
+                  &side.g_r[j * np]);
       for (size_t i = 0; i < np; ++i) {
         const Eigen::Vector2d& o = (*pixels_)[i];
-        const Eigen::Vector2d q = w.a * o;
-        double g_c, g_r;
         const size_t row = j * np + i;
-        sampler.ValueAndGradient(c0 + q.x(), r0 + q.y(), &side.f[row], &g_c, &g_r);
         const Eigen::Matrix<double, 2, 3> jo = jc + o.x() * w.d_a[0] + o.y() * w.d_a[1];
-        side.d[row] = g_c * jo.row(0) + g_r * jo.row(1);
+        side.d[row] = side.g_c[row] * jo.row(0) + side.g_r[row] * jo.row(1);
       }
     }
     side.ok = true;
@@ -247,11 +248,11 @@ class PairCost : public ceres::CostFunction {
   const Camera* camera_;
   const PhotometricImage* prev_;
   const PhotometricImage* next_;
-  PhotometricSampler prev_sampler_, next_sampler_;
   std::vector<Eigen::Vector3d> offsets_m_;
   std::vector<PatchPlane> planes_;  // per target patch, from the earlier frame's position
   const std::vector<Eigen::Vector2d>* pixels_;
   double scale_, half_px_;
+  int patch_half_px_;  // pixels_ is PatchOffsets(patch_half_px_) (SamplePatch's order)
   RobustPixel robust_;
   bool affine_;
   mutable Side prev_cache_, next_cache_;

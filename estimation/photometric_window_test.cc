@@ -14,6 +14,7 @@
 
 #include "estimation/errors.h"
 #include "estimation/photometric_motion.h"
+#include "estimation/photometric_sampling.h"
 #include "estimation/rig_io.h"
 #include "tests/test_support.h"
 
@@ -104,6 +105,45 @@ TEST(PhotometricSamplerTest, FastBicubicEqualsCeresInterpolatorInsideAndAtTheBor
     if (c >= 1 && r >= 1 && c < im.cols - 3 && r < im.rows - 3) ++interior;
   }
   EXPECT_GT(interior, 3000);  // the fast path was exercised
+}
+
+// SamplePatch (the solvers' patch sampler: separable for a square patch, per pixel for a warped
+// one, SIMD clones) against the per-sample PhotometricSampler, inside and across the border.
+TEST(PhotometricSamplerTest, PatchSamplerEqualsThePerSampleSplineSquareWarpedAndAtTheBorder) {
+  const PhotometricPyramid p = Texture(120, 160, 0.3, -0.2);
+  const PhotometricImage& im = p.levels[0];
+  const PhotometricSampler sampler(im);
+  Eigen::Matrix2d warped;
+  warped << 1.031, -0.017, 0.022, 0.968;
+  const int half = 7, n = 2 * half + 1;
+  std::vector<double> f(n * n), fc(n * n), fr(n * n);
+  double worst = 0.0;
+  int checked = 0;
+  // Centres inside (fractions 0, 0.5, just below 1), then where the support crosses the border.
+  const double centres[][2] = {{80.0, 60.0},   {80.5, 60.25}, {80.9999999, 59.0000001},
+                               {40.37, 90.81}, {3.2, 60.4},   {156.5, 2.5},
+                               {-1.5, 118.7}};
+  for (const auto& centre : centres) {
+    for (const Eigen::Matrix2d& a : {Eigen::Matrix2d(Eigen::Matrix2d::Identity()), warped}) {
+      SamplePatch(im, centre[0], centre[1], a, half, f.data(), fc.data(), fr.data());
+      size_t k = 0;
+      for (int dr = -half; dr <= half; ++dr) {
+        for (int dc = -half; dc <= half; ++dc, ++k) {
+          const Eigen::Vector2d q = a * Eigen::Vector2d(dc, dr);
+          double g, gc, gr;
+          sampler.ValueAndGradient(centre[0] + q.x(), centre[1] + q.y(), &g, &gc, &gr);
+          const double scale = 1.0 + std::abs(g) + std::abs(gc) + std::abs(gr);
+          worst = std::max({worst, std::abs(f[k] - g) / scale, std::abs(fc[k] - gc) / scale,
+                            std::abs(fr[k] - gr) / scale});
+          ++checked;
+        }
+      }
+    }
+  }
+  std::printf("patch sampler vs per-sample spline: worst relative difference %.2e over %d samples\n",
+              worst, checked);
+  EXPECT_EQ(checked, 7 * 2 * n * n);
+  EXPECT_LT(worst, 1e-12);
 }
 
 TEST(PhotometricProjectionTest, HeavyDistortionMovesThePixelFar) {
