@@ -356,6 +356,9 @@ class MarginalPriorCost : public ceres::CostFunction {
 };
 
 // A factor with its parameter blocks, for the problem and for the marginalisation.
+// (blocks is set by move-assigning a new vector, not from a braced list: GCC 12 warns -Wnonnull
+// inside std::vector::_M_assign_aux for a list assigned to the empty vector, on its branch that
+// copies into existing elements, which an empty vector never takes: a false positive.)
 struct Factor {
   std::unique_ptr<ceres::CostFunction> cost;
   std::vector<double*> blocks;
@@ -431,7 +434,7 @@ struct Builder {
         std::unique_ptr<PairCost> cost = Pair(c, *frames[k - 1], next, level);
         if (cost == nullptr) continue;
         Factor f;
-        f.blocks = {frames[k - 1]->position.data(), next.position.data()};
+        f.blocks = std::vector<double*>{frames[k - 1]->position.data(), next.position.data()};
         if (options.affine_brightness) f.blocks.push_back(next.brightness[c].data());
         f.cost = std::move(cost);
         f.camera = c;
@@ -459,7 +462,7 @@ struct Builder {
         std::unique_ptr<PairCost> cost = Pair(c, key, next, level);
         if (cost == nullptr) continue;
         Factor f;
-        f.blocks = {key.position.data(), next.position.data()};
+        f.blocks = std::vector<double*>{key.position.data(), next.position.data()};
         if (options.affine_brightness) f.blocks.push_back(next.key_brightness[c].data());
         f.cost = std::move(cost);
         f.camera = c;
@@ -478,8 +481,8 @@ struct Builder {
       if (!(dt1 > 0.0) || !(dt2 > 0.0)) continue;
       Factor f;
       f.cost = std::make_unique<ConstantVelocityCost>(dt1, dt2, options.accel_sigma_m_per_s2);
-      f.blocks = {frames[k - 2]->position.data(), frames[k - 1]->position.data(),
-                  frames[k]->position.data()};
+      f.blocks = std::vector<double*>{frames[k - 2]->position.data(),
+                                      frames[k - 1]->position.data(), frames[k]->position.data()};
       out->push_back(std::move(f));
     }
   }
