@@ -20,14 +20,18 @@
 #include "estimation/rig_io.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "tests/book_pair_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
 namespace {
 
-// Table 4.4's last book position and the direction of its motion (frontend/trajectory.cc).
-const Eigen::Vector3d kEnd(146.726187, 246.223044, 351.503914);
-const Eigen::Vector3d kCover = Eigen::Vector3d(1.0, -0.12, 0.05).normalized();
+// The book pair (tests/book_pair_fixtures.h): Table 4.4's last book position, its cover
+// direction, the start of the test motion and a 5 mm motion, a point on the cover, a render.
+const Eigen::Vector3d& kCover = testing::kBookCover;
+const Eigen::Vector3d& kStart = testing::kBookStart;
+const Eigen::Vector3d& kMotion = testing::kBookMotion;
+using testing::CoverPoint;
 
 RenderOptions Clean() {
   RenderOptions o;
@@ -56,13 +60,7 @@ Rig HeavyDistortionRig() {
 }
 
 std::vector<cv::Mat> Render(Renderer& renderer, const Eigen::Vector3d& marker, int64_t index) {
-  SceneState state;
-  state.t_s = 0.1 * index;
-  state.target.position = marker;
-  state.target.direction = kCover;
-  std::vector<cv::Mat> images;
-  renderer.Render(state, index, &images);
-  return images;
+  return testing::RenderBook(renderer, marker, index);
 }
 
 double ErrorPx(const Rig& rig, const Eigen::Vector3d& truth, const Eigen::Vector3d& est) {
@@ -97,18 +95,6 @@ Scenes& Shared() {
   return *s;
 }
 
-const Eigen::Vector3d kStart = kEnd - 0.1 * Eigen::Vector3d(0.15, -0.8, 0.55).normalized();
-// The tracked point: on the textured cover, 6 cm from the marker centre (the pose's position),
-// clear of the marker, whose sharp quadrant edges the renderer antialiases with 4 x 4 samples
-// (coverage steps of 1/16, several grey levels: no image model matches that to 0.01 px).
-Eigen::Vector3d CoverPoint(const Eigen::Vector3d& marker) {
-  TargetPose pose;
-  pose.position = marker;
-  pose.direction = kCover;
-  return marker + 0.06 * TargetFrame(pose).col(0) - 0.0005 * kCover;
-}
-// About 5 mm: 2.5 to 3.5 px in every camera, beyond the patch's linear range at level 0.
-const Eigen::Vector3d kMotion(0.0012, -0.0042, 0.0029);
 // Rendered images do not reach the 0.01 px of the issue: on clean renders both solvers agree with
 // each other to ~0.003 px and sit 0.03 px (pair), 0.06 px (CAM5 missing), 0.05 px (heavy
 // distortion) from the truth, with a photometric rms of 0.45 grey levels that no motion removes:
@@ -127,7 +113,10 @@ constexpr double kRenderedTolerancePx = 0.08;
 // the pixel box convolved with a Gaussian PSF) the pair is consistent. Measured on this pair
 // with the exact-edge PSF cells (psf_exact_edges, the default since s5-blur5), LESS / Ceres:
 // float images 0.0033 / 0.0048 px-equivalent (0.011 / 0.031 mm), 8-bit 0.0078 / 0.0127 px
-// (photometric rms 0.01-0.03 DN float, 0.30-0.34 DN 8-bit). With the session-4 point-sampled
+// (photometric rms 0.01-0.03 DN float, 0.30-0.34 DN 8-bit); the Ceres window without its affine
+// brightness (a, b) 0.0033 / 0.0078 px, LESS's numbers: the brightness unknowns are what cost
+// the Ceres form here (not the loss, the key residual or the iteration count: measured, session 6
+// win6). With the session-4 point-sampled
 // PSF cells: sigma 0.7 px 0.015 / 0.018 px, 1.0 px 0.008 / 0.011 px, 1.5 px 0.003 / 0.005 px
 // (float), 8-bit 0.0073 / 0.0064 px. Float output removes the 8-bit quantisation, which is then
 // the floor (printed below, and bounded so that a regression shows).
@@ -151,17 +140,30 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
   }
   const Eigen::Vector3d x0 = CoverPoint(kStart), x1 = CoverPoint(kStart + kMotion);
   std::printf("motion %.2f px-equivalent\n", ErrorPx(stereo, x0, x1));
-  for (auto solver : {GeometryTrackerOptions::Solver::kLess, GeometryTrackerOptions::Solver::kCeres}) {
+  // LESS, the Ceres window with its default affine brightness, and without it.
+  struct Form {
+    GeometryTrackerOptions::Solver solver;
+    bool brightness;
+    const char* name;
+  };
+  const Form forms[] = {{GeometryTrackerOptions::Solver::kLess, false, "less"},
+                        {GeometryTrackerOptions::Solver::kCeres, true, "ceres"},
+                        {GeometryTrackerOptions::Solver::kCeres, false, "ceres without brightness"}};
+  double px8[3];
+  for (int fi = 0; fi < 3; ++fi) {
+    const auto solver = forms[fi].solver;
     double px[2];
     for (int eight = 0; eight < 2; ++eight) {
-      GeometryTracker tracker(stereo, Options(solver));
+      GeometryTrackerOptions options = Options(solver);
+      options.affine_brightness = forms[fi].brightness;
+      GeometryTracker tracker(stereo, options);
       tracker.Start(eight ? a8 : a, x0, 0);
       const GeometryStep step = tracker.Track(eight ? b8 : b, 100000000);
-      ASSERT_TRUE(step.ok) << GeometrySolverName(solver) << ": " << step.why;
+      ASSERT_TRUE(step.ok) << forms[fi].name << ": " << step.why;
       px[eight] = ErrorPx(stereo, x1, step.X);
       std::printf("%s, PSF sigma %.1f px, %s images: error %.4f px-equivalent (%.4f mm), rms %.3f "
                   "%.3f grey levels\n",
-                  GeometrySolverName(solver), kLensBlurSigmaPx, eight ? "8-bit" : "float", px[eight],
+                  forms[fi].name, kLensBlurSigmaPx, eight ? "8-bit" : "float", px[eight],
                   1e3 * (step.X - x1).norm(), step.photometric_rms[0], step.photometric_rms[1]);
       if (!eight) {
         for (int c = 0; c < 2; ++c) {
@@ -169,14 +171,22 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
           PixelPoint truth;
           ASSERT_EQ(stereo.cameras[c].ProjectToPixel(x1, &truth), ProjectionStatus::kOk);
           EXPECT_LT(std::hypot(step.pixels[c]->c - truth.c, step.pixels[c]->r - truth.r), 0.01)
-              << GeometrySolverName(solver) << " camera " << c;
+              << forms[fi].name << " camera " << c;
         }
       }
     }
-    EXPECT_LT(px[0], 0.01) << GeometrySolverName(solver);
-    // 8-bit rounding of these low-contrast images (the cover at ~60 DN): the quantisation floor.
-    EXPECT_LT(px[1], 0.03) << GeometrySolverName(solver);
+    EXPECT_LT(px[0], 0.01) << forms[fi].name;
+    px8[fi] = px[1];
   }
+  // 8-bit: LESS 0.0078, Ceres without brightness the same 0.0078 (it solves LESS's problem), Ceres
+  // with the affine brightness 0.0127: on this nearly linear low-contrast patch the offset b
+  // absorbs most of a shift along the gradient. Over more pairs the 8-bit rounding floors every
+  // form near 0.02 px (geometry_tracker_long_test: 0.022 / 0.032 / 0.022 px rms over 4 pairs);
+  // this pair is a favourable one.
+  EXPECT_LT(px8[0], 0.01);
+  EXPECT_LT(px8[2], 0.01);
+  EXPECT_NEAR(px8[2], px8[0], 1e-3);
+  EXPECT_LT(px8[1], 0.015);
   // The marker's saddle (190 DN of contrast) in the same renders: moved in the cover plane so
   // that its image in CAM4 moves by exactly one pixel along c, the new render is the old one
   // shifted by one pixel (no interpolation involved): measured 0.018 DN rms over the 15 x 15
