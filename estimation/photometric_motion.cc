@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "estimation/errors.h"
+#include "estimation/photometric_sampling.h"
 
 namespace collinear {
 
@@ -196,15 +197,19 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
       MakePatchPlane(rig.cameras[v.camera], point, options.surface_normal, half / scale,
                      options.warp, &l.plane);  // a plane seen edge-on falls back to translation
       l.next = &v.next->levels[level];
-      const PhotometricSampler sampler(prev);
-      l.reference.reserve(offsets.size());
-      for (const Eigen::Vector2d& o : offsets) l.reference.push_back(sampler.Value(c0 + o.x(), r0 + o.y()));
+      // The reference patch: the square grid around p0 (SamplePatch, PatchOffsets' order).
+      std::vector<double> fc(offsets.size()), fr(offsets.size());
+      l.reference.resize(offsets.size());
+      SamplePatch(prev, c0, r0, Eigen::Matrix2d::Identity(), options.patch_half_px,
+                  l.reference.data(), fc.data(), fr.data());
       lv.push_back(std::move(l));
     }
     if (lv.empty()) {
       result.why = "no camera sees the point with a full patch in the previous image";
       return result;
     }
+    // The next image's patch samples (SamplePatch, PatchOffsets' order): value and gradient.
+    std::vector<double> f_next(offsets.size()), fc_next(offsets.size()), fr_next(offsets.size());
     for (int it = 0; it < options.max_iterations; ++it) {
       const Eigen::Vector3d moved = point + result.motion_m;
       Eigen::Matrix3d n = Eigen::Matrix3d::Zero();
@@ -226,12 +231,11 @@ PhotometricLessResult SolvePhotometricMotionLess(const Rig& rig,
         if (!l.next->Contains(c1, r1, w.Extent(half))) continue;
         l.active = true;
         jac[k] = w.d_centre * scale;
-        const PhotometricSampler sampler(*l.next);
+        SamplePatch(*l.next, c1, r1, w.a, options.patch_half_px, f_next.data(), fc_next.data(),
+                    fr_next.data());
         for (size_t i = 0; i < offsets.size(); ++i) {
-          const Eigen::Vector2d q = w.a * offsets[i];
-          double f, fc, fr;
-          sampler.ValueAndGradient(c1 + q.x(), r1 + q.y(), &f, &fc, &fr);
-          const double e = f - l.reference[i];
+          const double fc = fc_next[i], fr = fr_next[i];
+          const double e = f_next[i] - l.reference[i];
           // Eq. 4.26: one row per pixel, gradient times the Jacobian of the warped position
           // (the projection Jacobian, plus the change of the affine map for kAffine).
           const Eigen::Matrix<double, 2, 3> d =
