@@ -23,9 +23,13 @@ inline double Sum(const V4& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
 // The Catmull-Rom weights of the samples at -1, 0, 1, 2 for 0 <= x < 1 (PhotometricSampler's
 // spline, ceres::CubicHermiteSpline's coefficients) as polynomials in x, lowest power first:
 // kW[i] holds the x^i coefficients of the four weights, kDw those of their derivatives.
-constexpr V4 kW[4] = {{0.0, 1.0, 0.0, 0.0}, {-0.5, 0.0, 0.5, 0.0}, {1.0, -2.5, 2.0, -0.5}, {-0.5, 1.5, -1.5, 0.5}};
-constexpr V4 kDw[4] = {{-0.5, 0.0, 0.5, 0.0}, {2.0, -5.0, 4.0, -1.0}, {-1.5, 4.5, -4.5, 1.5}, {0.0, 0.0, 0.0, 0.0}};
-inline void Poly(const V4* k, double x, V4* out) { *out = k[0] + x * (k[1] + x * (k[2] + x * k[3])); }
+constexpr V4 kW[4] = {
+    {0.0, 1.0, 0.0, 0.0}, {-0.5, 0.0, 0.5, 0.0}, {1.0, -2.5, 2.0, -0.5}, {-0.5, 1.5, -1.5, 0.5}};
+constexpr V4 kDw[4] = {
+    {-0.5, 0.0, 0.5, 0.0}, {2.0, -5.0, 4.0, -1.0}, {-1.5, 4.5, -4.5, 1.5}, {0.0, 0.0, 0.0, 0.0}};
+inline void Poly(const V4* k, double x, V4* out) {
+  *out = k[0] + x * (k[1] + x * (k[2] + x * k[3]));
+}
 
 }  // namespace
 
@@ -46,19 +50,20 @@ void SamplePatch(const PhotometricImage& image,
   const float* data = image.data.data();
   const double flc = std::floor(c0), flr = std::floor(r0);
   const bool square = a(0, 0) == 1.0 && a(0, 1) == 0.0 && a(1, 0) == 0.0 && a(1, 1) == 1.0;
-  if (square && flc - half_px - 1 >= 0.0 && flr - half_px - 1 >= 0.0 &&
-      flc + half_px + 2 < cols && flr + half_px + 2 < rows) {
+  if (square && flc - half_px - 1 >= 0.0 && flr - half_px - 1 >= 0.0 && flc + half_px + 2 < cols &&
+      flr + half_px + 2 < rows) {
     // One fractional position: the spline along c on the n + 3 support rows, then along r.
     V4 wr, dwr, wc, dwc;
     Poly(kW, r0 - flr, &wr);
     Poly(kDw, r0 - flr, &dwr);
     Poly(kW, c0 - flc, &wc);
     Poly(kDw, c0 - flc, &dwc);
-    const int row0 = static_cast<int>(flr) - half_px - 1, col0 = static_cast<int>(flc) - half_px - 1;
+    const int row0 = static_cast<int>(flr) - half_px - 1,
+              col0 = static_cast<int>(flc) - half_px - 1;
     thread_local std::vector<double> scratch;
     scratch.resize(2 * static_cast<size_t>(n + 3) * n);
-    double* h = scratch.data();                          // (n + 3) x n: along c
-    double* hc = h + static_cast<size_t>(n + 3) * n;     // its derivative
+    double* h = scratch.data();                       // (n + 3) x n: along c
+    double* hc = h + static_cast<size_t>(n + 3) * n;  // its derivative
     for (int i = 0; i < n + 3; ++i) {
       const float* p = data + static_cast<ptrdiff_t>(row0 + i) * cols + col0;
       double* hi = h + static_cast<size_t>(i) * n;
@@ -77,8 +82,10 @@ void SamplePatch(const PhotometricImage& image,
       double* fri = dfdr + static_cast<size_t>(i) * n;
       for (int j = 0; j < n; ++j) {
         fi[j] = wr[0] * h0[j] + wr[1] * h0[j + n] + wr[2] * h0[j + 2 * n] + wr[3] * h0[j + 3 * n];
-        fri[j] = dwr[0] * h0[j] + dwr[1] * h0[j + n] + dwr[2] * h0[j + 2 * n] + dwr[3] * h0[j + 3 * n];
-        fci[j] = wr[0] * hc0[j] + wr[1] * hc0[j + n] + wr[2] * hc0[j + 2 * n] + wr[3] * hc0[j + 3 * n];
+        fri[j] =
+            dwr[0] * h0[j] + dwr[1] * h0[j + n] + dwr[2] * h0[j + 2 * n] + dwr[3] * h0[j + 3 * n];
+        fci[j] =
+            wr[0] * hc0[j] + wr[1] * hc0[j + n] + wr[2] * hc0[j + 2 * n] + wr[3] * hc0[j + 3 * n];
       }
     }
     return;
@@ -100,7 +107,8 @@ void SamplePatch(const PhotometricImage& image,
       Poly(kDw, r - fr, &dwr);
       Poly(kW, c - fc, &wc);
       Poly(kDw, c - fc, &dwc);
-      const float* p = data + (static_cast<ptrdiff_t>(fr) - 1) * cols + (static_cast<ptrdiff_t>(fc) - 1);
+      const float* p =
+          data + (static_cast<ptrdiff_t>(fr) - 1) * cols + (static_cast<ptrdiff_t>(fc) - 1);
       Load(p, &p0);
       Load(p + cols, &p1);
       Load(p + 2 * cols, &p2);

@@ -6,8 +6,8 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -140,8 +140,9 @@ TEST(PhotometricSamplerTest, PatchSamplerEqualsThePerSampleSplineSquareWarpedAnd
       }
     }
   }
-  std::printf("patch sampler vs per-sample spline: worst relative difference %.2e over %d samples\n",
-              worst, checked);
+  std::printf(
+      "patch sampler vs per-sample spline: worst relative difference %.2e over %d samples\n", worst,
+      checked);
   EXPECT_EQ(checked, 7 * 2 * n * n);
   EXPECT_LT(worst, 1e-12);
 }

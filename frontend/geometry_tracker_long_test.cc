@@ -15,11 +15,11 @@
 // On this low-contrast cover (~60 DN, texture gradients of ~1 DN/px) a 15 x 15 patch is nearly
 // linear in intensity, so the offset b absorbs most of a shift along the gradient and the motion
 // rests on the texture's curvature. The 8-bit rounding (0.29 DN rms) then floors every solver at
-// ~0.02 px over these pairs: the one pair of the unit test (0.0078 / 0.0127 px) is a favourable one.
-// The dithered images (white noise of 0.41 DN rms in all: dither plus rounding) sit at 0.05-0.06
-// px, what white noise of the rounding's 0.29 DN would scale to ~0.036 px: the plain rounding's
-// 0.022-0.032 px is the noise floor of 8-bit grey levels on this texture, not an interpolation
-// artefact of quantised intensities.
+// ~0.02 px over these pairs: the one pair of the unit test (0.0078 / 0.0127 px) is a favourable
+// one. The dithered images (white noise of 0.41 DN rms in all: dither plus rounding) sit at
+// 0.05-0.06 px, what white noise of the rounding's 0.29 DN would scale to ~0.036 px: the plain
+// rounding's 0.022-0.032 px is the noise floor of 8-bit grey levels on this texture, not an
+// interpolation artefact of quantised intensities.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -65,8 +65,8 @@ TEST(GeometryTrackerLongTest, EightBitRoundingFloorsTheRenderedPairRecoveryNear0
   const char* kinds[3] = {"float", "8-bit", "dithered 8-bit"};
 
   constexpr int kPairs = 4;
-  double sum2[3][3] = {};       // [solver][kind]
-  double worst_same = 0.0;      // |Ceres without brightness - LESS|, px
+  double sum2[3][3] = {};   // [solver][kind]
+  double worst_same = 0.0;  // |Ceres without brightness - LESS|, px
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> dither(-0.5f, 0.5f);
   for (int p = 0; p < kPairs; ++p) {

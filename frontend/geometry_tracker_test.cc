@@ -146,9 +146,10 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
     bool brightness;
     const char* name;
   };
-  const Form forms[] = {{GeometryTrackerOptions::Solver::kLess, false, "less"},
-                        {GeometryTrackerOptions::Solver::kCeres, true, "ceres"},
-                        {GeometryTrackerOptions::Solver::kCeres, false, "ceres without brightness"}};
+  const Form forms[] = {
+      {GeometryTrackerOptions::Solver::kLess, false, "less"},
+      {GeometryTrackerOptions::Solver::kCeres, true, "ceres"},
+      {GeometryTrackerOptions::Solver::kCeres, false, "ceres without brightness"}};
   double px8[3];
   for (int fi = 0; fi < 3; ++fi) {
     const auto solver = forms[fi].solver;
@@ -161,10 +162,11 @@ TEST(GeometryTrackerTest, BothSolversRecoverAKnownMotionTo0_01PxOnLensBlurredRen
       const GeometryStep step = tracker.Track(eight ? b8 : b, 100000000);
       ASSERT_TRUE(step.ok) << forms[fi].name << ": " << step.why;
       px[eight] = ErrorPx(stereo, x1, step.X);
-      std::printf("%s, PSF sigma %.1f px, %s images: error %.4f px-equivalent (%.4f mm), rms %.3f "
-                  "%.3f grey levels\n",
-                  forms[fi].name, kLensBlurSigmaPx, eight ? "8-bit" : "float", px[eight],
-                  1e3 * (step.X - x1).norm(), step.photometric_rms[0], step.photometric_rms[1]);
+      std::printf(
+          "%s, PSF sigma %.1f px, %s images: error %.4f px-equivalent (%.4f mm), rms %.3f "
+          "%.3f grey levels\n",
+          forms[fi].name, kLensBlurSigmaPx, eight ? "8-bit" : "float", px[eight],
+          1e3 * (step.X - x1).norm(), step.photometric_rms[0], step.photometric_rms[1]);
       if (!eight) {
         for (int c = 0; c < 2; ++c) {
           ASSERT_TRUE(step.pixels[c].has_value());

@@ -5,11 +5,10 @@
 #ifndef COLLINEAR_TESTS_BOOK_PAIR_FIXTURES_H_
 #define COLLINEAR_TESTS_BOOK_PAIR_FIXTURES_H_
 
-#include <cstdint>
-#include <vector>
-
 #include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
@@ -37,7 +36,8 @@ inline Eigen::Vector3d CoverPoint(const Eigen::Vector3d& marker) {
 
 // The rig's images with the marker at `marker` (m), facing kBookCover, frame `index` (t = 0.1 s
 // per index).
-inline std::vector<cv::Mat> RenderBook(Renderer& renderer, const Eigen::Vector3d& marker,
+inline std::vector<cv::Mat> RenderBook(Renderer& renderer,
+                                       const Eigen::Vector3d& marker,
                                        int64_t index) {
   SceneState state;
   state.t_s = 0.1 * index;
