@@ -6,13 +6,14 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <tuple>
 
 #include "estimation/errors.h"
 #include "estimation/photometric_motion.h"
+#include "estimation/photometric_sampling.h"
 
 namespace collinear {
 
@@ -122,13 +123,12 @@ class PairCost : public ceres::CostFunction {
       : camera_(camera),
         prev_(prev),
         next_(next),
-        prev_sampler_(*prev),
-        next_sampler_(*next),
         offsets_m_(std::move(offsets_m)),
         planes_(std::move(planes)),
         pixels_(pixels),
         scale_(scale),
         half_px_(half_px),
+        patch_half_px_(static_cast<int>(half_px)),
         robust_(robust),
         affine_(affine) {
     set_num_residuals(static_cast<int>(offsets_m_.size() * pixels_->size()));
@@ -160,6 +160,7 @@ class PairCost : public ceres::CostFunction {
     bool ok = false;     // every patch projects and lies inside the image
     std::array<double, 3> x{};
     std::vector<double> f;
+    std::vector<double> g_c, g_r;  // the image gradient, grey levels per level pixel
     std::vector<Eigen::RowVector3d> d;
   };
 
@@ -175,10 +176,11 @@ class PairCost : public ceres::CostFunction {
     for (int k = 0; k < 3; ++k) side.x[k] = x[k];
     const size_t np = pixels_->size();
     side.f.resize(offsets_m_.size() * np);
+    side.g_c.resize(offsets_m_.size() * np);
+    side.g_r.resize(offsets_m_.size() * np);
     side.d.resize(offsets_m_.size() * np);
     const Eigen::Map<const Eigen::Vector3d> xm(x);
     const PhotometricImage& image = later ? *next_ : *prev_;
-    const PhotometricSampler& sampler = later ? next_sampler_ : prev_sampler_;
     for (size_t j = 0; j < offsets_m_.size(); ++j) {
       PatchWarp w;
       if (later) {
@@ -192,14 +194,13 @@ class PairCost : public ceres::CostFunction {
       const double c0 = w.centre.c * scale_, r0 = w.centre.r * scale_;
       if (!image.Contains(c0, r0, w.Extent(half_px_))) return side;
       const Eigen::Matrix<double, 2, 3> jc = w.d_centre * scale_;
+      SamplePatch(image, c0, r0, w.a, patch_half_px_, &side.f[j * np], &side.g_c[j * np],
+                  &side.g_r[j * np]);
       for (size_t i = 0; i < np; ++i) {
         const Eigen::Vector2d& o = (*pixels_)[i];
-        const Eigen::Vector2d q = w.a * o;
-        double g_c, g_r;
         const size_t row = j * np + i;
-        sampler.ValueAndGradient(c0 + q.x(), r0 + q.y(), &side.f[row], &g_c, &g_r);
         const Eigen::Matrix<double, 2, 3> jo = jc + o.x() * w.d_a[0] + o.y() * w.d_a[1];
-        side.d[row] = g_c * jo.row(0) + g_r * jo.row(1);
+        side.d[row] = side.g_c[row] * jo.row(0) + side.g_r[row] * jo.row(1);
       }
     }
     side.ok = true;
@@ -247,11 +248,11 @@ class PairCost : public ceres::CostFunction {
   const Camera* camera_;
   const PhotometricImage* prev_;
   const PhotometricImage* next_;
-  PhotometricSampler prev_sampler_, next_sampler_;
   std::vector<Eigen::Vector3d> offsets_m_;
   std::vector<PatchPlane> planes_;  // per target patch, from the earlier frame's position
   const std::vector<Eigen::Vector2d>* pixels_;
   double scale_, half_px_;
+  int patch_half_px_;  // pixels_ is PatchOffsets(patch_half_px_) (SamplePatch's order)
   RobustPixel robust_;
   bool affine_;
   mutable Side prev_cache_, next_cache_;
@@ -355,6 +356,9 @@ class MarginalPriorCost : public ceres::CostFunction {
 };
 
 // A factor with its parameter blocks, for the problem and for the marginalisation.
+// (blocks is set by move-assigning a new vector, not from a braced list: GCC 12 warns -Wnonnull
+// inside std::vector::_M_assign_aux for a list assigned to the empty vector, on its branch that
+// copies into existing elements, which an empty vector never takes: a false positive.)
 struct Factor {
   std::unique_ptr<ceres::CostFunction> cost;
   std::vector<double*> blocks;
@@ -430,7 +434,7 @@ struct Builder {
         std::unique_ptr<PairCost> cost = Pair(c, *frames[k - 1], next, level);
         if (cost == nullptr) continue;
         Factor f;
-        f.blocks = {frames[k - 1]->position.data(), next.position.data()};
+        f.blocks = std::vector<double*>{frames[k - 1]->position.data(), next.position.data()};
         if (options.affine_brightness) f.blocks.push_back(next.brightness[c].data());
         f.cost = std::move(cost);
         f.camera = c;
@@ -458,7 +462,7 @@ struct Builder {
         std::unique_ptr<PairCost> cost = Pair(c, key, next, level);
         if (cost == nullptr) continue;
         Factor f;
-        f.blocks = {key.position.data(), next.position.data()};
+        f.blocks = std::vector<double*>{key.position.data(), next.position.data()};
         if (options.affine_brightness) f.blocks.push_back(next.key_brightness[c].data());
         f.cost = std::move(cost);
         f.camera = c;
@@ -477,8 +481,8 @@ struct Builder {
       if (!(dt1 > 0.0) || !(dt2 > 0.0)) continue;
       Factor f;
       f.cost = std::make_unique<ConstantVelocityCost>(dt1, dt2, options.accel_sigma_m_per_s2);
-      f.blocks = {frames[k - 2]->position.data(), frames[k - 1]->position.data(),
-                  frames[k]->position.data()};
+      f.blocks = std::vector<double*>{frames[k - 2]->position.data(),
+                                      frames[k - 1]->position.data(), frames[k]->position.data()};
       out->push_back(std::move(f));
     }
   }
