@@ -113,27 +113,20 @@ Eigen::Vector3d FuseRaysWithPrior(std::vector<TrackRay>* rays,
   }
 }
 
+// sqrt(d' S^-1 d): how far apart two estimates are in their combined covariance S
+// (dimensionless); the gates of the recovery, of the drill track and of the template path.
+double MahalanobisDistance(const Eigen::Vector3d& d, const Eigen::Matrix3d& s) {
+  return std::sqrt(d.dot(s.ldlt().solve(d)));
+}
+
 // Recovery of a lost track (issue 5 §3: distractors and occluders). Without a refinement fix
 // (fewer than two cameras' matches agree: the others occluded or on distractors) and without a
 // recent drill fix to measure around, the drill measurement is tried from guesses made of what
-// is left: each camera whose best candidate is a strong match (kRecoveryMinScore), on its ray at
-// the last fix's distance from that camera, with the last axis turned into the plane of the
-// candidate's bit direction (its template angle); the measurement searches +-10 px around the
-// guess and copes with a wrong depth (the scale) and ~10 deg of axis, and one camera's chuck
-// width makes a monocular fix (DrillAdjustmentResult::monocular). On cluttered300 frames 27-32
-// and 262-267 the drill is visible in one or two cameras only, for up to 10 frame sets.
-// A drill fix far from the refinement's point and the prediction overrules the refinement only
-// when this many cameras are in both and agree (TrackerOptions::drill_max_match_offset_px).
-constexpr int kAgreeMinSharedCameras = 2;
-// A template-path fix (no drill fix, no fix re-made from the drill track) farther than this from
-// the drill track's last point, in their combined covariance (sqrt of the Mahalanobis distance),
-// carries the distance in its covariance: one of the two is wrong (cluttered300: matches on
-// distractors 53-114 mm off with 3-11 mm sigmas, 1-10 frame sets after a drill fix), and which
-// one the images do not say; the covariance covers either.
-constexpr double kTemplateMaxChi = 2.0;
-constexpr int kRecoveryMaxAgeSets = 30;     // the last fix is a guess of the depth this long
-constexpr double kRecoveryMinScore = 0.8;   // a candidate's NCC score at least this
-constexpr int kRecoveryMaxGuesses = 2;      // the strongest candidates tried, at most
+// is left: each camera whose best candidate is a strong match (TrackerOptions::
+// recovery_min_score), on its ray at the last fix's distance from that camera, with the last axis
+// turned into the plane of the candidate's bit direction (its template angle); the measurement
+// searches +-10 px around the guess and copes with a wrong depth (the scale) and ~10 deg of axis,
+// and one camera's chuck width makes a monocular fix (DrillAdjustmentResult::monocular).
 struct RecoveryGuess {
   int camera = -1;
   double score = 0.0;
@@ -143,12 +136,13 @@ struct RecoveryGuess {
 std::vector<RecoveryGuess> RecoveryGuesses(const Rig& rig, const std::vector<CameraOutput>& outputs,
                                            const std::vector<bool>& answered,
                                            const Eigen::Vector3d& last_xyz,
-                                           const Eigen::Vector3d& last_axis) {
+                                           const Eigen::Vector3d& last_axis, double min_score,
+                                           int max_guesses) {
   std::vector<RecoveryGuess> guesses;
   for (size_t k = 0; k < outputs.size() && k < rig.cameras.size(); ++k) {
     if (!answered[k] || outputs[k].candidates.empty()) continue;
     const CameraMatch& best = outputs[k].candidates.front();
-    if (!(best.score >= kRecoveryMinScore)) continue;
+    if (!(best.score >= min_score)) continue;
     const Camera& cam = rig.cameras[k];
     const Eigen::Vector3d v = cam.RayDirection(best.pixel);
     const double range = v.dot(last_xyz - cam.center());
@@ -172,9 +166,7 @@ std::vector<RecoveryGuess> RecoveryGuesses(const Rig& rig, const std::vector<Cam
   }
   std::sort(guesses.begin(), guesses.end(),
             [](const RecoveryGuess& a, const RecoveryGuess& b) { return a.score > b.score; });
-  if (guesses.size() > static_cast<size_t>(kRecoveryMaxGuesses)) {
-    guesses.resize(kRecoveryMaxGuesses);
-  }
+  if (guesses.size() > static_cast<size_t>(max_guesses)) guesses.resize(max_guesses);
   return guesses;
 }
 
@@ -255,6 +247,19 @@ bool TrackerOptions::Check(std::string* error) const {
     *error = "drill_max_match_offset_px, track_prediction_sigma_m, track_ray_sigma_px, "
              "track_max_ray_chi, track_min_chi, drill_tip_sigma_scale must be > 0; "
              "track_max_coast_sets, template_sigma_floor_m >= 0";
+    return false;
+  }
+  if (recovery_max_age_sets < 0 || recovery_max_guesses < 0 ||
+      !(recovery_min_score >= 0.0 && recovery_min_score <= 1.0)) {
+    *error = "recovery_max_age_sets, recovery_max_guesses must be >= 0; recovery_min_score in "
+             "[0, 1]";
+    return false;
+  }
+  if (!(anchor_prediction_sigma_m > 0.0) || anchor_max_age_sets < 0 ||
+      agree_min_shared_cameras < 1 ||
+      !(template_max_chi > 0.0)) {
+    *error = "anchor_prediction_sigma_m, template_max_chi must be > 0; anchor_max_age_sets >= 0, "
+             "agree_min_shared_cameras >= 1";
     return false;
   }
   if (!(camera_timeout_ms >= 0.0)) {
@@ -598,6 +603,29 @@ TrackRecord Tracker::Process(const FrameSet& set) {
 
   // The bit's image lines of the used cameras: the chuck axis for the BWB model, and the tip.
   RefinementResult ref = refined;
+  // On a weak track (an anchor at most recovery_max_age_sets old, but none in the last
+  // drill_prior_max_age frame sets), a refinement fix of two cameras has no redundancy to check a
+  // fresh detection by: a detection weaker than recovery_min_score (NCC) with one other camera
+  // is not used as a template match (a BWB centre of the drill fix, a ray of the drill track's
+  // fix, the template path's fix); only its own drill measurement may use it. (room150
+  // BayerRG8 frame 113: CAM1's candidate, NCC 0.63, a still thing in its image corner, on
+  // CAM3's ray 256 mm off the drill; the drill fix of CAM3 and this BWB centre had 1.5-3 mm
+  // sigmas.)
+  std::vector<bool> weak_detection(n, false);
+  bool any_weak_detection = false;
+  if (ref.has_fix && anchor_ && sets_ - anchor_->set > options_.drill_prior_max_age &&
+      sets_ - anchor_->set <= options_.recovery_max_age_sets) {
+    int used = 0;
+    for (int k = 0; k < n; ++k) used += ref.cameras[k].used;
+    for (int k = 0; k < n && used == 2; ++k) {
+      if (!ref.cameras[k].used || !answered[k] || outputs[k].mode != "detection") continue;
+      double score = outputs[k].candidates.empty() ? 0.0 : outputs[k].candidates.front().score;
+      for (const CameraMatch& m : chosen) {
+        if (m.camera == k) score = m.score;
+      }
+      if (score < options_.recovery_min_score) weak_detection[k] = any_weak_detection = true;
+    }
+  }
   std::vector<BitObservation> bits;
   for (int k = 0; k < n && ref.has_fix; ++k) {
     const CameraRefinement& cr = ref.cameras[k];
@@ -661,13 +689,28 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     const double s = options_.track_prediction_sigma_m * static_cast<double>(predicted_age);
     predicted_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
   }
+  // The anchor carried to this frame set (TrackerOptions::anchor_prediction_sigma_m): the prior
+  // of a weak fix (one measured camera) made when the last drill fix was weak too, or when the
+  // track is being recovered.
+  std::optional<Eigen::Vector3d> anchor_predicted;
+  Eigen::Matrix3d anchor_covariance = Eigen::Matrix3d::Zero();
+  if (anchor_ && sets_ - anchor_->set <= options_.anchor_max_age_sets) {
+    const double age = static_cast<double>(sets_ - anchor_->set);
+    anchor_predicted = anchor_->xyz;
+    if (anchor_before_ && anchor_->set - anchor_before_->set <= 2) {
+      *anchor_predicted += (anchor_->xyz - anchor_before_->xyz) * age /
+                           static_cast<double>(anchor_->set - anchor_before_->set);
+    }
+    const double s = options_.anchor_prediction_sigma_m * age;
+    anchor_covariance = anchor_->covariance + Eigen::Matrix3d::Identity() * (s * s);
+  }
   // The refinement's cameras whose matches the fix showed wrong: back to detection.
   std::vector<bool> send_back(n, false);
   bool drill_over_refinement = false;  // a drill fix used although far from the refinement's
   // No refinement fix: the lost track may be recovered from single cameras' strong candidates
   // (RecoveryGuesses) when there is a last fix to take the depth from.
   const bool can_recover = options_.drill_model && !ref.has_fix && track_ &&
-                           sets_ - track_->set <= kRecoveryMaxAgeSets &&
+                           sets_ - track_->set <= options_.recovery_max_age_sets &&
                            (last_drill_ || previous_axis_);
   bool recovered = false;  // the drill fix was made from a recovery guess
   if (options_.drill_model && (ref.has_fix || drill_recent || can_recover)) {
@@ -687,8 +730,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     }
     if (!axis && last_drill_) axis = last_drill_->axis;
     Eigen::Vector3d first_guess = ref.has_fix ? ref.point : predicted.value_or(track_->xyz);
-    // A recovery guess's reference for the shift test: the last fix, and its age in frame sets.
+    // A recovery guess's reference for the shift test: the anchor's prediction when there is
+    // one, else the drill track's last point, with its covariance and age in frame sets.
     std::optional<Eigen::Vector3d> recovery_reference;
+    Eigen::Matrix3d recovery_covariance = Eigen::Matrix3d::Zero();
     double recovery_age = 1.0;
     if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
       first_guess = *predicted;
@@ -724,19 +769,27 @@ TrackRecord Tracker::Process(const FrameSet& set) {
           std::any_of(obs.front().axis.begin(), obs.front().axis.end(),
                       [](const DrillAxisSample& a) { return a.half_width_px > 0.0; });
       DrillPrior prior;
-      if (drill_recent && sets_ - last_drill_set_ <= options_.drill_prior_max_age) {
+      const bool prior_recent =
+          drill_recent && sets_ - last_drill_set_ <= options_.drill_prior_max_age;
+      if (prior_recent) {
         prior.axis = last_drill_->axis;
         prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
-        // After a fix of two or more cameras; after a single-camera one only when this camera's
-        // width anchors the depth: chains of prior-only fixes drift along their depth and run
-        // away (on the whole room1022 sequence 33 chained fixes ended 0.5 m off with
-        // rms(error / sigma) 5).
-        if (obs.size() == 1 && (last_drill_->num_cameras_used() >= 2 || widths)) {
+        // After a fix of two or more cameras, its centre.
+        if (obs.size() == 1 && last_drill_->num_cameras_used() >= 2) {
           const double s = options_.drill_prior_sigma_m;
           prior.centre = *predicted;
           prior.centre_covariance =
               last_drill_->centre_covariance + Eigen::Matrix3d::Identity() * (s * s);
         }
+      }
+      // After a single-camera fix, or recovering the track: the anchor's prediction, and only
+      // when this camera's width anchors the depth: chains of prior-only fixes drift along
+      // their depth and run away (on the whole room1022 sequence 33 chained fixes ended 0.5 m
+      // off with rms(error / sigma) 5), and so did chains of width fixes each the next one's
+      // prior (room150 BayerRG8 frames 93-111, TrackerOptions::anchor_prediction_sigma_m).
+      if (obs.size() == 1 && !prior.centre && widths && anchor_predicted) {
+        prior.centre = *anchor_predicted;
+        prior.centre_covariance = anchor_covariance;
       }
       // The refinement's other cameras join with their matched BWB centres (the images of the
       // apparent centre, bwb_model.h).
@@ -746,7 +799,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       const bool single = obs.size() == 1 && options_.drill_single_bwb_centres;
       for (int k = 0; k < n && !obs.empty() && (options_.drill_bwb_centres || single); ++k) {
         const CameraRefinement& cr = ref.cameras[k];
-        if (!cr.used || !cr.pixel || drill_status[k] == "measured") continue;
+        if (!cr.used || !cr.pixel || drill_status[k] == "measured" || weak_detection[k]) continue;
         double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
         if (single && !options_.drill_bwb_centres) {
           sigma_px = std::max(sigma_px, options_.track_ray_sigma_px);
@@ -760,8 +813,8 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         centres.push_back(c);
       }
       if (obs.size() == 1 && !prior.centre && centres.empty() && !widths) {
-        // Without a recent drill fix, the other cameras' BWB centres or the chuck's width one
-        // camera's depth rests on the stripes' scale alone.
+        // Without a recent drill fix, the anchor, the other cameras' BWB centres or the chuck's
+        // width one camera's depth rests on the stripes' scale alone.
         drill_status[obs.front().camera] = "measured, but one camera without a centre prior";
       } else if (!obs.empty()) {
         try {
@@ -780,19 +833,16 @@ TrackRecord Tracker::Process(const FrameSet& set) {
             // From the last fix, in the motion's sigma since and the fix's own (a single
             // camera's depth is tens of mm uncertain): far only when far in both.
             const Eigen::Vector3d d = r.centre - *recovery_reference;
-            const double sm = options_.track_prediction_sigma_m * recovery_age;
             const Eigen::Matrix3d sd = options_.drill_sigma_scale * options_.drill_sigma_scale *
                                            r.centre_covariance +
-                                       track_->covariance + Eigen::Matrix3d::Identity() * sm * sm;
-            const bool within = std::sqrt(d.dot(sd.ldlt().solve(d))) <= options_.track_min_chi;
+                                       recovery_covariance;
+            const bool within = MahalanobisDistance(d, sd) <= options_.track_min_chi;
             shift_m = std::min(shift_m, within ? 0.0 : d.norm() / recovery_age);
           }
           // Far from both: still right when the images agree with it (the refinement's
           // matches in the cameras both used are on the drill fix's projection), and then the
           // refinement's other cameras' matches are what moved its point.
-          // At least two such cameras (kAgreeMinSharedCameras): with one, the second camera
-          // of the drill fix is unchecked (cluttered300 frame 158: CAM2 agreed, CAM3 measured
-          // something 64 mm off, and the fix overruled CAM0's right match).
+          // At least TrackerOptions::agree_min_shared_cameras such cameras.
           std::vector<int> off_cameras;
           if (shift_m > options_.drill_max_shift_m && ref.has_fix && r.num_cameras_used() >= 2) {
             int shared = 0;
@@ -807,7 +857,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                       std::hypot(p.c - cr.pixel->c, p.r - cr.pixel->r) <=
                           options_.drill_max_match_offset_px;
             }
-            for (int k = 0; k < n && agree && shared >= kAgreeMinSharedCameras; ++k) {
+            for (int k = 0; k < n && agree && shared >= options_.agree_min_shared_cameras; ++k) {
               const CameraRefinement& cr = ref.cameras[k];
               if (!cr.used || !cr.pixel) continue;
               PixelPoint p;
@@ -818,7 +868,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                 off_cameras.push_back(k);
               }
             }
-            if (agree && shared >= kAgreeMinSharedCameras) {
+            if (agree && shared >= options_.agree_min_shared_cameras) {
               shift_m = 0.0;
               drill_over_refinement = true;
               for (int k : off_cameras) send_back[k] = true;
@@ -874,12 +924,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       }
     }
     if (!drill && can_recover && axis) {
-      recovery_reference = track_->xyz;
-      recovery_age = static_cast<double>(std::max<int64_t>(1, sets_ - track_->set));
+      if (anchor_predicted) {
+        recovery_reference = anchor_predicted;
+        recovery_covariance = anchor_covariance;
+        recovery_age = static_cast<double>(std::max<int64_t>(1, sets_ - anchor_->set));
+      } else {
+        recovery_reference = track_->xyz;
+        recovery_age = static_cast<double>(std::max<int64_t>(1, sets_ - track_->set));
+        const double sm = options_.track_prediction_sigma_m * recovery_age;
+        recovery_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (sm * sm);
+      }
       const std::vector<std::string> first = drill_status;
       const int first_measured = drill_measured;
       for (const RecoveryGuess& g :
-           RecoveryGuesses(rig_, outputs, answered, track_->xyz, *axis)) {
+           RecoveryGuesses(rig_, outputs, answered, track_->xyz, *axis,
+                           options_.recovery_min_score, options_.recovery_max_guesses)) {
         axis = g.axis;
         attempt(g.centre);
         if (drill) {
@@ -908,7 +967,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                               Eigen::Matrix3d::Identity() * (floor * floor);
     refinement_off_track =
         d.norm() / static_cast<double>(predicted_age) > options_.drill_max_shift_m &&
-        std::sqrt(d.dot(s.ldlt().solve(d))) > options_.track_min_chi;
+        MahalanobisDistance(d, s) > options_.track_min_chi;
   }
   // A single camera's drill fix competes with it, near the track or not (the smaller
   // covariance wins).
@@ -929,7 +988,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     for (int k = 0; k < n; ++k) {
       const CameraRefinement& cr = ref.cameras[k];
       const Camera& cam = rig_.cameras[k];
-      if (!cr.used || !cr.pixel || !(cam.pixel_size_mm() > 0.0)) continue;
+      if (!cr.used || !cr.pixel || !(cam.pixel_size_mm() > 0.0) || weak_detection[k]) continue;
       TrackRay t;
       t.camera = k;
       t.origin = cam.center();
@@ -951,7 +1010,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     // sharp turn the constant-velocity prediction missed by 54 mm, and the next prediction,
     // made from it, by 155 mm with a 24 mm sigma). Only one frame set ahead; older, the
     // refinement's point stands, with the distance to the prediction in its covariance
-    // (kTemplateMaxChi), and its cameras go back to detection.
+    // (template_max_chi), and its cameras go back to detection.
     track_fix_rays = static_cast<int>(
         std::count_if(rays.begin(), rays.end(), [](const TrackRay& t) { return t.used; }));
     const bool stale_prediction_only = track_fix_rays == 0 && predicted_age > 1;
@@ -991,41 +1050,13 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   rec.geometry = ref.has_fix ? GeometrySourceName(ref.geometry)
                  : recovered  ? "recovery"
                               : "drill prediction";
-  std::string withheld;  // why a template-path fix is not given out
+  std::string withheld;  // why a weak fix is not given out (TrackerOptions::template_max_chi)
   if (rec.has_fix) {
     rec.xyz = ref.point;
     // The template path's matches carry offsets its covariance does not know of.
     const double floor = options_.template_sigma_floor_m;
     rec.covariance = ref.covariance + Eigen::Matrix3d::Identity() * (floor * floor);
     rec.sigma0_px = ref.sigma0_px;
-    if (ref.has_fix && !track_fix && !drill && track_ &&
-        sets_ - track_->set <= kRecoveryMaxAgeSets) {
-      // The drill track's prediction when there is one, else its last point with the motion's
-      // sigma per frame set since (kTemplateMaxChi).
-      Eigen::Vector3d reference = track_->xyz;
-      Eigen::Matrix3d reference_covariance;
-      if (predicted) {
-        reference = *predicted;
-        reference_covariance = predicted_covariance;
-      } else {
-        const double s =
-            options_.track_prediction_sigma_m * static_cast<double>(sets_ - track_->set);
-        reference_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
-      }
-      const Eigen::Vector3d d = ref.point - reference;
-      const Eigen::Matrix3d s = rec.covariance + reference_covariance;
-      if (std::sqrt(d.dot(s.ldlt().solve(d))) > kTemplateMaxChi) {
-        rec.covariance += d * d.transpose();
-        // Farther than a single camera's weakest drill fix may be uncertain: no fix.
-        if (d.norm() > options_.drill_monocular_max_sigma_m) {
-          char why[160];
-          std::snprintf(why, sizeof(why),
-                        "no fix: the template match's point is %.0f mm from the drill track's",
-                        d.norm() * 1e3);
-          withheld = why;
-        }
-      }
-    }
     if (track_fix) {
       rec.method = "drill track";
       rec.xyz = *track_fix;
@@ -1033,7 +1064,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (track_fix_rays == 0) {
         // The prediction alone, one set ahead: the refinement's point disagrees with it, and
         // which one is wrong the images do not say (a sharp turn or a wrong lock). The
-        // distance joins its covariance, as a template fix's does (kTemplateMaxChi).
+        // distance joins its covariance, as a template fix's does (template_max_chi).
         const Eigen::Vector3d d = ref.point - *track_fix;
         rec.covariance += d * d.transpose();
       }
@@ -1082,6 +1113,41 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         rec.tip_covariance.reset();
       }
       timer_.Add("tip", MsSince(t2));
+    }
+  }
+  // A fix not made by the drill adjustment (the template path's, the drill track's) far from the
+  // drill track (TrackerOptions::template_max_chi): the distance joins its covariance, or no fix.
+  if (rec.has_fix && !drill && any_weak_detection) {
+    withheld = "no fix: a weak detection with one other camera on a weak track";
+    for (int k = 0; k < n; ++k) {
+      if (weak_detection[k]) send_back[k] = true;
+    }
+  } else if (rec.has_fix && !drill && track_ &&
+             sets_ - track_->set <= options_.recovery_max_age_sets) {
+    // The drill track's prediction when there is one, else its last point with the motion's
+    // sigma per frame set since.
+    Eigen::Vector3d reference = track_->xyz;
+    Eigen::Matrix3d reference_covariance;
+    if (predicted) {
+      reference = *predicted;
+      reference_covariance = predicted_covariance;
+    } else {
+      const double s =
+          options_.track_prediction_sigma_m * static_cast<double>(sets_ - track_->set);
+      reference_covariance = track_->covariance + Eigen::Matrix3d::Identity() * (s * s);
+    }
+    const Eigen::Vector3d d = rec.xyz - reference;
+    if (MahalanobisDistance(d, rec.covariance + reference_covariance) >
+        options_.template_max_chi) {
+      rec.covariance += d * d.transpose();
+      if (rec.tip_covariance) *rec.tip_covariance += d * d.transpose();
+      // Farther than a single camera's weakest drill fix may be uncertain: no fix.
+      if (d.norm() > options_.drill_monocular_max_sigma_m) {
+        char why[160];
+        std::snprintf(why, sizeof(why), "no fix: the %s fix's point is %.0f mm from the drill track's",
+                      rec.method.empty() ? "template" : rec.method.c_str(), d.norm() * 1e3);
+        withheld = why;
+      }
     }
   }
   // Each answered camera's verdict (CameraProcessor::Feedback), given after the loop.
@@ -1190,7 +1256,13 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     timer_.Add("feedback", MsSince(tf));
   }
   if (!withheld.empty()) {
+    // Not a fix: neither the drill track's nor the anchor's next point.
+    drill.reset();
+    track_fix.reset();
     rec.has_fix = false;
+    rec.method.clear();
+    rec.drill_cameras = 0;
+    rec.drill_sigma0 = 0.0;
     rec.xyz.setZero();
     rec.covariance.setZero();
     rec.tip.reset();
@@ -1208,6 +1280,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     rec.n_cameras = drill->num_cameras_used();
     last_drill_ = drill;
     last_drill_set_ = sets_;
+    if (drill->num_cameras_used() >= 2) {
+      anchor_before_ = anchor_;
+      anchor_ = TrackPoint{rec.xyz, rec.covariance, sets_};
+    }
   }
   if (drill || (track_fix && track_fix_rays > 0)) {
     track_before_ = track_;

@@ -171,6 +171,48 @@ struct TrackerOptions {
   // whenever there is a prediction. The re-made fix's rays are also dropped (worst first) while
   // it is farther than this from the prediction.
   double track_min_chi = 4.0;
+  // Recovery of a lost track (the drill measurement from single cameras' strong candidates when
+  // no refinement fix is made, tracker.cc RecoveryGuesses): tried while the drill track's last
+  // point is at most recovery_max_age_sets frame sets old (its distance from the camera is the
+  // guess of the depth), from candidates with an NCC score of at least recovery_min_score, the
+  // recovery_max_guesses strongest ones. On cluttered300 frames 27-32 and 262-267 the drill is
+  // visible in one or two cameras only, for up to 10 frame sets. On a weak track (an anchor,
+  // below, at most recovery_max_age_sets old but none in the last drill_prior_max_age sets) a
+  // detection weaker than recovery_min_score is not used as a template match in a refinement
+  // fix of two cameras (only its own drill measurement may use it): two cameras have no
+  // redundancy to check it by (room150 BayerRG8 frame 113: CAM1's candidate on a still thing
+  // in its image corner, NCC 0.63, on CAM3's ray 256 mm off the drill, made a fix with 1.5-3 mm
+  // sigmas).
+  int recovery_max_age_sets = 30;
+  double recovery_min_score = 0.8;
+  int recovery_max_guesses = 2;
+  // A single camera's drill fix (one measured camera, with or without other cameras' BWB
+  // centres) is a weak fix: its depth rests on the chuck's apparent width, which on demosaiced
+  // BayerRG8 images is biased by ~2 of its sigmas (room150 BayerRG8 frames 97-124: 210-230 mm
+  // along the ray, sigma ~100 mm). Weak fixes are not fed back as the next one's centre prior (a
+  // chain of them walked 300 mm off, each one's prior the last one's error): their prior is the
+  // anchor, the last drill fix of two or more cameras, carried forward at constant velocity with
+  // its sigma per axis growing by anchor_prediction_sigma_m per frame set since (room1022's
+  // truth: that prediction misses by 43 / 104 / 248 mm rms per axis after 5 / 10 / 20 frame
+  // sets, 8.6-12.4 mm per set).
+  double anchor_prediction_sigma_m = 0.011;
+  // ... for at most this many frame sets after the anchor; older, a single camera's depth rests
+  // on its chuck's apparent width alone (on room150 BayerRG8 5 % of the range too close,
+  // 210-230 mm, twice its sigma: a bias of the drill measurement on demosaiced images).
+  int anchor_max_age_sets = 30;
+  // A drill fix far from the refinement's point and the prediction overrules the refinement only
+  // when at least this many cameras are in both and agree (drill_max_match_offset_px): with one,
+  // the second camera of the drill fix is unchecked (cluttered300 frame 158: CAM2 agreed, CAM3
+  // measured something 64 mm off, and the fix overruled CAM0's right match).
+  int agree_min_shared_cameras = 2;
+  // A fix not made by the drill adjustment (a template-path fix, a fix re-made from the drill
+  // track) farther than this from the drill track's prediction (or its last point, with the
+  // motion's sigma since), in their combined covariance (sqrt of the Mahalanobis distance,
+  // dimensionless), carries the distance in its covariance: one of the two is wrong, and which
+  // one the images do not say; the covariance covers either. Farther than
+  // drill_monocular_max_sigma_m: no fix. (cluttered300: matches on distractors 53-114 mm off
+  // with 3-11 mm sigmas, 1-10 frame sets after a drill fix.)
+  double template_max_chi = 2.0;
   // Added to the covariance of a fix made without the drill adjustment (the template path),
   // per axis, m: the template matches' systematic offsets (above) are not in the refinement's
   // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).
@@ -299,6 +341,9 @@ class Tracker {
     int64_t set = -1;
   };
   std::optional<TrackPoint> track_, track_before_;
+  // The anchor (TrackerOptions::anchor_prediction_sigma_m): the last drill fix of two or more
+  // measured cameras, and the one before it.
+  std::optional<TrackPoint> anchor_, anchor_before_;
   int64_t sets_ = 0;  // frame sets processed
   StageTimer timer_;
 };
