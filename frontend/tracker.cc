@@ -1115,13 +1115,15 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       timer_.Add("tip", MsSince(t2));
     }
   }
+  // A weak detection (above) not measured in the drill fix is in no fix: back to detection.
+  for (int k = 0; k < n; ++k) {
+    if (weak_detection[k] && !(drill && drill_status[k].rfind("used", 0) == 0)) send_back[k] = true;
+  }
   // A fix not made by the drill adjustment (the template path's, the drill track's) far from the
   // drill track (TrackerOptions::template_max_chi): the distance joins its covariance, or no fix.
-  if (rec.has_fix && !drill && any_weak_detection) {
+  if (rec.has_fix && !drill && !track_fix && any_weak_detection) {
+    // The template path's fix of the two cameras (the drill track's left the weak one out).
     withheld = "no fix: a weak detection with one other camera on a weak track";
-    for (int k = 0; k < n; ++k) {
-      if (weak_detection[k]) send_back[k] = true;
-    }
   } else if (rec.has_fix && !drill && track_ &&
              sets_ - track_->set <= options_.recovery_max_age_sets) {
     // The drill track's prediction when there is one, else its last point with the motion's
@@ -1190,7 +1192,10 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       }
       cs.status = why;
     }
-    if (send_back[k]) {
+    if (weak_detection[k] && send_back[k]) {
+      cs.status = "a weak detection with one other camera on a weak track: not used, back to "
+                  "detection";
+    } else if (send_back[k]) {
       char why[128];
       std::snprintf(why, sizeof(why), "its match does not fit the %s fix: back to detection",
                     track_fix ? "drill track's" : drill ? "drill" : "drill track's predicted");

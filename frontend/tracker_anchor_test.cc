@@ -68,7 +68,8 @@ TEST(TrackerAnchor, SingleCameraFixesOnBayerImagesStayHonest) {
   std::cerr << "frames " << kFirst << "-" << kLast << ": " << fixes << " fixes (" << single
             << " of one camera), rms(error / sigma) " << rms.transpose() << "\n";
   for (int j = 0; j < 3; ++j) EXPECT_LT(rms(j), 1.5) << "axis " << j;
-  // Measured: 28 of 30 (16 of one camera); honesty must not cost the single camera's fixes.
+  // Measured: 28 of 30 (18 of one camera), rms(error / sigma) 1.22 / 1.22 / 1.23; on main 26
+  // (16), 15.6 / 14.7 / 15.7. Honesty must not cost the single camera's fixes.
   EXPECT_GE(fixes, 22);
   EXPECT_GE(single, 10);
 }
