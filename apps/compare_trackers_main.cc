@@ -33,6 +33,7 @@
 #include "estimation/atomic_file.h"
 #include "estimation/errors.h"
 #include "frontend/dataset.h"
+#include "frontend/lk_motion.h"
 #include "frontend/point_tracker.h"
 #include "frontend/track_report.h"
 #if __has_include("frontend/geometry_tracker.h")
@@ -77,6 +78,18 @@ DEFINE_int32(geometry_sample_step, 1,
 DEFINE_string(lk_interpolation, "bilinear",
               "compare-trackers: the LK path's sub-pixel interpolation, bilinear (as OpenCV) or "
               "catmull_rom (bicubic, as the geometry tracker's)");
+DEFINE_string(lk_motion, "",
+              "compare-trackers: like-for-like contenders on LK's own windows "
+              "(frontend/lk_motion.h), comma-separated: joint (tracking from geometry, the LESS "
+              "form Eq. 4.27 built from LK's windows, gradients and pyramid: 'geometry-lk'), "
+              "reseeded_equal (per-camera LK from the projections of the last 3D fix, equal-weight "
+              "intersection: 'lk-reseeded'), reseeded_gradient (the same points weighted by LK's "
+              "gradient matrices: 'lk-reseeded-gw'); all with the LK path's options");
+DEFINE_int32(geometry_patch_half, 7,
+             "compare-trackers: the geometry (point) tracker's patch half side, px (LK's 21 x 21 "
+             "window: 10)");
+DEFINE_int32(geometry_levels, 3,
+             "compare-trackers: the geometry (point) tracker's pyramid levels (LK's max_level 3: 4)");
 // The geometry tracker's solver is the track subcommand's flag (apps/track_main.cc).
 DECLARE_string(geometry_solver);
 // The LK path's convergence: the lk subcommand's flags (apps/lk_main.cc; defaults = the
@@ -231,6 +244,25 @@ int CompareTrackersMain() {
   }
   contenders.push_back(MakeContender(
       "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, lk_options)));
+  {
+    std::stringstream ss(FLAGS_lk_motion);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      if (item.empty()) continue;
+      LkMotionOptions o;
+      o.lk = lk_options.lk;
+      try {
+        o.mode = LkMotionModeFromName(item);
+      } catch (const InputError&) {
+        throw InputError("", 0, "lk_motion",
+                         "joint, reseeded_equal or reseeded_gradient, got '" + item + "'");
+      }
+      const char* name = o.mode == LkMotionMode::kJoint           ? "geometry-lk"
+                         : o.mode == LkMotionMode::kReseededEqual ? "lk-reseeded"
+                                                                  : "lk-reseeded-gw";
+      contenders.push_back(MakeContender(name, 0, std::make_shared<LkMotionTracker>(rig, o)));
+    }
+  }
 #ifdef COLLINEAR_HAVE_GEOMETRY_TRACKER
   if (FLAGS_geometry_solver != "ceres" && FLAGS_geometry_solver != "less") {
     throw InputError("", 0, "geometry_solver", "ceres or less, got '" + FLAGS_geometry_solver + "'");
@@ -290,13 +322,15 @@ int CompareTrackersMain() {
   for (int w : use_point ? windows : std::vector<int>{}) {
     GeometryTrackerOptions o;
     o.surface_normal = normal;
+    o.patch_half_px = FLAGS_geometry_patch_half;
+    o.pyramid_levels = FLAGS_geometry_levels;
     o.window = w;
     o.key_frame = FLAGS_geometry_key_frame;
     o.rekey_rms_ratio = FLAGS_geometry_rekey_ratio;
     o.solver = FLAGS_geometry_solver == "less" ? GeometryTrackerOptions::Solver::kLess
                                                : GeometryTrackerOptions::Solver::kCeres;
     std::string error;
-    if (!o.Check(&error)) throw InputError("", 0, "windows", error);
+    if (!o.Check(&error)) throw InputError("", 0, "geometry (point) options", error);
     contenders.push_back(MakeContender("geometry-" + FLAGS_geometry_solver, w,
                                        std::make_shared<GeometryTracker>(rig, o)));
   }

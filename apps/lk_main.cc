@@ -32,6 +32,8 @@ DEFINE_double(min_eigenvalue,
               "lk: smallest minimum eigenvalue of the gradient matrix per window pixel, "
               "(grey levels/pixel)^2; below it a point is untrackable");
 DEFINE_string(gradient, "scharr", "lk: gradient operator, scharr or central (Eq. 2.33)");
+// Sub-pixel interpolation, bilinear or catmull_rom: DEFINEd in apps/compare_trackers_main.cc.
+DECLARE_string(lk_interpolation);
 
 namespace collinear {
 namespace apps {
@@ -45,6 +47,12 @@ LucasKanadeOptions OptionsFromFlags() {
   options.epsilon_px = FLAGS_epsilon_px;
   options.min_eigenvalue = FLAGS_min_eigenvalue;
   options.gradient = LkGradientFromName(FLAGS_gradient);
+  try {
+    options.interpolation = LkInterpolationFromName(FLAGS_lk_interpolation);
+  } catch (const InputError&) {
+    throw InputError("", 0, "--lk_interpolation",
+                     "bilinear or catmull_rom, got '" + FLAGS_lk_interpolation + "'");
+  }
   std::string error;
   if (!options.Check(&error)) {
     // Name the flag, not the options field.
