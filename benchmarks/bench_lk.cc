@@ -4,6 +4,7 @@
 //   BM_OurLK / BM_OpenCvLK                  raw images in: both pyramids built inside the call
 //   BM_OurLKTrackOnly / BM_OpenCvLKTrackOnly  prebuilt pyramids (OpenCV's prev one with its
 //                                           derivatives, which it would otherwise compute per call)
+//   BM_OurLKTrackOnlyCatmullRom             the same as ours with Catmull-Rom sampling
 //   BM_OurPyramid / BM_OpenCvPyramid        one pyramid as the tracker needs it per frame (each
 //                                           frame's pyramid is reused as the next "prev"; ours
 //                                           needs no derivative images, OpenCV's prev does)
@@ -73,6 +74,36 @@ std::vector<cv::Point2f> CvPoints(const std::vector<PixelPoint>& points) {
   return out;
 }
 
+// Counters rms_px and tracked of the last call.
+void OurCounters(const std::vector<PixelPoint>& points,
+                 const std::vector<LkTrack>& tracks,
+                 benchmark::State* state) {
+  std::vector<PixelPoint> to;
+  std::vector<bool> ok;
+  for (const LkTrack& t : tracks) {
+    to.push_back(t.point);
+    ok.push_back(t.tracked);
+  }
+  int tracked = 0;
+  state->counters["rms_px"] = RmsPx(points, to, ok, &tracked);
+  state->counters["tracked"] = tracked;
+}
+void CvCounters(const std::vector<cv::Point2f>& points,
+                const std::vector<cv::Point2f>& out,
+                const std::vector<uchar>& status,
+                benchmark::State* state) {
+  std::vector<PixelPoint> from, to;
+  std::vector<bool> ok;
+  for (size_t i = 0; i < out.size(); ++i) {
+    from.push_back({points[i].x, points[i].y});
+    to.push_back({out[i].x, out[i].y});
+    ok.push_back(status[i] != 0);
+  }
+  int tracked = 0;
+  state->counters["rms_px"] = RmsPx(from, to, ok, &tracked);
+  state->counters["tracked"] = tracked;
+}
+
 const LucasKanadeOptions kOptions;
 const cv::Size kWindow(kOptions.window_size, kOptions.window_size);
 const cv::TermCriteria kCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
@@ -91,15 +122,7 @@ void BM_OurLK(benchmark::State& state) {
     TrackLucasKanade(prev, next, points, kOptions, &tracks);
     benchmark::DoNotOptimize(tracks.data());
   }
-  std::vector<PixelPoint> to;
-  std::vector<bool> ok;
-  for (const LkTrack& t : tracks) {
-    to.push_back(t.point);
-    ok.push_back(t.tracked);
-  }
-  int tracked = 0;
-  state.counters["rms_px"] = RmsPx(points, to, ok, &tracked);
-  state.counters["tracked"] = tracked;
+  OurCounters(points, tracks, &state);
 }
 
 void BM_OpenCvLK(benchmark::State& state) {
@@ -114,30 +137,32 @@ void BM_OpenCvLK(benchmark::State& state) {
                              kCriteria);
     benchmark::DoNotOptimize(out.data());
   }
-  std::vector<PixelPoint> from, to;
-  std::vector<bool> ok;
-  for (size_t i = 0; i < out.size(); ++i) {
-    from.push_back({points[i].x, points[i].y});
-    to.push_back({out[i].x, out[i].y});
-    ok.push_back(status[i] != 0);
-  }
-  int tracked = 0;
-  state.counters["rms_px"] = RmsPx(from, to, ok, &tracked);
-  state.counters["tracked"] = tracked;
+  CvCounters(points, out, status, &state);
 }
 
-void BM_OurLKTrackOnly(benchmark::State& state) {
+// Prebuilt pyramids, kOptions with the given interpolation (bilinear = kOptions).
+void OurTrackOnly(benchmark::State& state, LkInterpolation interpolation) {
   cv::setNumThreads(static_cast<int>(state.range(1)));
   const Pair& pair = ImagePair();
   const std::vector<PixelPoint> points = Points(static_cast<int>(state.range(0)));
+  LucasKanadeOptions options = kOptions;
+  options.interpolation = interpolation;
   LkPyramid prev, next;
-  prev.Build(pair.a, kOptions);
-  next.Build(pair.b, kOptions);
+  prev.Build(pair.a, options);
+  next.Build(pair.b, options);
   std::vector<LkTrack> tracks;
   for (auto _ : state) {
-    TrackLucasKanade(prev, next, points, kOptions, &tracks);
+    TrackLucasKanade(prev, next, points, options, &tracks);
     benchmark::DoNotOptimize(tracks.data());
   }
+  OurCounters(points, tracks, &state);
+}
+
+void BM_OurLKTrackOnly(benchmark::State& state) { OurTrackOnly(state, LkInterpolation::kBilinear); }
+
+// The same with Catmull-Rom sampling (LucasKanadeOptions::interpolation; scalar, not SIMD).
+void BM_OurLKTrackOnlyCatmullRom(benchmark::State& state) {
+  OurTrackOnly(state, LkInterpolation::kCatmullRom);
 }
 
 void BM_OpenCvLKTrackOnly(benchmark::State& state) {
@@ -155,6 +180,7 @@ void BM_OpenCvLKTrackOnly(benchmark::State& state) {
                              kCriteria);
     benchmark::DoNotOptimize(out.data());
   }
+  CvCounters(points, out, status, &state);
 }
 
 void BM_OurPyramid(benchmark::State& state) {
@@ -244,6 +270,7 @@ void PointArgs(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_OurLK)->Apply(PointArgs);
 BENCHMARK(BM_OpenCvLK)->Apply(PointArgs);
 BENCHMARK(BM_OurLKTrackOnly)->Apply(PointArgs);
+BENCHMARK(BM_OurLKTrackOnlyCatmullRom)->Apply(PointArgs);
 BENCHMARK(BM_OpenCvLKTrackOnly)->Apply(PointArgs);
 BENCHMARK(BM_OurPyramid)
     ->Arg(1)
