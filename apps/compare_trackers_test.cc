@@ -86,6 +86,12 @@ TEST(CompareTrackersTest, BadFlagsAreInputErrors) {
   EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
                                     " --lk_interpolation=cubic", &out), 2) << out;
   EXPECT_NE(out.find("lk_interpolation"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                    " --lk_motion=joint,triangulate", &out), 2) << out;
+  EXPECT_NE(out.find("lk_motion"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                    " --geometry_patch_half=0", &out), 2) << out;
+  EXPECT_NE(out.find("patch_half_px"), std::string::npos) << out;
 }
 
 // --lk_interpolation reaches the LK path: Catmull-Rom tracks the clean book as well as the
@@ -112,6 +118,37 @@ TEST(CompareTrackersTest, LkInterpolationOption) {
   std::printf("largest bilinear - catmull-rom LK fix difference: %.4f mm\n", 1e3 * largest_m);
   EXPECT_GT(largest_m, 1e-7);  // the option changes the LK fixes
   EXPECT_LT(largest_m, 5e-3);
+}
+
+// --lk_motion adds the like-for-like contenders (frontend/lk_motion.h): each tracks the clean
+// book (every frame within 5 mm, as LK); the re-seeded equal-weight one starts its first step
+// from the same 2D points as LkPointTracker, so frame 1 is the same fix; tracking from geometry
+// on LK's windows stays within 0.2 mm of LK on this sharp render (measured 0.07 mm; 0.004 mm on
+// lens-blurred renders, apps/compare_trackers_long_test).
+TEST(CompareTrackersTest, LkMotionContenders) {
+  const std::string dir = TinyBook();
+  const auto truth = ReadTruth(dir + "/truth.csv");
+  const std::string csv = dir + "_lk_motion.csv";
+  std::string out;
+  ASSERT_EQ(testing::RunCommand(Bin() + " compare-trackers --source=dataset:" + dir +
+                                    " --windows=2 --lk_motion=joint,reseeded_equal,"
+                                    "reseeded_gradient --output=" + csv, &out), 0) << out;
+  const testing::TrackedRuns runs = testing::ReadPerFrame(csv);
+  const auto& lk = runs.at({"lk+intersection", 0});
+  ASSERT_EQ(lk.size(), 10u);
+  for (const char* name : {"geometry-lk", "lk-reseeded", "lk-reseeded-gw"}) {
+    const auto it = runs.find({name, 0});
+    ASSERT_NE(it, runs.end()) << name;
+    ASSERT_EQ(it->second.size(), 10u) << name;
+    EXPECT_EQ(testing::ScoreRun(it->second, truth, 5e-3).success, 9) << name;
+  }
+  EXPECT_LT((runs.at({"lk-reseeded", 0})[1].X - lk[1].X).norm(), 1e-8);
+  double largest_m = 0.0;
+  for (size_t f = 1; f < 10; ++f) {
+    largest_m = std::max(largest_m, (runs.at({"geometry-lk", 0})[f].X - lk[f].X).norm());
+  }
+  std::printf("largest |geometry-lk - LK|: %.4f mm\n", 1e3 * largest_m);
+  EXPECT_LT(largest_m, 0.2e-3);
 }
 
 }  // namespace

@@ -79,6 +79,14 @@ TEST_F(LkMainTest, WindowAndLevelsFlagsAreUsed) {
   out = Run(base + " --gradient=sobel", &status);
   EXPECT_EQ(status, 2) << out;
   EXPECT_NE(out.find("gradient"), std::string::npos) << out;
+  out = Run(base + " --window=11 --levels=0 --lk_interpolation=catmull_rom", &status);
+  ASSERT_EQ(status, 0) << out;
+  CsvReader cubic(dir_ + "/f.csv");
+  ASSERT_TRUE(cubic.NextRow());
+  EXPECT_NEAR(cubic.GetDouble("c"), 163.2, 0.05);
+  out = Run(base + " --lk_interpolation=cubic", &status);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_NE(out.find("lk_interpolation"), std::string::npos) << out;
 }
 
 TEST_F(LkMainTest, BadInputNamesFileLineFieldAndExitsTwo) {
