@@ -123,7 +123,7 @@ TEST(CompareTrackersTest, LkInterpolationOption) {
 // --lk_motion adds the like-for-like contenders (frontend/lk_motion.h): each tracks the clean
 // book (every frame within 5 mm, as LK); the re-seeded equal-weight one starts its first step
 // from the same 2D points as LkPointTracker, so frame 1 is the same fix; tracking from geometry
-// on LK's windows stays within 0.2 mm of LK on this sharp render (measured 0.07 mm; 0.004 mm on
+// on LK's windows stays within 0.05 mm of LK on this sharp render (measured 0.013 mm; 0.004 mm on
 // lens-blurred renders, apps/compare_trackers_long_test).
 TEST(CompareTrackersTest, LkMotionContenders) {
   const std::string dir = TinyBook();
@@ -148,7 +148,7 @@ TEST(CompareTrackersTest, LkMotionContenders) {
     largest_m = std::max(largest_m, (runs.at({"geometry-lk", 0})[f].X - lk[f].X).norm());
   }
   std::printf("largest |geometry-lk - LK|: %.4f mm\n", 1e3 * largest_m);
-  EXPECT_LT(largest_m, 0.2e-3);
+  EXPECT_LT(largest_m, 0.05e-3);
 }
 
 }  // namespace
