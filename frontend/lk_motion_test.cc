@@ -104,6 +104,47 @@ TEST(LkMotionTest, GeometrySamplerAndLkWindowsShareTheirPixelAndLevelConventions
   }
 }
 
+// Why switching LK to Catmull-Rom leaves the trackers' common sub-pixel-phase error (pixel
+// locking) in place: Catmull-Rom at offset t is exactly bilinear interpolation followed by the
+// symmetric 3-tap filter [-a, 1 + 2a, -a], a = t (1 - t) / 2, per axis (separable). A symmetric
+// filter has zero phase, so the two interpolators have the same phase response at every frequency
+// and differ only in gain: a shift estimate's bias, which comes from the phase, is shared
+// (frontend/table44_phase_long_test measures it on the renders). Checked on the geometry
+// tracker's sampler against the bilinear interpolation of the filtered image written out here.
+TEST(LkMotionTest, CatmullRomIsBilinearAfterAZeroPhaseFilter) {
+  const testing::SineTexture texture(5);
+  const cv::Mat image8 = texture.Render(64, 48);
+  cv::Mat image;
+  image8.convertTo(image, CV_32F);
+  const std::shared_ptr<PhotometricPyramid> pyramid = BuildPhotometricPyramid(image, 1);
+  const PhotometricSampler sampler(pyramid->levels[0]);
+  auto px = [&](int c, int r) { return static_cast<double>(image.at<float>(r, c)); };
+  double max_diff = 0.0, max_bilinear = 0.0;
+  for (const auto& [c, r] : {std::pair{20.13, 17.71}, {31.5, 22.25}, {40.87, 30.02}, {25.0, 25.6}}) {
+    const int c0 = static_cast<int>(std::floor(c)), r0 = static_cast<int>(std::floor(r));
+    const double tc = c - c0, tr = r - r0;
+    const double ac = 0.5 * tc * (1 - tc), ar = 0.5 * tr * (1 - tr);
+    const double kc[3] = {-ac, 1 + 2 * ac, -ac}, kr[3] = {-ar, 1 + 2 * ar, -ar};
+    // The filtered image at (c0 + i, r0 + j), i, j in {0, 1}, then bilinear at (tc, tr).
+    auto filtered = [&](int cc, int rr) {
+      double v = 0.0;
+      for (int j = -1; j <= 1; ++j) {
+        for (int i = -1; i <= 1; ++i) v += kc[i + 1] * kr[j + 1] * px(cc + i, rr + j);
+      }
+      return v;
+    };
+    auto bilinear = [&](auto f) {
+      return (1 - tc) * (1 - tr) * f(c0, r0) + tc * (1 - tr) * f(c0 + 1, r0) +
+             (1 - tc) * tr * f(c0, r0 + 1) + tc * tr * f(c0 + 1, r0 + 1);
+    };
+    const double cr = sampler.Value(c, r);
+    max_diff = std::max(max_diff, std::abs(cr - bilinear(filtered)));
+    max_bilinear = std::max(max_bilinear, std::abs(cr - bilinear(px)));
+  }
+  EXPECT_LT(max_diff, 1e-4);     // float rounding of the sampler's sums
+  EXPECT_GT(max_bilinear, 0.05);  // and it is not plain bilinear
+}
+
 // Rendered stereo pair of the book (the default render: sharp, 4 x 4 edge samples), the point on
 // the textured cover beside the marker.
 struct BookPair {
