@@ -44,8 +44,9 @@
 //    Session 6 (t44) resolved it: like for like (tracking from geometry built from LK's own
 //    windows, frontend/lk_motion.h) the two agree within 0.004 mm at every frame; the
 //    default geometry tracker's per-frame difference is its different image model and pixels,
-//    and the common jitter against the truth is a sub-pixel-phase error of the rendered marker
-//    (see the Table44 test below and benchmarks/README.md "Session 6: t44");
+//    and the common jitter against the truth is the trackers' sub-pixel interpolation phase error
+//    (pixel locking; Catmull-Rom has bilinear's phase response), not the render
+//    (frontend/table44_phase_long_test; benchmarks/README.md "Session 6: t44");
 //  - the room experiments (target partly occluded in one camera, low texture in one view, a
 //    light change, heavy lens distortion; 30 frames each): tracking from geometry at windows 2, 5
 //    and 10 keeps the 3D track (fix within 10 mm of the truth) at least as often as LK-then-
@@ -130,8 +131,8 @@ std::vector<testing::TrackedFrame> TruthRun(const std::vector<testing::TrackedFr
 //    frame it is not within 0.01 mm (31 of 89 frames over): a different image model on different
 //    pixels, each with its own sub-pixel-phase error (see the README).
 //  - Both against the truth: the total motion of each within 0.1 mm, and every frame's error
-//    within 0.1 mm per axis (measured max LK X 0.038 mm at 2.5, 0.069 at 1.5: a sub-pixel-phase
-//    periodic error of the rendered marker's position common to every tracker, README).
+//    within 0.1 mm per axis (measured max LK X 0.038 mm at 2.5, 0.069 at 1.5: the sub-pixel
+//    interpolation's phase error common to every tracker, frontend/table44_phase_long_test).
 class Table44 : public ::testing::TestWithParam<double> {};
 
 TEST_P(Table44, GeometryAgreesWithLkToAHundredthOfAMillimetreAtEveryFrame) {
