@@ -76,8 +76,9 @@ DEFINE_int32(geometry_sample_step, 1,
              "compare-trackers: chuck model: sample every n-th pixel of the model's image (speed "
              "against accuracy)");
 DEFINE_string(lk_interpolation, "bilinear",
-              "compare-trackers: the LK path's sub-pixel interpolation, bilinear (as OpenCV) or "
-              "catmull_rom (bicubic, as the geometry tracker's)");
+              "compare-trackers: the LK path's sub-pixel interpolation, bilinear (as OpenCV), "
+              "catmull_rom (bicubic, as the geometry tracker's; the same phase response as "
+              "bilinear) or lagrange6 (6-point quintic: far smaller sub-pixel phase bias)");
 DEFINE_string(lk_motion, "",
               "compare-trackers: like-for-like contenders on LK's own windows "
               "(frontend/lk_motion.h), comma-separated: joint (tracking from geometry, the LESS "
@@ -240,7 +241,7 @@ int CompareTrackersMain() {
     lk_options.lk.interpolation = LkInterpolationFromName(FLAGS_lk_interpolation);
   } catch (const InputError&) {
     throw InputError("", 0, "lk_interpolation",
-                     "bilinear or catmull_rom, got '" + FLAGS_lk_interpolation + "'");
+                     "bilinear, catmull_rom or lagrange6, got '" + FLAGS_lk_interpolation + "'");
   }
   contenders.push_back(MakeContender(
       "lk+intersection", 0, std::make_shared<LkPointTracker>(rig, lk_options)));

@@ -51,7 +51,7 @@ LucasKanadeOptions OptionsFromFlags() {
     options.interpolation = LkInterpolationFromName(FLAGS_lk_interpolation);
   } catch (const InputError&) {
     throw InputError("", 0, "--lk_interpolation",
-                     "bilinear or catmull_rom, got '" + FLAGS_lk_interpolation + "'");
+                     "bilinear, catmull_rom or lagrange6, got '" + FLAGS_lk_interpolation + "'");
   }
   std::string error;
   if (!options.Check(&error)) {

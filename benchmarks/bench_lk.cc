@@ -4,7 +4,8 @@
 //   BM_OurLK / BM_OpenCvLK                  raw images in: both pyramids built inside the call
 //   BM_OurLKTrackOnly / BM_OpenCvLKTrackOnly  prebuilt pyramids (OpenCV's prev one with its
 //                                           derivatives, which it would otherwise compute per call)
-//   BM_OurLKTrackOnlyCatmullRom             the same as ours with Catmull-Rom sampling
+//   BM_OurLKTrackOnlyCatmullRom / ...Lagrange6  the same as ours with Catmull-Rom / 6-point
+//                                           Lagrange sampling
 //   BM_OurPyramid / BM_OpenCvPyramid        one pyramid as the tracker needs it per frame (each
 //                                           frame's pyramid is reused as the next "prev"; ours
 //                                           needs no derivative images, OpenCV's prev does)
@@ -165,6 +166,11 @@ void BM_OurLKTrackOnlyCatmullRom(benchmark::State& state) {
   OurTrackOnly(state, LkInterpolation::kCatmullRom);
 }
 
+// The same with the 6-point Lagrange sampler (scalar).
+void BM_OurLKTrackOnlyLagrange6(benchmark::State& state) {
+  OurTrackOnly(state, LkInterpolation::kLagrange6);
+}
+
 void BM_OpenCvLKTrackOnly(benchmark::State& state) {
   cv::setNumThreads(static_cast<int>(state.range(1)));
   const Pair& pair = ImagePair();
@@ -271,6 +277,7 @@ BENCHMARK(BM_OurLK)->Apply(PointArgs);
 BENCHMARK(BM_OpenCvLK)->Apply(PointArgs);
 BENCHMARK(BM_OurLKTrackOnly)->Apply(PointArgs);
 BENCHMARK(BM_OurLKTrackOnlyCatmullRom)->Apply(PointArgs);
+BENCHMARK(BM_OurLKTrackOnlyLagrange6)->Apply(PointArgs);
 BENCHMARK(BM_OpenCvLKTrackOnly)->Apply(PointArgs);
 BENCHMARK(BM_OurPyramid)
     ->Arg(1)

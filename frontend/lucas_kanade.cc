@@ -33,6 +33,8 @@ const char* LkInterpolationName(LkInterpolation interpolation) {
       return "bilinear";
     case LkInterpolation::kCatmullRom:
       return "catmull_rom";
+    case LkInterpolation::kLagrange6:
+      return "lagrange6";
   }
   return "?";
 }
@@ -40,8 +42,9 @@ const char* LkInterpolationName(LkInterpolation interpolation) {
 LkInterpolation LkInterpolationFromName(const std::string& name) {
   if (name == "bilinear") return LkInterpolation::kBilinear;
   if (name == "catmull_rom") return LkInterpolation::kCatmullRom;
+  if (name == "lagrange6") return LkInterpolation::kLagrange6;
   throw InputError("", 0, "interpolation",
-                   "unknown interpolation '" + name + "' (bilinear, catmull_rom)");
+                   "unknown interpolation '" + name + "' (bilinear, catmull_rom, lagrange6)");
 }
 
 bool LucasKanadeOptions::Check(std::string* error) const {
@@ -174,7 +177,9 @@ bool InsidePadded(const LkPyramid::Level& level,
                   int stride,
                   int rows,
                   LkInterpolation interpolation) {
-  const int m = interpolation == LkInterpolation::kCatmullRom ? 1 : 0;
+  const int m = interpolation == LkInterpolation::kCatmullRom  ? 1
+                : interpolation == LkInterpolation::kLagrange6 ? 2
+                                                               : 0;
   return x + border - m >= 0 && y + border - m >= 0 &&
          x + border + stride + 1 + m <= level.image.cols &&
          y + border + rows + 1 + m <= level.image.rows;
@@ -189,34 +194,60 @@ inline void CatmullRomWeights(float t, float w[4]) {
   w[3] = 0.5f * (t3 - t2);
 }
 
-// Catmull-Rom samples of src at (x + a + i, y + b + j), as SampleWindow (separable: rows first).
-void SampleWindowCatmullRom(const cv::Mat& src,
-                            int border,
-                            int x,
-                            int y,
-                            float a,
-                            float b,
-                            int rows,
-                            int stride,
-                            float* dst) {
-  float wx[4], wy[4];
-  CatmullRomWeights(a, wx);
-  CatmullRomWeights(b, wy);
+// Quintic Lagrange weights of the samples at -2 .. 3 for an offset t in [0, 1): the 6-point
+// interpolating polynomial, exact for polynomials up to degree 5. Its phase response is far closer
+// to the ideal delay's than bilinear's, which Catmull-Rom shares (Catmull-Rom is bilinear after a
+// zero-phase filter): shift error at t = 1/4 for 0.2 cycles/px -0.0023 px against -0.027.
+inline void Lagrange6Weights(float t, float w[6]) {
+  for (int k = 0; k < 6; ++k) {
+    double p = 1.0;
+    for (int m = 0; m < 6; ++m) {
+      if (m != k) p *= (static_cast<double>(t) - (m - 2)) / static_cast<double>(k - m);
+    }
+    w[k] = static_cast<float>(p);
+  }
+}
+
+// Catmull-Rom (4 taps from -1) or quintic Lagrange (6 taps from -2) samples of src at
+// (x + a + i, y + b + j), as SampleWindow (separable: rows first).
+void SampleWindowSeparable(const cv::Mat& src,
+                           int border,
+                           int x,
+                           int y,
+                           float a,
+                           float b,
+                           int rows,
+                           int stride,
+                           LkInterpolation interpolation,
+                           float* dst) {
+  float wx[6], wy[6];
+  const bool six = interpolation == LkInterpolation::kLagrange6;
+  const int taps = six ? 6 : 4, first = six ? -2 : -1;
+  if (six) {
+    Lagrange6Weights(a, wx);
+    Lagrange6Weights(b, wy);
+  } else {
+    CatmullRomWeights(a, wx);
+    CatmullRomWeights(b, wy);
+  }
   thread_local std::vector<float> h;
-  h.resize(static_cast<size_t>(rows + 3) * stride);
-  for (int j = 0; j < rows + 3; ++j) {
-    const uchar* s = src.ptr<uchar>(y + border + j - 1) + x + border - 1;
+  h.resize(static_cast<size_t>(rows + taps - 1) * stride);
+  for (int j = 0; j < rows + taps - 1; ++j) {
+    const uchar* s = src.ptr<uchar>(y + border + j + first) + x + border + first;
     float* hj = h.data() + static_cast<size_t>(j) * stride;
     for (int i = 0; i < stride; ++i) {
-      hj[i] = wx[0] * s[i] + wx[1] * s[i + 1] + wx[2] * s[i + 2] + wx[3] * s[i + 3];
+      float v = 0.f;
+      for (int k = 0; k < taps; ++k) v += wx[k] * s[i + k];
+      hj[i] = v;
     }
   }
   for (int j = 0; j < rows; ++j) {
     const float* h0 = h.data() + static_cast<size_t>(j) * stride;
     float* d = dst + j * stride;
     for (int i = 0; i < stride; ++i) {
-      d[i] = wy[0] * h0[i] + wy[1] * h0[i + stride] + wy[2] * h0[i + 2 * stride] +
-             wy[3] * h0[i + 3 * stride];
+      float v = 0.f;
+      for (int k = 0; k < taps; ++k) v += wy[k] * h0[i + k * stride];
+      d[i] = v;
     }
   }
 }
@@ -237,8 +268,8 @@ void SampleWindow(const cv::Mat& src,
                   int stride,
                   LkInterpolation interpolation,
                   float* dst) {
-  if (interpolation == LkInterpolation::kCatmullRom) {
-    SampleWindowCatmullRom(src, border, x, y, a, b, rows, stride, dst);
+  if (interpolation != LkInterpolation::kBilinear) {
+    SampleWindowSeparable(src, border, x, y, a, b, rows, stride, interpolation, dst);
     return;
   }
   const cv::v_float32x4 w00 = cv::v_setall_f32((1.f - a) * (1.f - b));
@@ -404,9 +435,10 @@ LkTrack TrackPoint(const LkPyramid& prev,
       const cv::v_float32x4 w10 = cv::v_setall_f32((1.f - qa) * qb);
       const cv::v_float32x4 w11 = cv::v_setall_f32(qa * qb);
       cv::v_float32x4 b1 = cv::v_setzero_f32(), b2 = b1;
-      if (options.interpolation == LkInterpolation::kCatmullRom) {
+      if (options.interpolation != LkInterpolation::kBilinear) {
         scratch->resize(static_cast<size_t>(w) * stride);
-        SampleWindowCatmullRom(B.image, border, iqx, iqy, qa, qb, w, stride, scratch->data());
+        SampleWindowSeparable(B.image, border, iqx, iqy, qa, qb, w, stride, options.interpolation,
+                              scratch->data());
         for (int k = 0; k < w * stride; k += 4) {
           const cv::v_float32x4 diff = cv::v_load(iw + k) - cv::v_load(scratch->data() + k);
           b1 = cv::v_muladd(diff, cv::v_load(ixw + k), b1);

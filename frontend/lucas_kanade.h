@@ -48,8 +48,13 @@ LkGradient LkGradientFromName(const std::string& name);
 enum class LkInterpolation {
   kBilinear,    // as cv::calcOpticalFlowPyrLK (the default)
   kCatmullRom,  // bicubic Catmull-Rom (= ceres::BiCubicInterpolator, the geometry tracker's)
+  // 6-point (quintic) Lagrange: a near-ideal phase response. Bilinear and Catmull-Rom
+  // share one phase response (Catmull-Rom is bilinear after a zero-phase 3-tap filter), which
+  // biases sub-pixel shifts periodically in the phase (pixel locking, frontend/lk_motion_test).
+  kLagrange6,
 };
-const char* LkInterpolationName(LkInterpolation interpolation);  // "bilinear", "catmull_rom"
+// "bilinear", "catmull_rom", "lagrange6"
+const char* LkInterpolationName(LkInterpolation interpolation);
 // Throws InputError for an unknown name.
 LkInterpolation LkInterpolationFromName(const std::string& name);
 

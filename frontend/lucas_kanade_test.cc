@@ -448,11 +448,22 @@ TEST(LucasKanadeTest, CatmullRomTracksSubPixelShifts) {
     const Accuracy bilinear = Ours(a, b, points, truth, options);
     options.interpolation = LkInterpolation::kCatmullRom;
     const Accuracy cubic = Ours(a, b, points, truth, options);
-    std::printf("shift (%5.2f, %5.2f): bilinear rms %.4f max %.4f | catmull-rom rms %.4f max %.4f\n",
-                shift[0], shift[1], bilinear.rms_px, bilinear.max_px, cubic.rms_px, cubic.max_px);
+    options.interpolation = LkInterpolation::kLagrange6;
+    const Accuracy quintic = Ours(a, b, points, truth, options);
+    std::printf("shift (%5.2f, %5.2f): bilinear rms %.4f max %.4f | catmull-rom rms %.4f max %.4f | "
+                "lagrange6 rms %.4f max %.4f\n",
+                shift[0], shift[1], bilinear.rms_px, bilinear.max_px, cubic.rms_px, cubic.max_px,
+                quintic.rms_px, quintic.max_px);
     EXPECT_EQ(cubic.tracked, static_cast<int>(points.size()));
     EXPECT_LT(cubic.rms_px, 0.01);
     EXPECT_LT(cubic.rms_px, bilinear.rms_px);
+    // The 6-point Lagrange sampler (t44): tracks every point, within 0.01 px rms and closer than
+    // Catmull-Rom (measured 0.0042-0.0047 px against 0.0053-0.0072).
+    EXPECT_EQ(quintic.tracked, static_cast<int>(points.size()));
+    EXPECT_LT(quintic.rms_px, 0.01);
+    EXPECT_LT(quintic.rms_px, cubic.rms_px);
+    EXPECT_EQ(LkInterpolationFromName(LkInterpolationName(LkInterpolation::kLagrange6)),
+              LkInterpolation::kLagrange6);
   }
 }
 
