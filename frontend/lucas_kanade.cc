@@ -208,8 +208,48 @@ inline void Lagrange6Weights(float t, float w[6]) {
   }
 }
 
+// Separable samples of src at (x + a + i, y + b + j) with kTaps weights per axis from tap -kFirst
+// (rows first); kTaps is a constant so that the inner loops unroll.
+template <int kTaps, int kFirst>
+void SampleSeparable(const cv::Mat& src,
+                     int border,
+                     int x,
+                     int y,
+                     const float* wx_in,
+                     const float* wy_in,
+                     int rows,
+                     int stride,
+                     float* dst) {
+  // Local copies: the outputs cannot alias them, so they stay in registers.
+  float wx[kTaps], wy[kTaps];
+  for (int k = 0; k < kTaps; ++k) {
+    wx[k] = wx_in[k];
+    wy[k] = wy_in[k];
+  }
+  thread_local std::vector<float> h;
+  h.resize(static_cast<size_t>(rows + kTaps - 1) * stride);
+  for (int j = 0; j < rows + kTaps - 1; ++j) {
+    const uchar* s = src.ptr<uchar>(y + border + j - kFirst) + x + border - kFirst;
+    float* hj = h.data() + static_cast<size_t>(j) * stride;
+    for (int i = 0; i < stride; ++i) {
+      float v = wx[0] * s[i];
+      for (int k = 1; k < kTaps; ++k) v += wx[k] * s[i + k];
+      hj[i] = v;
+    }
+  }
+  for (int j = 0; j < rows; ++j) {
+    const float* h0 = h.data() + static_cast<size_t>(j) * stride;
+    float* d = dst + j * stride;
+    for (int i = 0; i < stride; ++i) {
+      float v = wy[0] * h0[i];
+      for (int k = 1; k < kTaps; ++k) v += wy[k] * h0[i + k * stride];
+      d[i] = v;
+    }
+  }
+}
+
 // Catmull-Rom (4 taps from -1) or quintic Lagrange (6 taps from -2) samples of src at
-// (x + a + i, y + b + j), as SampleWindow (separable: rows first).
+// (x + a + i, y + b + j), as SampleWindow.
 void SampleWindowSeparable(const cv::Mat& src,
                            int border,
                            int x,
@@ -221,34 +261,14 @@ void SampleWindowSeparable(const cv::Mat& src,
                            LkInterpolation interpolation,
                            float* dst) {
   float wx[6], wy[6];
-  const bool six = interpolation == LkInterpolation::kLagrange6;
-  const int taps = six ? 6 : 4, first = six ? -2 : -1;
-  if (six) {
+  if (interpolation == LkInterpolation::kLagrange6) {
     Lagrange6Weights(a, wx);
     Lagrange6Weights(b, wy);
+    SampleSeparable<6, 2>(src, border, x, y, wx, wy, rows, stride, dst);
   } else {
     CatmullRomWeights(a, wx);
     CatmullRomWeights(b, wy);
-  }
-  thread_local std::vector<float> h;
-  h.resize(static_cast<size_t>(rows + taps - 1) * stride);
-  for (int j = 0; j < rows + taps - 1; ++j) {
-    const uchar* s = src.ptr<uchar>(y + border + j + first) + x + border + first;
-    float* hj = h.data() + static_cast<size_t>(j) * stride;
-    for (int i = 0; i < stride; ++i) {
-      float v = 0.f;
-      for (int k = 0; k < taps; ++k) v += wx[k] * s[i + k];
-      hj[i] = v;
-    }
-  }
-  for (int j = 0; j < rows; ++j) {
-    const float* h0 = h.data() + static_cast<size_t>(j) * stride;
-    float* d = dst + j * stride;
-    for (int i = 0; i < stride; ++i) {
-      float v = 0.f;
-      for (int k = 0; k < taps; ++k) v += wy[k] * h0[i + k * stride];
-      d[i] = v;
-    }
+    SampleSeparable<4, 1>(src, border, x, y, wx, wy, rows, stride, dst);
   }
 }
 
