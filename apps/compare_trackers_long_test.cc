@@ -124,7 +124,10 @@ std::vector<testing::TrackedFrame> TruthRun(const std::vector<testing::TrackedFr
 //    frontend/lk_motion.h) against LK-then-triangulation: within 0.01 mm in X, Y and Z at EVERY
 //    frame, with both LK interpolations. Measured (session 6, t44; benchmarks/README.md
 //    "Session 6: t44"): max |geometry-lk - LK| PSF 2.5 0.0022 / 0.0003 / 0.0003 mm (bilinear);
-//    PSF 1.5 0.0039 / 0.0009 / 0.0024 (bilinear), 0.0022 / 0.0004 / 0.0006 (Catmull-Rom).
+//    PSF 1.5 0.0039 / 0.0009 / 0.0024 (bilinear), 0.0022 / 0.0004 / 0.0006 (Catmull-Rom);
+//    with LK's 6-point Lagrange sampler (--lk_interpolation=lagrange6) 0.0053 / 0.0010 / 0.0005
+//    (2.5 px) and 0.0056 / 0.0007 / 0.0008 (1.5 px), and LK - truth in X at 1.5 px falls from
+//    0.027 to 0.0061 mm rms (checked < 0.01 mm): the interpolation phase error removed.
 //  - The default geometry tracker (Ceres window, 15 x 15 bicubic patch, affine warp, key frame,
 //    robust loss) against LK: the last frame within 0.01 mm at PSF 2.5 (Table 4.4's criterion;
 //    measured +0.0017 / -0.0025 / +0.0048) and per frame within 0.05 mm (measured 0.028): per
@@ -146,7 +149,8 @@ TEST_P(Table44, GeometryAgreesWithLkToAHundredthOfAMillimetreAtEveryFrame) {
   const auto truth = ReadTruth(dir + "/truth.csv");
   const Eigen::Vector3d true_motion = truth.at(89).bwb - truth.at(0).bwb;
   EXPECT_NEAR(true_motion.norm(), 0.1956, 1e-6);
-  for (const char* interpolation : {"bilinear", "catmull_rom"}) {
+  for (const char* interpolation : {"bilinear", "catmull_rom", "lagrange6"}) {
+    const bool lagrange = std::string(interpolation) == "lagrange6";
     const testing::TrackedRuns runs =
         Compare(dir, std::string("--lk_motion=joint --lk_interpolation=") + interpolation,
                 std::string("_") + interpolation);
@@ -164,6 +168,11 @@ TEST_P(Table44, GeometryAgreesWithLkToAHundredthOfAMillimetreAtEveryFrame) {
       const AxisStats e = Diff(*run, t, run == &lk ? "LK - truth" : "geometry-lk - truth");
       EXPECT_LT(e.max.maxCoeff(), 1e-4) << tag;
       EXPECT_LT(((run->back().X - run->front().X) - true_motion).norm(), 1e-4) << tag;
+      // The 6-point sampler removes the interpolation's phase error (frontend/lucas_kanade.h):
+      // at 1.5 px LK - truth X rms 0.0061 mm (bilinear 0.0274).
+      if (lagrange && sigma < 2.0) {
+        EXPECT_LT(e.rms.x(), 0.01e-3) << tag;
+      }
     }
     for (int w : {2, 5, 10}) {
       const auto& geo = runs.at({"geometry-ceres", w});
@@ -174,12 +183,16 @@ TEST_P(Table44, GeometryAgreesWithLkToAHundredthOfAMillimetreAtEveryFrame) {
                   1e3 * last[1], 1e3 * last[2]);
       // Table 4.4's own criterion (the last frame) holds at 2.5 px with bilinear LK and at 1.5 px
       // only with Catmull-Rom LK (bilinear misses Z by 0.0034 mm, README "Session 5: blur5b").
-      if (sigma > 2.0 || std::string(interpolation) == "catmull_rom") {
+      if (!lagrange && (sigma > 2.0 || std::string(interpolation) == "catmull_rom")) {
         for (int a = 0; a < 3; ++a) {
           EXPECT_LT(std::abs(last[a]), 1e-5) << "axis " << "XYZ"[a] << " window " << w << tag;
         }
       }
-      EXPECT_LT(d.max.maxCoeff(), 0.05e-3) << "window " << w << tag;
+      // (Against the 6-point LK the default geometry tracker, still Catmull-Rom, keeps the phase
+      // error the LK lost: up to 0.069 mm at 1.5 px; not guarded.)
+      if (!lagrange) {
+        EXPECT_LT(d.max.maxCoeff(), 0.05e-3) << "window " << w << tag;
+      }
       EXPECT_LT(((geo.back().X - geo.front().X) - true_motion).norm(), 1e-4) << "window " << w;
     }
   }
