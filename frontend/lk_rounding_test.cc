@@ -15,16 +15,23 @@
 // Here on an exactly known band-limited texture (tests/synthetic_images.h, frequencies up to
 // 0.095 cycles/px: like a blurred image), rounded to 8 bits, shifted by sub-pixel steps: the
 // formula must account for lagrange6's whole error, and a chained lagrange6 track must carry the
-// first frame's offset; bilinear's error is mostly its phase bias.
+// first frame's offset; bilinear's error is mostly its phase bias. And on the issue's own case,
+// the PSF 2.5 px render of the book's first frame shifted exactly, at 1 and 4 pyramid levels.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <vector>
 
+#include "estimation/rig_io.h"
 #include "frontend/lucas_kanade.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+#include "frontend/trajectory.h"
 #include "tests/synthetic_images.h"
+#include "tests/test_support.h"
 
 namespace collinear {
 namespace {
@@ -76,9 +83,21 @@ double Interpolate(const cv::Mat& q, double c, double r, LkInterpolation interpo
   return v;
 }
 
+// The gradient of the unrounded template at a position, DN per pixel.
+using Gradient = std::function<Eigen::Vector2d(double c, double r)>;
+
+// The texture's exact gradient.
+Gradient TextureGradient(const testing::SineTexture& texture) {
+  return [&texture](double c, double r) {
+    constexpr double h = 1e-4;
+    return Eigen::Vector2d((texture.At(c + h, r) - texture.At(c - h, r)) / (2 * h),
+                           (texture.At(c, r + h) - texture.At(c, r - h)) / (2 * h));
+  };
+}
+
 // The first-order error of LK from a (rounding qa, point p) to b (rounding qb, point p + t),
-// with LK's own window gradients of a and the texture's exact gradient.
-Eigen::Vector2d RoundingError(const testing::SineTexture& texture,
+// with LK's own window gradients g of a and the unrounded template's gradient (null: g itself).
+Eigen::Vector2d RoundingError(const Gradient* exact_gradient,
                               const cv::Mat& a,
                               const cv::Mat& qa,
                               const cv::Mat& qb,
@@ -92,15 +111,12 @@ Eigen::Vector2d RoundingError(const testing::SineTexture& texture,
   const int half = (options.window_size - 1) / 2;
   Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
   Eigen::Vector2d s = Eigen::Vector2d::Zero();
-  constexpr double h = 1e-4;
   for (int j = 0; j < options.window_size; ++j) {
     for (int i = 0; i < options.window_size; ++i) {
       const double c = p.c - half + i, r = p.r - half + j;
       const Eigen::Vector2d g(window.grad_x[j * window.stride + i],
                               window.grad_y[j * window.stride + i]);
-      const Eigen::Vector2d exact((texture.At(c + h, r) - texture.At(c - h, r)) / (2 * h),
-                                  (texture.At(c, r + h) - texture.At(c, r - h)) / (2 * h));
-      m += g * exact.transpose();
+      m += g * (exact_gradient != nullptr ? (*exact_gradient)(c, r) : g).transpose();
       s += (Interpolate(qa, c, r, options.interpolation) -
             Interpolate(qb, c + t[0], r + t[1], options.interpolation)) *
            g;
@@ -119,6 +135,7 @@ TEST(LkRoundingTest, Lagrange6ErrorIsTheEightBitRoundingOfItsWindows) {
   const testing::SineTexture texture(7);
   const cv::Mat a = texture.Render(kCols, kRows);
   const cv::Mat qa = Rounding(texture, a, {0, 0});
+  const Gradient gradient = TextureGradient(texture);
   const std::vector<PixelPoint> points = testing::GridPoints(kCols, kRows, 40, 5, 4);
   auto measure = [&](LkInterpolation interpolation) {
     LucasKanadeOptions options;
@@ -137,7 +154,7 @@ TEST(LkRoundingTest, Lagrange6ErrorIsTheEightBitRoundingOfItsWindows) {
         EXPECT_TRUE(tracks[i].tracked);
         const Eigen::Vector2d e(tracks[i].point.c - points[i].c - t[0],
                                 tracks[i].point.r - points[i].r - t[1]);
-        const Eigen::Vector2d res = e - RoundingError(texture, a, qa, qb, points[i], t, options);
+        const Eigen::Vector2d res = e - RoundingError(&gradient, a, qa, qb, points[i], t, options);
         out.rms_error += e.squaredNorm();
         out.rms_residual += res.squaredNorm();
         out.max_residual = std::max(out.max_residual, res.cwiseAbs().maxCoeff());
@@ -185,12 +202,13 @@ TEST(LkRoundingTest, ChainedLagrange6TrackCarriesTheFirstFramesRounding) {
     rounding.push_back(Rounding(texture, frames.back(), k * step));
   }
   const cv::Mat zero = cv::Mat::zeros(rounding[0].size(), CV_64F);
+  const Gradient gradient = TextureGradient(texture);
   double max_residual = 0.0, rms_error = 0.0, rms_start = 0.0, max_offset_vs_start = 0.0;
   int n = 0;
   for (const PixelPoint& p0 : points) {
     // Frame 0's template term: its rounding against an unrounded target.
     const Eigen::Vector2d start =
-        RoundingError(texture, frames[0], rounding[0], zero, p0, {0, 0}, options);
+        RoundingError(&gradient, frames[0], rounding[0], zero, p0, {0, 0}, options);
     rms_start += start.squaredNorm();
     PixelPoint p = p0;
     Eigen::Vector2d offset = Eigen::Vector2d::Zero();
@@ -202,7 +220,7 @@ TEST(LkRoundingTest, ChainedLagrange6TrackCarriesTheFirstFramesRounding) {
       const Eigen::Vector2d e(p.c - p0.c - t[0], p.r - p0.r - t[1]);
       // Frame k's target term (at the true position).
       const Eigen::Vector2d target =
-          RoundingError(texture, frames[0], zero, rounding[k], p0, t, options);
+          RoundingError(&gradient, frames[0], zero, rounding[k], p0, t, options);
       max_residual = std::max(max_residual, (e - start - target).cwiseAbs().maxCoeff());
       rms_error += e.squaredNorm();
       n += 2;
@@ -225,6 +243,97 @@ TEST(LkRoundingTest, ChainedLagrange6TrackCarriesTheFirstFramesRounding) {
   EXPECT_LT(max_residual, 0.4 * rms_start);
   // ...and the part common to all frames is frame 0's term (measured within 0.0004 px).
   EXPECT_LT(max_offset_vs_start, 0.2 * rms_start);
+}
+
+// img shifted by (dc, dr) px: the phase ramp exp(-2 pi i (fu dc + fv dr)) on its spectrum, exact
+// for a band-limited periodic image (the blurred render's crop, away from the crop's edges).
+cv::Mat ShiftedBySpectrum(const cv::Mat& img, double dc, double dr) {
+  cv::Mat spectrum, ramp(img.size(), CV_64FC2), product, shifted;
+  cv::dft(img, spectrum, cv::DFT_COMPLEX_OUTPUT);
+  auto frequency = [](int k, int n) { return (k < n / 2 ? k : k - n) / static_cast<double>(n); };
+  for (int v = 0; v < img.rows; ++v) {
+    for (int u = 0; u < img.cols; ++u) {
+      const double phase =
+          -2.0 * CV_PI * (frequency(u, img.cols) * dc + frequency(v, img.rows) * dr);
+      ramp.at<cv::Vec2d>(v, u) = cv::Vec2d(std::cos(phase), std::sin(phase));
+    }
+  }
+  cv::mulSpectrums(spectrum, ramp, product, 0);
+  cv::idft(product, shifted, cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
+  return shifted;
+}
+
+// The case of the issue: frame 0 of the book sequence in CAM4, lens-blurred render (PSF 2.5 px,
+// 2 samples/px, clean; unrounded, RenderOptions::float_output), a 128 x 128 crop around the
+// marker shifted exactly through both sub-pixel phases, both rounded to 8 bits. With 1 pyramid
+// level or 4, lagrange6's error is the rounding term alone, on both axes; bilinear's is not.
+TEST(LkRoundingTest, Lagrange6OnTheBlurredBookRenderIsTheRoundingAtOneAndFourLevels) {
+  const Scene scene = ReadScene(testing::ConfigPath("scenes/stereo.yaml"));
+  const Rig stereo = ReadRig(testing::ConfigPath("stereo_rig.yaml"));
+  TrajectoryOptions trajectory;
+  trajectory.kind = TrajectoryKind::kBook;
+  const TargetPose pose = MakeTrajectory(scene, stereo, trajectory).at(0).pose;
+  Rig rig = stereo;
+  rig.cameras.resize(1);  // CAM4
+  RenderOptions o;
+  o.read_noise_dn = 0.0;
+  o.shot_noise_gain = 0.0;
+  o.psf_sigma_px = 2.5;
+  o.psf_samples = 2;
+  o.float_output = true;
+  Renderer renderer(scene, rig, o);
+  SceneState state;
+  state.target = pose;
+  state.target_end = pose;
+  std::vector<cv::Mat> images;
+  renderer.Render(state, 0, &images);
+  PixelPoint marker;
+  ASSERT_EQ(rig.cameras[0].ProjectToPixel(pose.position, &marker), ProjectionStatus::kOk);
+  const cv::Rect crop(static_cast<int>(marker.c) - 64, static_cast<int>(marker.r) - 64, 128, 128);
+  const PixelPoint p{marker.c - crop.x, marker.r - crop.y};
+  cv::Mat af, a, qa;
+  images[0](crop).convertTo(af, CV_64F);
+  af.convertTo(a, CV_8U);
+  a.convertTo(qa, CV_64F);
+  qa -= af;
+  for (const int levels : {0, 3}) {
+    double rms[2] = {0, 0}, rms_error[2] = {0, 0}, max_residual[2] = {0, 0};
+    for (const auto interpolation : {LkInterpolation::kLagrange6, LkInterpolation::kBilinear}) {
+      const int m = interpolation == LkInterpolation::kLagrange6 ? 0 : 1;
+      LucasKanadeOptions options;
+      options.interpolation = interpolation;
+      options.max_level = levels;
+      options.epsilon_px = 1e-6;
+      options.max_iterations = 100;
+      constexpr int kShifts = 10;
+      for (int k = 0; k < kShifts; ++k) {
+        const double dc = 0.1 * k + 0.05, dr = 0.7 * dc - 0.3;
+        cv::Mat bf = ShiftedBySpectrum(af, dc, dr), b, qb;
+        bf.convertTo(b, CV_8U);
+        b.convertTo(qb, CV_64F);
+        qb -= bf;
+        const LkTrack track = TrackLucasKanade(a, b, {p}, options)[0];
+        ASSERT_TRUE(track.tracked);
+        const Eigen::Vector2d e(track.point.c - p.c - dc, track.point.r - p.r - dr);
+        const Eigen::Vector2d res = e - RoundingError(nullptr, a, qa, qb, p, {dc, dr}, options);
+        rms[m] += res.squaredNorm() / (2 * kShifts);
+        rms_error[m] += e.squaredNorm() / (2 * kShifts);
+        max_residual[m] = std::max(max_residual[m], res.cwiseAbs().maxCoeff());
+      }
+      rms[m] = std::sqrt(rms[m]);
+      rms_error[m] = std::sqrt(rms_error[m]);
+      std::printf("levels 0..%d %-9s LK - exact shift rms %.5f px; after the rounding term rms "
+                  "%.5f, max %.5f px\n",
+                  levels, LkInterpolationName(interpolation), rms_error[m], rms[m],
+                  max_residual[m]);
+    }
+    // lagrange6 (measured rms 0.0016 px -> 0.00004 at either level): nothing but the rounding;
+    // bilinear keeps its phase bias (measured 0.0009 px).
+    EXPECT_GT(rms_error[0], 0.0005);
+    EXPECT_LT(rms[0], 0.0002);
+    EXPECT_LT(max_residual[0], 0.0004);
+    EXPECT_GT(rms[1], 5.0 * rms[0]);
+  }
 }
 
 }  // namespace
