@@ -132,7 +132,9 @@ std::vector<testing::TrackedFrame> TruthRun(const std::vector<testing::TrackedFr
 //    robust loss) against LK: the last frame within 0.01 mm at PSF 2.5 (Table 4.4's criterion;
 //    measured +0.0017 / -0.0025 / +0.0048) and per frame within 0.05 mm (measured 0.028): per
 //    frame it is not within 0.01 mm (31 of 89 frames over): a different image model on different
-//    pixels, each with its own sub-pixel-phase error (see the README).
+//    pixels, each weighting every frame's 8-bit rounding its own way (the per-frame difference
+//    grows 3.2-fold at 1/3 of the contrast; giving LK the Catmull-Rom sampler removes only 15 %:
+//    README "Session 7: lag7").
 //  - Both against the truth: the total motion of each within 0.1 mm, and every frame's error
 //    within 0.1 mm per axis (measured max LK X 0.038 mm at 2.5, 0.069 at 1.5: the sub-pixel
 //    interpolation's phase error common to every tracker, frontend/table44_phase_long_test).
