@@ -19,6 +19,8 @@
 #include <memory>
 #include <vector>
 
+#include "estimation/catmull_rom.h"
+
 namespace collinear {
 
 // A row-major float image, grey levels.
@@ -102,19 +104,9 @@ class PhotometricSampler {
   }
 
  private:
-  // Catmull-Rom weights of the samples at -1, 0, 1, 2 for 0 <= x < 1 and their derivatives: the
-  // coefficients of ceres::CubicHermiteSpline's f = d + x (c + x (b + x a)).
-  static void Weights(double x, double* w, double* dw) {
-    const double x2 = x * x, x3 = x2 * x;
-    w[0] = 0.5 * (-x + 2.0 * x2 - x3);
-    w[1] = 1.0 + 0.5 * (-5.0 * x2 + 3.0 * x3);
-    w[2] = 0.5 * (x + 4.0 * x2 - 3.0 * x3);
-    w[3] = 0.5 * (-x2 + x3);
-    dw[0] = 0.5 * (-1.0 + 4.0 * x - 3.0 * x2);
-    dw[1] = 0.5 * (-10.0 * x + 9.0 * x2);
-    dw[2] = 0.5 * (1.0 + 8.0 * x - 9.0 * x2);
-    dw[3] = 0.5 * (-2.0 * x + 3.0 * x2);
-  }
+  // Catmull-Rom weights of the samples at -1, 0, 1, 2 for 0 <= x < 1 and their derivatives
+  // (estimation/catmull_rom.h: ceres::CubicHermiteSpline's coefficients).
+  static void Weights(double x, double* w, double* dw) { CatmullRomWeightsAndSlopes(x, w, dw); }
 
   const float* data_;
   int rows_, cols_;

@@ -5,6 +5,8 @@
 #include <cstring>
 #include <vector>
 
+#include "estimation/catmull_rom.h"
+
 namespace collinear {
 namespace {
 
@@ -20,13 +22,19 @@ inline void Load(const float* p, V4* out) {
 }
 inline double Sum(const V4& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
 
-// The Catmull-Rom weights of the samples at -1, 0, 1, 2 for 0 <= x < 1 (PhotometricSampler's
-// spline, ceres::CubicHermiteSpline's coefficients) as polynomials in x, lowest power first:
+// The Catmull-Rom weights (estimation/catmull_rom.h) as polynomials in x, lowest power first:
 // kW[i] holds the x^i coefficients of the four weights, kDw those of their derivatives.
-constexpr V4 kW[4] = {
-    {0.0, 1.0, 0.0, 0.0}, {-0.5, 0.0, 0.5, 0.0}, {1.0, -2.5, 2.0, -0.5}, {-0.5, 1.5, -1.5, 0.5}};
-constexpr V4 kDw[4] = {
-    {-0.5, 0.0, 0.5, 0.0}, {2.0, -5.0, 4.0, -1.0}, {-1.5, 4.5, -4.5, 1.5}, {0.0, 0.0, 0.0, 0.0}};
+// (Brace-initialised: a function returning a V4 would change the ABI between the clones.)
+constexpr double W(int i, int k) { return CatmullRomWeightCoefficient(i, k); }
+constexpr double Dw(int i, int k) { return CatmullRomSlopeCoefficient(i, k); }
+constexpr V4 kW[4] = {{W(0, 0), W(0, 1), W(0, 2), W(0, 3)},
+                      {W(1, 0), W(1, 1), W(1, 2), W(1, 3)},
+                      {W(2, 0), W(2, 1), W(2, 2), W(2, 3)},
+                      {W(3, 0), W(3, 1), W(3, 2), W(3, 3)}};
+constexpr V4 kDw[4] = {{Dw(0, 0), Dw(0, 1), Dw(0, 2), Dw(0, 3)},
+                       {Dw(1, 0), Dw(1, 1), Dw(1, 2), Dw(1, 3)},
+                       {Dw(2, 0), Dw(2, 1), Dw(2, 2), Dw(2, 3)},
+                       {Dw(3, 0), Dw(3, 1), Dw(3, 2), Dw(3, 3)}};
 inline void Poly(const V4* k, double x, V4* out) {
   *out = k[0] + x * (k[1] + x * (k[2] + x * k[3]));
 }

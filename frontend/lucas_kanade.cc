@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "estimation/catmull_rom.h"
 #include "estimation/errors.h"
 
 namespace collinear {
@@ -183,15 +184,6 @@ bool InsidePadded(const LkPyramid::Level& level,
   return x + border - m >= 0 && y + border - m >= 0 &&
          x + border + stride + 1 + m <= level.image.cols &&
          y + border + rows + 1 + m <= level.image.rows;
-}
-
-// Catmull-Rom weights of the samples at -1, 0, 1, 2 for an offset t in [0, 1).
-inline void CatmullRomWeights(float t, float w[4]) {
-  const float t2 = t * t, t3 = t2 * t;
-  w[0] = 0.5f * (-t3 + 2.f * t2 - t);
-  w[1] = 0.5f * (3.f * t3 - 5.f * t2 + 2.f);
-  w[2] = 0.5f * (-3.f * t3 + 4.f * t2 + t);
-  w[3] = 0.5f * (t3 - t2);
 }
 
 // Quintic Lagrange weights of the samples at -2 .. 3 for an offset t in [0, 1): the 6-point
