@@ -5,10 +5,15 @@
 // pixel centre i on level-0 pixel centre 2^l i (cv::pyrDown's convention, as Lucas-Kanade's
 // pyramid): a level-0 pixel (c, r) is (c, r) / 2^l on level l. Pixel centres at integer (c, r).
 //
-// Sampling is bicubic (ceres::BiCubicInterpolator, Catmull-Rom/Keys, C1), which gives the value
-// and the gradient dI/dc, dI/dr in grey levels per level pixel. Away from the border the sampler
-// evaluates the same spline itself, as 4 x 4 separable weights (the solvers' hot loop; about 3x
-// faster than ceres' per-sample clamped grid reads, equal to rounding, checked in the tests).
+// Sampling is bicubic (the Catmull-Rom/Keys spline of ceres::BiCubicInterpolator, C1,
+// estimation/catmull_rom.h), which gives the value and the gradient dI/dc, dI/dr in grey levels
+// per level pixel. PhotometricSampler below samples one point at a time: away from the border it
+// evaluates the spline's 4 x 4 weights itself, at the border (and for ceres::Jet) it calls ceres'
+// interpolator, which clamps (equal to rounding, checked in the tests). It serves the chuck
+// tracker (frontend/chuck_tracker.cc) and the tests. The photometric solvers' hot loop samples
+// whole patches through SamplePatch (estimation/photometric_sampling.h: separable for a square
+// patch, SIMD clones), which falls back to PhotometricSampler only where the support leaves the
+// image.
 #ifndef COLLINEAR_ESTIMATION_PHOTOMETRIC_IMAGE_H_
 #define COLLINEAR_ESTIMATION_PHOTOMETRIC_IMAGE_H_
 
