@@ -67,7 +67,6 @@
 #include <string>
 #include <vector>
 
-#include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
 #include "frontend/geometry_stage.h"
@@ -88,63 +87,52 @@ std::string Config(const std::string& name) {
   return std::string(root ? root : ".") + "/configs/" + name;
 }
 
-struct World {
-  Scene scene;
-  Rig rig;
-  std::vector<TrajectorySample> samples;
-  std::vector<FrameSet> sets;
-};
+using World = RenderedWalk;
 
 // The start of the longest stretch of the room's random walk (seed 1, as /work/scratch/room1022)
 // with the BWB centre visible in every camera, rendered in RGB8 as `collinear render` does.
 const World& TheWorld() {
   static const World* world = [] {
-    auto w = new World;
-    w->scene = ReadScene(Config("scenes/room.yaml"));
-    RigReadOptions ro;
-    ro.require_image_geometry = true;
-    w->rig = ReadRigFile(w->scene.rig_path, ro).rig;
-    TrajectoryOptions t;
-    t.seed = 1;
-    const std::vector<TrajectorySample> all = MakeTrajectory(w->scene, w->rig, t);
-    const int n_cams = static_cast<int>(w->rig.cameras.size());
-    RenderOptions o;
-    o.format = PixelFormat::kRgb8;
-    o.threads = 2;
+    RenderWalkOptions o;
     o.seed = 1;
-    Renderer renderer(w->scene, w->rig, o);
-    // Visible as the dataset writer decides it (frontend/dataset.cc): the first surface along the
-    // ray through the BWB centre's projection is the striped chuck.
-    auto all_see = [&](const TrajectorySample& s) {
-      const SceneState st = StillSceneState(s);
-      for (int k = 0; k < n_cams; ++k) {
-        const Camera& cam = w->rig.cameras[k];
-        PixelPoint p;
-        if (cam.ProjectToPixel(s.pose.position, &p) != ProjectionStatus::kOk || !cam.InImage(p)) {
-          return false;
+    o.walk_frames = DefaultTrajectoryFrames(TrajectoryKind::kRandomWalk);
+    o.threads = 2;
+    o.choose = [](const std::vector<TrajectorySample>& all, const Renderer& renderer, int* first,
+                  int* count) {
+      const Rig& rig = renderer.rig();
+      const int n_cams = static_cast<int>(rig.cameras.size());
+      // Visible as the dataset writer decides it (frontend/dataset.cc): the first surface along
+      // the ray through the BWB centre's projection is the striped chuck.
+      auto all_see = [&](const TrajectorySample& s) {
+        const SceneState st = StillSceneState(s);
+        for (int k = 0; k < n_cams; ++k) {
+          const Camera& cam = rig.cameras[k];
+          PixelPoint p;
+          if (cam.ProjectToPixel(s.pose.position, &p) != ProjectionStatus::kOk ||
+              !cam.InImage(p)) {
+            return false;
+          }
+          const RayHit h = renderer.CastPixel(k, p, st);
+          if (!h.hit || h.shape != "bwb") return false;
         }
-        const RayHit h = renderer.CastPixel(k, p, st);
-        if (!h.hit || h.shape != "bwb") return false;
+        return true;
+      };
+      size_t best = 0, best_len = 0, run = 0;
+      for (size_t i = 0; i < all.size(); ++i) {
+        run = all_see(all[i]) ? run + 1 : 0;
+        if (run > best_len) {
+          best_len = run;
+          best = i + 1 - run;
+        }
       }
-      return true;
+      const size_t n = std::min<size_t>(kFrameSets, best_len);
+      std::cerr << "bench_tracker: rendering " << n << " frame sets (random walk frames " << best
+                << ".." << best + n - 1 << ", the BWB centre visible in all " << n_cams
+                << " cameras)\n";
+      *first = static_cast<int>(best);
+      *count = static_cast<int>(n);
     };
-    size_t best = 0, best_len = 0, run = 0;
-    for (size_t i = 0; i < all.size(); ++i) {
-      run = all_see(all[i]) ? run + 1 : 0;
-      if (run > best_len) {
-        best_len = run;
-        best = i + 1 - run;
-      }
-    }
-    const size_t n = std::min<size_t>(kFrameSets, best_len);
-    w->samples.assign(all.begin() + best, all.begin() + best + n);
-    std::cerr << "bench_tracker: rendering " << n << " frame sets (random walk frames " << best
-              << ".." << best + n - 1 << ", the BWB centre visible in all " << n_cams
-              << " cameras)\n";
-    for (size_t i = 0; i < n; ++i) {
-      w->sets.push_back(RenderFrameSet(&renderer, w->samples[i], static_cast<int64_t>(i)));
-    }
-    return w;
+    return new World(RenderWalk(Config("scenes/room.yaml"), o));
   }();
   return *world;
 }

@@ -13,7 +13,6 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "estimation/rig_io.h"
 #include "frontend/geometry_stage.h"
 #include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
@@ -29,31 +28,15 @@ namespace {
 constexpr int kFirst = 260;  // room1022 frames 260-269 (the drill in view of the cameras)
 constexpr int kCount = 10;
 
-struct Room {
-  Scene scene;
-  Rig rig;
-  std::vector<TrajectorySample> samples;
-  std::vector<FrameSet> sets;
-};
+using Room = RenderedWalk;
 
 const Room& TheRoom() {
   static const Room* room = [] {
-    auto w = new Room;
-    w->scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
-    w->rig = ReadRig(w->scene.rig_path);
-    TrajectoryOptions t;
-    t.seed = 1;
-    t.frames = kFirst + kCount;
-    const std::vector<TrajectorySample> all = MakeTrajectory(w->scene, w->rig, t);
-    RenderOptions o;
-    o.format = PixelFormat::kRgb8;
+    RenderWalkOptions o;
     o.seed = 1;
-    Renderer renderer(w->scene, w->rig, o);
-    for (int i = kFirst; i < kFirst + kCount; ++i) {
-      w->samples.push_back(all[i]);
-      w->sets.push_back(RenderFrameSet(&renderer, all[i], i - kFirst));
-    }
-    return w;
+    o.first = kFirst;
+    o.count = kCount;
+    return new Room(RenderWalk(testing::ConfigPath("scenes/room.yaml"), o));
   }();
   return *room;
 }

@@ -14,7 +14,6 @@
 #include <cmath>
 #include <iostream>
 
-#include "estimation/rig_io.h"
 #include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
@@ -30,29 +29,25 @@ constexpr int kFirst = 84;
 constexpr int kLast = 113;
 
 TEST(TrackerAnchor, SingleCameraFixesOnBayerImagesStayHonest) {
-  const Scene scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
-  const Rig rig = ReadRig(scene.rig_path);
-  TrajectoryOptions t;
-  t.seed = 4;
-  t.frames = 150;
-  const std::vector<TrajectorySample> all = MakeTrajectory(scene, rig, t);
-  ASSERT_GT(static_cast<int>(all.size()), kLast);
-  RenderOptions o;
-  o.format = PixelFormat::kBayerRg8;
+  RenderWalkOptions o;
   o.seed = 4;
-  Renderer renderer(scene, rig, o);
-  Tracker tracker(rig, testing::SceneCameraStages(scene, rig),
-                  testing::SceneTrackerOptions(scene));
+  o.first = kFirst;
+  o.count = kLast + 1 - kFirst;
+  o.walk_frames = 150;
+  o.format = PixelFormat::kBayerRg8;
+  const RenderedWalk w = RenderWalk(testing::ConfigPath("scenes/room.yaml"), o);
+  Tracker tracker(w.rig, testing::SceneCameraStages(w.scene, w.rig),
+                  testing::SceneTrackerOptions(w.scene));
   int fixes = 0, single = 0;
   Eigen::Vector3d z2 = Eigen::Vector3d::Zero();
   for (int f = kFirst; f <= kLast; ++f) {
-    const TrackRecord r = tracker.Process(RenderFrameSet(&renderer, all[f], f - kFirst));
+    const TrackRecord r = tracker.Process(w.sets[f - kFirst]);
     if (!r.has_fix) continue;
     SCOPED_TRACE("frame " + std::to_string(f) + " method " + r.method + " cameras " +
                  std::to_string(r.n_cameras));
     ++fixes;
     single += r.method == "drill" && r.n_cameras == 1;
-    const Eigen::Vector3d err = r.xyz - all[f].pose.position;
+    const Eigen::Vector3d err = r.xyz - w.samples[f - kFirst].pose.position;
     const Eigen::Vector3d sigma = r.covariance.diagonal().cwiseSqrt();
     for (int j = 0; j < 3; ++j) {
       ASSERT_GT(sigma(j), 0.0);

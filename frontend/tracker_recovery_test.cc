@@ -11,7 +11,6 @@
 #include <cmath>
 #include <iostream>
 
-#include "estimation/rig_io.h"
 #include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
@@ -30,53 +29,23 @@ constexpr int kFirst = 279;
 constexpr int kFull = 3, kLost = 5, kSingle = 5;
 constexpr int kSingleCamera = 1;
 
-struct Sequence {
-  Scene scene;
-  Rig rig;
-  std::vector<TrajectorySample> samples;
-  std::vector<FrameSet> sets;
-};
+using Sequence = RenderedWalk;
 
 Sequence RenderSequence() {
-  Sequence w;
-  w.scene = ReadScene(testing::ConfigPath("scenes/room_cluttered.yaml"));
-  w.rig = ReadRig(w.scene.rig_path);
-  TrajectoryOptions t;
-  t.seed = 2;
-  t.frames = kFirst + kFull + kLost + kSingle;
-  const std::vector<TrajectorySample> all = MakeTrajectory(w.scene, w.rig, t);
-  RenderOptions o;
-  o.format = PixelFormat::kRgb8;
+  RenderWalkOptions o;
   o.seed = 2;
-  Renderer renderer(w.scene, w.rig, o);
-  for (int i = 0; i < kFull + kLost + kSingle; ++i) {
-    const TrajectorySample& s = all[kFirst + i];
-    w.samples.push_back(s);
-    const bool lost = i >= kFull && i < kFull + kLost;
-    const bool single = i >= kFull + kLost;
-    FrameSet set;
-    if (lost) {  // nothing rendered: every camera's frame missing
-      set.index = i;
-      set.t_ns = s.t_ns;
-      for (const Camera& cam : w.rig.cameras) {
-        Frame f;
-        f.camera = cam.name();
-        f.frame_id = s.frame;
-        f.t_ns = s.t_ns;
-        f.format = PixelFormat::kRgb8;
-        f.status = FrameStatus::kMissing;
-        set.frames.push_back(f);
-      }
-    } else {
-      set = RenderFrameSet(&renderer, s, i);
-      for (size_t k = 0; k < set.frames.size(); ++k) {
-        if (single && static_cast<int>(k) != kSingleCamera) {
-          set.frames[k].status = FrameStatus::kMissing;
-          set.frames[k].image = cv::Mat();
-        }
+  o.first = kFirst;
+  o.count = kFull + kLost + kSingle;
+  // Nothing rendered while lost: every camera's frame missing.
+  o.missing = [](int i) { return i >= kFull && i < kFull + kLost; };
+  Sequence w = RenderWalk(testing::ConfigPath("scenes/room_cluttered.yaml"), o);
+  for (int i = kFull + kLost; i < kFull + kLost + kSingle; ++i) {
+    for (size_t k = 0; k < w.sets[i].frames.size(); ++k) {
+      if (static_cast<int>(k) != kSingleCamera) {
+        w.sets[i].frames[k].status = FrameStatus::kMissing;
+        w.sets[i].frames[k].image = cv::Mat();
       }
     }
-    w.sets.push_back(std::move(set));
   }
   return w;
 }
