@@ -34,6 +34,7 @@
 #include "frontend/lucas_kanade.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "tests/book_pair_fixtures.h"
 
 namespace collinear {
 namespace {
@@ -44,10 +45,8 @@ std::string Config(const std::string& name) {
   return std::string(root ? root : ".") + "/configs/" + name;
 }
 
-const Eigen::Vector3d kCover = Eigen::Vector3d(1.0, -0.12, 0.05).normalized();
-const Eigen::Vector3d kStart = Eigen::Vector3d(146.726187, 246.223044, 351.503914) -
-                               0.1 * Eigen::Vector3d(0.15, -0.8, 0.55).normalized();
-const Eigen::Vector3d kMotion(0.0012, -0.0042, 0.0029);
+// Frames of the book pair of the tests (tests/book_pair_fixtures.h, header only: RenderBook), the
+// marker from kBookStart by kBookMotion (about 5 mm) per frame.
 constexpr int kFrames = 11;
 constexpr int64_t kDtNs = 100000000;
 
@@ -73,13 +72,8 @@ const Data& Get() {
     const Scene scene = ReadScene(Config("scenes/stereo.yaml"));
     Renderer renderer(scene, d->rig, RenderOptions());
     for (int k = 0; k < kFrames; ++k) {
-      const Eigen::Vector3d x = kStart + k * kMotion;
-      SceneState state;
-      state.t_s = 0.1 * k;
-      state.target.position = x;
-      state.target.direction = kCover;
-      std::vector<cv::Mat> im;
-      renderer.Render(state, k, &im);
+      const Eigen::Vector3d x = testing::kBookStart + k * testing::kBookMotion;
+      const std::vector<cv::Mat> im = testing::RenderBook(renderer, x, k);
       PhotometricFrame f;
       for (const cv::Mat& m : im) f.push_back(BuildPhotometricPyramid(m, 3));
       d->truth.push_back(x);
@@ -138,7 +132,8 @@ void BM_GeometryLess(benchmark::State& state) {
   PhotometricLessOptions o;
   PhotometricLessResult r;
   for (auto _ : state) {
-    r = SolvePhotometricMotionLess(d.rig, d.truth[kFrames - 2], views, o, kMotion * 0.0);
+    r = SolvePhotometricMotionLess(d.rig, d.truth[kFrames - 2], views, o,
+                                   testing::kBookMotion * 0.0);
     benchmark::DoNotOptimize(r.motion_m.data());
   }
   state.counters["err_px"] = PxError(d.rig, d.truth[kFrames - 1], d.truth[kFrames - 2] + r.motion_m);
