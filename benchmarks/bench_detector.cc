@@ -35,6 +35,7 @@
 #include "estimation/rig_io.h"
 #include "frontend/dataset.h"
 #include "frontend/detector.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -70,11 +71,8 @@ const RoomFrame& Room() {
     RenderOptions r;
     r.format = PixelFormat::kRgb8;
     Renderer renderer(scene, rig, r);
-    SceneState state;
-    state.target = traj[0].pose;
-    state.target_end = traj[0].pose;
     auto* f = new RoomFrame;
-    renderer.Render(state, 0, &f->rgb);
+    renderer.Render(StillSceneState(traj[0]), 0, &f->rgb);  // frame 0: t = 0
     for (const Camera& cam : rig.cameras) {
       f->distance_m.push_back((cam.center() - traj[0].pose.position).norm());
     }

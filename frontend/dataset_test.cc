@@ -17,6 +17,7 @@
 #include "estimation/errors.h"
 #include "estimation/observations_io.h"
 #include "estimation/rig_io.h"
+#include "frontend/rendered_sets.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -204,12 +205,8 @@ TEST_F(DatasetTest, RoundTripsBitForBit) {
     EXPECT_EQ(set.index, i);
     EXPECT_EQ(set.t_ns, traj[i].t_ns);
     EXPECT_EQ(set.t_ns, static_cast<int64_t>(i * 100000000LL));  // 10 Hz
-    SceneState state;
-    state.t_s = traj[i].t_ns * 1e-9;
-    state.target = traj[i].pose;
-    state.target_end = traj[i].pose;
     std::vector<cv::Mat> images;
-    renderer.Render(state, i, &images);
+    renderer.Render(StillSceneState(traj[i]), i, &images);
     ASSERT_EQ(set.frames.size(), 2u);
     for (int k = 0; k < 2; ++k) {
       const Frame& f = set.frames[k];

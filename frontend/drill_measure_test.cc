@@ -22,6 +22,7 @@
 #include "estimation/drill_adjustment.h"
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -583,10 +584,7 @@ TEST(DrillMeasureRoom1022, Frame578Cam2ObliqueLineThroughSomethingElseIsNotTaken
   ro.format = PixelFormat::kRgb8;
   ro.seed = 1;
   Renderer renderer(scene, rig, ro);
-  SceneState state;
-  state.t_s = traj[frame].t_ns * 1e-9;
-  state.target = traj[frame].pose;
-  state.target_end = traj[frame].pose;
+  const SceneState state = StillSceneState(traj[frame]);
   std::vector<cv::Mat> images;
   renderer.Render(state, frame, &images);
   cv::Mat grey;

@@ -6,6 +6,7 @@
 
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
+#include "frontend/rendered_sets.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
@@ -35,12 +36,8 @@ const Sequence& BookSequence() {
     o.shot_noise_gain = 0.0;
     Renderer renderer(scene, s->rig, o);
     for (int i = 0; i < 8; ++i) {
-      SceneState state;
-      state.t_s = traj[i].t_ns * 1e-9;
-      state.target = traj[i].pose;
-      state.target_end = traj[i].pose;
       std::vector<cv::Mat> images;
-      renderer.Render(state, i, &images);
+      renderer.Render(StillSceneState(traj[i]), i, &images);
       s->images.push_back(images);
       s->truth.push_back(TargetTip(scene, traj[i].pose));
       s->t_ns.push_back(traj[i].t_ns);
