@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/bench_config.h"
 #include "estimation/rig_io.h"
 #include "frontend/drill_measure.h"
 #include "frontend/renderer.h"
@@ -24,11 +25,6 @@
 
 namespace collinear {
 namespace {
-
-std::string ConfigPath(const std::string& name) {
-  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
-  return std::string(root ? root : ".") + "/configs/" + name;
-}
 
 struct View {
   const Camera* camera;
@@ -47,9 +43,9 @@ struct Fixture {
 const Fixture& TheFixture() {
   static const Fixture* fixture = [] {
     auto* f = new Fixture;
-    f->scene = ReadScene(ConfigPath("scenes/room.yaml"));
+    f->scene = ReadScene(bench::ConfigPath("scenes/room.yaml"));
     f->scene.occluders.clear();
-    f->rig = ReadRig(ConfigPath("room_rig.yaml"));
+    f->rig = ReadRig(bench::ConfigPath("room_rig.yaml"));
     Renderer renderer(f->scene, f->rig, RenderOptions());
     SceneState state;
     state.target.position = Eigen::Vector3d(149.85, 246.75, 351.4);

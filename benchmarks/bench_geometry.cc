@@ -26,6 +26,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "benchmarks/bench_config.h"
 #include "estimation/intersection.h"
 #include "estimation/photometric_motion.h"
 #include "estimation/photometric_window.h"
@@ -38,12 +39,6 @@
 
 namespace collinear {
 namespace {
-
-// Run from the source folder, or set COLLINEAR_SOURCE_DIR.
-std::string Config(const std::string& name) {
-  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
-  return std::string(root ? root : ".") + "/configs/" + name;
-}
 
 // Frames of the book pair of the tests (tests/book_pair_fixtures.h, header only: RenderBook), the
 // marker from kBookStart by kBookMotion (about 5 mm) per frame.
@@ -60,7 +55,7 @@ struct Data {
 const Data& Get() {
   static const Data* data = [] {
     auto* d = new Data;
-    d->rig = ReadRig(Config("stereo_rig.yaml"));
+    d->rig = ReadRig(bench::ConfigPath("stereo_rig.yaml"));
     for (int c = 0; c < 2; ++c) {
       Camera extra = d->rig.cameras[c];
       Eop eop = extra.eop();
@@ -69,7 +64,7 @@ const Data& Get() {
       extra.set_name(extra.name() + (c == 0 ? "_UP" : "_DOWN"));
       d->rig.cameras.push_back(extra);
     }
-    const Scene scene = ReadScene(Config("scenes/stereo.yaml"));
+    const Scene scene = ReadScene(bench::ConfigPath("scenes/stereo.yaml"));
     Renderer renderer(scene, d->rig, RenderOptions());
     for (int k = 0; k < kFrames; ++k) {
       const Eigen::Vector3d x = testing::kBookStart + k * testing::kBookMotion;

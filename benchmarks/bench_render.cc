@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 
+#include "benchmarks/bench_config.h"
 #include "estimation/rig_io.h"
 #include "frontend/renderer.h"
 #include "frontend/trajectory.h"
@@ -21,12 +22,6 @@ double ProcessCpuS() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-// Run from the source folder, or set COLLINEAR_SOURCE_DIR.
-std::string Config(const std::string& name) {
-  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
-  return std::string(root ? root : ".") + "/configs/" + name;
-}
-
 // Area integration of textures (texture_supersampling) and the lens blur (psf_sigma_px).
 struct Sampling {
   int texture_supersampling = 1;
@@ -37,7 +32,7 @@ struct Sampling {
 
 void RenderFrames(benchmark::State& state, const std::string& scene_name, PixelFormat format,
                   int motion_blur, const Sampling& sampling = Sampling()) {
-  const Scene scene = ReadScene(Config("scenes/" + scene_name));
+  const Scene scene = ReadScene(bench::ConfigPath("scenes/" + scene_name));
   const Rig rig = ReadRig(scene.rig_path);
   RenderOptions o;
   o.texture_supersampling = sampling.texture_supersampling;
@@ -115,7 +110,7 @@ BENCHMARK(BM_RenderFrameSetLensBlurPointSampled)->Args({2, 15})->UseRealTime()
 // The one-off cost: ray tables and the anti-aliased static background of four cameras.
 // Arg 1: 0 default, 1 texture_supersampling 4, 2 lens blur sigma 1.5 px (2 samples per pixel).
 void BM_BuildRenderer(benchmark::State& state) {
-  const Scene scene = ReadScene(Config("scenes/room.yaml"));
+  const Scene scene = ReadScene(bench::ConfigPath("scenes/room.yaml"));
   const Rig rig = ReadRig(scene.rig_path);
   RenderOptions o;
   o.threads = static_cast<int>(state.range(0));

@@ -67,6 +67,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/bench_config.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/dataset.h"
 #include "frontend/geometry_stage.h"
@@ -81,11 +82,6 @@ namespace collinear {
 namespace {
 
 constexpr int kFrameSets = 32;  // rendered once; ~480 MB of RGB8
-
-std::string Config(const std::string& name) {
-  const char* root = std::getenv("COLLINEAR_SOURCE_DIR");
-  return std::string(root ? root : ".") + "/configs/" + name;
-}
 
 using World = RenderedWalk;
 
@@ -132,7 +128,7 @@ const World& TheWorld() {
       *first = static_cast<int>(best);
       *count = static_cast<int>(n);
     };
-    return new World(RenderWalk(Config("scenes/room.yaml"), o));
+    return new World(RenderWalk(bench::ConfigPath("scenes/room.yaml"), o));
   }();
   return *world;
 }
