@@ -5,6 +5,7 @@
 
 #include "estimation/atomic_file.h"
 #include "estimation/errors.h"
+#include "estimation/yaml_file.h"
 
 namespace collinear {
 namespace {
@@ -59,14 +60,7 @@ void ReadParameterMap(const std::string& path,
 }  // namespace
 
 RigFile ReadRigFile(const std::string& path, const RigReadOptions& options) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path, 0, "", "cannot open the rig file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = LoadYamlFile(path, "cannot open the rig file");
   if (!root.IsMap() || !root["cameras"]) {
     throw InputError(path, 1, "cameras", "missing the list 'cameras'");
   }

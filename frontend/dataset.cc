@@ -18,6 +18,7 @@
 
 #include "estimation/csv.h"
 #include "estimation/errors.h"
+#include "estimation/yaml_file.h"
 #include "estimation/observations_io.h"
 #include "estimation/resection.h"
 #include "estimation/rig_io.h"
@@ -593,14 +594,7 @@ RecordedDatasetSource::RecordedDatasetSource(const std::string& dir, const Optio
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir, 0, "", "not a dataset folder");
   const std::string meta = dir + "/dataset.yaml";
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(meta);
-  } catch (const YAML::BadFile&) {
-    throw InputError(meta, 0, "", "cannot open the dataset description");
-  } catch (const YAML::Exception& e) {
-    throw InputError(meta, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = LoadYamlFile(meta, "cannot open the dataset description");
   if (!root.IsMap() || !root["pixel_format"] || !root["frame_rate_hz"]) {
     throw InputError(meta, 1, "pixel_format", "missing pixel_format or frame_rate_hz");
   }

@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "estimation/errors.h"
+#include "estimation/yaml_file.h"
 
 namespace collinear {
 
@@ -241,14 +242,7 @@ Material Solid(const Eigen::Vector3d& albedo) {
 }  // namespace
 
 Scene ReadScene(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path, 0, "", "cannot open the scene file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = LoadYamlFile(path, "cannot open the scene file");
   const Reader rd(path);
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a map of scene sections");
   rd.RequireMap(root, "",
