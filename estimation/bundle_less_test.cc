@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "estimation/errors.h"
+#include "tests/error_fixtures.h"
 #include "tests/less_fixtures.h"
 #include "tests/test_support.h"
 
@@ -365,12 +366,8 @@ TEST(BundleLessTest, SelfCalibrationRecoversIop) {
 }
 
 std::string ThrowMessage(const Network& net, const BundleLessOptions& options = {}) {
-  try {
-    BundleAdjustLess(net, options);
-  } catch (const GeometryError& e) {
-    return e.what();
-  }
-  return "no GeometryError";
+  return testing::ErrorMessage<GeometryError>([&] { BundleAdjustLess(net, options); },
+                                              "GeometryError");
 }
 
 TEST(BundleLessDegenerate, PointInOnePhoto) {

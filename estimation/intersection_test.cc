@@ -8,6 +8,7 @@
 
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
+#include "tests/error_fixtures.h"
 #include "tests/less_fixtures.h"
 #include "tests/test_support.h"
 
@@ -224,12 +225,7 @@ TEST(IntersectionTest, TwoCamerasHaveRedundancyOne) {
 }
 
 std::string ThrowMessage(const Rig& rig, const std::vector<IntersectionObservation>& obs) {
-  try {
-    IntersectPoint(rig, obs);
-  } catch (const GeometryError& e) {
-    return e.what();
-  }
-  return "no GeometryError";
+  return testing::ErrorMessage<GeometryError>([&] { IntersectPoint(rig, obs); }, "GeometryError");
 }
 
 TEST(IntersectionDegenerate, OneCamera) {

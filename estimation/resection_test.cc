@@ -8,6 +8,7 @@
 
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
+#include "tests/error_fixtures.h"
 #include "tests/less_fixtures.h"
 #include "tests/test_support.h"
 
@@ -190,12 +191,7 @@ TEST(ResectionTest, MonteCarloSigmasMatchScatter) {
 }
 
 std::string ThrowMessage(const Camera& cam, const std::vector<ResectionObservation>& obs) {
-  try {
-    ResectCamera(cam, obs);
-  } catch (const GeometryError& e) {
-    return e.what();
-  }
-  return "no GeometryError";
+  return testing::ErrorMessage<GeometryError>([&] { ResectCamera(cam, obs); }, "GeometryError");
 }
 
 TEST(ResectionDegenerate, TooFewPoints) {
