@@ -65,6 +65,9 @@ DEFINE_bool(drill_model, true,
             "false: the BWB-model / intersection fix");
 DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
               "BWB model: offset of the matched centre towards the camera, in chuck radii");
+DEFINE_int32(failing_detection_every, collinear::TrackerOptions().failing_detection_every,
+             "a camera left out of the fix while two or more others make it detects only in "
+             "every N-th frame set (re-searched around the fix in every set); 1: every set");
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
@@ -341,6 +344,7 @@ int TrackMain() {
   topt.bwb.radius_m = target.radius_mm * 1e-3;
   topt.bwb.k = FLAGS_bwb_k;
   topt.drill_model = FLAGS_drill_model;
+  topt.failing_detection_every = FLAGS_failing_detection_every;
   topt.drill.geometry.radius_m = popt.drill.bwb_radius_m;
   topt.drill.geometry.stripe_width_m = popt.drill.stripe_width_m;
   topt.drill.geometry.bit_length_m = popt.drill.bit_length_m;

@@ -52,7 +52,7 @@ class BwbProcessor : public CameraProcessor {
     mask_.release();
     distance_m_ = hint.distance_m;
     researched_.clear();
-    const CameraResult r = frontend_.Process(frame, hint.predicted, hint.distance_m);
+    const CameraResult r = frontend_.Process(frame, hint.predicted, hint.distance_m, hint.detect);
     // A detected frame: detection's whole grey and mask serve the re-search. (Not grey_:
     // BitAlong's RefineBwbAngle gets an empty grey_ and keeps the template's angle, as before.)
     detection_grey_.release();

@@ -145,7 +145,8 @@ bool CameraFrontend::Prepare(const Frame& frame,
 
 CameraResult CameraFrontend::Process(const Frame& frame,
                                      const std::optional<PixelPoint>& predicted,
-                                     std::optional<double> distance_m) {
+                                     std::optional<double> distance_m,
+                                     bool detect) {
   CameraResult result;
   result.camera = camera_;
   result.frame_id = frame.frame_id;
@@ -177,7 +178,19 @@ CameraResult CameraFrontend::Process(const Frame& frame,
     search &= cv::Rect(0, 0, frame.image.cols, frame.image.rows);
   }
   last_origin_ = cv::Point(0, 0);  // last_grey_ below is frame-sized
-  if (options_.local_detection && !search.empty() && WindowImages::Applies(*detector_, frame)) {
+  if (!detect && options_.local_detection && WindowImages::Applies(*detector_, frame)) {
+    // Budgeted out: no images made now; SetRefined adds the grey pixels it needs (as after a
+    // local detection), a re-search makes its window's.
+    if (!window_.AddGrey(frame, cv::Rect())) {
+      result.status = CameraStatus::kNoImage;
+      result.next_mode = mode_;
+      return result;
+    }
+    last_grey_ = window_.grey();
+    last_frame_ = frame;
+    last_local_ = true;
+  } else if (options_.local_detection && !search.empty() &&
+             WindowImages::Applies(*detector_, frame)) {
     // The window's images only: the same candidates as the whole frame's.
     if (!window_.Make(frame, *detector_, search)) {
       result.status = CameraStatus::kNoImage;
@@ -195,7 +208,7 @@ CameraResult CameraFrontend::Process(const Frame& frame,
       result.next_mode = mode_;
       return result;
     }
-    result.candidates = predicted.has_value() && search.empty()
+    result.candidates = !detect || (predicted.has_value() && search.empty())
                             ? std::vector<Candidate>()
                             : detector_->Detect(grey, mask, last_distance_m_, search);
     last_grey_ = grey.data == frame.image.data ? grey.clone() : grey;
@@ -207,7 +220,7 @@ CameraResult CameraFrontend::Process(const Frame& frame,
   result.status = result.candidates.empty() ? CameraStatus::kNotFound : CameraStatus::kDetected;
   result.score = result.candidates.empty() ? 0.0 : result.candidates[0].score;
   result.next_mode = mode_;  // stays in detection until the refinement picks a candidate
-  result.times.ms[CameraStageTimes::kDetection] = MsSince(t_detect);
+  if (detect) result.times.ms[CameraStageTimes::kDetection] = MsSince(t_detect);
   return result;
 }
 

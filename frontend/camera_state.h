@@ -114,9 +114,12 @@ class CameraFrontend {
   // One frame. predicted: the refinement's projection of the current 3D estimate into this camera
   // (detection searches around it; tracking starts LK from it). distance_m: the pattern's
   // distance from this camera when known, which selects the template scale.
+  // detect false (a budgeted set, TrackerOptions::failing_detection_every): in detection mode
+  // the frame is kept as after a detection that found nothing (SetRefined and a re-search in it
+  // work as usual) but not searched; in tracking mode it changes nothing.
   CameraResult Process(const Frame& frame,
                        const std::optional<PixelPoint>& predicted = std::nullopt,
-                       std::optional<double> distance_m = std::nullopt);
+                       std::optional<double> distance_m = std::nullopt, bool detect = true);
 
   // The refinement's feedback for the last processed frame: the target is at `point` in it (a
   // chosen candidate, a match found around a projection, or a corrected tracked point). The next

@@ -120,8 +120,20 @@ cv::Mat Detector::ColourMask(const cv::Mat& rgb) const {
 
 std::vector<Detector::Blob> Detector::BodyBlobs(const cv::Mat& body_mask) const {
   const int k = options_.segmentation_cell_px;
+  // Only the box around the body-colour cells is labelled: a window's mask (WindowImages, the
+  // re-search and the detection around a prediction) is frame-sized but zero outside a few
+  // cells, and labelling the whole of it was most of a re-search's colour work. The components
+  // inside the box are the whole mask's, in the same raster order; their centroids are moved
+  // back by the box's corner below.
+  const cv::Rect box = cv::boundingRect(body_mask);
+  if (box.empty()) return {};
   cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(body_mask, labels, stats, centroids, 8, CV_32S);
+  const int n =
+      cv::connectedComponentsWithStats(body_mask(box), labels, stats, centroids, 8, CV_32S);
+  for (int i = 1; i < n; ++i) {
+    centroids.at<double>(i, 0) += box.x;
+    centroids.at<double>(i, 1) += box.y;
+  }
   // Second moments per blob, in cells (one pass over the labels).
   std::vector<double> sxx(n, 0.0), syy(n, 0.0), sxy(n, 0.0);
   for (int r = 0; r < labels.rows; ++r) {
@@ -129,7 +141,8 @@ std::vector<Detector::Blob> Detector::BodyBlobs(const cv::Mat& body_mask) const 
     for (int c = 0; c < labels.cols; ++c) {
       const int i = l[c];
       if (i == 0) continue;
-      const double dx = c - centroids.at<double>(i, 0), dy = r - centroids.at<double>(i, 1);
+      const double dx = c + box.x - centroids.at<double>(i, 0);
+      const double dy = r + box.y - centroids.at<double>(i, 1);
       sxx[i] += dx * dx;
       syy[i] += dy * dy;
       sxy[i] += dx * dy;

@@ -274,6 +274,14 @@ bool TrackerOptions::Check(std::string* error) const {
     *error = "queue_capacity must be >= 1";
     return false;
   }
+  if (failing_detection_every < 1) {
+    *error = "failing_detection_every must be >= 1";
+    return false;
+  }
+  if (failing_after_sets < 1) {
+    *error = "failing_after_sets must be >= 1";
+    return false;
+  }
   return true;
 }
 
@@ -420,6 +428,13 @@ double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vect
   return workers_cpu_ms;
 }
 
+bool Tracker::DetectsThisSet(int k) const {
+  const int after = options_.failing_after_sets, every = options_.failing_detection_every;
+  const int left_out = k < static_cast<int>(left_out_sets_.size()) ? left_out_sets_[k] : 0;
+  // Left out `after` times: budgeted from the next set on, detecting in every `every`-th one.
+  return every <= 1 || left_out < after || (left_out - after) % every == every - 1;
+}
+
 TrackRecord Tracker::Process(const FrameSet& set) {
   const Clock::time_point t0 = Clock::now();
   const double cpu0_ms = ThreadCpuMs();
@@ -436,6 +451,8 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   const bool help = options_.help_cameras && options_.camera_timeout_ms == 0.0;
   std::vector<std::optional<Job>> helpable(n);  // the cameras' jobs this thread may take
   std::vector<bool> helped(n, false);             // ... and took (its CPU is this thread's)
+  std::vector<bool> budgeted(n, false);  // detection budgeted out (failing_detection_every)
+  left_out_sets_.resize(n, 0);
 
   // The set's scene time by its cameras' clocks, against which a lagging camera shows.
   std::optional<int64_t> median_t_ns;
@@ -491,6 +508,8 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       }
       job.hint.distance_m = (*previous_ - rig_.cameras[k].center()).norm();
     }
+    job.hint.detect = DetectsThisSet(k) || !job.hint.predicted;
+    budgeted[k] = !job.hint.detect;
     job.result = std::make_shared<std::promise<CameraOutput>>();
     futures[k] = job.result->get_future().share();
     w.pending = futures[k];
@@ -1192,6 +1211,12 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         }
       }
       cs.status = why;
+      if (budgeted[k] && outputs[k].candidates.empty()) {
+        std::snprintf(why, sizeof(why),
+                      "left out of the last fixes: re-searched only (detection every %d sets)",
+                      options_.failing_detection_every);
+        cs.status = why;
+      }
     }
     if (weak_detection[k] && send_back[k]) {
       cs.status = "a weak detection with one other camera on a weak track: not used, back to "
@@ -1280,6 +1305,19 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (cs.used) cs.status = withheld;
       cs.used = false;
     }
+  }
+  // The detection budget's count (failing_detection_every): left out of a fix that two or more
+  // other cameras made; anything else (used, no fix, no frame) starts it again.
+  // In the fix: its match used, or its drill measurement (a drill fix).
+  std::vector<bool> in_fix(n, false);
+  int in_fix_cameras = 0;
+  for (int k = 0; k < n; ++k) {
+    in_fix[k] = rec.has_fix && (rec.cameras[k].used || rec.cameras[k].drill.rfind("used", 0) == 0);
+    in_fix_cameras += in_fix[k];
+  }
+  for (int k = 0; k < n; ++k) {
+    const bool left_out = answered[k] && rec.has_fix && !in_fix[k] && in_fix_cameras >= 2;
+    left_out_sets_[k] = left_out ? left_out_sets_[k] + 1 : 0;
   }
   rec.drill_measured = drill_measured;
   if (drill) {

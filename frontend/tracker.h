@@ -40,6 +40,10 @@ namespace collinear {
 struct CameraHint {
   std::optional<PixelPoint> predicted;  // projection of the previous 3D fix, px
   std::optional<double> distance_m;     // camera-to-target distance of the previous fix, m
+  // false: this set's detection is budgeted out (TrackerOptions::failing_detection_every): a
+  // camera in detection mode keeps the frame for the refinement's re-search and verdict
+  // (Research, Feedback) but does not detect in it. A tracking camera tracks either way.
+  bool detect = true;
 };
 
 // What a camera's stage found in one frame.
@@ -253,6 +257,17 @@ struct TrackerOptions {
   double camera_timeout_ms = 200.0;
   // Frames waiting per camera worker.
   int queue_capacity = 2;
+  // The detection budget of a failing camera: one left out of the fix for at least
+  // failing_after_sets consecutive frame sets while two or more other cameras made it runs its
+  // own detection (CameraHint::detect) only in every failing_detection_every-th set from then on;
+  // in the others it is only re-searched around the fix's projection (the refinement's step 3,
+  // every set), which is how such a camera comes back in nearly every case. 1: every set
+  // detects (the reference). A camera that cannot see the BWB (the demo's CAM0, hidden by the
+  // drill body in every frame) then costs one detection per failing_detection_every sets
+  // instead of one per set; one that becomes visible is back within that many sets even when
+  // the re-search misses it (tracker_scheduling_test; benchmarks/README.md, Session 7: rate7).
+  int failing_detection_every = 4;
+  int failing_after_sets = 2;
   // For cameras with synchronized clocks (PTP-synchronized cameras, the virtual rig, a recorded
   // dataset): a frame whose timestamp (Frame::t_ns) is more than this from the median of the
   // set's frames shows another scene time (a lagging camera) and is left out of the set, ms;
@@ -293,6 +308,8 @@ class Tracker {
     // runs it.
     std::shared_ptr<std::atomic<bool>> claimed;
   };
+  // Whether camera k detects in this set (TrackerOptions::failing_detection_every).
+  bool DetectsThisSet(int k) const;
   // Runs a Process job and fulfils its promise, unless another thread claimed it (false).
   static bool RunJob(CameraProcessor* processor, Job* job);
   // One camera's drill measurement (CameraProcessor::MeasureDrill) and its thread's CPU time, ms.
@@ -345,6 +362,9 @@ class Tracker {
   // measured cameras, and the one before it.
   std::optional<TrackPoint> anchor_, anchor_before_;
   int64_t sets_ = 0;  // frame sets processed
+  // Per camera: consecutive frame sets it was left out of a fix of two or more other cameras
+  // (TrackerOptions::failing_detection_every).
+  std::vector<int> left_out_sets_;
   StageTimer timer_;
 };
 

@@ -34,34 +34,8 @@ namespace {
 
 // ---- Real camera stages on rendered frames ------------------------------------------------
 
-struct Room {
-  Scene scene;
-  Rig rig;
-  std::vector<TrajectorySample> samples;
-  std::vector<FrameSet> sets;
-};
-
-// Consecutive frames of the room's random walk (seed 1, as /work/scratch/room1022) from frame
-// `first`, RGB8 as `collinear render` makes them.
-Room RenderRoom(int first, int count) {
-  Room w;
-  w.scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
-  w.rig = ReadRig(w.scene.rig_path);
-  TrajectoryOptions t;
-  t.seed = 1;
-  t.frames = first + count;
-  const std::vector<TrajectorySample> all = MakeTrajectory(w.scene, w.rig, t);
-  RenderOptions o;
-  o.format = PixelFormat::kRgb8;
-  o.seed = 1;
-  Renderer renderer(w.scene, w.rig, o);
-  for (int i = first; i < first + count; ++i) {
-    const TrajectorySample& s = all[i];
-    w.samples.push_back(s);
-    w.sets.push_back(RenderFrameSet(&renderer, s, i - first));
-  }
-  return w;
-}
+using Room = testing::RenderedRoom;
+using testing::RenderRoom;
 
 // The room's stages and tracker options as `collinear track` makes them from its defaults.
 // research_on_workers: the refinement's re-searches of a step in parallel; good_score: the

@@ -8,13 +8,46 @@
 #include <vector>
 
 #include "estimation/camera.h"
+#include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/rendered_sets.h"
+#include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
+#include "frontend/trajectory.h"
+#include "tests/test_support.h"
 
 namespace collinear {
 namespace testing {
+
+// Consecutive frame sets of the room's random walk (configs/scenes/room.yaml, seed 1, as
+// /work/scratch/room1022) from frame `first`, RGB8 as `collinear render` makes them, with their
+// truth.
+struct RenderedRoom {
+  Scene scene;
+  Rig rig;
+  std::vector<TrajectorySample> samples;
+  std::vector<FrameSet> sets;
+};
+
+inline RenderedRoom RenderRoom(int first, int count) {
+  RenderedRoom w;
+  w.scene = ReadScene(ConfigPath("scenes/room.yaml"));
+  w.rig = ReadRig(w.scene.rig_path);
+  TrajectoryOptions t;
+  t.seed = 1;
+  t.frames = first + count;
+  const std::vector<TrajectorySample> all = MakeTrajectory(w.scene, w.rig, t);
+  RenderOptions o;
+  o.format = PixelFormat::kRgb8;
+  o.seed = 1;
+  Renderer renderer(w.scene, w.rig, o);
+  for (int i = first; i < first + count; ++i) {
+    w.samples.push_back(all[i]);
+    w.sets.push_back(RenderFrameSet(&renderer, all[i], i - first));
+  }
+  return w;
+}
 
 // One BwbProcessor per rig camera, sharing one detector, with the scene's drill dimensions.
 inline std::vector<std::unique_ptr<CameraProcessor>> SceneCameraStages(const Scene& scene,

@@ -1,0 +1,158 @@
+// The detection budget of a failing camera (TrackerOptions::failing_detection_every): on room
+// frames rendered here, one camera is hidden (its frames a uniform grey: it cannot see the BWB)
+// for a stretch while the other three track, then shown again.
+//   - While hidden it runs its own detection in at most failing_after_sets + one in every
+//     failing_detection_every sets (the reference, every = 1, detects in every hidden set), and
+//     the other cameras keep the fix right in every set.
+//   - Shown again it is back in the fix within failing_detection_every sets: through the
+//     re-search around the fix's projection (every set), and, with that camera's re-searches
+//     all missing, through its drill measurement or its budgeted detection.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimation/rig_io.h"
+#include "frontend/bwb_processor.h"
+#include "frontend/rendered_sets.h"
+#include "frontend/renderer.h"
+#include "frontend/scene.h"
+#include "frontend/tracker.h"
+#include "frontend/trajectory.h"
+#include "tests/room_tracker_fixtures.h"
+#include "tests/test_support.h"
+
+namespace collinear {
+namespace {
+
+using Room = testing::RenderedRoom;
+using testing::RenderRoom;
+
+// A camera stage that counts the frames it was asked to detect in (CameraHint::detect while in
+// detection mode: the mode the stage reports it ran in); with research false its re-searches
+// all miss.
+class CountingStage : public CameraProcessor {
+ public:
+  CountingStage(std::unique_ptr<CameraProcessor> inner, std::vector<bool>* detected,
+                bool research)
+      : inner_(std::move(inner)), detected_(detected), research_(research) {}
+  CameraOutput Process(const Frame& frame, const CameraHint& hint) override {
+    CameraOutput out = inner_->Process(frame, hint);
+    detected_->push_back(hint.detect && out.mode == "detection");
+    return out;
+  }
+  bool Research(const PixelPoint& predicted, CameraMatch* found) override {
+    return research_ && inner_->Research(predicted, found);
+  }
+  void Feedback(const CameraRefinement& refinement) override { inner_->Feedback(refinement); }
+  bool MeasureDrill(const Eigen::Vector3d& centre, const Eigen::Vector3d& axis,
+                    DrillImageObservation* out, std::string* why) override {
+    return inner_->MeasureDrill(centre, axis, out, why);
+  }
+
+ private:
+  std::unique_ptr<CameraProcessor> inner_;
+  std::vector<bool>* detected_;
+  bool research_;  // false: every re-search misses
+};
+
+constexpr int kHidden = 1;       // CAM1: sees the BWB in every frame of this stretch
+constexpr int kHideFrom = 2;     // frame sets kHideFrom .. kShowAt - 1 hidden
+constexpr int kShowAt = 15;
+constexpr int kSets = 22;
+
+struct HiddenRun {
+  std::vector<TrackRecord> records;
+  std::vector<bool> detected;  // per frame set: the hidden camera detected in it
+};
+
+HiddenRun TrackWithHiddenCamera(const Room& w, int every, bool research) {
+  TrackerOptions opt = testing::SceneTrackerOptions(w.scene);
+  opt.failing_detection_every = every;
+  opt.failing_after_sets = 2;
+  HiddenRun run;
+  std::vector<std::unique_ptr<CameraProcessor>> stages = testing::SceneCameraStages(w.scene, w.rig);
+  stages[kHidden] = std::make_unique<CountingStage>(std::move(stages[kHidden]), &run.detected, research);
+  Tracker tracker(w.rig, std::move(stages), opt);
+  for (int i = 0; i < static_cast<int>(w.sets.size()); ++i) {
+    FrameSet set = w.sets[i];
+    if (i >= kHideFrom && i < kShowAt) {
+      Frame& f = set.frames[kHidden];
+      f.image = cv::Mat(f.image.size(), f.image.type(), cv::Scalar::all(128));
+    }
+    run.records.push_back(tracker.Process(set));
+  }
+  return run;
+}
+
+const Room& TheRoom() {
+  static const Room* room = new Room(RenderRoom(637, kSets));
+  return *room;
+}
+
+int HiddenDetections(const HiddenRun& run) {
+  int n = 0;
+  for (int i = kHideFrom; i < kShowAt; ++i) n += run.detected[i];
+  return n;
+}
+
+// The first frame set from kShowAt on in which the hidden camera is in the fix (its match or
+// its drill measurement used), -1 none.
+int BackAt(const HiddenRun& run) {
+  for (int i = kShowAt; i < static_cast<int>(run.records.size()); ++i) {
+    const CameraTrackState& c = run.records[i].cameras[kHidden];
+    if (c.used || c.drill.rfind("used", 0) == 0) return i;
+  }
+  return -1;
+}
+
+void ExpectRightFixes(const Room& w, const HiddenRun& run) {
+  for (size_t i = 0; i < run.records.size(); ++i) {
+    SCOPED_TRACE("frame set " + std::to_string(i));
+    ASSERT_TRUE(run.records[i].has_fix);
+    EXPECT_LT((run.records[i].xyz - w.samples[i].pose.position).norm(), 0.005);
+    if (static_cast<int>(i) >= kHideFrom && static_cast<int>(i) < kShowAt) {
+      EXPECT_FALSE(run.records[i].cameras[kHidden].used);
+    }
+  }
+}
+
+TEST(TrackerBudget, AHiddenCameraDetectsOncePerBudgetAndComesBackThroughTheReSearch) {
+  const Room& w = TheRoom();
+  const int every = 4;
+  const HiddenRun reference = TrackWithHiddenCamera(w, 1, true);
+  const HiddenRun budget = TrackWithHiddenCamera(w, every, true);
+  ASSERT_EQ(budget.detected.size(), w.sets.size());
+  ExpectRightFixes(w, reference);
+  ExpectRightFixes(w, budget);
+  // The reference detects in every hidden set (the camera stays in detection mode).
+  EXPECT_EQ(HiddenDetections(reference), kShowAt - kHideFrom);
+  // 13 hidden sets: sets 2 and 3 detect (left out fewer than 2 times before them), then one in
+  // every 4 of the remaining 11: sets 7 and 11 -> 4.
+  const int hidden = kShowAt - kHideFrom;
+  EXPECT_LE(HiddenDetections(budget), 2 + (hidden - 2 + every - 1) / every);
+  EXPECT_GE(HiddenDetections(budget), 2);
+  // Shown again: back in the fix within the budget (the re-search finds it at the projection).
+  const int back = BackAt(budget);
+  ASSERT_GE(back, kShowAt);
+  EXPECT_LT(back, kShowAt + every);
+  EXPECT_LE(back, BackAt(reference) + every - 1);
+}
+
+TEST(TrackerBudget, WithoutTheReSearchItIsStillBackWithinTheBudget) {
+  const Room& w = TheRoom();
+  const int every = 4;
+  // The hidden camera's re-searches all miss: what brings it back is its drill measurement
+  // around the fix (the drill model re-anchors it) or its own budgeted detection.
+  const HiddenRun budget = TrackWithHiddenCamera(w, every, false);
+  ExpectRightFixes(w, budget);
+  const int hidden = kShowAt - kHideFrom;
+  EXPECT_LE(HiddenDetections(budget), 2 + (hidden - 2 + every - 1) / every);
+  const int back = BackAt(budget);
+  ASSERT_GE(back, kShowAt);
+  EXPECT_LT(back, kShowAt + every);
+}
+
+}  // namespace
+}  // namespace collinear
