@@ -68,6 +68,8 @@ DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
 DEFINE_int32(failing_detection_every, collinear::TrackerOptions().failing_detection_every,
              "a camera left out of the fix while two or more others make it detects only in "
              "every N-th frame set (re-searched around the fix in every set); 1: every set");
+DEFINE_int32(failing_after_sets, collinear::TrackerOptions().failing_after_sets,
+             "... once it was left out of that many consecutive fixes");
 DEFINE_double(track_fps, 0.0,
               "frame-set rate for gige/virtual sources, Hz (0: the dataset's rate, or 10)");
 DEFINE_string(first_address, "127.0.0.10", "virtual: loopback address of the first camera");
@@ -345,6 +347,7 @@ int TrackMain() {
   topt.bwb.k = FLAGS_bwb_k;
   topt.drill_model = FLAGS_drill_model;
   topt.failing_detection_every = FLAGS_failing_detection_every;
+  topt.failing_after_sets = FLAGS_failing_after_sets;
   topt.drill.geometry.radius_m = popt.drill.bwb_radius_m;
   topt.drill.geometry.stripe_width_m = popt.drill.stripe_width_m;
   topt.drill.geometry.bit_length_m = popt.drill.bit_length_m;

@@ -261,13 +261,18 @@ struct TrackerOptions {
   // failing_after_sets consecutive frame sets while two or more other cameras made it runs its
   // own detection (CameraHint::detect) only in every failing_detection_every-th set from then on;
   // in the others it is only re-searched around the fix's projection (the refinement's step 3,
-  // every set), which is how such a camera comes back in nearly every case. 1: every set
-  // detects (the reference). A camera that cannot see the BWB (the demo's CAM0, hidden by the
-  // drill body in every frame) then costs one detection per failing_detection_every sets
-  // instead of one per set; one that becomes visible is back within that many sets even when
-  // the re-search misses it (tracker_scheduling_test; benchmarks/README.md, Session 7: rate7).
+  // every set) and drill-measured. 1: every set detects (the reference). A camera that cannot
+  // see the BWB for long (the demo's CAM0, hidden by the drill body in every frame; room1022's
+  // CAM0 in 901 of 1022 sets) then costs one detection per failing_detection_every sets instead
+  // of one per set; one that becomes visible is back within that many sets even when the
+  // re-search misses it (tracker_budget_test). failing_after_sets keeps short outages on a
+  // detection every set: on room1022 (10 Hz offline) CAM2 is left out 54 times, 49 of them for
+  // at most 10 sets, and there its own detection (40 px around the last fix's projection)
+  // brings it back sooner than the re-search (24 px around the current one): budgeted from the
+  // 2nd set, 15 more fixes had only two cameras and the tip RMSE rose from 0.47 to 0.54 mm
+  // (benchmarks/README.md, Session 7: rate7).
   int failing_detection_every = 4;
-  int failing_after_sets = 2;
+  int failing_after_sets = 10;
   // For cameras with synchronized clocks (PTP-synchronized cameras, the virtual rig, a recorded
   // dataset): a frame whose timestamp (Frame::t_ns) is more than this from the median of the
   // set's frames shows another scene time (a lagging camera) and is left out of the set, ms;
