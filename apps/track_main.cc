@@ -65,9 +65,12 @@ DEFINE_bool(drill_model, true,
             "false: the BWB-model / intersection fix");
 DEFINE_double(bwb_k, collinear::BwbModelOptions().k,
               "BWB model: offset of the matched centre towards the camera, in chuck radii");
-DEFINE_int32(failing_detection_every, collinear::TrackerOptions().failing_detection_every,
+// A live-rate measure: offline (dataset:) there is no rate to keep, and on room1022 the budget
+// moved the track onto a 35 mm template fix in one frame (benchmarks/README.md, Session 7: rate7).
+DEFINE_int32(failing_detection_every, -1,
              "a camera left out of the fix while two or more others make it detects only in "
-             "every N-th frame set (re-searched around the fix in every set); 1: every set");
+             "every N-th frame set (re-searched around the fix in every set); 1: every set; "
+             "-1: TrackerOptions' default (4) for gige/virtual sources, 1 for dataset:");
 DEFINE_int32(failing_after_sets, collinear::TrackerOptions().failing_after_sets,
              "... once it was left out of that many consecutive fixes");
 DEFINE_double(track_fps, 0.0,
@@ -346,7 +349,10 @@ int TrackMain() {
   topt.bwb.radius_m = target.radius_mm * 1e-3;
   topt.bwb.k = FLAGS_bwb_k;
   topt.drill_model = FLAGS_drill_model;
-  topt.failing_detection_every = FLAGS_failing_detection_every;
+  topt.failing_detection_every = FLAGS_failing_detection_every >= 0 ? FLAGS_failing_detection_every
+                                 : source.rfind("dataset:", 0) == 0
+                                     ? 1
+                                     : TrackerOptions().failing_detection_every;
   topt.failing_after_sets = FLAGS_failing_after_sets;
   topt.drill.geometry.radius_m = popt.drill.bwb_radius_m;
   topt.drill.geometry.stripe_width_m = popt.drill.stripe_width_m;

@@ -13,21 +13,16 @@
 #include <string>
 #include <vector>
 
-#include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/rendered_sets.h"
-#include "frontend/renderer.h"
-#include "frontend/scene.h"
 #include "frontend/tracker.h"
-#include "frontend/trajectory.h"
 #include "tests/room_tracker_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
 namespace {
 
-using Room = testing::RenderedRoom;
-using testing::RenderRoom;
+using Room = RenderedWalk;
 
 // A camera stage that counts the frames it was asked to detect in (CameraHint::detect while in
 // detection mode: the mode the stage reports it ran in); with research false its re-searches
@@ -86,8 +81,16 @@ HiddenRun TrackWithHiddenCamera(const Room& w, int every, bool research) {
   return run;
 }
 
+// Frames 637 .. 658 of the room's random walk (seed 1, as /work/scratch/room1022; all four
+// cameras in every fix there), RGB8 as `collinear render` makes them.
 const Room& TheRoom() {
-  static const Room* room = new Room(RenderRoom(637, kSets));
+  static const Room* room = [] {
+    RenderWalkOptions o;
+    o.seed = 1;
+    o.first = 637;
+    o.count = kSets;
+    return new Room(RenderWalk(testing::ConfigPath("scenes/room.yaml"), o));
+  }();
   return *room;
 }
 
@@ -128,8 +131,9 @@ TEST(TrackerBudget, AHiddenCameraDetectsOncePerBudgetAndComesBackThroughTheReSea
   ExpectRightFixes(w, budget);
   // The reference detects in every hidden set (the camera stays in detection mode).
   EXPECT_EQ(HiddenDetections(reference), kShowAt - kHideFrom);
-  // 13 hidden sets: sets 2 and 3 detect (left out fewer than 2 times before them), then one in
-  // every 4 of the remaining 11: sets 7 and 11 -> 4.
+  // 13 hidden sets: at most the first 2 (left out fewer than 2 times before them) and then one
+  // in every 4 of the remaining 11 (CAM1, already left out in sets 0-1 near the image border,
+  // detects in sets 5, 9 and 13 only).
   const int hidden = kShowAt - kHideFrom;
   EXPECT_LE(HiddenDetections(budget), 2 + (hidden - 2 + every - 1) / every);
   EXPECT_GE(HiddenDetections(budget), 2);

@@ -34,8 +34,17 @@ namespace {
 
 // ---- Real camera stages on rendered frames ------------------------------------------------
 
-using Room = testing::RenderedRoom;
-using testing::RenderRoom;
+using Room = RenderedWalk;
+
+// Consecutive frames of the room's random walk (seed 1, as /work/scratch/room1022) from frame
+// `first`, RGB8 as `collinear render` makes them.
+Room RenderRoom(int first, int count) {
+  RenderWalkOptions o;
+  o.seed = 1;
+  o.first = first;
+  o.count = count;
+  return RenderWalk(testing::ConfigPath("scenes/room.yaml"), o);
+}
 
 // The room's stages and tracker options as `collinear track` makes them from its defaults.
 // research_on_workers: the refinement's re-searches of a step in parallel; good_score: the
