@@ -40,6 +40,10 @@ namespace collinear {
 struct CameraHint {
   std::optional<PixelPoint> predicted;  // projection of the previous 3D fix, px
   std::optional<double> distance_m;     // camera-to-target distance of the previous fix, m
+  // false: this set's detection is budgeted out (TrackerOptions::failing_detection_every): a
+  // camera in detection mode keeps the frame for the refinement's re-search and verdict
+  // (Research, Feedback) but does not detect in it. A tracking camera tracks either way.
+  bool detect = true;
 };
 
 // What a camera's stage found in one frame.
@@ -253,6 +257,22 @@ struct TrackerOptions {
   double camera_timeout_ms = 200.0;
   // Frames waiting per camera worker.
   int queue_capacity = 2;
+  // The detection budget of a failing camera: one left out of the fix for at least
+  // failing_after_sets consecutive frame sets while two or more other cameras made it runs its
+  // own detection (CameraHint::detect) only in every failing_detection_every-th set from then on;
+  // in the others it is only re-searched around the fix's projection (the refinement's step 3,
+  // every set) and drill-measured. 1: every set detects (the reference). A camera that cannot
+  // see the BWB for long (the demo's CAM0, hidden by the drill body in every frame; room1022's
+  // CAM0 in 901 of 1022 sets) then costs one detection per failing_detection_every sets instead
+  // of one per set; one that becomes visible is back within that many sets even when the
+  // re-search misses it (tracker_budget_test). failing_after_sets keeps short outages on a
+  // detection every set: on room1022 (10 Hz offline) CAM2 is left out 54 times, 49 of them for
+  // at most 10 sets, and there its own detection (40 px around the last fix's projection)
+  // brings it back sooner than the re-search (24 px around the current one): budgeted from the
+  // 2nd set, 15 more fixes had only two cameras and the tip RMSE rose from 0.47 to 0.54 mm
+  // (benchmarks/README.md, Session 7: rate7).
+  int failing_detection_every = 4;
+  int failing_after_sets = 10;
   // For cameras with synchronized clocks (PTP-synchronized cameras, the virtual rig, a recorded
   // dataset): a frame whose timestamp (Frame::t_ns) is more than this from the median of the
   // set's frames shows another scene time (a lagging camera) and is left out of the set, ms;
@@ -293,6 +313,8 @@ class Tracker {
     // runs it.
     std::shared_ptr<std::atomic<bool>> claimed;
   };
+  // Whether camera k detects in this set (TrackerOptions::failing_detection_every).
+  bool DetectsThisSet(int k) const;
   // Runs a Process job and fulfils its promise, unless another thread claimed it (false).
   static bool RunJob(CameraProcessor* processor, Job* job);
   // One camera's drill measurement (CameraProcessor::MeasureDrill) and its thread's CPU time, ms.
@@ -345,6 +367,9 @@ class Tracker {
   // measured cameras, and the one before it.
   std::optional<TrackPoint> anchor_, anchor_before_;
   int64_t sets_ = 0;  // frame sets processed
+  // Per camera: consecutive frame sets it was left out of a fix of two or more other cameras
+  // (TrackerOptions::failing_detection_every).
+  std::vector<int> left_out_sets_;
   StageTimer timer_;
 };
 
