@@ -2,14 +2,20 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "estimation/errors.h"
@@ -35,6 +41,104 @@ std::string TakeError(GError** error) {
   std::string message = (*error)->message != nullptr ? (*error)->message : "unknown error";
   g_clear_error(error);
   return message;
+}
+
+// GVCP (GigE Vision control protocol, UDP port 3956) commands of the probe.
+constexpr uint16_t kGvcpDiscoveryCmd = 0x0002;     // answered by any camera, changes nothing
+constexpr uint16_t kGvcpReadRegisterCmd = 0x0080;  // READREG; the ack's command is cmd + 1
+constexpr uint32_t kGvcpControlChannelPrivilege = 0x0a00;  // CCP register (bootstrap map)
+constexpr uint32_t kCcpControlBits = 0x3;  // exclusive (bit 0) or control (bit 1) access taken
+
+// Sends one GVCP command (flags: ack required) to ADDRESS:3956 from a socket of its own and
+// waits for its acknowledge, up to three tries within timeout_ms. Returns true when acknowledged
+// with status 0, with the ack's data in *ack_data. A connected UDP socket, not bound by us (the
+// kernel picks the source address on the route to the camera), unicast only: no discovery
+// broadcast. On loopback a camera that is gone refuses at once (ICMP port unreachable).
+bool GvcpProbe(const std::string& address, uint16_t command, const std::vector<uint8_t>& data,
+               int timeout_ms, std::vector<uint8_t>* ack_data) {
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(3956);
+  if (inet_pton(AF_INET, address.c_str(), &to.sin_addr) != 1) return false;
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  bool answered = false;
+  if (connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof(to)) == 0) {
+    static std::atomic<uint16_t> next_id{0x4000};
+    const int64_t end_ns = SteadyNs() + int64_t{timeout_ms} * 1000000;
+    const int kTries = 3;
+    for (int t = 0; t < kTries && !answered; ++t) {
+      uint16_t id = next_id++;
+      if (id == 0) id = next_id++;
+      std::vector<uint8_t> packet = {0x42, 0x01, static_cast<uint8_t>(command >> 8),
+                                     static_cast<uint8_t>(command & 0xff),
+                                     static_cast<uint8_t>(data.size() >> 8),
+                                     static_cast<uint8_t>(data.size() & 0xff),
+                                     static_cast<uint8_t>(id >> 8), static_cast<uint8_t>(id & 0xff)};
+      packet.insert(packet.end(), data.begin(), data.end());
+      const int64_t try_end_ns = SteadyNs() + (end_ns - SteadyNs()) / (kTries - t);
+      if (send(fd, packet.data(), packet.size(), 0) < 0 && errno != ECONNREFUSED) break;
+      while (!answered) {
+        const int64_t left_ns = try_end_ns - SteadyNs();
+        if (left_ns <= 0) break;
+        pollfd p{fd, POLLIN, 0};
+        const int n = poll(&p, 1, static_cast<int>((left_ns + 999999) / 1000000));
+        if (n <= 0) break;
+        uint8_t ack[600];
+        const ssize_t got = recv(fd, ack, sizeof(ack), 0);
+        if (got < 0) {
+          // Refused (nobody on the port): this try is lost; wait out its slice, like a timeout.
+          const int64_t rest_ns = try_end_ns - SteadyNs();
+          if (rest_ns > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(rest_ns));
+          break;
+        }
+        if (got < 8) continue;
+        const uint16_t status = static_cast<uint16_t>(ack[0] << 8 | ack[1]);
+        const uint16_t ack_command = static_cast<uint16_t>(ack[2] << 8 | ack[3]);
+        const uint16_t ack_id = static_cast<uint16_t>(ack[6] << 8 | ack[7]);
+        if (ack_command != command + 1 || ack_id != id) continue;  // a late answer to a try
+        answered = status == 0;
+        if (answered && ack_data != nullptr) ack_data->assign(ack + 8, ack + got);
+        if (!answered) break;
+      }
+    }
+  }
+  close(fd);
+  return answered;
+}
+
+// What a probe of a camera found.
+enum class Liveness {
+  kSilent,       // no answer to GVCP
+  kAnswers,      // answers (discovery)
+  kOurs,         // answers, and its ControlChannelPrivilege has control taken (by us)
+  kNotControlled,  // answers, but nobody has control of it: it restarted (a power cycle)
+};
+
+// Does the camera answer GVCP? With check_control, also: has someone (us) control of it? (A
+// read of CCP, as the heartbeat does; the discovery probe changes nothing on the camera.)
+Liveness Probe(const std::string& address, int timeout_ms, bool check_control) {
+  std::vector<uint8_t> ack;
+  if (!check_control) {
+    return GvcpProbe(address, kGvcpDiscoveryCmd, {}, timeout_ms, &ack) ? Liveness::kAnswers
+                                                                     : Liveness::kSilent;
+  }
+  const uint32_t r = kGvcpControlChannelPrivilege;
+  const std::vector<uint8_t> data = {static_cast<uint8_t>(r >> 24), static_cast<uint8_t>(r >> 16),
+                                     static_cast<uint8_t>(r >> 8), static_cast<uint8_t>(r)};
+  if (!GvcpProbe(address, kGvcpReadRegisterCmd, data, timeout_ms, &ack)) return Liveness::kSilent;
+  if (ack.size() < 4) return Liveness::kAnswers;
+  const uint32_t ccp = uint32_t{ack[0]} << 24 | uint32_t{ack[1]} << 16 | uint32_t{ack[2]} << 8 |
+                       uint32_t{ack[3]};
+  return (ccp & kCcpControlBits) != 0 ? Liveness::kOurs : Liveness::kNotControlled;
+}
+
+std::string Ms(double seconds) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(0);
+  os << seconds * 1e3 << " ms";
+  return os.str();
 }
 
 // The address (or Aravis device id) of the camera with this DeviceSerialNumber, found by GigE
@@ -90,6 +194,8 @@ bool GigeSourceOptions::Check(std::string* error) const {
     *error = "frame_timeout_ms: must be positive";
   } else if (reconnect_interval_ms <= 0) {
     *error = "reconnect_interval_ms: must be positive";
+  } else if (probe_timeout_ms <= 0) {
+    *error = "probe_timeout_ms: must be positive";
   } else if (max_sets < 0) {
     *error = "max_sets: negative";
   } else if (queue_sets < 0) {
@@ -121,6 +227,7 @@ struct GigeFrameSource::Impl {
     int index = 0;
     std::string id;
     std::string name;
+    std::string address;  // IPv4 address the camera was last opened at ("" before, for a serial)
     // Owned by the worker thread (and by the constructor before the thread starts).
     ArvCamera* camera = nullptr;
     ArvStream* stream = nullptr;
@@ -156,6 +263,17 @@ struct GigeFrameSource::Impl {
   std::thread capture;
   std::mutex stop_mu;
   std::condition_variable stop_cv;  // wakes the capture thread's pacing for a stop
+  // Threads tearing lost cameras down (see Disconnect), joined by the destructor.
+  std::mutex reaper_mu;
+  std::vector<std::thread> reapers;
+
+  // Appends to a camera's timeline (GigeCameraStats::events).
+  void Event(Worker* w, const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu);
+    auto& events = w->stats.events;
+    if (events.size() >= 64) events.erase(events.begin());
+    events.emplace_back(SteadyNs() * 1e-9, what);
+  }
 
   bool QueueMode() const { return options.queue_sets > 0 && options.fps > 0.0; }
 
@@ -257,6 +375,7 @@ struct GigeFrameSource::Impl {
       target = FindBySerial(w->id);
       if (target.empty()) return "no camera with serial number " + w->id + " answers discovery";
     }
+    if (IsIpv4Address(target)) w->address = target;
     ArvCamera* camera = arv_camera_new(target.c_str(), &error);
     if (camera == nullptr || error != nullptr) {
       std::string why = TakeError(&error);
@@ -359,9 +478,16 @@ struct GigeFrameSource::Impl {
     w->stats.resend_requests = w->base_resend_requests + requests;
   }
 
-  // Tears the camera down. `lost`: it stopped answering, so skip the polite AcquisitionStop.
+  // Tears the camera down. `lost`: it stopped answering, so skip the polite AcquisitionStop, and
+  // do it on a thread of its own: Aravis' teardown of a camera that does not answer blocks for
+  // its GVCP timeouts (the heartbeat thread's join waits for its pending read, the release of
+  // ControlChannelPrivilege for its own 2.5 s), which must not delay the worker's probes and
+  // reconnection. The old connection cannot disturb the new one: a camera ignores writes from
+  // anyone but its controller (the release included), and a camera that restarted has none
+  // until the new connection takes control.
   void Disconnect(Worker* w, bool lost, const std::string& why, bool polite = true) {
     if (w->camera == nullptr) return;
+    if (lost) Event(w, "lost: " + why);
     UpdateStreamStats(w);
     {
       std::lock_guard<std::mutex> lock(mu);
@@ -377,9 +503,25 @@ struct GigeFrameSource::Impl {
     ArvDevice* device = arv_camera_get_device(w->camera);
     if (w->control_lost_handler != 0) g_signal_handler_disconnect(device, w->control_lost_handler);
     w->control_lost_handler = 0;
-    if (!lost && polite) arv_camera_stop_acquisition(w->camera, nullptr);
-    g_clear_object(&w->stream);
-    g_clear_object(&w->camera);
+    ArvCamera* camera = nullptr;
+    ArvStream* stream = nullptr;
+    std::swap(camera, w->camera);
+    std::swap(stream, w->stream);
+    if (lost) {
+      // The first probe at the next set: it costs a datagram, not Aravis' timeouts.
+      w->next_reconnect_ns = SteadyNs();
+      std::lock_guard<std::mutex> lock(reaper_mu);
+      reapers.emplace_back([this, w, camera, stream] {
+        const int64_t t0 = SteadyNs();
+        if (stream != nullptr) g_object_unref(stream);
+        g_object_unref(camera);
+        Event(w, "old connection closed in " + Ms((SteadyNs() - t0) * 1e-9));
+      });
+      return;
+    }
+    if (polite) arv_camera_stop_acquisition(camera, nullptr);
+    if (stream != nullptr) g_object_unref(stream);
+    g_object_unref(camera);
     w->next_reconnect_ns = SteadyNs() + int64_t{options.reconnect_interval_ms} * 1000000;
   }
 
@@ -419,7 +561,12 @@ struct GigeFrameSource::Impl {
     const uint64_t request_real_ns = static_cast<uint64_t>(g_get_real_time()) * 1000;
     if (options.trigger == GigeTrigger::kSoftware) {
       GError* error = nullptr;
+      const int64_t t0 = SteadyNs();
       arv_camera_software_trigger(w->camera, &error);
+      const double took_s = (SteadyNs() - t0) * 1e-9;
+      // Aravis retries an unanswered GVCP command every 500 ms: a trigger that took that long
+      // waited for a camera that did not answer (and may have come back since).
+      if (took_s > 0.4) Event(w, "TriggerSoftware took " + Ms(took_s));
       if (error != nullptr) {
         Disconnect(w, true, "TriggerSoftware: " + TakeError(&error));
         f.status = FrameStatus::kError;
@@ -449,8 +596,49 @@ struct GigeFrameSource::Impl {
       arv_stream_push_buffer(w->stream, buffer);
       break;
     }
-    if (w->control_lost) Disconnect(w, true, "control lost (no heartbeat answer)");
+    if (w->control_lost) {
+      Disconnect(w, true, "control lost (no heartbeat answer)");
+    } else if (f.status == FrameStatus::kMissing && !w->address.empty()) {
+      // No frame: is the camera still there, and still ours? A camera that restarted (power
+      // cycle) answers GVCP but has no controller, and its triggered frames never come; the
+      // heartbeat would say so only within its period plus its retries (1 to 5 s).
+      const Liveness l = Probe(w->address, options.probe_timeout_ms, /*check_control=*/true);
+      if (l == Liveness::kSilent) {
+        Disconnect(w, true, "no frame, and no answer to a GVCP probe");
+      } else if (l == Liveness::kNotControlled) {
+        Disconnect(w, true, "no frame, and the camera has no controller (it restarted)");
+      }
+    }
     return f;
+  }
+
+  // One reconnection attempt of a lost camera: a probe, and only when the camera answers it, the
+  // Aravis connection (which, on a camera that does not answer, would block for its GVCP
+  // timeouts and could straddle the camera's return).
+  void Reconnect(Worker* w) {
+    const int64_t t0 = SteadyNs();
+    const int64_t interval_ns = int64_t{options.reconnect_interval_ms} * 1000000;
+    if (!w->address.empty()) {
+      if (Probe(w->address, options.probe_timeout_ms, /*check_control=*/false) ==
+          Liveness::kSilent) {
+        std::lock_guard<std::mutex> lock(mu);
+        w->next_reconnect_ns = t0 + interval_ns;
+        w->stats.last_error = "no answer to a GVCP probe";
+        return;
+      }
+      Event(w, "answers a GVCP probe");
+    }
+    const std::string why = Connect(w);
+    const double took_s = (SteadyNs() - t0) * 1e-9;
+    Event(w, why.empty() ? "reconnected in " + Ms(took_s)
+                         : "reconnection failed in " + Ms(took_s) + ": " + why);
+    std::lock_guard<std::mutex> lock(mu);
+    if (why.empty()) {
+      ++w->stats.reconnects;
+    } else {
+      w->next_reconnect_ns = SteadyNs() + interval_ns;
+      w->stats.last_error = why;
+    }
   }
 
   void WorkerLoop(Worker* w) {
@@ -478,23 +666,26 @@ struct GigeFrameSource::Impl {
       } else if (w->camera != nullptr) {
         f = Capture(w, deadline_ns, &stale);
       } else if (SteadyNs() >= w->next_reconnect_ns) {
-        // This set's slot stays missing: the trigger of the next set reaches this camera at the
-        // same time as the others', so that it joins their scene time (not one set late).
-        const std::string why = Connect(w);
-        std::lock_guard<std::mutex> lock(mu);
-        if (why.empty()) {
-          ++w->stats.reconnects;
-        } else {
-          w->next_reconnect_ns = SteadyNs() + int64_t{options.reconnect_interval_ms} * 1000000;
-          w->stats.last_error = why;
+        // This set's slot stays missing, and is handed in now, so that the set does not wait
+        // for the probe or the reconnection; the trigger of the next set reaches this camera at
+        // the same time as the others', so that it joins their scene time (not one set late).
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (set == current_set) {
+            w->result = f;
+            w->result.camera = w->name;
+            w->result_set = set;
+            done_cv.notify_all();
+          }
         }
+        Reconnect(w);
       }
       UpdateStreamStats(w);
       std::lock_guard<std::mutex> lock(mu);
       w->busy = false;
       f.camera = w->name;
       w->stats.stale += stale;
-      if (set == current_set) {
+      if (set == current_set && w->result_set != set) {
         w->result = std::move(f);
         w->result_set = set;
         done_cv.notify_all();
@@ -523,6 +714,7 @@ GigeFrameSource::GigeFrameSource(const GigeSourceOptions& options) : impl_(new I
     w->index = static_cast<int>(i);
     w->id = options.cameras[i];
     w->stats.id = w->id;
+    if (IsIpv4Address(w->id)) w->address = w->id;
     m.workers.push_back(std::move(w));
   }
   for (auto& w : m.workers) {
@@ -557,6 +749,8 @@ GigeFrameSource::~GigeFrameSource() {
   for (auto& w : m.workers) {
     if (w->thread.joinable()) w->thread.join();
   }
+  std::lock_guard<std::mutex> lock(m.reaper_mu);
+  for (std::thread& t : m.reapers) t.join();
 }
 
 std::vector<std::string> GigeFrameSource::CameraNames() const {

@@ -6,10 +6,25 @@
 // resend on). Next() paces the sets (Options::fps), asks every worker for set k, and waits until
 // all have answered or the set's deadline passed: a late, silent or disconnected camera gets
 // FrameStatus::kMissing in its slot and never stalls the others. A worker whose camera stops
-// answering (GVCP error, heartbeat lost) tears it down and reconnects in its own thread every
-// Options::reconnect_interval_ms until it answers again, re-applying the configuration. A worker
-// still busy when a set is requested is not waited for, and skips that set rather than trigger
-// its camera late (which would give a frame of another scene time). With Options::queue_sets,
+// answering (GVCP error, heartbeat lost, or a missing frame after which the camera does not
+// answer a GVCP probe or no longer has us as its controller) tears it down and reconnects in its
+// own thread, re-applying the configuration. A worker still busy when a set is requested is not
+// waited for, and skips that set rather than trigger its camera late (which would give a frame of
+// another scene time).
+//
+// Reconnection, bounded (issue 5 section 4): Aravis 0.8 gives every GVCP command to a camera
+// that does not answer 5 tries x 500 ms = 2.5 s (not configurable), serialized with the
+// heartbeat's reads, and tears a lost camera down with more of them (the heartbeat thread's
+// join, the ControlChannelPrivilege release). Run on the worker, those made the time from "the
+// camera answers again" to "back in the sets" depend on where in those 2.5 s windows the camera
+// returned (1 to 5+ s; tracker_fault_test failed CI at 52 sets for a 2 s stall). So: a lost
+// camera is torn down on a thread of its own (never waited for by the worker), and the worker
+// asks whether the camera answers with a GVCP probe of its own (one UDP datagram to the camera's
+// address, answered in a millisecond, no answer within probe_timeout_ms = not back yet) before
+// every Aravis reconnection, so that arv_camera_new is only called on a camera that answers and
+// never straddles its return. Guarantee: a camera that answers again is back in the sets within
+// one GVCP try of a command pending on it (<= 0.5 s, Aravis), plus reconnect_interval_ms + 
+// probe_timeout_ms, plus the reconnection itself (~0.1-0.3 s on loopback), plus two set periods. With Options::queue_sets,
 // a capture thread does the pacing and triggering, and Next() takes the sets from a bounded
 // queue (frontend/bounded_queue.h).
 #ifndef COLLINEAR_FRONTEND_GIGE_SOURCE_H_
@@ -18,6 +33,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "frontend/frame.h"
@@ -52,7 +68,8 @@ struct GigeSourceOptions {
   int packet_timeout_ms = 20;   // wait for a missing packet before asking for a resend, ms
   int frame_retention_ms = 200;  // give up on an incomplete frame after this, ms
   int frame_timeout_ms = 500;   // a camera's frame must arrive this long after the trigger, ms
-  int reconnect_interval_ms = 1000;  // between reconnection attempts of a lost camera, ms
+  int reconnect_interval_ms = 1000;  // between reconnection attempts (probes) of a lost camera, ms
+  int probe_timeout_ms = 100;   // a GVCP probe of a camera's liveness gets its answer within this, ms
   int64_t max_sets = 0;         // sets of the schedule (delivered or dropped); 0 = unlimited
   // Frame sets captured ahead of the consumer (fps > 0): a capture thread keeps the schedule
   // and queues up to this many sets, so that a consumer's transient stall (a slow frame set,
@@ -94,6 +111,10 @@ struct GigeCameraStats {
   uint64_t missing_packets = 0;  // packets never recovered
   bool connected = false;
   std::string last_error;      // why the camera was last declared lost
+  // The connection's timeline, oldest first (at most the last 64 events): steady-clock seconds
+  // and what happened (lost and why, probes unanswered, reconnection and how long it took), to
+  // explain an outage in a test's failure message or a live log.
+  std::vector<std::pair<double, std::string>> events;
 };
 
 class GigeFrameSource : public FrameSource {

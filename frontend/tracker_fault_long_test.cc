@@ -32,6 +32,15 @@ TEST(TrackerFaultsLong, OneCameraStopsForFiveSecondsAndComesBackByItself) {
   EXPECT_GE(health[3].longest_outage, 40) << text;
   EXPECT_LE(health[3].longest_outage, 50 + 25) << text;
   EXPECT_TRUE(health[3].recovered) << text;
+  // Back within what the source guarantees once the camera answers again (gige_source.h,
+  // "Reconnection"; as in tracker_fault_test): a pending GVCP try (0.5 s), the probe and its
+  // interval, the reconnection (0.6 s allowed) and two set periods.
+  const double bound_s = 0.5 + sc.source.probe_timeout_ms / 1000.0 +
+                         sc.source.reconnect_interval_ms / 1000.0 + 0.6 + 2 / sc.source.fps;
+  const double recovery_s = testing::RecoverySeconds(run, 3);
+  const std::string timeline = testing::FormatOutage(run, 3);
+  EXPECT_GE(recovery_s, 0.0) << timeline;
+  EXPECT_LE(recovery_s, bound_s) << timeline << text;
   int fixes_during = 0, sets_during = 0;
   for (const TrackRecord& r : run.records) {
     if (r.cameras[3].used) continue;
@@ -43,7 +52,9 @@ TEST(TrackerFaultsLong, OneCameraStopsForFiveSecondsAndComesBackByItself) {
   EXPECT_LT(run.worst_set_s, 0.1 + sc.source.frame_timeout_ms / 1000.0 + 0.3);
   EXPECT_GE(run.gige[3].reconnects, 1);
   std::cerr << text << "fixes during the outage: " << fixes_during << " of " << sets_during
-            << " sets; " << run.records.size() << " sets in " << run.elapsed_s << " s\n";
+            << " sets; " << run.records.size() << " sets in " << run.elapsed_s << " s; CAM3 back in a fix "
+            << recovery_s << " s after it answered again (bound " << bound_s << " s)\n"
+            << timeline;
 }
 
 }  // namespace

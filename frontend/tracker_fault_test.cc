@@ -5,6 +5,7 @@
 // See tests/fault_fixtures.h for the set-up (virtual rig -> GigE -> tracker with oracle stages).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iostream>
 
 #include "tests/fault_fixtures.h"
@@ -135,10 +136,26 @@ TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   ASSERT_TRUE(BackForTen(run)) << "CAM1 did not come back within 25 s";
   const std::vector<CameraHealth> health = SummarizeCameraHealth(run.records);
   ASSERT_EQ(health.size(), 4u);
-  // One outage of about the stall (2 s = 20 sets) plus the time to notice it and reconnect.
+  const std::string timeline = testing::FormatOutage(run, 1);
+  // What the source guarantees once the camera answers again (gige_source.h, "Reconnection"):
+  // a GVCP command pending on the old connection returns at its next try (Aravis: every 0.5 s),
+  // the next probe (at once after the loss, then every reconnect_interval_ms) finds the camera
+  // within probe_timeout_ms, the reconnection on loopback takes 0.1-0.3 s (0.6 s allowed: CI
+  // load), and the camera's frame comes with the set after it (two set periods).
+  const double period_s = 1.0 / sc.source.fps;
+  const double kAravisGvcpTryS = 0.5;
+  const double bound_s = kAravisGvcpTryS + sc.source.probe_timeout_ms / 1000.0 +
+                         sc.source.reconnect_interval_ms / 1000.0 + 0.6 + 2 * period_s;
+  const double recovery_s = testing::RecoverySeconds(run, 1);
+  EXPECT_GE(recovery_s, 0.0) << timeline;
+  EXPECT_LE(recovery_s, bound_s) << "from answering again to its first frame in a fix\n"
+                                 << timeline << FormatCameraHealth(health);
+  // One outage of about the stall (2 s = 20 sets) plus that: the sets of the schedule in that
+  // time, and the one in which the camera went silent.
   EXPECT_EQ(health[1].outages, 1) << FormatCameraHealth(health);
   EXPECT_GE(health[1].longest_outage, 12) << FormatCameraHealth(health);
-  EXPECT_LE(health[1].longest_outage, 20 + 15) << FormatCameraHealth(health);
+  EXPECT_LE(health[1].longest_outage, std::ceil((2.0 + bound_s) / period_s) + 1)
+      << FormatCameraHealth(health) << timeline;
   EXPECT_TRUE(health[1].recovered);
   int missing = 0, out_of_step = 0;
   for (size_t i = 0; i < run.records.size(); ++i) {
@@ -181,7 +198,9 @@ TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   EXPECT_NE(text.find("CAM1: in the fix in"), std::string::npos) << text;
   EXPECT_NE(text.find("recovered by itself"), std::string::npos) << text;
   std::cerr << text << "fixes without CAM1: " << fixes_without_cam1 << "; " << run.records.size()
-            << " sets in " << run.elapsed_s << " s\n";
+            << " sets in " << run.elapsed_s << " s; CAM1 back in a fix " << recovery_s
+            << " s after it answered again (bound " << bound_s << " s)\n"
+            << timeline;
 }
 
 // CAM2 serves the scene frame before the others' for kLagSets sets.

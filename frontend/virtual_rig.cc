@@ -260,6 +260,8 @@ struct VirtualRig::Impl {
     int64_t last_index = -1;  // scene index of the last frame served
     int64_t served = 0;
     int64_t stalls = 0;
+    int64_t down_ns = 0;  // steady time of the last stall's start / end, 0 none
+    int64_t back_ns = 0;
     bool warned_format = false;
   };
 
@@ -496,7 +498,10 @@ struct VirtualRig::Impl {
         {
           std::lock_guard<std::mutex> lock(mu);
           std::swap(device, cam->device);
-          if (device != nullptr) ++cam->stalls;
+          if (device != nullptr) {
+            ++cam->stalls;
+            cam->down_ns = SteadyNs();
+          }
         }
         // Unref joins the device's thread, which may be waiting for `mu` in Fill.
         if (device != nullptr) g_object_unref(device);
@@ -509,11 +514,13 @@ struct VirtualRig::Impl {
           std::cerr << "virtual-rig: " << ex.what() << "\n";
           continue;
         }
+        const int64_t answering_ns = SteadyNs();  // its GVCP socket is open from here
         bool keep = false;
         {
           std::lock_guard<std::mutex> lock(mu);
           if (cam->device == nullptr && running) {
             cam->device = device;
+            cam->back_ns = answering_ns;
             keep = true;
           }
         }
@@ -702,6 +709,8 @@ std::vector<VirtualCameraStats> VirtualRig::Stats() const {
     s.last_scene_index = cam->last_index;
     s.stalls = cam->stalls;
     s.online = cam->device != nullptr;
+    s.last_down_s = cam->down_ns * 1e-9;
+    s.last_back_s = cam->back_ns * 1e-9;
     out.push_back(s);
   }
   return out;

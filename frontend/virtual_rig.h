@@ -115,6 +115,8 @@ struct VirtualCameraStats {
   int64_t last_scene_index = -1;  // scene index of the last frame served (before any lag)
   int64_t stalls = 0;            // times it went silent
   bool online = false;           // answering GVCP now
+  double last_down_s = 0.0;      // steady-clock time it last went silent, s (0: never)
+  double last_back_s = 0.0;      // steady-clock time it last answered again, s (0: never)
 };
 
 class VirtualRig {

@@ -18,6 +18,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -209,6 +210,32 @@ inline bool BackInTheFixFor(const FaultRun& run, int camera, int sets) {
     }
   }
   return bad > 0 && good_after >= sets;
+}
+
+// Seconds from the rig's `camera` answering again (the end of its last stall) to the reception of
+// its first frame that was in a fix after that (Frame::received_t_ns; both steady clock); -1 when
+// it never stalled or never came back into the fix.
+inline double RecoverySeconds(const FaultRun& run, int camera) {
+  const double back_s = run.served[camera].last_back_s;
+  if (back_s <= 0.0) return -1.0;
+  for (size_t i = 0; i < run.records.size(); ++i) {
+    const double received_s = run.sets[i].frames[camera].received_t_ns * 1e-9;
+    if (run.records[i].cameras[camera].used && received_s >= back_s) return received_s - back_s;
+  }
+  return -1.0;
+}
+
+// The source's timeline of a camera (GigeCameraStats::events) against the rig's stall, in
+// seconds after the camera went silent: for failure messages.
+inline std::string FormatOutage(const FaultRun& run, int camera) {
+  const double down_s = run.served[camera].last_down_s;
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(3);
+  os << run.served[camera].name << ": silent at 0, answering again at "
+     << run.served[camera].last_back_s - down_s << " s; source:\n";
+  for (const auto& [t_s, what] : run.gige[camera].events) os << "  " << t_s - down_s << " " << what << "\n";
+  return os.str();
 }
 
 // Every fix of the run is the truth of the frame its healthy cameras saw, within 1 mm; returns
