@@ -196,6 +196,8 @@ bool GigeSourceOptions::Check(std::string* error) const {
     *error = "reconnect_interval_ms: must be positive";
   } else if (probe_timeout_ms <= 0) {
     *error = "probe_timeout_ms: must be positive";
+  } else if (reconnect_after_missing < 0) {
+    *error = "reconnect_after_missing: negative";
   } else if (max_sets < 0) {
     *error = "max_sets: negative";
   } else if (queue_sets < 0) {
@@ -234,6 +236,7 @@ struct GigeFrameSource::Impl {
     gulong control_lost_handler = 0;
     std::atomic<bool> control_lost{false};
     int64_t next_reconnect_ns = 0;
+    int missing_in_a_row = 0;  // consecutive sets triggered in time that got no frame
     uint64_t base_resend_requests = 0, base_resent = 0, base_missing_packets = 0;
     // Guarded by Impl::mu.
     int64_t requested = -1;     // newest set asked for
@@ -609,6 +612,14 @@ struct GigeFrameSource::Impl {
         Disconnect(w, true, "no frame, and the camera has no controller (it restarted)");
       }
     }
+    w->missing_in_a_row = f.status == FrameStatus::kMissing ? w->missing_in_a_row + 1 : 0;
+    if (w->camera != nullptr && options.reconnect_after_missing > 0 &&
+        w->missing_in_a_row >= options.reconnect_after_missing) {
+      Disconnect(w, true,
+                 "no frame in " + std::to_string(w->missing_in_a_row) +
+                     " sets in a row, although it answers GVCP as ours");
+    }
+    if (w->camera == nullptr) w->missing_in_a_row = 0;
     return f;
   }
 

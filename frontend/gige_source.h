@@ -22,7 +22,8 @@
 // asks whether the camera answers with a GVCP probe of its own (one UDP datagram to the camera's
 // address, answered in a millisecond, no answer within probe_timeout_ms = not back yet) before
 // every Aravis reconnection, so that arv_camera_new is only called on a camera that answers and
-// never straddles its return. Guarantee: a camera that answers again is back in the sets within
+// never straddles its return; a camera that answers as ours but gives no frame for
+// reconnect_after_missing sets in a row is reconnected too. Guarantee: a camera that answers again is back in the sets within
 // one GVCP try of a command pending on it (<= 0.5 s, Aravis), plus reconnect_interval_ms + 
 // probe_timeout_ms, plus the reconnection itself (~0.1-0.3 s on loopback), plus two set periods. With Options::queue_sets,
 // a capture thread does the pacing and triggering, and Next() takes the sets from a bounded
@@ -70,6 +71,11 @@ struct GigeSourceOptions {
   int frame_timeout_ms = 500;   // a camera's frame must arrive this long after the trigger, ms
   int reconnect_interval_ms = 1000;  // between reconnection attempts (probes) of a lost camera, ms
   int probe_timeout_ms = 100;   // a GVCP probe of a camera's liveness gets its answer within this, ms
+  // Consecutive sets without a frame (triggered in time) after which a camera that still answers
+  // GVCP as ours is reconnected all the same: its stream does not work (a connection configured
+  // against registers that changed under it). 0: never. With 2% packet loss a frame is missing
+  // (leader or trailer lost) in ~3% of the sets: five in a row ~1e-8.
+  int reconnect_after_missing = 5;
   int64_t max_sets = 0;         // sets of the schedule (delivered or dropped); 0 = unlimited
   // Frame sets captured ahead of the consumer (fps > 0): a capture thread keeps the schedule
   // and queues up to this many sets, so that a consumer's transient stall (a slow frame set,

@@ -178,12 +178,19 @@ TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   }
   EXPECT_LE(out_of_step, 2);
   EXPECT_EQ(missing + out_of_step, health[1].degraded);
-  // The others never stopped: a fix from three cameras through the outage.
+  // The others never stopped: a fix from the three others through the outage (less one that
+  // is itself degraded in that set: under load a trigger can reach a camera more than 3/4 of a
+  // period after the others', which the rig takes for the next scene time, out of step; at most
+  // 2 sets per camera, below).
   int fixes_without_cam1 = 0;
-  for (const TrackRecord& r : run.records) {
+  for (size_t i = 0; i < run.records.size(); ++i) {
+    const TrackRecord& r = run.records[i];
     if (!r.cameras[1].used && r.has_fix) {
       ++fixes_without_cam1;
-      EXPECT_EQ(r.n_cameras, 3);
+      int others = 0;
+      for (int k : {0, 2, 3}) others += r.cameras[k].used;
+      EXPECT_EQ(r.n_cameras, others) << "set " << i;
+      EXPECT_GE(others, 2) << "set " << i;
     }
   }
   EXPECT_GE(fixes_without_cam1, (missing + out_of_step) * 9 / 10);

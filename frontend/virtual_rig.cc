@@ -426,8 +426,26 @@ struct VirtualRig::Impl {
     }
   }
 
-  // Creates and configures one fake GigE device. Called without `mu` held.
+  // Creates and configures one fake GigE device, as a camera powers up: with its registers at the
+  // rig's values before any host has control of it. Aravis' fake camera answers GVCP from its
+  // creation, before the registers below are written; a host that took control in between (a
+  // reconnecting GigeFrameSource probes every few ms) would keep a connection made against the
+  // fake camera's own defaults (512 x 512, its packet size: a payload that is not the frames'),
+  // and get no frames through it (tracker_fault_test: CAM1 reconnected 0.1 s after its return
+  // and then missed 47 sets, 14 s). So when a host took control during the configuration, the
+  // device is created anew (the host sees one more power cycle and reconnects at once).
   ArvGvFakeCamera* CreateDevice(Camera* cam) {
+    for (int attempt = 0;; ++attempt) {
+      ArvGvFakeCamera* device = CreateDeviceOnce(cam);
+      if (attempt >= 4 ||
+          arv_fake_camera_get_control_channel_privilege(arv_gv_fake_camera_get_fake_camera(device)) ==
+              0) {
+        return device;
+      }
+      g_object_unref(device);
+    }
+  }
+  ArvGvFakeCamera* CreateDeviceOnce(Camera* cam) {
     ArvGvFakeCamera* device =
         arv_gv_fake_camera_new_full(cam->address.c_str(), cam->name.c_str(), nullptr);
     if (device == nullptr || !arv_gv_fake_camera_is_running(device)) {
