@@ -347,10 +347,22 @@ TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTr
   GigeFrameSource source(o);
   FrameSet set;
   std::vector<double> capture_ms;
+  std::vector<double> after_look_ms;  // a frame's arrival after the grid's look that served it
   std::vector<int> frames;
+  const int64_t grid_ns = 100000000;  // the fake cameras' grid: CLOCK_REALTIME, every 100 ms
   for (int k = 0; k < 16; ++k) {
     ASSERT_TRUE(source.Next(&set));
-    capture_ms.push_back((g_get_real_time() * 1000 - set.t_ns) * 1e-6);
+    const int64_t real_now_ns = g_get_real_time() * 1000;
+    capture_ms.push_back((real_now_ns - set.t_ns) * 1e-6);
+    const int64_t real_minus_steady_ns =
+        real_now_ns - std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
+    // The trigger went out after set.t_ns, so the camera served it at the first look after that.
+    const int64_t look_ns = (set.t_ns + grid_ns - 1) / grid_ns * grid_ns;
+    for (const Frame& f : set.frames) {
+      after_look_ms.push_back((f.received_t_ns + real_minus_steady_ns - look_ns) * 1e-6);
+    }
     ASSERT_EQ(set.frames.size(), 2u);
     for (const Frame& f : set.frames) ASSERT_EQ(f.status, FrameStatus::kOk) << "set " << k;
     const int frame = SceneFrameOf(rig, 0, set.frames[0].image);
@@ -366,7 +378,13 @@ TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTr
   // ms, more when the machine is loaded). Unlocked, the median would be ~50 ms + the transfer.
   std::vector<double> tail(capture_ms.begin() + 4, capture_ms.end());
   std::sort(tail.begin(), tail.end());
-  EXPECT_GE(tail.front(), 19.0) << "a frame cannot leave before the grid's look";
+  // Against the grid itself, not against set.t_ns: under load the pacing thread wakes a few ms
+  // after its due time (set.t_ns is then less than the lead before the look; gige_source_test
+  // failed at 12-17 ms for 19 at load 13-17). 1 ms for reading the two clocks apart.
+  for (size_t i = 8; i < after_look_ms.size(); ++i) {
+    EXPECT_GE(after_look_ms[i], -1.0) << "a frame cannot leave before the grid's look (frame "
+                                      << i << ")";
+  }
   EXPECT_LT(tail[tail.size() / 2], 40.0) << "median capture time, ms";
   for (const VirtualCameraStats& s : rig.Stats()) EXPECT_EQ(s.frames_served, 16) << s.name;
 }
