@@ -252,8 +252,19 @@ TEST(GigeFrameSource, LostPacketsAreCountedAndTheirFramesFlaggedIncomplete) {
 
 // LateSets counts the sets the caller asked for more than half a period after they were due
 // (the tracker's processing not keeping the rate), one per slow call, and none when it keeps up.
+// The schedule tests below count sets against the wall clock, so the source's own capture must
+// take much less than a period: with Aravis' default packets (~930 of 1.3 kB per 1292 x 964
+// frame) two frames took more than half a period at load 10-18 and the source itself made sets
+// late (LateSets 2 for 0, gaps 3-11 for >= 12); with 65000-byte packets (~20 a frame, as the live
+// path uses) a capture takes a few ms.
+VirtualRigOptions ScheduleRigOptions(const std::string& first_address) {
+  VirtualRigOptions o = RigOptions(first_address);
+  o.packet_size_bytes = 65000;
+  return o;
+}
+
 TEST(GigeFrameSource, LateSetsCountsSetsAskedForAfterTheirDueTime) {
-  VirtualRig rig(RigOptions("127.0.0.44"));
+  VirtualRig rig(ScheduleRigOptions("127.0.0.44"));
   START_RIG_OR_SKIP(rig);
   GigeSourceOptions o = SourceOptions(rig);
   o.fps = 5.0;  // period 200 ms: a late set is one asked for > 100 ms after it was due
@@ -277,7 +288,7 @@ TEST(GigeFrameSource, LateSetsCountsSetsAskedForAfterTheirDueTime) {
 // the capture thread keeps the schedule, the sets wait in the queue, and the consumer gets every
 // set of the schedule in order, each complete.
 TEST(GigeFrameSource, CaptureQueueAbsorbsATransientStall) {
-  VirtualRig rig(RigOptions("127.0.0.46"));
+  VirtualRig rig(ScheduleRigOptions("127.0.0.46"));
   START_RIG_OR_SKIP(rig);
   GigeSourceOptions o = SourceOptions(rig);
   o.fps = 10.0;  // period 100 ms
@@ -303,7 +314,7 @@ TEST(GigeFrameSource, CaptureQueueAbsorbsATransientStall) {
 // instead of falling ever further behind: every set it gets is at most the queue's length plus
 // its own processing old, and the schedule's sets it did not get are counted as dropped.
 TEST(GigeFrameSource, SlowConsumerDropsSetsAndStaysCurrent) {
-  VirtualRig rig(RigOptions("127.0.0.48"));
+  VirtualRig rig(ScheduleRigOptions("127.0.0.48"));
   START_RIG_OR_SKIP(rig);
   GigeSourceOptions o = SourceOptions(rig);
   o.fps = 20.0;  // period 50 ms
@@ -348,6 +359,7 @@ TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTr
   FrameSet set;
   std::vector<double> capture_ms;
   std::vector<double> after_look_ms;  // a frame's arrival after the grid's look that served it
+  std::vector<double> lead_ms;        // the grid's look after the set's trigger time
   std::vector<int> frames;
   const int64_t grid_ns = 100000000;  // the fake cameras' grid: CLOCK_REALTIME, every 100 ms
   for (int k = 0; k < 16; ++k) {
@@ -360,6 +372,7 @@ TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTr
                           .count();
     // The trigger went out after set.t_ns, so the camera served it at the first look after that.
     const int64_t look_ns = (set.t_ns + grid_ns - 1) / grid_ns * grid_ns;
+    lead_ms.push_back((look_ns - set.t_ns) * 1e-6);
     for (const Frame& f : set.frames) {
       after_look_ms.push_back((f.received_t_ns + real_minus_steady_ns - look_ns) * 1e-6);
     }
@@ -385,7 +398,14 @@ TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTr
     EXPECT_GE(after_look_ms[i], -1.0) << "a frame cannot leave before the grid's look (frame "
                                       << i << ")";
   }
-  EXPECT_LT(tail[tail.size() / 2], 40.0) << "median capture time, ms";
+  // Locked: each set triggered the lead (20 ms) before a look, less the pacing thread's wake-up
+  // latency; unlocked the trigger would fall anywhere in the 100 ms (median 50 ms).
+  std::vector<double> leads(lead_ms.begin() + 4, lead_ms.end());
+  std::sort(leads.begin(), leads.end());
+  EXPECT_LE(leads[leads.size() / 2], 20.0 + 1.0) << "median trigger lead before the look, ms";
+  EXPECT_GE(leads[leads.size() / 2], 20.0 - 10.0) << "median trigger lead before the look, ms";
+  // So the capture: the lead + the transfer (a few ms, more under load); unlocked ~50 ms + it.
+  EXPECT_LT(tail[tail.size() / 2], 45.0) << "median capture time, ms";
   for (const VirtualCameraStats& s : rig.Stats()) EXPECT_EQ(s.frames_served, 16) << s.name;
 }
 
