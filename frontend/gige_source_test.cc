@@ -174,8 +174,20 @@ TEST(GigeFrameSource, GenicamFeaturesAndBayerRg8) {
   }
 }
 
+// The schedule tests below count sets against the wall clock, so the source's own capture must
+// take much less than a period: with Aravis' default packets (~930 of 1.3 kB per 1292 x 964
+// frame) two frames took more than half a period at load 10-18 and the source itself made sets
+// late (LateSets 2 for 0, gaps 3-11 for >= 12); with 65000-byte packets (~20 a frame, as the live
+// path uses) a capture takes a few ms.
+VirtualRigOptions ScheduleRigOptions(const std::string& first_address) {
+  VirtualRigOptions o = RigOptions(first_address);
+  o.packet_size_bytes = 65000;
+  return o;
+}
+
 TEST(GigeFrameSource, AravisCameraTestOpensAndStreamsAVirtualCamera) {
-  VirtualRig rig(RigOptions("127.0.0.20"));
+  // 65000-byte packets: ~20 a frame instead of ~930 for arv-camera-test's stream thread.
+  VirtualRig rig(ScheduleRigOptions("127.0.0.20"));
   START_RIG_OR_SKIP(rig);
   std::string out;
   const std::string address = rig.Addresses()[0];
@@ -187,7 +199,13 @@ TEST(GigeFrameSource, AravisCameraTestOpensAndStreamsAVirtualCamera) {
   EXPECT_GE(completed, 15) << out;  // free running at the rig's 10 Hz for 3 s
   EXPECT_LE(completed, 40) << out;
   ASSERT_TRUE(std::regex_search(out, m, std::regex("n_failures\\s*=\\s*(\\d+)"))) << out;
-  EXPECT_EQ(std::stoi(m[1]), 0) << out;
+  const int failures = std::stoi(m[1]);
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("n_timeouts\\s*=\\s*(\\d+)"))) << out;
+  const int timeouts = std::stoi(m[1]);
+  // Loopback loses nothing: the only failure allowed is a frame timed out by a stream thread
+  // starved of CPU (1 in 21 at load ~10 with the suite beside it), and rarely.
+  EXPECT_EQ(failures, timeouts) << out;
+  EXPECT_LE(timeouts * 10, completed) << out;
   EXPECT_NE(out.find("CAM0"), std::string::npos) << out;  // the serial number it printed
 }
 
@@ -252,17 +270,6 @@ TEST(GigeFrameSource, LostPacketsAreCountedAndTheirFramesFlaggedIncomplete) {
 
 // LateSets counts the sets the caller asked for more than half a period after they were due
 // (the tracker's processing not keeping the rate), one per slow call, and none when it keeps up.
-// The schedule tests below count sets against the wall clock, so the source's own capture must
-// take much less than a period: with Aravis' default packets (~930 of 1.3 kB per 1292 x 964
-// frame) two frames took more than half a period at load 10-18 and the source itself made sets
-// late (LateSets 2 for 0, gaps 3-11 for >= 12); with 65000-byte packets (~20 a frame, as the live
-// path uses) a capture takes a few ms.
-VirtualRigOptions ScheduleRigOptions(const std::string& first_address) {
-  VirtualRigOptions o = RigOptions(first_address);
-  o.packet_size_bytes = 65000;
-  return o;
-}
-
 TEST(GigeFrameSource, LateSetsCountsSetsAskedForAfterTheirDueTime) {
   VirtualRig rig(ScheduleRigOptions("127.0.0.44"));
   START_RIG_OR_SKIP(rig);
@@ -394,9 +401,12 @@ TEST(GigeFrameSource, ScheduleLockedToTheTriggerGridGetsItsFramesALeadAfterTheTr
   // Against the grid itself, not against set.t_ns: under load the pacing thread wakes a few ms
   // after its due time (set.t_ns is then less than the lead before the look; gige_source_test
   // failed at 12-17 ms for 19 at load 13-17). 1 ms for reading the two clocks apart.
+  // Only sets triggered in the half period before a look: a trigger just after a look can still
+  // be taken by it when the camera's thread itself looked late (load; seen at -80 ms).
   for (size_t i = 8; i < after_look_ms.size(); ++i) {
+    if (lead_ms[i / 2] > 50.0) continue;
     EXPECT_GE(after_look_ms[i], -1.0) << "a frame cannot leave before the grid's look (frame "
-                                      << i << ")";
+                                      << i << ", trigger " << lead_ms[i / 2] << " ms before it)";
   }
   // Locked: each set triggered the lead (20 ms) before a look, less the pacing thread's wake-up
   // latency; unlocked the trigger would fall anywhere in the 100 ms (median 50 ms).
