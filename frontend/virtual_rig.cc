@@ -260,6 +260,8 @@ struct VirtualRig::Impl {
     int64_t last_index = -1;  // scene index of the last frame served
     int64_t served = 0;
     int64_t stalls = 0;
+    int64_t down_ns = 0;  // steady time of the last stall's start / end, 0 none
+    int64_t back_ns = 0;
     bool warned_format = false;
   };
 
@@ -424,8 +426,26 @@ struct VirtualRig::Impl {
     }
   }
 
-  // Creates and configures one fake GigE device. Called without `mu` held.
+  // Creates and configures one fake GigE device, as a camera powers up: with its registers at the
+  // rig's values before any host has control of it. Aravis' fake camera answers GVCP from its
+  // creation, before the registers below are written; a host that took control in between (a
+  // reconnecting GigeFrameSource probes every few ms) would keep a connection made against the
+  // fake camera's own defaults (512 x 512, its packet size: a payload that is not the frames'),
+  // and get no frames through it (tracker_fault_test: CAM1 reconnected 0.1 s after its return
+  // and then missed 47 sets, 14 s). So when a host took control during the configuration, the
+  // device is created anew (the host sees one more power cycle and reconnects at once).
   ArvGvFakeCamera* CreateDevice(Camera* cam) {
+    for (int attempt = 0;; ++attempt) {
+      ArvGvFakeCamera* device = CreateDeviceOnce(cam);
+      if (attempt >= 4 ||
+          arv_fake_camera_get_control_channel_privilege(arv_gv_fake_camera_get_fake_camera(device)) ==
+              0) {
+        return device;
+      }
+      g_object_unref(device);
+    }
+  }
+  ArvGvFakeCamera* CreateDeviceOnce(Camera* cam) {
     ArvGvFakeCamera* device =
         arv_gv_fake_camera_new_full(cam->address.c_str(), cam->name.c_str(), nullptr);
     if (device == nullptr || !arv_gv_fake_camera_is_running(device)) {
@@ -496,7 +516,10 @@ struct VirtualRig::Impl {
         {
           std::lock_guard<std::mutex> lock(mu);
           std::swap(device, cam->device);
-          if (device != nullptr) ++cam->stalls;
+          if (device != nullptr) {
+            ++cam->stalls;
+            cam->down_ns = SteadyNs();
+          }
         }
         // Unref joins the device's thread, which may be waiting for `mu` in Fill.
         if (device != nullptr) g_object_unref(device);
@@ -509,11 +532,13 @@ struct VirtualRig::Impl {
           std::cerr << "virtual-rig: " << ex.what() << "\n";
           continue;
         }
+        const int64_t answering_ns = SteadyNs();  // its GVCP socket is open from here
         bool keep = false;
         {
           std::lock_guard<std::mutex> lock(mu);
           if (cam->device == nullptr && running) {
             cam->device = device;
+            cam->back_ns = answering_ns;
             keep = true;
           }
         }
@@ -702,6 +727,8 @@ std::vector<VirtualCameraStats> VirtualRig::Stats() const {
     s.last_scene_index = cam->last_index;
     s.stalls = cam->stalls;
     s.online = cam->device != nullptr;
+    s.last_down_s = cam->down_ns * 1e-9;
+    s.last_back_s = cam->back_ns * 1e-9;
     out.push_back(s);
   }
   return out;
