@@ -116,6 +116,11 @@ class DrillSolver {
       : rig_(rig), cams_(*cams), options_(options), prior_(prior) {}
   // Step halving on a growing ssr (a single camera's weak depth).
   void set_damped(bool damped) { damped_ = damped; }
+  // Linearize's N for the reported covariance (DrillAdjustmentOptions::image_covariance_scale):
+  // the measured cameras' axis and edge samples weighted by 1 / scale^2; the silhouette
+  // half-widths, the BWB centres and the priors as given. Only N changes (not rhs, ssr or the
+  // normalised residuals).
+  void set_image_covariance_scale(double scale) { image_scale_ = scale; }
 
   // Linearises at (c, a); fills N and rhs, the robustly weighted ssr and every sample's
   // normalised residual. Throws GeometryError when the model is behind a camera.
@@ -144,6 +149,8 @@ class DrillSolver {
         throw GeometryError("drill adjustment: camera " + cam.name() +
                             " sees the drill axis end-on");
       }
+      // The information of this camera's image samples in N (set_image_covariance_scale).
+      const double image_info = cd.num_centres > 0 ? 1.0 : 1.0 / (image_scale_ * image_scale_);
       for (Sample& sm : cd.samples) {
         if (sm.width) {
           // Measured minus modelled half-width; derivatives by automatic differentiation.
@@ -183,7 +190,7 @@ class DrillSolver {
           row << dc, da * b;
           row *= wgt;
           const double y = -h * wgt;
-          n->noalias() += row.transpose() * row;
+          n->noalias() += image_info * row.transpose() * row;
           *rhs += row.transpose() * y;
           *ssr += y * y;
           sm.normalized = std::abs(h) / sigma;
@@ -213,7 +220,7 @@ class DrillSolver {
           rows << w * dc, w * da * b;
           rows *= sw;
           const Eigen::Vector2d y = e * sw;
-          n->noalias() += rows.transpose() * rows;
+          n->noalias() += image_info * rows.transpose() * rows;
           *rhs += rows.transpose() * y;
           *ssr += y.squaredNorm();
           *num_obs += 2;
@@ -306,6 +313,7 @@ class DrillSolver {
   const DrillAdjustmentOptions& options_;
   const DrillPrior& prior_;
   bool damped_ = false;
+  double image_scale_ = 1.0;
 };
 
 // Per camera: rms of the normalised residuals over its scalar residuals, each clipped at `clip`
@@ -468,6 +476,10 @@ bool DrillAdjustmentOptions::Check(std::string* error) const {
   }
   if (!(max_camera_rms >= 0.0)) {
     *error = "max_camera_rms must be >= 0 (0: never drop a camera)";
+    return false;
+  }
+  if (!(image_covariance_scale > 0.0) || !std::isfinite(image_covariance_scale)) {
+    *error = "image_covariance_scale must be finite and > 0";
     return false;
   }
   if (!(min_plane_angle_rad > 0.0 && min_plane_angle_rad < M_PI / 2)) {
@@ -886,7 +898,23 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
   result.sigma0_hat = EstimatedSigma0(state.ssr, result.redundancy);
   result.iterations = total_iterations;
   const ParameterNamer namer = [](int i) { return "parameter " + std::to_string(i); };
-  const NormalFactor factor(state.normal, LessOptions().rank_tolerance, namer, "drill adjustment");
+  Matrix5d report_normal = state.normal;
+  if (options.image_covariance_scale != 1.0) {
+    // N again at the solution, the measured cameras' image samples with their sigmas times the
+    // scale (the widths, BWB centres and priors with theirs), the Huber weights of the solve.
+    DrillSolver report(rig, &cams, options, prior);
+    report.set_image_covariance_scale(options.image_covariance_scale);
+    Eigen::Vector3d prior_axis = Eigen::Vector3d::UnitZ();
+    if (prior.axis) {
+      prior_axis = prior.axis->normalized();
+      if (prior_axis.dot(state.axis) < 0.0) prior_axis = -prior_axis;
+    }
+    Vector5d rhs;
+    double ssr;
+    int num;
+    report.Linearize(state.centre, state.axis, prior_axis, &report_normal, &rhs, &ssr, &num);
+  }
+  const NormalFactor factor(report_normal, LessOptions().rank_tolerance, namer, "drill adjustment");
   result.cofactor = factor.Inverse();
   result.tangent = TangentBasis(state.axis);
   const double s0 = result.sigma0_hat;

@@ -89,6 +89,16 @@ struct DrillAdjustmentOptions {
   // camera from a right one.
   double min_drop_plane_angle_rad = 0.26;  // 15 deg
   DrillCovariance covariance = DrillCovariance::kAPriori;
+  // The reported covariances (and cofactor) take the measured cameras' axis and edge samples
+  // with their sigmas times this (dimensionless, > 0); the silhouette half-widths, the BWB
+  // centres (DrillCentreObservation) and the priors with their own. The estimate and the robust
+  // thresholds stay on the samples' own sigmas. Why: one image's samples share errors along the
+  // chuck's silhouette (their scatter within the image does not show them; the tracker's
+  // TrackerOptions::drill_sigma_scale, measured on room1022), whereas a half-width's sigma is its
+  // own measured scatter (DrillMeasureOptions::width_sigma_floor_px) and a prior's is a motion
+  // model's: scaling the whole covariance made single-camera fixes, whose depth rests on the
+  // width and the prior, too conservative (room150 BayerRG8: rms(err/sigma) 0.44 along the ray).
+  double image_covariance_scale = 1.0;
   // A single camera without an axis prior is adjusted when it gives at least this many
   // silhouette half-widths (DrillAxisSample::half_width_px), >= 1.
   int min_monocular_widths = 1;

@@ -618,3 +618,78 @@ TEST(DrillAdjustmentTest, MonocularRecoversTheExactModel) {
 
 }  // namespace
 }  // namespace collinear
+
+namespace collinear {
+namespace {
+
+// DrillAdjustmentOptions::image_covariance_scale: the reported covariance is that of the
+// measured cameras' axis and edge samples with their sigmas times the scale, the silhouette
+// half-widths, BWB centres and priors with their own (independently: the same adjustment of
+// samples whose sigmas were scaled by hand, on exact samples so that both solve to the truth and
+// N is taken at the same point); the estimate itself does not change.
+TEST(DrillAdjustmentTest, ImageCovarianceScaleLeavesWidthsCentresAndPriorsTheirOwn) {
+  const Rig rig = RoomRig();
+  const double s = 1.4;
+  DrillAdjustmentOptions plain, scaled;
+  plain.huber_k = scaled.huber_k = 0.0;
+  plain.max_camera_rms = scaled.max_camera_rms = 0.0;
+  scaled.image_covariance_scale = s;
+  std::string error;
+  EXPECT_TRUE(scaled.Check(&error)) << error;
+  DrillAdjustmentOptions bad = scaled;
+  bad.image_covariance_scale = 0.0;
+  EXPECT_FALSE(bad.Check(&error));
+  EXPECT_NE(error.find("image_covariance_scale"), std::string::npos) << error;
+
+  // One camera with its width, another camera's BWB centre, a centre and an axis prior.
+  std::mt19937 rng(5);
+  const DrillNoise noise{0.2, 0.1, 1.0, 0.15};
+  const auto exact = SimulateAll(rig, {1}, noise, &rng, false);
+  DrillCentreObservation centre;
+  centre.camera = 3;
+  ASSERT_EQ(rig.cameras[3].ProjectToPixel(kCentre + centre.offset_m *
+                                                        ((rig.cameras[3].center() - kCentre) -
+                                                         Axis() * Axis().dot(rig.cameras[3].center() - kCentre))
+                                                            .normalized(),
+                                          &centre.pixel),
+            ProjectionStatus::kOk);
+  centre.along_sigma_px = 2.0;
+  centre.across_sigma_px = 3.0;
+  DrillPrior prior;
+  prior.centre = kCentre;
+  prior.centre_covariance = Eigen::Matrix3d::Identity() * 0.03 * 0.03;
+  prior.axis = Axis();
+  prior.axis_sigma_rad = 0.08;
+  auto by_hand = exact;
+  for (DrillImageObservation& o : by_hand) {
+    for (DrillAxisSample& a : o.axis) a.sigma_px *= s;  // not half_width_sigma_px
+    for (DrillEdgeSample& e : o.edges) e.sigma_px *= s, e.across_sigma_px *= s;
+  }
+  const DrillAdjustmentResult r =
+      AdjustDrill(rig, exact, GuessCentre(), GuessAxis(), scaled, prior, {centre});
+  const DrillAdjustmentResult h =
+      AdjustDrill(rig, by_hand, GuessCentre(), GuessAxis(), plain, prior, {centre});
+  const DrillAdjustmentResult u =
+      AdjustDrill(rig, exact, GuessCentre(), GuessAxis(), plain, prior, {centre});
+  ASSERT_LT((r.centre - kCentre).norm(), 1e-7);
+  ASSERT_LT((h.centre - kCentre).norm(), 1e-7);
+  const double tol = 1e-6 * h.centre_covariance.norm();
+  EXPECT_LT((r.centre_covariance - h.centre_covariance).norm(), tol);
+  EXPECT_LT((r.tip_covariance - h.tip_covariance).norm(), 1e-6 * h.tip_covariance.norm());
+  EXPECT_LT((r.axis_covariance - h.axis_covariance).norm(), 1e-6 * h.axis_covariance.norm());
+  // Not the whole covariance scaled: the width, the BWB centre and the priors keep theirs.
+  EXPECT_LT(r.centre_covariance.trace(), 0.9 * s * s * u.centre_covariance.trace());
+  EXPECT_GT(r.centre_covariance.trace(), u.centre_covariance.trace());
+
+  // Noisy samples: the estimate is the same with or without the scale; with only measured
+  // cameras' axis and edge samples (no widths, no priors, no centres) the covariance is s^2 times.
+  const auto noisy = SimulateAll(rig, {0, 2}, kNoise, &rng, true);
+  const DrillAdjustmentResult n1 = AdjustDrill(rig, noisy, GuessCentre(), GuessAxis(), plain);
+  const DrillAdjustmentResult ns = AdjustDrill(rig, noisy, GuessCentre(), GuessAxis(), scaled);
+  EXPECT_LT((n1.centre - ns.centre).norm(), 1e-12);
+  EXPECT_LT((ns.centre_covariance - s * s * n1.centre_covariance).norm(),
+            1e-9 * n1.centre_covariance.norm());
+}
+
+}  // namespace
+}  // namespace collinear

@@ -591,6 +591,9 @@ bool DrillMeasureOptions::Check(std::string* error) const {
   if (!(max_bit_offset_px > 0)) return bad("max_bit_offset_px", "must be > 0");
   if (!(axis_sigma_scale > 0)) return bad("axis_sigma_scale", "must be > 0");
   if (!(edge_sigma_scale > 0)) return bad("edge_sigma_scale", "must be > 0");
+  if (!(bayer_edge_sigma_factor > 0) || !std::isfinite(bayer_edge_sigma_factor)) {
+    return bad("bayer_edge_sigma_factor", "must be finite and > 0");
+  }
   if (!(axis_sigma_floor_px > 0)) return bad("axis_sigma_floor_px", "must be > 0");
   if (!(edge_sigma_floor_px > 0)) return bad("edge_sigma_floor_px", "must be > 0");
   if (!(edge_across_sigma_px > 0)) return bad("edge_across_sigma_px", "must be > 0");
@@ -1115,6 +1118,9 @@ bool MeasureDrillOnce(const cv::Mat& grey, const Camera& camera, int camera_inde
     s.edge = edge;
     if (!edge_pixel(e, &s.pixel)) return;
     s.sigma_px = std::max(options.edge_sigma_floor_px, options.edge_sigma_scale * sigma);
+    // On a BayerRG8 frame the edges are measured on the demosaiced grey: a larger scatter than
+    // their fits' residuals show (DrillMeasureOptions::bayer_edge_sigma_factor).
+    if (mosaic != nullptr) s.sigma_px *= options.bayer_edge_sigma_factor;
     s.across_sigma_px = options.edge_across_sigma_px;
     obs.edges.push_back(s);
   };

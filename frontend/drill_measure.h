@@ -97,6 +97,17 @@ struct DrillMeasureOptions {
   double axis_sigma_floor_px = 0.02;
   double edge_sigma_floor_px = 0.02;
   double edge_across_sigma_px = 1.0;  // DrillEdgeSample::across_sigma_px
+  // On a BayerRG8 frame (bayer_mosaic given) the edge samples' sigmas are edge_sigma_scale's
+  // times this (dimensionless): the edges are measured on the bilinear-demosaiced grey, whose
+  // interpolation adds an error the fits' residuals do not show. Measured (drill_measure_bayer_test
+  // DatasetExperiment, views from the true pose, the RGB8 renders mosaicked as the virtual rig
+  // serves them): rms(error / sigma) of the edges 1.33 on the mosaic vs 1.06 on RGB8 (room1022
+  // frames 200-319, 312 / 326 views), 1.24 vs 1.08 (frames 0-99); per camera 1.08-1.39. With
+  // 1 the Bayer three-camera fixes of room1022 frames 200-499 had rms(err/sigma) 1.35 / 1.28 /
+  // 0.92 (RGB8: 1.00 / 0.99 / 0.86), with this 1.11 / 1.07 / 0.90 (benchmarks/README.md,
+  // Session 7: sig7). The axis samples (fitted on the raw sites) and the widths need none:
+  // their rms(error / sigma) is the same on both formats within 0.1.
+  double bayer_edge_sigma_factor = 1.25;
   // The white stripe's axis sample carries the chuck's silhouette half-width
   // (DrillAxisSample::half_width_px, its apparent size: a single camera's depth), its sigma the
   // profile fit's times the scale, with a floor, px. Measured on renders (drill_measure_test,

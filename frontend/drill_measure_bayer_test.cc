@@ -31,6 +31,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/virtual_rig.h"
+#include "tests/drill_fixtures.h"
 #include "tests/drill_poses.h"
 #include "tests/test_support.h"
 
@@ -48,6 +49,10 @@ struct Stats {
   int n_axis = 0;
   double ss_edge = 0, ss_edge_z = 0;
   int n_edge = 0;
+  // The chuck's silhouette half-widths (DrillAxisSample::half_width_px) against the truth
+  // (testing::TrueHalfWidth): sum of errors, squared errors (px) and squared error / sigma.
+  double sum_width = 0, ss_width = 0, ss_width_z = 0, ss_width_rel = 0;
+  int n_width = 0;
   double ss_tilt_mrad = 0;  // per view: the axis samples' slope against the true line, mrad
   double ss_tilt_z = 0;     // the slope / its sigma from the samples' sigmas
   int n_tilt = 0;
@@ -58,6 +63,10 @@ struct Stats {
   double AxisZ() const { return std::sqrt(ss_axis_z / std::max(1, n_axis)); }
   double EdgeRms() const { return std::sqrt(ss_edge / std::max(1, n_edge)); }
   double EdgeZ() const { return std::sqrt(ss_edge_z / std::max(1, n_edge)); }
+  double WidthRms() const { return std::sqrt(ss_width / std::max(1, n_width)); }
+  double WidthBias() const { return sum_width / std::max(1, n_width); }
+  double WidthZ() const { return std::sqrt(ss_width_z / std::max(1, n_width)); }
+  double WidthRelRms() const { return std::sqrt(ss_width_rel / std::max(1, n_width)); }
   double TiltRms() const { return std::sqrt(ss_tilt_mrad / std::max(1, n_tilt)); }
   double TiltZ() const { return std::sqrt(ss_tilt_z / std::max(1, n_tilt)); }
   double TipRmseMm() const {
@@ -168,6 +177,18 @@ class DrillMeasureBayerTest : public ::testing::Test {
       st->ss_axis += e * e;
       st->ss_axis_z += (e / s.sigma_px) * (e / s.sigma_px);
       ++st->n_axis;
+      if (s.half_width_px > 0.0) {
+        const double truth = testing::TrueHalfWidth(cam, C, a, s.radius_m, s.pixel, obs.axis_dc,
+                                                    obs.axis_dr);
+        if (std::isfinite(truth)) {
+          const double ew = s.half_width_px - truth;
+          st->sum_width += ew;
+          st->ss_width += ew * ew;
+          st->ss_width_z += (ew / s.half_width_sigma_px) * (ew / s.half_width_sigma_px);
+          st->ss_width_rel += (ew / truth) * (ew / truth);
+          ++st->n_width;
+        }
+      }
       const double w = 1.0 / (s.sigma_px * s.sigma_px);
       sw += w, ss += w * along, se += w * e, sss += w * along * along, sse += w * along * e;
     }
@@ -347,7 +368,8 @@ TEST_F(DrillMeasureBayerTest, DISABLED_DatasetExperiment) {
           AddView(cam, state, o, &one);
           std::cout << "frame " << frame << " " << cam.name() << " " << method << " tilt "
                     << one.TiltRms() << " mrad z " << one.TiltZ() << " axis " << one.AxisRms()
-                    << " edges " << one.EdgeRms() << " px dir " << o.axis_dc << " "
+                    << " edges " << one.EdgeRms() << " px width " << one.WidthBias() << " z "
+                    << one.WidthZ() << " rel " << one.WidthRelRms() << " dir " << o.axis_dc << " "
                     << o.axis_dr << " n " << o.axis.size() << "\n";
         }
       }
@@ -357,7 +379,8 @@ TEST_F(DrillMeasureBayerTest, DISABLED_DatasetExperiment) {
     std::cout << key << ": views " << s.views << " measured " << s.measured << "; axis "
               << s.AxisRms() << " px (z " << s.AxisZ() << "), edges " << s.EdgeRms() << " px (z "
               << s.EdgeZ() << "), line tilt " << s.TiltRms() << " mrad rms (z " << s.TiltZ()
-              << ")\n";
+              << "), widths " << s.n_width << ": " << s.WidthRms() << " px rms (bias "
+              << s.WidthBias() << ", rel " << s.WidthRelRms() << ", z " << s.WidthZ() << ")\n";
   }
 }
 

@@ -739,6 +739,11 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
       first_guess = *predicted;
     }
+    // The adjustment's reported covariances with the image samples' sigmas times
+    // drill_sigma_scale (their errors shared within an image), the widths' and priors' their own
+    // (DrillAdjustmentOptions::image_covariance_scale).
+    DrillAdjustmentOptions drill_options = options_.drill;
+    drill_options.image_covariance_scale *= options_.drill_sigma_scale;
     // One attempt at the drill fix from a guess of the centre.
     auto attempt = [&](const Eigen::Vector3d& guess) {
       std::vector<int> to_measure;
@@ -820,7 +825,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       } else if (!obs.empty()) {
         try {
           DrillAdjustmentResult r = AdjustDrillLeavingOneOut(rig_, obs, guess, *axis,
-                                                             options_.drill, prior, centres,
+                                                             drill_options, prior, centres,
                                                              &drill_status);
           // Off by at most drill_max_shift_m from the refinement's point, or from the prediction
           // per frame set since the last drill fix.
@@ -834,9 +839,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
             // From the last fix, in the motion's sigma since and the fix's own (a single
             // camera's depth is tens of mm uncertain): far only when far in both.
             const Eigen::Vector3d d = r.centre - *recovery_reference;
-            const Eigen::Matrix3d sd = options_.drill_sigma_scale * options_.drill_sigma_scale *
-                                           r.centre_covariance +
-                                       recovery_covariance;
+            const Eigen::Matrix3d sd = r.centre_covariance + recovery_covariance;
             const bool within = MahalanobisDistance(d, sd) <= options_.track_min_chi;
             shift_m = std::min(shift_m, within ? 0.0 : d.norm() / recovery_age);
           }
@@ -1029,8 +1032,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       track_fix.reset();
       track_note.clear();
     } else if (single_drill) {
-      const double drill_trace =
-          options_.drill_sigma_scale * options_.drill_sigma_scale * drill->centre_covariance.trace();
+      const double drill_trace = drill->centre_covariance.trace();
       if (drill_trace <= track_fix_covariance.trace()) {
         track_fix.reset();
         std::fill(send_back.begin(), send_back.end(), false);
@@ -1073,8 +1075,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (drill) {
       rec.method = "drill";
       rec.xyz = drill->centre;
-      rec.covariance = options_.drill_sigma_scale * options_.drill_sigma_scale *
-                       drill->centre_covariance;
+      rec.covariance = drill->centre_covariance;
       rec.tip = drill->tip;
       rec.tip_covariance = options_.drill_tip_sigma_scale * options_.drill_tip_sigma_scale *
                            drill->tip_covariance;

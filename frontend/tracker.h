@@ -218,12 +218,19 @@ struct TrackerOptions {
   // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).
   double template_sigma_floor_m = 0.003;
   // The reported tip covariance of a drill fix is the adjustment's (centre and axis propagated,
-  // DrillAdjustmentResult::tip_covariance) times this squared, dimensionless; like
-  // drill_sigma_scale, calibrated against the measured scatter on room1022.
-  double drill_tip_sigma_scale = 1.4;
-  // The reported sigmas of a drill fix are the adjustment's (a priori, from the measurement's
-  // sample sigmas) times this (dimensionless): the calibration against the measured scatter.
-  // The robust thresholds of the adjustment stay on the measurement's own sigmas. Measured on
+  // DrillAdjustmentResult::tip_covariance, its image samples already scaled by
+  // drill_sigma_scale) times this squared, dimensionless. (Until session 7 the whole tip
+  // covariance was scaled by 1.4, the same as drill_sigma_scale: for fixes of two or more
+  // cameras without a centre prior the same as 1 now.)
+  double drill_tip_sigma_scale = 1.0;
+  // The reported covariance of a drill fix is the adjustment's (a priori) with its measured
+  // cameras' image samples (axis samples, stripe edges) at their sigmas times this
+  // (dimensionless; DrillAdjustmentOptions::image_covariance_scale): the calibration against
+  // the measured scatter. The silhouette half-widths (a single camera's depth), the other
+  // cameras' BWB centres and the priors keep their own sigmas, each measured for itself (until
+  // session 7 the whole covariance was scaled: room150 BayerRG8's single-camera fixes had
+  // rms(err/sigma) 0.44 along the ray). The robust thresholds of the adjustment stay on the
+  // measurement's own sigmas. Measured on
   // the rendered room sequence (room1022, first 300 frames, drill fixes with 2-3 cameras), with
   // drill_measure's calibrated sample sigmas (DrillMeasureOptions axis/edge_sigma_scale 1.5 /
   // 1.4): rms(error / sigma) 1.42 / 1.46 / 1.30 in X / Y / Z with this at 1, while sigma0_hat
