@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -24,6 +25,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "estimation/bwb_model.h"
 #include "estimation/drill_adjustment.h"
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
@@ -73,6 +75,26 @@ struct Stats {
     return 1e3 * std::sqrt((tip_ss[0] + tip_ss[1] + tip_ss[2]) / std::max(1, n_tip));
   }
   double TipZ(int i) const { return std::sqrt(tip_z[i] / std::max(1, n_tip)); }
+  // The edge samples' errors along the imaged axis split by (a) edge kind 0..3, (b) the imaged
+  // axis's angle to the pixel grid (0-15, 15-30, 30-45 deg off a row or column: the edge's
+  // orientation against the Bayer grid), (c) the sample's sigma (< 0.05, 0.05-0.1, 0.1-0.2,
+  // 0.2-0.4, >= 0.4 px), (d) the axis's angle to the image rows (0-30, 30-60, 60-90 deg):
+  // sum of errors (px), squared errors, squared error / sigma^2, count.
+  struct Bin {
+    double sum = 0, ss = 0, ssz = 0;
+    int n = 0;
+    void Add(double e, double sigma) {
+      sum += e, ss += e * e, ssz += (e / sigma) * (e / sigma), ++n;
+    }
+    std::string Str() const {
+      std::ostringstream o;
+      const int m = std::max(1, n);
+      o << n << ": rms " << std::sqrt(ss / m) << " bias " << sum / m << " z "
+        << std::sqrt(ssz / m);
+      return o.str();
+    }
+  };
+  Bin edge_kind[4], edge_grid[3], edge_sigma[5], edge_rows[3];
 };
 
 // The grey image of a BGR frame by method (see the top), and the mosaic MeasureDrill is to read
@@ -212,6 +234,14 @@ class DrillMeasureBayerTest : public ::testing::Test {
       st->ss_edge += along * along;
       st->ss_edge_z += (along / s.sigma_px) * (along / s.sigma_px);
       ++st->n_edge;
+      const double deg = std::atan2(std::abs(ld.y()), std::abs(ld.x())) * 180.0 / M_PI;  // 0-90
+      const double off_grid = std::min(deg, 90.0 - deg);                                 // 0-45
+      st->edge_kind[std::clamp(s.edge, 0, 3)].Add(along, s.sigma_px);
+      st->edge_grid[std::min(2, static_cast<int>(off_grid / 15.0))].Add(along, s.sigma_px);
+      st->edge_rows[std::min(2, static_cast<int>(deg / 30.0))].Add(along, s.sigma_px);
+      const int sb = s.sigma_px < 0.05 ? 0 : s.sigma_px < 0.1 ? 1 : s.sigma_px < 0.2 ? 2
+                     : s.sigma_px < 0.4 ? 3 : 4;
+      st->edge_sigma[sb].Add(along, s.sigma_px);
     }
   }
 
@@ -309,6 +339,28 @@ Rig* DrillMeasureBayerTest::rig_ = nullptr;
 Renderer* DrillMeasureBayerTest::renderer_ = nullptr;
 Renderer* DrillMeasureBayerTest::clean_renderer_ = nullptr;
 
+// A recorded dataset's truth.csv: per frame the BWB centre (X, Y, Z) and the unit axis (dir_*).
+std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> ReadTruth(const std::string& dir) {
+  std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> truth;
+  std::ifstream f(dir + "/truth.csv");
+  std::string line;
+  std::getline(f, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream s(line);
+    for (std::string x; std::getline(s, x, ',');) head.push_back(x);
+  }
+  while (std::getline(f, line)) {
+    std::stringstream s(line);
+    std::map<std::string, double> v;
+    int i = 0;
+    for (std::string x; std::getline(s, x, ','); ++i) v[head[i]] = x.empty() ? NAN : std::stod(x);
+    truth[static_cast<int>(v["frame"])] = {Eigen::Vector3d(v["X"], v["Y"], v["Z"]),
+                                           Eigen::Vector3d(v["dir_X"], v["dir_Y"], v["dir_Z"])};
+  }
+  return truth;
+}
+
 // A recorded RGB8 dataset (truth.csv, truth_2d.csv): every visible view measured from its true
 // pose's guess, RGB8 and mosaicked, per camera.
 // A diagnostic, not run by ctest (--gtest_also_run_disabled_tests BAYER_DATASET=DIR).
@@ -316,25 +368,7 @@ TEST_F(DrillMeasureBayerTest, DISABLED_DatasetExperiment) {
   const char* dir = std::getenv("BAYER_DATASET");
   ASSERT_NE(dir, nullptr) << "set BAYER_DATASET=DIR (an RGB8 room dataset)";
   const Rig rig = ReadRig(std::string(dir) + "/rig.yaml");
-  std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> truth;
-  {
-    std::ifstream f(std::string(dir) + "/truth.csv");
-    std::string line;
-    std::getline(f, line);
-    std::vector<std::string> head;
-    {
-      std::stringstream s(line);
-      for (std::string x; std::getline(s, x, ',');) head.push_back(x);
-    }
-    while (std::getline(f, line)) {
-      std::stringstream s(line);
-      std::map<std::string, double> v;
-      int i = 0;
-      for (std::string x; std::getline(s, x, ','); ++i) v[head[i]] = x.empty() ? NAN : std::stod(x);
-      truth[static_cast<int>(v["frame"])] = {Eigen::Vector3d(v["X"], v["Y"], v["Z"]),
-                                             Eigen::Vector3d(v["dir_X"], v["dir_Y"], v["dir_Z"])};
-    }
-  }
+  const std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> truth = ReadTruth(dir);
   const std::vector<std::string> methods = MethodsFromEnv({"rgb", "bilinear", "raw"});
   std::mt19937 rng(1);
   std::map<std::string, Stats> st;  // method/camera
@@ -381,6 +415,74 @@ TEST_F(DrillMeasureBayerTest, DISABLED_DatasetExperiment) {
               << s.EdgeZ() << "), line tilt " << s.TiltRms() << " mrad rms (z " << s.TiltZ()
               << "), widths " << s.n_width << ": " << s.WidthRms() << " px rms (bias "
               << s.WidthBias() << ", rel " << s.WidthRelRms() << ", z " << s.WidthZ() << ")\n";
+    if (key.size() < 4 || key.substr(key.size() - 4) != "/all") continue;
+    for (int i = 0; i < 4; ++i) std::cout << "  edge kind " << i << " " << s.edge_kind[i].Str() << "\n";
+    for (int i = 0; i < 3; ++i) {
+      std::cout << "  axis " << 15 * i << "-" << 15 * (i + 1) << " deg off the grid "
+                << s.edge_grid[i].Str() << "\n";
+    }
+    for (int i = 0; i < 3; ++i) {
+      std::cout << "  axis " << 30 * i << "-" << 30 * (i + 1) << " deg to the rows "
+                << s.edge_rows[i].Str() << "\n";
+    }
+    for (int i = 0; i < 5; ++i) std::cout << "  sigma bin " << i << " " << s.edge_sigma[i].Str() << "\n";
+  }
+}
+
+// The tracker's matched BWB centres against the truth (a diagnostic, not run by ctest):
+// BAYER_CENTRES=CSV (frame,camera,c,r,group from a track's output) and BAYER_DATASET=DIR
+// (truth.csv, rig.yaml). The error of each match from the projected apparent centre
+// (ApparentBwbCentre, BwbModelOptions' default k r), along and across the imaged axis, px.
+TEST_F(DrillMeasureBayerTest, DISABLED_CentreExperiment) {
+  const char* dir = std::getenv("BAYER_DATASET");
+  const char* csv = std::getenv("BAYER_CENTRES");
+  ASSERT_TRUE(dir != nullptr && csv != nullptr) << "set BAYER_DATASET and BAYER_CENTRES";
+  const Rig rig = ReadRig(std::string(dir) + "/rig.yaml");
+  const std::map<int, std::pair<Eigen::Vector3d, Eigen::Vector3d>> truth = ReadTruth(dir);
+  const double offset_m = BwbModelOptions().offset_m();
+  struct Acc {
+    double ss_along = 0, ss_across = 0, sum_along = 0;
+    std::vector<double> abs_along, abs_across;
+  };
+  std::map<std::string, Acc> acc;
+  std::ifstream f(csv);
+  std::string line;
+  while (std::getline(f, line)) {
+    std::stringstream s(line);
+    std::string fs, cam_name, cs, rs, group;
+    std::getline(s, fs, ',');
+    std::getline(s, cam_name, ',');
+    std::getline(s, cs, ',');
+    std::getline(s, rs, ',');
+    std::getline(s, group, ',');
+    const auto t = truth.find(std::stoi(fs));
+    const int k = rig.FindCamera(cam_name);
+    if (t == truth.end() || k < 0) continue;
+    const Camera* cam = &rig.cameras[k];
+    const Eigen::Vector3d C = t->second.first, a = t->second.second;
+    const Eigen::Vector3d X = ApparentBwbCentre(C, a, cam->center(), offset_m);
+    PixelPoint px, p0, p1;
+    if (cam->ProjectToPixel(X, &px) != ProjectionStatus::kOk ||
+        cam->ProjectToPixel(C, &p0) != ProjectionStatus::kOk ||
+        cam->ProjectToPixel(C + 0.1 * a, &p1) != ProjectionStatus::kOk) {
+      continue;
+    }
+    const Vec2 u = Vec2(p1.c - p0.c, p1.r - p0.r).normalized();
+    const Vec2 e(std::stod(cs) - px.c, std::stod(rs) - px.r);
+    const double along = u.dot(e), across = u.x() * e.y() - u.y() * e.x();
+    for (const std::string& g : {group, group.substr(0, group.find('/')), std::string("all")}) {
+      Acc& A = acc[g];
+      A.ss_along += along * along, A.ss_across += across * across, A.sum_along += along;
+      A.abs_along.push_back(std::abs(along)), A.abs_across.push_back(std::abs(across));
+    }
+  }
+  for (auto& [g, A] : acc) {
+    const int n = static_cast<int>(A.abs_along.size());
+    std::sort(A.abs_along.begin(), A.abs_along.end());
+    std::sort(A.abs_across.begin(), A.abs_across.end());
+    std::cout << g << " n " << n << ": along rms " << std::sqrt(A.ss_along / n) << " mean "
+              << A.sum_along / n << " median|.| " << A.abs_along[n / 2] << "; across rms "
+              << std::sqrt(A.ss_across / n) << " median|.| " << A.abs_across[n / 2] << "\n";
   }
 }
 

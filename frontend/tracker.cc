@@ -249,6 +249,11 @@ bool TrackerOptions::Check(std::string* error) const {
              "track_max_coast_sets, template_sigma_floor_m >= 0";
     return false;
   }
+  if (!(drill_single_centre_along_sigma_px > 0.0) ||
+      !(drill_single_centre_across_sigma_px > 0.0)) {
+    *error = "drill_single_centre_along_sigma_px, drill_single_centre_across_sigma_px must be > 0";
+    return false;
+  }
   if (recovery_max_age_sets < 0 || recovery_max_guesses < 0 ||
       !(recovery_min_score >= 0.0 && recovery_min_score <= 1.0)) {
     *error = "recovery_max_age_sets, recovery_max_guesses must be >= 0; recovery_min_score in "
@@ -800,21 +805,24 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // The refinement's other cameras join with their matched BWB centres (the images of the
       // apparent centre, bwb_model.h).
       std::vector<DrillCentreObservation> centres;
-      // With a single measured camera they do (drill_single_bwb_centres), as rays of the
-      // template path's sigma (track_ray_sigma_px): they settle its depth.
+      // With a single measured camera they do (drill_single_bwb_centres), with their measured
+      // scatter (drill_single_centre_along / across_sigma_px): they settle its depth.
       const bool single = obs.size() == 1 && options_.drill_single_bwb_centres;
       for (int k = 0; k < n && !obs.empty() && (options_.drill_bwb_centres || single); ++k) {
         const CameraRefinement& cr = ref.cameras[k];
         if (!cr.used || !cr.pixel || drill_status[k] == "measured" || weak_detection[k]) continue;
-        double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
-        if (single && !options_.drill_bwb_centres) {
-          sigma_px = std::max(sigma_px, options_.track_ray_sigma_px);
-        }
+        const double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
         DrillCentreObservation c;
         c.camera = k;
         c.pixel = *cr.pixel;
         c.along_sigma_px = sigma_px * options_.bwb.along_sigma_scale;
         c.across_sigma_px = sigma_px * options_.bwb.across_sigma_scale;
+        if (single && !options_.drill_bwb_centres) {
+          c.along_sigma_px =
+              std::max(c.along_sigma_px, options_.drill_single_centre_along_sigma_px);
+          c.across_sigma_px =
+              std::max(c.across_sigma_px, options_.drill_single_centre_across_sigma_px);
+        }
         c.offset_m = options_.bwb.offset_m();
         centres.push_back(c);
       }

@@ -125,10 +125,20 @@ struct TrackerOptions {
   // frames) they made the BWB RMSE worse (2.1 vs 1.6 mm on drill fixes), the matches of the
   // cameras the measurement rejects being the unreliable ones.
   bool drill_bwb_centres = false;
-  // With a single measured camera, though, they join (with the template path's sigma,
-  // track_ray_sigma_px): one camera's depth from the stripes' scale is ~10 mm uncertain, a
-  // second camera's ray fixes it.
+  // With a single measured camera, though, they join: one camera's depth from the stripes'
+  // scale is ~10 mm uncertain, a second camera's ray fixes it.
   bool drill_single_bwb_centres = true;
+  // Their sigmas along / across the projected axis, px (at least the match's own sigma_px
+  // times BwbModelOptions' along / across scale): the tracked matches' scatter about the true
+  // pose's apparent centre (ApparentBwbCentre) in the cameras that joined single-camera fixes,
+  // BayerRG8 and RGB8 alike: 0.23 px along, 1.45 px across (rms, n = 45 over room150 Bayer /
+  // RGB8, demo100b, room1022 frames 200-499 and 560-630 Bayer, room1022 RGB8; the across
+  // errors heavy-tailed, median 0.3-1.2 px; drill_measure_bayer_test CentreExperiment,
+  // benchmarks/README.md Session 7: sig7b). Until session 7 these were the template path's
+  // track_ray_sigma_px (2 px) times the scales, 0.74 / 2.74 px: such fixes' rms(err/sigma)
+  // was 0.5-0.6 (room150 BayerRG8, 13 fixes), with these 0.9-1.0.
+  double drill_single_centre_along_sigma_px = 0.25;
+  double drill_single_centre_across_sigma_px = 1.45;
   int drill_prior_max_age = 1;
   double drill_prior_sigma_m = 0.015;
   double drill_prior_axis_sigma_rad = 0.08;

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "estimation/rig_io.h"
@@ -110,6 +111,23 @@ TEST(TrackerSigma, BayerDrillFixesAgreeWithTheirScatter) {
   // The sigmas before (the edges' RGB8 sigmas on the mosaic) are too small here.
   EXPECT_GT(before.median_d2, st.median_d2);
   EXPECT_GT(before.rms(0), st.rms(0));
+}
+
+TEST(TrackerSigma, SingleCameraCentreSigmasMustBePositive) {
+  // The measured defaults (0.25 / 1.45 px) pass; a zero or NaN sigma is named.
+  EXPECT_GT(TrackerOptions().drill_single_centre_along_sigma_px, 0.0);
+  std::string error;
+  EXPECT_TRUE(TrackerOptions().Check(&error)) << error;
+  for (double bad : {0.0, -1.0, std::nan("")}) {
+    TrackerOptions o;
+    o.drill_single_centre_along_sigma_px = bad;
+    EXPECT_FALSE(o.Check(&error));
+    EXPECT_NE(error.find("drill_single_centre_along_sigma_px"), std::string::npos) << error;
+    o = TrackerOptions();
+    o.drill_single_centre_across_sigma_px = bad;
+    EXPECT_FALSE(o.Check(&error));
+    EXPECT_NE(error.find("drill_single_centre_across_sigma_px"), std::string::npos) << error;
+  }
 }
 
 }  // namespace
