@@ -249,6 +249,11 @@ bool TrackerOptions::Check(std::string* error) const {
              "track_max_coast_sets, template_sigma_floor_m >= 0";
     return false;
   }
+  if (!(drill_single_centre_along_sigma_px > 0.0) ||
+      !(drill_single_centre_across_sigma_px > 0.0)) {
+    *error = "drill_single_centre_along_sigma_px, drill_single_centre_across_sigma_px must be > 0";
+    return false;
+  }
   if (recovery_max_age_sets < 0 || recovery_max_guesses < 0 ||
       !(recovery_min_score >= 0.0 && recovery_min_score <= 1.0)) {
     *error = "recovery_max_age_sets, recovery_max_guesses must be >= 0; recovery_min_score in "
@@ -758,6 +763,11 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (predicted && ref.has_fix && (*predicted - ref.point).norm() > options_.drill_max_shift_m) {
       first_guess = *predicted;
     }
+    // The adjustment's reported covariances with the image samples' sigmas times
+    // drill_sigma_scale (their errors shared within an image), the widths' and priors' their own
+    // (DrillAdjustmentOptions::image_covariance_scale).
+    DrillAdjustmentOptions drill_options = options_.drill;
+    drill_options.image_covariance_scale *= options_.drill_sigma_scale;
     // One attempt at the drill fix from a guess of the centre.
     auto attempt = [&](const Eigen::Vector3d& guess) {
       std::vector<int> to_measure;
@@ -814,21 +824,24 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       // The refinement's other cameras join with their matched BWB centres (the images of the
       // apparent centre, bwb_model.h).
       std::vector<DrillCentreObservation> centres;
-      // With a single measured camera they do (drill_single_bwb_centres), as rays of the
-      // template path's sigma (track_ray_sigma_px): they settle its depth.
+      // With a single measured camera they do (drill_single_bwb_centres), with their measured
+      // scatter (drill_single_centre_along / across_sigma_px): they settle its depth.
       const bool single = obs.size() == 1 && options_.drill_single_bwb_centres;
       for (int k = 0; k < n && !obs.empty() && (options_.drill_bwb_centres || single); ++k) {
         const CameraRefinement& cr = ref.cameras[k];
         if (!cr.used || !cr.pixel || drill_status[k] == "measured" || weak_detection[k]) continue;
-        double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
-        if (single && !options_.drill_bwb_centres) {
-          sigma_px = std::max(sigma_px, options_.track_ray_sigma_px);
-        }
+        const double sigma_px = cr.sigma_px > 0.0 ? cr.sigma_px : 1.0;
         DrillCentreObservation c;
         c.camera = k;
         c.pixel = *cr.pixel;
         c.along_sigma_px = sigma_px * options_.bwb.along_sigma_scale;
         c.across_sigma_px = sigma_px * options_.bwb.across_sigma_scale;
+        if (single && !options_.drill_bwb_centres) {
+          c.along_sigma_px =
+              std::max(c.along_sigma_px, options_.drill_single_centre_along_sigma_px);
+          c.across_sigma_px =
+              std::max(c.across_sigma_px, options_.drill_single_centre_across_sigma_px);
+        }
         c.offset_m = options_.bwb.offset_m();
         centres.push_back(c);
       }
@@ -839,7 +852,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       } else if (!obs.empty()) {
         try {
           DrillAdjustmentResult r = AdjustDrillLeavingOneOut(rig_, obs, guess, *axis,
-                                                             options_.drill, prior, centres,
+                                                             drill_options, prior, centres,
                                                              &drill_status);
           // Off by at most drill_max_shift_m from the refinement's point, or from the prediction
           // per frame set since the last drill fix.
@@ -853,9 +866,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
             // From the last fix, in the motion's sigma since and the fix's own (a single
             // camera's depth is tens of mm uncertain): far only when far in both.
             const Eigen::Vector3d d = r.centre - *recovery_reference;
-            const Eigen::Matrix3d sd = options_.drill_sigma_scale * options_.drill_sigma_scale *
-                                           r.centre_covariance +
-                                       recovery_covariance;
+            const Eigen::Matrix3d sd = r.centre_covariance + recovery_covariance;
             const bool within = MahalanobisDistance(d, sd) <= options_.track_min_chi;
             shift_m = std::min(shift_m, within ? 0.0 : d.norm() / recovery_age);
           }
@@ -1048,8 +1059,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       track_fix.reset();
       track_note.clear();
     } else if (single_drill) {
-      const double drill_trace =
-          options_.drill_sigma_scale * options_.drill_sigma_scale * drill->centre_covariance.trace();
+      const double drill_trace = drill->centre_covariance.trace();
       if (drill_trace <= track_fix_covariance.trace()) {
         track_fix.reset();
         std::fill(send_back.begin(), send_back.end(), false);
@@ -1092,8 +1102,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     if (drill) {
       rec.method = "drill";
       rec.xyz = drill->centre;
-      rec.covariance = options_.drill_sigma_scale * options_.drill_sigma_scale *
-                       drill->centre_covariance;
+      rec.covariance = drill->centre_covariance;
       rec.tip = drill->tip;
       rec.tip_covariance = options_.drill_tip_sigma_scale * options_.drill_tip_sigma_scale *
                            drill->tip_covariance;

@@ -129,10 +129,20 @@ struct TrackerOptions {
   // frames) they made the BWB RMSE worse (2.1 vs 1.6 mm on drill fixes), the matches of the
   // cameras the measurement rejects being the unreliable ones.
   bool drill_bwb_centres = false;
-  // With a single measured camera, though, they join (with the template path's sigma,
-  // track_ray_sigma_px): one camera's depth from the stripes' scale is ~10 mm uncertain, a
-  // second camera's ray fixes it.
+  // With a single measured camera, though, they join: one camera's depth from the stripes'
+  // scale is ~10 mm uncertain, a second camera's ray fixes it.
   bool drill_single_bwb_centres = true;
+  // Their sigmas along / across the projected axis, px (at least the match's own sigma_px
+  // times BwbModelOptions' along / across scale): the tracked matches' scatter about the true
+  // pose's apparent centre (ApparentBwbCentre) in the cameras that joined single-camera fixes,
+  // BayerRG8 and RGB8 alike: 0.23 px along, 1.45 px across (rms, n = 45 over room150 Bayer /
+  // RGB8, demo100b, room1022 frames 200-499 and 560-630 Bayer, room1022 RGB8; the across
+  // errors heavy-tailed, median 0.3-1.2 px; drill_measure_bayer_test CentreExperiment,
+  // benchmarks/README.md Session 7: sig7b). Until session 7 these were the template path's
+  // track_ray_sigma_px (2 px) times the scales, 0.74 / 2.74 px: such fixes' rms(err/sigma)
+  // was 0.5-0.6 (room150 BayerRG8, 13 fixes), with these 0.9-1.0.
+  double drill_single_centre_along_sigma_px = 0.25;
+  double drill_single_centre_across_sigma_px = 1.45;
   int drill_prior_max_age = 1;
   double drill_prior_sigma_m = 0.015;
   double drill_prior_axis_sigma_rad = 0.08;
@@ -222,12 +232,19 @@ struct TrackerOptions {
   // covariance. Measured on room1022 (see benchmarks/README.md, Session 4: lock).
   double template_sigma_floor_m = 0.003;
   // The reported tip covariance of a drill fix is the adjustment's (centre and axis propagated,
-  // DrillAdjustmentResult::tip_covariance) times this squared, dimensionless; like
-  // drill_sigma_scale, calibrated against the measured scatter on room1022.
-  double drill_tip_sigma_scale = 1.4;
-  // The reported sigmas of a drill fix are the adjustment's (a priori, from the measurement's
-  // sample sigmas) times this (dimensionless): the calibration against the measured scatter.
-  // The robust thresholds of the adjustment stay on the measurement's own sigmas. Measured on
+  // DrillAdjustmentResult::tip_covariance, its image samples already scaled by
+  // drill_sigma_scale) times this squared, dimensionless. (Until session 7 the whole tip
+  // covariance was scaled by 1.4, the same as drill_sigma_scale: for fixes of two or more
+  // cameras without a centre prior the same as 1 now.)
+  double drill_tip_sigma_scale = 1.0;
+  // The reported covariance of a drill fix is the adjustment's (a priori) with its measured
+  // cameras' image samples (axis samples, stripe edges) at their sigmas times this
+  // (dimensionless; DrillAdjustmentOptions::image_covariance_scale): the calibration against
+  // the measured scatter. The silhouette half-widths (a single camera's depth), the other
+  // cameras' BWB centres and the priors keep their own sigmas, each measured for itself (until
+  // session 7 the whole covariance was scaled: room150 BayerRG8's single-camera fixes had
+  // rms(err/sigma) 0.44 along the ray). The robust thresholds of the adjustment stay on the
+  // measurement's own sigmas. Measured on
   // the rendered room sequence (room1022, first 300 frames, drill fixes with 2-3 cameras), with
   // drill_measure's calibrated sample sigmas (DrillMeasureOptions axis/edge_sigma_scale 1.5 /
   // 1.4): rms(error / sigma) 1.42 / 1.46 / 1.30 in X / Y / Z with this at 1, while sigma0_hat
