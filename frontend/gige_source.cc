@@ -615,6 +615,13 @@ struct GigeFrameSource::Impl {
     w->missing_in_a_row = f.status == FrameStatus::kMissing ? w->missing_in_a_row + 1 : 0;
     if (w->camera != nullptr && options.reconnect_after_missing > 0 &&
         w->missing_in_a_row >= options.reconnect_after_missing) {
+      // The camera answers as ours: stop its acquisition before leaving it. Otherwise its
+      // AcquisitionStart stays set across controllers, and Aravis' fake camera restarts its
+      // stream as soon as the next host takes control, to the stream destination registers of
+      // that moment (the old host's, or port 0 written by the old stream's teardown), before the
+      // new host writes its own; it keeps that destination until acquisition stops (frames
+      // filled, none received: tracker_fault_test, CAM1's second reconnection).
+      arv_camera_stop_acquisition(w->camera, nullptr);
       Disconnect(w, true,
                  "no frame in " + std::to_string(w->missing_in_a_row) +
                      " sets in a row, although it answers GVCP as ours");
