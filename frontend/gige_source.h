@@ -25,7 +25,10 @@
 // never straddles its return; a camera that answers as ours but gives no frame for
 // reconnect_after_missing sets in a row is reconnected too. Guarantee: a camera that answers again is back in the sets within
 // one GVCP try of a command pending on it (<= 0.5 s, Aravis), plus reconnect_interval_ms + 
-// probe_timeout_ms, plus the reconnection itself (~0.1-0.3 s on loopback), plus two set periods. With Options::queue_sets,
+// probe_timeout_ms, plus the reconnection itself (~0.1-0.3 s on loopback), plus two set periods.
+// Open: under load, about 1 reconnection in 15 after a camera restarted gets a stream whose
+// packets Aravis ignores (no frame completes); the reconnect_after_missing rule then reconnects
+// once more (tests/fault_fixtures.h ReconnectionBoundSeconds counts that one retry). With Options::queue_sets,
 // a capture thread does the pacing and triggering, and Next() takes the sets from a bounded
 // queue (frontend/bounded_queue.h).
 #ifndef COLLINEAR_FRONTEND_GIGE_SOURCE_H_

@@ -32,11 +32,9 @@ TEST(TrackerFaultsLong, OneCameraStopsForFiveSecondsAndComesBackByItself) {
   EXPECT_GE(health[3].longest_outage, 40) << text;
   EXPECT_LE(health[3].longest_outage, 50 + 25) << text;
   EXPECT_TRUE(health[3].recovered) << text;
-  // Back within what the source guarantees once the camera answers again (gige_source.h,
-  // "Reconnection"; as in tracker_fault_test): a pending GVCP try (0.5 s), the probe and its
-  // interval, the reconnection (0.6 s allowed) and two set periods.
-  const double bound_s = 0.5 + sc.source.probe_timeout_ms / 1000.0 +
-                         sc.source.reconnect_interval_ms / 1000.0 + 0.6 + 2 / sc.source.fps;
+  // Back within what the source guarantees once the camera answers again, one retry included
+  // (testing::ReconnectionBoundSeconds, as in tracker_fault_test).
+  const double bound_s = testing::ReconnectionBoundSeconds(sc.source);
   const double recovery_s = testing::RecoverySeconds(run, 3);
   const std::string timeline = testing::FormatOutage(run, 3);
   EXPECT_GE(recovery_s, 0.0) << timeline;

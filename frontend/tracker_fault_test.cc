@@ -137,15 +137,10 @@ TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   const std::vector<CameraHealth> health = SummarizeCameraHealth(run.records);
   ASSERT_EQ(health.size(), 4u);
   const std::string timeline = testing::FormatOutage(run, 1);
-  // What the source guarantees once the camera answers again (gige_source.h, "Reconnection"):
-  // a GVCP command pending on the old connection returns at its next try (Aravis: every 0.5 s),
-  // the next probe (at once after the loss, then every reconnect_interval_ms) finds the camera
-  // within probe_timeout_ms, the reconnection on loopback takes 0.1-0.3 s (0.6 s allowed: CI
-  // load), and the camera's frame comes with the set after it (two set periods).
+  // What the source guarantees once the camera answers again, one retry included
+  // (testing::ReconnectionBoundSeconds).
   const double period_s = 1.0 / sc.source.fps;
-  const double kAravisGvcpTryS = 0.5;
-  const double bound_s = kAravisGvcpTryS + sc.source.probe_timeout_ms / 1000.0 +
-                         sc.source.reconnect_interval_ms / 1000.0 + 0.6 + 2 * period_s;
+  const double bound_s = testing::ReconnectionBoundSeconds(sc.source);
   const double recovery_s = testing::RecoverySeconds(run, 1);
   EXPECT_GE(recovery_s, 0.0) << timeline;
   EXPECT_LE(recovery_s, bound_s) << "from answering again to its first frame in a fix\n"

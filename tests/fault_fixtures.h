@@ -225,6 +225,26 @@ inline double RecoverySeconds(const FaultRun& run, int camera) {
   return -1.0;
 }
 
+// What GigeFrameSource guarantees from a camera answering again to its frame back in a set
+// (gige_source.h, "Reconnection"): a GVCP try pending on the old connection returns at its next
+// try (Aravis: every 0.5 s), the next probe (at once after the loss, then every
+// reconnect_interval_ms) finds the camera within probe_timeout_ms, the reconnection on loopback
+// takes 0.1-0.3 s (0.6 s allowed: CI load), and the frame comes with the set after it (two set
+// periods). Plus ONE retry by the reconnect_after_missing rule: under load, about 1 run in 15,
+// the first reconnection after a restart gets a stream whose packets Aravis ignores (its frames
+// never complete; cause open, session 7 flt7b: frame ids of the re-created fake device), and the
+// source reconnects after reconnect_after_missing sets in a row without a frame, each waited for
+// up to frame_timeout_ms. A second failed reconnection (what main had before 312d3bb: 6 s) fails.
+inline double ReconnectionBoundSeconds(const GigeSourceOptions& source) {
+  const double kAravisGvcpTryS = 0.5, kReconnectS = 0.6;
+  const double first_s = kAravisGvcpTryS + source.probe_timeout_ms / 1000.0 +
+                         source.reconnect_interval_ms / 1000.0 + kReconnectS + 2.0 / source.fps;
+  const double retry_s =
+      source.reconnect_after_missing * (source.frame_timeout_ms / 1000.0 + 1.0 / source.fps) +
+      kReconnectS;
+  return first_s + retry_s;
+}
+
 // The source's timeline of a camera (GigeCameraStats::events) against the rig's stall, in
 // seconds after the camera went silent: for failure messages.
 inline std::string FormatOutage(const FaultRun& run, int camera) {
