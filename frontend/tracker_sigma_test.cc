@@ -22,14 +22,11 @@
 #include <string>
 #include <vector>
 
-#include "estimation/rig_io.h"
 #include "frontend/bwb_processor.h"
 #include "frontend/detector.h"
 #include "frontend/rendered_sets.h"
-#include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/tracker.h"
-#include "frontend/trajectory.h"
 #include "tests/room_tracker_fixtures.h"
 #include "tests/test_support.h"
 
@@ -46,21 +43,27 @@ struct SigmaStats {
   double median_d2 = 0.0;
 };
 
-// Tracks the segment rendered as BayerRG8 with the camera stages' edge sigma factor on the
-// mosaic (DrillMeasureOptions::bayer_edge_sigma_factor).
+// The segment, rendered once as BayerRG8 (both tracking runs share it).
+const RenderedWalk& Segment() {
+  static const RenderedWalk* walk = [] {
+    RenderWalkOptions o;
+    o.seed = 1;
+    o.walk_frames = 1022;
+    o.first = kFirst;
+    o.count = kLast - kFirst + 1;
+    o.format = PixelFormat::kBayerRg8;
+    return new RenderedWalk(RenderWalk(testing::ConfigPath("scenes/room.yaml"), o));
+  }();
+  return *walk;
+}
+
+// Tracks the segment with the camera stages' edge sigma factor on the mosaic
+// (DrillMeasureOptions::bayer_edge_sigma_factor).
 SigmaStats TrackSegment(double bayer_edge_sigma_factor) {
-  const Scene scene = ReadScene(testing::ConfigPath("scenes/room.yaml"));
-  const Rig rig = ReadRig(scene.rig_path);
-  TrajectoryOptions t;
-  t.seed = 1;
-  t.frames = 1022;
-  const std::vector<TrajectorySample> all = MakeTrajectory(scene, rig, t);
+  const RenderedWalk& w = Segment();
+  const Scene& scene = w.scene;
+  const Rig& rig = w.rig;
   SigmaStats st;
-  if (static_cast<int>(all.size()) <= kLast) return st;
-  RenderOptions o;
-  o.format = PixelFormat::kBayerRg8;
-  o.seed = 1;
-  Renderer renderer(scene, rig, o);
   BwbProcessorOptions p;
   p.frontend.detector.templates = SceneTemplateBankOptions(scene, rig);
   p.drill = scene.drill;
@@ -71,10 +74,11 @@ SigmaStats TrackSegment(double bayer_edge_sigma_factor) {
   Tracker tracker(rig, std::move(stages), testing::SceneTrackerOptions(scene));
   Eigen::Vector3d z2 = Eigen::Vector3d::Zero();
   std::vector<double> d2;
-  for (int f = kFirst; f <= kLast; ++f) {
-    const TrackRecord r = tracker.Process(RenderFrameSet(&renderer, all[f], f));
+  for (size_t i = 0; i < w.sets.size(); ++i) {
+    const int f = kFirst + static_cast<int>(i);
+    const TrackRecord r = tracker.Process(w.sets[i]);
     if (!r.has_fix) continue;
-    const Eigen::Vector3d err = r.xyz - all[f].pose.position;
+    const Eigen::Vector3d err = r.xyz - w.samples[i].pose.position;
     const Eigen::LLT<Eigen::Matrix3d> llt(r.covariance);
     EXPECT_EQ(llt.info(), Eigen::Success) << "frame " << f;
     if (llt.info() != Eigen::Success) continue;
