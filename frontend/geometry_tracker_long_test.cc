@@ -33,6 +33,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "tests/book_pair_fixtures.h"
+#include "tests/render_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -45,12 +46,8 @@ const Eigen::Vector3d& kMotion = testing::kBookMotion;
 TEST(GeometryTrackerLongTest, EightBitRoundingFloorsTheRenderedPairRecoveryNear0_02Px) {
   const Rig stereo = ReadRig(testing::ConfigPath("stereo_rig.yaml"));
   const Scene scene = ReadScene(testing::ConfigPath("scenes/stereo.yaml"));
-  RenderOptions o;
-  o.read_noise_dn = 0.0;
-  o.shot_noise_gain = 0.0;
-  o.psf_sigma_px = 1.5;  // geometry_tracker_test's kLensBlurSigmaPx
-  o.psf_samples = 2;
-  o.float_output = true;
+  // geometry_tracker_test's kLensBlurSigmaPx
+  const RenderOptions o = testing::NoiseFreeBlurRender(1.5, /*float_output=*/true);
   Renderer renderer(scene, stereo, o);
 
   GeometryTrackerOptions less;

@@ -21,6 +21,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "tests/book_pair_fixtures.h"
+#include "tests/render_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -33,12 +34,7 @@ const Eigen::Vector3d& kStart = testing::kBookStart;
 const Eigen::Vector3d& kMotion = testing::kBookMotion;
 using testing::CoverPoint;
 
-RenderOptions Clean() {
-  RenderOptions o;
-  o.read_noise_dn = 0.0;
-  o.shot_noise_gain = 0.0;
-  return o;
-}
+RenderOptions Clean() { return testing::NoiseFreeRender(); }
 
 // CAM4, CAM5 and a third camera: CAM4 raised by 0.3 m (same attitude).
 Rig ThreeCameras() {

@@ -16,6 +16,7 @@
 #include "frontend/point_tracker.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "tests/render_fixtures.h"
 #include "tests/synthetic_images.h"
 #include "tests/test_support.h"
 
@@ -153,10 +154,7 @@ struct BookPair {
   std::vector<cv::Mat> a, b;
   BookPair() {
     const Scene scene = ReadScene(testing::ConfigPath("scenes/stereo.yaml"));
-    RenderOptions o;
-    o.read_noise_dn = 0.0;
-    o.shot_noise_gain = 0.0;
-    Renderer renderer(scene, rig, o);
+    Renderer renderer(scene, rig, testing::NoiseFreeRender());
     const Eigen::Vector3d end(146.726187, 246.223044, 351.503914);
     const Eigen::Vector3d cover = Eigen::Vector3d(1.0, -0.12, 0.05).normalized();
     const Eigen::Vector3d motion(0.0004, -0.0021, 0.0015);  // ~1-1.5 px in both cameras

@@ -30,6 +30,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
+#include "tests/render_fixtures.h"
 #include "tests/synthetic_images.h"
 #include "tests/test_support.h"
 
@@ -275,13 +276,7 @@ TEST(LkRoundingTest, Lagrange6OnTheBlurredBookRenderIsTheRoundingAtOneAndFourLev
   const TargetPose pose = MakeTrajectory(scene, stereo, trajectory).at(0).pose;
   Rig rig = stereo;
   rig.cameras.resize(1);  // CAM4
-  RenderOptions o;
-  o.read_noise_dn = 0.0;
-  o.shot_noise_gain = 0.0;
-  o.psf_sigma_px = 2.5;
-  o.psf_samples = 2;
-  o.float_output = true;
-  Renderer renderer(scene, rig, o);
+  Renderer renderer(scene, rig, testing::NoiseFreeBlurRender(2.5, /*float_output=*/true));
   SceneState state;
   state.target = pose;
   state.target_end = pose;

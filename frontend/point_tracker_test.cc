@@ -10,6 +10,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
+#include "tests/render_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -31,10 +32,7 @@ const Sequence& BookSequence() {
     TrajectoryOptions t;
     t.kind = TrajectoryKind::kBook;
     const std::vector<TrajectorySample> traj = MakeTrajectory(scene, s->rig, t);
-    RenderOptions o;
-    o.read_noise_dn = 0.0;
-    o.shot_noise_gain = 0.0;
-    Renderer renderer(scene, s->rig, o);
+    Renderer renderer(scene, s->rig, testing::NoiseFreeRender());
     for (int i = 0; i < 8; ++i) {
       std::vector<cv::Mat> images;
       renderer.Render(StillSceneState(traj[i]), i, &images);

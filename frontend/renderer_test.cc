@@ -14,16 +14,15 @@
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
 #include "frontend/scene.h"
+#include "tests/render_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
 namespace {
 
 RenderOptions Clean(PixelFormat format = PixelFormat::kMono8) {
-  RenderOptions o;
+  RenderOptions o = testing::NoiseFreeRender();
   o.format = format;
-  o.read_noise_dn = 0.0;
-  o.shot_noise_gain = 0.0;
   return o;
 }
 

@@ -25,6 +25,7 @@
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
 #include "frontend/trajectory.h"
+#include "tests/render_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -37,12 +38,7 @@ TEST(Table44FloatLongTest, QuantisationAgainstTrackerOnTheLensBlurredBook) {
   t.kind = TrajectoryKind::kBook;
   const std::vector<TrajectorySample> samples = MakeTrajectory(scene, rig, t);
   ASSERT_EQ(samples.size(), 90u);
-  RenderOptions o;
-  o.read_noise_dn = 0.0;
-  o.shot_noise_gain = 0.0;
-  o.psf_sigma_px = 1.5;
-  o.psf_samples = 2;
-  o.float_output = true;
+  const RenderOptions o = testing::NoiseFreeBlurRender(1.5, /*float_output=*/true);
   Renderer renderer(scene, rig, o);
   GeometryTrackerOptions go;  // compare-trackers' defaults, window 2
   go.window = 2;

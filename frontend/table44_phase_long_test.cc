@@ -29,6 +29,7 @@
 #include "frontend/lucas_kanade.h"
 #include "frontend/renderer.h"
 #include "frontend/scene.h"
+#include "tests/render_fixtures.h"
 #include "tests/test_support.h"
 
 namespace collinear {
@@ -83,11 +84,7 @@ TEST(Table44PhaseLongTest, TheCommonSubPixelErrorIsTheInterpolatorsNotTheRenders
   const Scene scene = ReadScene(testing::ConfigPath("scenes/stereo.yaml"));
   Rig base = ReadRig(testing::ConfigPath("stereo_rig.yaml"));
   base.cameras.resize(1);  // CAM4
-  RenderOptions o;
-  o.read_noise_dn = 0.0;
-  o.shot_noise_gain = 0.0;
-  o.psf_sigma_px = 1.5;
-  o.psf_samples = 2;
+  const RenderOptions o = testing::NoiseFreeBlurRender(1.5, /*float_output=*/false);
   // Frame 0 of the book sequence (truth.csv) and its per-frame motion: (-0.90, -0.75) px in CAM4.
   const Eigen::Vector3d x0(146.696319666, 246.382336446, 351.394400443);
   const Eigen::Vector3d dir(0.991655617343, -0.118998674081, 0.0495827808672);
