@@ -5,6 +5,14 @@
 //                                    grey conversion + ColourMask + Detect (no distance known).
 //   BM_DetectRoomColourKnownDistance the same with the BWB's true distance (one scale set).
 //   BM_DetectRoomGreyKnownDistance   the grey path (Mono8 cameras: no mask), true distance.
+//   BM_MaskedNcc/<impl>/<scale>/<hw>  one masked NCC map (the re-search's DetectAroundBlobs and
+//                                    the tracking mode's Verify: templates of the room's bank at
+//                                    scale set <scale>, angle 40 deg, over a window of (2 hw + 1)^2
+//                                    template centres of the room's frame-0 CAM1 grey image):
+//                                    impl opencv = cv::matchTemplate with the mask
+//                                    (NccMapMaskedOpenCv), direct = NccMapDirect. Counter side =
+//                                    the template's side, px.
+//   BM_UnmaskedNcc/<impl>/<scale>/<hw> the same without a mask (opencv = NccMap, no flat test).
 //   BM_DetectDataset                 one pass over a rendered dataset, when the environment
 //                                    names one: COLLINEAR_DETECT_DATASET=DIR (RGB8, with
 //                                    truth_2d.csv) and optionally COLLINEAR_DETECT_FRAMES=N (the
@@ -118,6 +126,52 @@ void BM_DetectRoomGreyKnownDistance(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DetectRoomGreyKnownDistance)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// A masked (or unmasked) NCC map over a window of (2 hw + 1)^2 centres: OpenCV against direct.
+void NccMapCase(benchmark::State& state, bool masked) {
+  const RoomFrame& room = Room();
+  const bool direct = state.range(0) == 1;
+  const int s = static_cast<int>(state.range(1)), hw = static_cast<int>(state.range(2));
+  const TemplateBank& bank = room.detector->bank();
+  if (s >= bank.num_scales()) {
+    state.SkipWithError("no such scale set");
+    return;
+  }
+  const BwbTemplate& t = bank.at(s, 4);
+  const int side = t.image.cols;
+  cv::Mat grey;
+  cv::cvtColor(room.rgb[1], grey, cv::COLOR_RGB2GRAY);
+  const cv::Mat window =
+      grey(cv::Rect(grey.cols / 2 - side / 2 - hw, grey.rows / 2 - side / 2 - hw, side + 2 * hw,
+                    side + 2 * hw));
+  const cv::Mat no_mask;
+  cv::Mat scores;
+  for (auto _ : state) {
+    if (direct) {
+      NccMapDirect(window, t.image, masked ? t.mask : no_mask, &scores);
+    } else if (masked) {
+      NccMapMaskedOpenCv(window, t.image, t.mask, cv::Mat(), &scores);
+    } else {
+      NccMap(window, t.image, cv::Mat(), &scores);
+    }
+    benchmark::DoNotOptimize(scores.data);
+  }
+  state.counters["side"] = side;
+}
+void BM_MaskedNcc(benchmark::State& state) { NccMapCase(state, true); }
+void BM_UnmaskedNcc(benchmark::State& state) { NccMapCase(state, false); }
+// Scale sets 0 (nearest, the largest template) .. 6; hw 1 (Verify), 6 and 12 (the blob search's
+// windows), 24 (the re-search's grey fallback window, research_half_px).
+void NccArgs(benchmark::internal::Benchmark* b) {
+  for (int impl : {0, 1}) {
+    for (int s : {0, 2, 4, 6}) {
+      for (int hw : {1, 6, 12, 24}) b->Args({impl, s, hw});
+    }
+  }
+  b->ArgNames({"direct", "scale", "hw"})->Unit(benchmark::kMicrosecond);
+}
+BENCHMARK(BM_MaskedNcc)->Apply(NccArgs);
+BENCHMARK(BM_UnmaskedNcc)->Apply(NccArgs);
 
 // CPU time of the calling thread, s: the detection's own cost, whatever the machine's load.
 double ThreadCpuSeconds() {

@@ -28,12 +28,34 @@ void NccMap(const cv::Mat& image, const cv::Mat& templ, double min_stddev_grey, 
 // computed once for all templates of one size.
 void NccMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& flat, cv::Mat* scores);
 // rho over the template's mask only (Eq. 2.40 on the pixels where mask != 0; matchTemplate with
-// a mask): unbiased by whatever surrounds the pattern, slower than the unmasked map. Windows
-// without variance on the mask score 0.
+// a mask, computed by NccMapDirect): unbiased by whatever surrounds the pattern. Windows without
+// variance on the mask score 0, and so do the flat ones given.
 void NccMapMasked(const cv::Mat& image,
                   const cv::Mat& templ,
                   const cv::Mat& mask,
                   const cv::Mat& flat,
+                  cv::Mat* scores);
+// The same map as cv::matchTemplate(image, templ, TM_CCOEFF_NORMED, mask) (a CV_8U mask taken as
+// 0 / 1, as OpenCV does), with its 4.6 workaround (a one-column result of 4 rows throws there):
+// the reference NccMapMasked was before NccMapDirect, kept for the tests and benchmarks that
+// compare the two. NaN (a window flat on the mask) and |rho| > 1 + 1e-4 (float round-off of
+// OpenCV's DFT sums on nearly flat windows) give 0; flat as NccMapMasked.
+void NccMapMaskedOpenCv(const cv::Mat& image,
+                        const cv::Mat& templ,
+                        const cv::Mat& mask,
+                        const cv::Mat& flat,
+                        cv::Mat* scores);
+// rho (Eq. 2.40) over the template's mask (empty: every pixel) for every placement, by direct
+// accumulation: the template's zero-mean values on the mask and their norm once per call, the
+// image's masked sums of I and I^2 from per-row prefix sums over the mask's runs (exact, in
+// integers), the covariance as row-wise multiply-adds in double. The same quantity as
+// cv::matchTemplate with TM_CCOEFF_NORMED (and the mask), computed exactly instead of from
+// OpenCV's float DFT sums; cheaper when the result is small (the re-search's and the
+// verification's windows; see bench_detector BM_MaskedNcc*). A window whose variance on the
+// mask is at most min(0.5, 10 FLT_EPSILON sum I^2) per pixel (flat: OpenCV's unmasked rule)
+// scores 0. image and templ CV_8UC1, mask CV_8UC1 of templ's size or empty; throws
+// std::invalid_argument otherwise or when templ does not fit in image.
+void NccMapDirect(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& mask,
                   cv::Mat* scores);
 // CV_8U mask (image - size + 1) of the windows whose standard deviation is below min_stddev_grey.
 cv::Mat FlatWindows(const cv::Mat& image, cv::Size size, double min_stddev_grey);

@@ -4,6 +4,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "frontend/templates.h"
+
 #include "tests/synthetic_images.h"
 
 namespace collinear {
@@ -101,6 +103,124 @@ TEST(NccTest, MaskedMapEqualsEq240OnTheMaskForEveryResultShape) {
       }
     }
   }
+}
+
+// cv::matchTemplate with TM_CCOEFF_NORMED and the mask (0 / 1 in CV_32F, so OpenCV does not
+// threshold the caller's mask in place); no mask when empty.
+cv::Mat OpenCvMap(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& mask) {
+  cv::Mat scores;
+  if (mask.empty()) {
+    cv::matchTemplate(image, templ, scores, cv::TM_CCOEFF_NORMED);
+  } else {
+    cv::Mat weights;
+    cv::Mat(mask != 0).convertTo(weights, CV_32F, 1.0 / 255.0);
+    cv::matchTemplate(image, templ, scores, cv::TM_CCOEFF_NORMED, weights);
+  }
+  return scores;
+}
+
+struct MapDifference {
+  double to_opencv = 0.0;      // max |direct - OpenCV| over the map
+  double to_eq240 = 0.0;       // max |direct - MaskedRho| (double, pixel by pixel)
+  double opencv_eq240 = 0.0;   // max |OpenCV - MaskedRho|: OpenCV's own (float) error
+  bool same_argmax = false;
+};
+
+MapDifference CompareDirect(const cv::Mat& image, const cv::Mat& templ, const cv::Mat& mask) {
+  cv::Mat direct;
+  NccMapDirect(image, templ, mask, &direct);
+  const cv::Mat reference = OpenCvMap(image, templ, mask);
+  EXPECT_EQ(direct.size(), reference.size());
+  const cv::Mat all(templ.size(), CV_8UC1, cv::Scalar(255));
+  MapDifference d;
+  for (int r = 0; r < direct.rows; ++r) {
+    for (int c = 0; c < direct.cols; ++c) {
+      const double v = direct.at<float>(r, c);
+      d.to_opencv = std::max(d.to_opencv, std::abs(v - reference.at<float>(r, c)));
+      const double rho =
+          MaskedRho(image(cv::Rect(c, r, templ.cols, templ.rows)), templ, mask.empty() ? all : mask);
+      d.to_eq240 = std::max(d.to_eq240, std::abs(v - rho));
+      d.opencv_eq240 = std::max(d.opencv_eq240, std::abs(reference.at<float>(r, c) - rho));
+    }
+  }
+  cv::Point a, b;
+  cv::minMaxLoc(direct, nullptr, nullptr, nullptr, &a);
+  cv::minMaxLoc(reference, nullptr, nullptr, nullptr, &b);
+  d.same_argmax = a == b;
+  return d;
+}
+
+// The direct map against OpenCV's on random images (uniform noise, and blurred noise holding a
+// copy of the template: a real peak), with random masks and the BWB bank's masks at the
+// re-search's template sides and windows: rho as Eq. 2.40 in double, pixel by pixel, to float
+// precision (1e-6; measured 3e-8), OpenCV's within its own float error (its DFT sums are off
+// Eq. 2.40 by up to 3e-5 on these, mostly for the 13 px templates), the same best placement.
+TEST(NccTest, DirectMapEqualsMatchTemplateWithTheMask) {
+  TemplateBankOptions bank_options;  // sides 17 .. 61 px over the default working distances
+  const TemplateBank bank(bank_options);
+  double worst_opencv = 0.0, worst_eq240 = 0.0, worst_cv_eq240 = 0.0;
+  int cases = 0;
+  for (int s = 0; s < bank.num_scales(); s += 2) {
+    for (int a : {0, 4, 13}) {
+      const BwbTemplate& t = bank.at(s, a);
+      const int side = t.image.cols;
+      for (const int margin : {1, 7, 20}) {
+        for (const bool blurred : {false, true}) {
+          SCOPED_TRACE(::testing::Message() << "side " << side << " angle " << a << " margin "
+                                            << margin << (blurred ? " blurred" : " uniform"));
+          cv::Mat image = RandomPatch(side + 2 * margin, side + 2 * margin + 3, 100 + cases);
+          if (blurred) {
+            cv::GaussianBlur(image, image, cv::Size(0, 0), 2.0);
+            // The template, with gain, offset and noise, a few pixels off the middle.
+            cv::Mat copy;
+            t.image.convertTo(copy, CV_8U, 0.6, 40.0);
+            copy += RandomPatch(side, side, 7 + cases) / 16;
+            copy.copyTo(image(cv::Rect(margin + margin / 3, margin - margin / 4, side, side)));
+          }
+          for (const cv::Mat& mask : {t.mask, cv::Mat(RandomPatch(side, side, cases) > 60)}) {
+            const MapDifference d = CompareDirect(image, t.image, mask);
+            EXPECT_LT(d.to_eq240, 1e-6);
+            EXPECT_LT(d.to_opencv, 1e-4);
+            EXPECT_LE(d.to_opencv, d.opencv_eq240 + 1e-6);  // the difference is OpenCV's error
+            if (blurred) {
+              EXPECT_TRUE(d.same_argmax);
+            }
+            worst_opencv = std::max(worst_opencv, d.to_opencv);
+            worst_eq240 = std::max(worst_eq240, d.to_eq240);
+            worst_cv_eq240 = std::max(worst_cv_eq240, d.opencv_eq240);
+            ++cases;
+          }
+        }
+      }
+    }
+  }
+  std::printf(
+      "%d cases: max |direct - matchTemplate| %.3g, |direct - Eq. 2.40| %.3g, "
+      "|matchTemplate - Eq. 2.40| %.3g\n",
+      cases, worst_opencv, worst_eq240, worst_cv_eq240);
+}
+
+// Without a mask: OpenCV's unmasked TM_CCOEFF_NORMED, its flat-window rule included (a constant
+// window scores 0, as does a template without variance).
+TEST(NccTest, DirectMapWithoutMaskEqualsMatchTemplate) {
+  cv::Mat image = RandomPatch(70, 64, 11);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 1.5);
+  image(cv::Rect(0, 0, 30, 30)).setTo(90);  // flat: windows wholly inside score 0
+  const cv::Mat templ = image(cv::Rect(33, 35, 25, 21)).clone();
+  const MapDifference d = CompareDirect(image, templ, cv::Mat());
+  EXPECT_LT(d.to_opencv, 1e-4);
+  EXPECT_LE(d.to_opencv, d.opencv_eq240 + 1e-6);
+  EXPECT_LT(d.to_eq240, 1e-6);
+  EXPECT_TRUE(d.same_argmax);
+  cv::Mat direct;
+  NccMapDirect(image, templ, cv::Mat(), &direct);
+  EXPECT_EQ(direct.at<float>(2, 3), 0.0f);
+  EXPECT_NEAR(direct.at<float>(35, 33), 1.0f, 1e-6);
+  NccMapDirect(image, cv::Mat(9, 9, CV_8UC1, cv::Scalar(7)), cv::Mat(), &direct);
+  EXPECT_EQ(cv::countNonZero(direct), 0);
+  EXPECT_THROW(NccMapDirect(templ, image, cv::Mat(), &direct), std::invalid_argument);
+  EXPECT_THROW(NccMapDirect(image, templ, cv::Mat(3, 3, CV_8UC1), &direct),
+               std::invalid_argument);
 }
 
 TEST(NccTest, FlatWindowsScoreZeroWithMinStddev) {
