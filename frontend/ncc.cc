@@ -104,8 +104,8 @@ namespace {
 // Four doubles (one AVX2 register where the CPU has it; two SSE2 ones otherwise).
 typedef double Double4 __attribute__((vector_size(32)));
 
-// (GCC's -Wpsabi note on returning a vector type is about calls between differently compiled
-// units: Load4 is always inlined.)
+// (GCC's -Wpsabi note on vector types is about calls between differently compiled units: Load4
+// and CorrelateBlocks are always inlined.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
 inline Double4 Load4(const double* p) {
@@ -113,7 +113,6 @@ inline Double4 Load4(const double* p) {
   __builtin_memcpy(&v, p, sizeof v);
   return v;
 }
-#pragma GCC diagnostic pop
 
 // acc(y, x) = sum over the template's weights (row r, column c, value w) of
 // w * pixels(y + r, x + c), for y < rows_padded and x < cols_padded (multiples of 4): blocks of
@@ -181,6 +180,8 @@ void CorrelateBlocksDefault(const double* pixels, int stride, int templ_rows,
   CorrelateBlocks(pixels, stride, templ_rows, row_begin, weight_col, weight, rows_padded,
                   cols_padded, acc);
 }
+
+#pragma GCC diagnostic pop
 
 void CorrelateRows(const double* pixels, int stride, int templ_rows, const int* row_begin,
                    const int* weight_col, const double* weight, int rows_padded, int cols_padded,
