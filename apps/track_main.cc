@@ -71,6 +71,10 @@ DEFINE_int32(failing_detection_every, -1,
              "a camera left out of the fix while two or more others make it detects only in "
              "every N-th frame set (re-searched around the fix in every set); 1: every set; "
              "-1: TrackerOptions' default (4) for gige/virtual sources, 1 for dataset:");
+DEFINE_int32(failing_research_every, -1,
+             "... and is re-searched and drill-measured only in every N-th frame set (the sets "
+             "it detects in when N equals --failing_detection_every); 1: every set; -1: 4 for "
+             "gige/virtual sources, 1 for dataset:");
 DEFINE_int32(failing_after_sets, collinear::TrackerOptions().failing_after_sets,
              "... once it was left out of that many consecutive fixes");
 DEFINE_double(track_fps, 0.0,
@@ -353,6 +357,9 @@ int TrackMain() {
                                  : source.rfind("dataset:", 0) == 0
                                      ? 1
                                      : TrackerOptions().failing_detection_every;
+  topt.failing_research_every = FLAGS_failing_research_every >= 0 ? FLAGS_failing_research_every
+                                : source.rfind("dataset:", 0) == 0                  ? 1
+                                                                                    : 4;
   topt.failing_after_sets = FLAGS_failing_after_sets;
   topt.drill.geometry.radius_m = popt.drill.bwb_radius_m;
   topt.drill.geometry.stripe_width_m = popt.drill.stripe_width_m;

@@ -287,6 +287,10 @@ bool TrackerOptions::Check(std::string* error) const {
     *error = "failing_after_sets must be >= 1";
     return false;
   }
+  if (failing_research_every < 1) {
+    *error = "failing_research_every must be >= 1";
+    return false;
+  }
   return true;
 }
 
@@ -433,11 +437,18 @@ double Tracker::MeasureDrills(const std::vector<int>& cameras, const Eigen::Vect
   return workers_cpu_ms;
 }
 
-bool Tracker::DetectsThisSet(int k) const {
-  const int after = options_.failing_after_sets, every = options_.failing_detection_every;
-  const int left_out = k < static_cast<int>(left_out_sets_.size()) ? left_out_sets_[k] : 0;
-  // Left out `after` times: budgeted from the next set on, detecting in every `every`-th one.
+namespace {
+// A failing camera's budget: left out `after` times, budgeted from the next set on, working in
+// every `every`-th one.
+constexpr char kIdleNote[] = "left out of the last fixes (failing_research_every)";
+bool WithinBudget(int left_out, int after, int every) {
   return every <= 1 || left_out < after || (left_out - after) % every == every - 1;
+}
+}  // namespace
+
+bool Tracker::DetectsThisSet(int k) const {
+  const int left_out = k < static_cast<int>(left_out_sets_.size()) ? left_out_sets_[k] : 0;
+  return WithinBudget(left_out, options_.failing_after_sets, options_.failing_detection_every);
 }
 
 TrackRecord Tracker::Process(const FrameSet& set) {
@@ -458,6 +469,12 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   std::vector<bool> helped(n, false);             // ... and took (its CPU is this thread's)
   std::vector<bool> budgeted(n, false);  // detection budgeted out (failing_detection_every)
   left_out_sets_.resize(n, 0);
+  // Re-search and drill measurement budgeted out (failing_research_every).
+  std::vector<bool> idle(n, false);
+  for (int k = 0; k < n; ++k) {
+    idle[k] = !WithinBudget(left_out_sets_[k], options_.failing_after_sets,
+                            options_.failing_research_every);
+  }
 
   // The set's scene time by its cameras' clocks, against which a lagging camera shows.
   std::optional<int64_t> median_t_ns;
@@ -595,7 +612,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     std::vector<size_t> asked;  // indices into requests
     std::vector<int> cameras;
     for (size_t i = 0; i < requests.size(); ++i) {
-      if (!answered[requests[i].camera]) continue;
+      if (!answered[requests[i].camera] || idle[requests[i].camera]) continue;
       asked.push_back(i);
       cameras.push_back(requests[i].camera);
     }
@@ -772,9 +789,12 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     auto attempt = [&](const Eigen::Vector3d& guess) {
       std::vector<int> to_measure;
       for (int k = 0; k < n; ++k) {
-        if (answered[k]) to_measure.push_back(k);
+        if (answered[k] && !idle[k]) to_measure.push_back(k);
       }
       std::vector<DrillJob> measured(n);
+      for (int k = 0; k < n; ++k) {
+        if (idle[k]) measured[k].why = kIdleNote;
+      }
       cameras_cpu_ms += MeasureDrills(to_measure, guess, *axis, &measured);
       std::vector<DrillImageObservation> obs;
       for (int k = 0; k < n; ++k) {
@@ -1224,6 +1244,13 @@ TrackRecord Tracker::Process(const FrameSet& set) {
         std::snprintf(why, sizeof(why),
                       "left out of the last fixes: re-searched only (detection every %d sets)",
                       options_.failing_detection_every);
+        cs.status = why;
+      }
+      if (idle[k] && outputs[k].candidates.empty()) {
+        std::snprintf(why, sizeof(why),
+                      "left out of the last fixes: %s (re-search and drill measurement every %d "
+                      "sets)",
+                      budgeted[k] ? "idle" : "detected only", options_.failing_research_every);
         cs.status = why;
       }
     }

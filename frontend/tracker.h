@@ -290,6 +290,13 @@ struct TrackerOptions {
   // (benchmarks/README.md, Session 7: rate7).
   int failing_detection_every = 4;
   int failing_after_sets = 10;
+  // The same budget for the rest of such a camera's per-set work: the refinement's re-search
+  // around the fix's projection and its drill measurement, frame sets apart (the sets it
+  // detects in, when equal to failing_detection_every): in the others it costs nothing. 1: every
+  // set (the reference). The demo's CAM0 (never in the fix) was re-searched and drill-measured
+  // in every set: about a third of the tracker's CPU per set (benchmarks/README.md, Session 8:
+  // rs8). A camera shown again is back within this many sets (tracker_budget_test).
+  int failing_research_every = 1;
   // For cameras with synchronized clocks (PTP-synchronized cameras, the virtual rig, a recorded
   // dataset): a frame whose timestamp (Frame::t_ns) is more than this from the median of the
   // set's frames shows another scene time (a lagging camera) and is left out of the set, ms;

@@ -7,6 +7,8 @@
 //   - Shown again it is back in the fix within failing_detection_every sets: through the
 //     re-search around the fix's projection (every set), and, with that camera's re-searches
 //     all missing, through its drill measurement or its budgeted detection.
+//   - With failing_research_every too, its re-searches and drill measurements while hidden are
+//     as few as its detections, and it is back within that budget as well.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -29,26 +31,31 @@ using Room = RenderedWalk;
 // all miss.
 class CountingStage : public CameraProcessor {
  public:
+  // worked: per frame set, whether it was re-searched or drill-measured in it.
   CountingStage(std::unique_ptr<CameraProcessor> inner, std::vector<bool>* detected,
-                bool research)
-      : inner_(std::move(inner)), detected_(detected), research_(research) {}
+                std::vector<bool>* worked, bool research)
+      : inner_(std::move(inner)), detected_(detected), worked_(worked), research_(research) {}
   CameraOutput Process(const Frame& frame, const CameraHint& hint) override {
     CameraOutput out = inner_->Process(frame, hint);
     detected_->push_back(hint.detect && out.mode == "detection");
+    worked_->push_back(false);
     return out;
   }
   bool Research(const PixelPoint& predicted, CameraMatch* found) override {
+    worked_->back() = true;
     return research_ && inner_->Research(predicted, found);
   }
   void Feedback(const CameraRefinement& refinement) override { inner_->Feedback(refinement); }
   bool MeasureDrill(const Eigen::Vector3d& centre, const Eigen::Vector3d& axis,
                     DrillImageObservation* out, std::string* why) override {
+    worked_->back() = true;
     return inner_->MeasureDrill(centre, axis, out, why);
   }
 
  private:
   std::unique_ptr<CameraProcessor> inner_;
   std::vector<bool>* detected_;
+  std::vector<bool>* worked_;
   bool research_;  // false: every re-search misses
 };
 
@@ -60,15 +67,18 @@ constexpr int kSets = 22;
 struct HiddenRun {
   std::vector<TrackRecord> records;
   std::vector<bool> detected;  // per frame set: the hidden camera detected in it
+  std::vector<bool> worked;    // ... was re-searched or drill-measured in it
 };
 
-HiddenRun TrackWithHiddenCamera(const Room& w, int every, bool research) {
+HiddenRun TrackWithHiddenCamera(const Room& w, int every, bool research, int research_every = 1) {
   TrackerOptions opt = testing::SceneTrackerOptions(w.scene);
   opt.failing_detection_every = every;
+  opt.failing_research_every = research_every;
   opt.failing_after_sets = 2;
   HiddenRun run;
   std::vector<std::unique_ptr<CameraProcessor>> stages = testing::SceneCameraStages(w.scene, w.rig);
-  stages[kHidden] = std::make_unique<CountingStage>(std::move(stages[kHidden]), &run.detected, research);
+  stages[kHidden] = std::make_unique<CountingStage>(std::move(stages[kHidden]), &run.detected,
+                                                    &run.worked, research);
   Tracker tracker(w.rig, std::move(stages), opt);
   for (int i = 0; i < static_cast<int>(w.sets.size()); ++i) {
     FrameSet set = w.sets[i];
@@ -97,6 +107,13 @@ const Room& TheRoom() {
 int HiddenDetections(const HiddenRun& run) {
   int n = 0;
   for (int i = kHideFrom; i < kShowAt; ++i) n += run.detected[i];
+  return n;
+}
+
+// The hidden sets in which the hidden camera was re-searched or drill-measured.
+int HiddenWork(const HiddenRun& run) {
+  int n = 0;
+  for (int i = kHideFrom; i < kShowAt; ++i) n += run.worked[i];
   return n;
 }
 
@@ -156,6 +173,36 @@ TEST(TrackerBudget, WithoutTheReSearchItIsStillBackWithinTheBudget) {
   const int back = BackAt(budget);
   ASSERT_GE(back, kShowAt);
   EXPECT_LT(back, kShowAt + every);
+}
+
+TEST(TrackerBudget, AHiddenCameraIsReSearchedAndMeasuredOncePerBudget) {
+  const Room& w = TheRoom();
+  const int every = 4;
+  const HiddenRun reference = TrackWithHiddenCamera(w, every, true, 1);  // detection budget only
+  const HiddenRun budget = TrackWithHiddenCamera(w, every, true, every);
+  ASSERT_EQ(budget.worked.size(), w.sets.size());
+  ExpectRightFixes(w, reference);
+  ExpectRightFixes(w, budget);
+  const int hidden = kShowAt - kHideFrom;
+  // The reference re-searches or drill-measures it in every hidden set; the budget in the
+  // first 2 and one in every 4 of the remaining 11, the sets it detects in.
+  EXPECT_EQ(HiddenWork(reference), hidden);
+  EXPECT_LE(HiddenWork(budget), 2 + (hidden - 2 + every - 1) / every);
+  EXPECT_GE(HiddenWork(budget), 2);
+  for (int i = kHideFrom; i < kShowAt; ++i) {
+    if (budget.worked[i]) {
+      EXPECT_TRUE(i < kHideFrom + 2 || budget.detected[i]) << "frame set " << i;
+    }
+  }
+  EXPECT_LE(HiddenDetections(budget), 2 + (hidden - 2 + every - 1) / every);
+  // Shown again: back within the budget (in its first working set at the latest).
+  const int back = BackAt(budget);
+  ASSERT_GE(back, kShowAt);
+  EXPECT_LT(back, kShowAt + every);
+  std::printf("hidden sets %d: worked in %d (reference %d), detected in %d; back at set %d "
+              "(reference %d)\n",
+              hidden, HiddenWork(budget), HiddenWork(reference), HiddenDetections(budget), back,
+              BackAt(reference));
 }
 
 }  // namespace
