@@ -12,7 +12,8 @@
 //                                    impl opencv = cv::matchTemplate with the mask
 //                                    (NccMapMaskedOpenCv), direct = NccMapDirect. Counter side =
 //                                    the template's side, px.
-//   BM_UnmaskedNcc/<impl>/<scale>/<hw> the same without a mask (opencv = NccMap, no flat test).
+//   BM_UnmaskedNcc/<impl>/<scale>/<hw> the same without a mask (opencv = cv::matchTemplate; NccMap
+//                                    takes the direct map for at most 7 x 7 centres).
 //   BM_DetectDataset                 one pass over a rendered dataset, when the environment
 //                                    names one: COLLINEAR_DETECT_DATASET=DIR (RGB8, with
 //                                    truth_2d.csv) and optionally COLLINEAR_DETECT_FRAMES=N (the
@@ -152,7 +153,7 @@ void NccMapCase(benchmark::State& state, bool masked) {
     } else if (masked) {
       NccMapMaskedOpenCv(window, t.image, t.mask, cv::Mat(), &scores);
     } else {
-      NccMap(window, t.image, cv::Mat(), &scores);
+      cv::matchTemplate(window, t.image, scores, cv::TM_CCOEFF_NORMED);  // NccMap's other branch
     }
     benchmark::DoNotOptimize(scores.data);
   }

@@ -602,6 +602,18 @@ TrackRecord Tracker::Process(const FrameSet& set) {
       if (!lists[k].empty()) chosen.push_back(lists[k].front());
     }
   }
+  // The budget's premise, in this set: two or more other cameras have a match to make the fix
+  // with. Otherwise an idle camera works as usual (one of the others failing must not leave
+  // the fix with a single camera).
+  for (int k = 0; k < n; ++k) {
+    if (!idle[k]) continue;
+    int others = 0;
+    for (int j = 0; j < n; ++j) {
+      others += j != k && std::any_of(chosen.begin(), chosen.end(),
+                                      [j](const CameraMatch& c) { return c.camera == j; });
+    }
+    idle[k] = others >= 2;
+  }
   double research_ms = 0.0;
   bool researched = false;
   // The re-searches of a refinement step, of the cameras that answered this set, in parallel
