@@ -12,6 +12,8 @@ namespace collinear {
 namespace {
 // NccMap's unmasked maps of at most this many centres are computed by NccMapDirect.
 constexpr int kDirectMaxCentres = 49;
+// NccMapMasked's maps of more centres than this are OpenCV's.
+constexpr int64_t kDirectMaxMaskedCentres = 64 * 64;
 }  // namespace
 
 double CorrelationCoefficient(const cv::Mat& a, const cv::Mat& b) {
@@ -307,6 +309,14 @@ void NccMapMasked(const cv::Mat& image,
                   const cv::Mat& mask,
                   const cv::Mat& flat,
                   cv::Mat* scores) {
+  // The direct sums grow with the centres times the mask, OpenCV's DFT hardly: beyond the
+  // re-search's windows (bench_detector BM_MaskedNcc: 1.5x faster still at 49 x 49 for the
+  // largest template) OpenCV's.
+  const int rows = image.rows - templ.rows + 1, cols = image.cols - templ.cols + 1;
+  if (static_cast<int64_t>(rows) * cols > kDirectMaxMaskedCentres) {
+    NccMapMaskedOpenCv(image, templ, mask, flat, scores);
+    return;
+  }
   NccMapDirect(image, templ, mask, scores);
   if (!flat.empty()) scores->setTo(0.0f, flat);
 }

@@ -84,12 +84,14 @@ double MaskedRho(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
 }
 
 // Every result shape, including the 4 x 1 one on which OpenCV 4.6's masked matchTemplate throws
-// (seen live: a 63 x 66 window for a 63 x 63 template near the border).
+// (seen live: a 63 x 66 window for a 63 x 63 template near the border), and one beyond
+// NccMapMasked's direct maps (more than 64 x 64 centres: OpenCV's).
 TEST(NccTest, MaskedMapEqualsEq240OnTheMaskForEveryResultShape) {
   const cv::Mat templ = RandomPatch(21, 21, 5);
   cv::Mat mask = RandomPatch(21, 21, 6) > 100;
   for (const cv::Size size : {cv::Size(21, 24), cv::Size(21, 26), cv::Size(24, 21),
-                              cv::Size(21, 21), cv::Size(30, 27)}) {
+                              cv::Size(21, 21), cv::Size(30, 27),
+                              cv::Size(90, 90)}) {  // 70 x 70 centres: OpenCV's map
     SCOPED_TRACE(::testing::Message() << size.width << " x " << size.height);
     const cv::Mat image = RandomPatch(size.height, size.width, 7 + size.area());
     cv::Mat scores;
