@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
+#include <dirent.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <sstream>
@@ -131,6 +133,53 @@ Liveness Probe(const std::string& address, int timeout_ms, bool check_control) {
   const uint32_t ccp = uint32_t{ack[0]} << 24 | uint32_t{ack[1]} << 16 | uint32_t{ack[2]} << 8 |
                        uint32_t{ack[3]};
   return (ccp & kCcpControlBits) != 0 ? Liveness::kOurs : Liveness::kNotControlled;
+}
+
+// The stream's nonzero Aravis counters ("n_completed_buffers 12, n_ignored_packets 40, ..."),
+// to tell on a "lost" event where the frames went (ignored as late, underruns, timeouts).
+std::string StreamCounters(ArvStream* stream) {
+  if (stream == nullptr) return "no stream";
+  std::ostringstream os;
+  const guint n = arv_stream_get_n_infos(stream);
+  for (guint i = 0; i < n; ++i) {
+    if (arv_stream_get_info_type(stream, i) != G_TYPE_UINT64) continue;
+    const uint64_t v = arv_stream_get_info_uint64(stream, i);
+    if (v == 0) continue;
+    if (os.tellp() > 0) os << ", ";
+    os << arv_stream_get_info_name(stream, i) << " " << v;
+  }
+  if (ARV_IS_GV_STREAM(stream)) {
+    os << (os.tellp() > 0 ? "; " : "") << "port " << arv_gv_stream_get_port(ARV_GV_STREAM(stream));
+  }
+  return os.str();
+}
+
+// Sets the receive buffer of this process's UDP socket bound to `port` (an Aravis stream's, which
+// Aravis itself sizes only when its first frame has begun: too late for that frame's burst).
+// False when there is none.
+bool SetUdpReceiveBuffer(uint16_t port, int bytes) {
+  DIR* dir = opendir("/proc/self/fd");
+  if (dir == nullptr) return false;
+  bool done = false;
+  while (dirent* e = readdir(dir)) {
+    char* end = nullptr;
+    const long fd = std::strtol(e->d_name, &end, 10);
+    if (end == e->d_name || *end != '\0' || fd == dirfd(dir)) continue;
+    sockaddr_in a{};
+    socklen_t n = sizeof(a);
+    int type = 0;
+    socklen_t tn = sizeof(type);
+    if (getsockname(static_cast<int>(fd), reinterpret_cast<sockaddr*>(&a), &n) != 0 ||
+        a.sin_family != AF_INET || ntohs(a.sin_port) != port ||
+        getsockopt(static_cast<int>(fd), SOL_SOCKET, SO_TYPE, &type, &tn) != 0 ||
+        type != SOCK_DGRAM) {
+      continue;
+    }
+    done = setsockopt(static_cast<int>(fd), SOL_SOCKET, SO_RCVBUF, &bytes, sizeof(bytes)) == 0;
+    break;
+  }
+  closedir(dir);
+  return done;
 }
 
 std::string Ms(double seconds) {
@@ -433,6 +482,13 @@ struct GigeFrameSource::Impl {
     }
     const guint payload = arv_camera_get_payload(camera, &error);
     if (error != nullptr || payload == 0) return fail("PayloadSize");
+    if (arv_camera_is_gv_device(camera)) {
+      // Before the stream exists (GigeSourceOptions::packet_socket says why).
+      arv_gv_device_set_stream_options(
+          ARV_GV_DEVICE(arv_camera_get_device(camera)),
+          options.packet_socket ? ARV_GV_STREAM_OPTION_NONE
+                                : ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
+    }
     ArvStream* stream = arv_camera_create_stream(camera, nullptr, nullptr, &error);
     if (stream == nullptr || error != nullptr) {
       if (stream != nullptr) g_object_unref(stream);
@@ -445,6 +501,17 @@ struct GigeFrameSource::Impl {
                    "packet-timeout", static_cast<guint>(options.packet_timeout_ms * 1000),
                    "frame-retention", static_cast<guint>(options.frame_retention_ms * 1000),
                    nullptr);
+      if (!options.packet_socket) {
+        // The UDP socket must hold a whole frame's burst: Aravis sizes it only once the first
+        // frame has begun, and the system's default (~208 kB) is a few of the 20 datagrams of a
+        // 1292 x 964 frame at 65000-byte packets (set 0 came incomplete under load). Four
+        // frames' worth; the kernel caps it at net.core.rmem_max (4 MB here).
+        const gint size = static_cast<gint>(
+            std::min<guint64>(std::max<guint64>(guint64{4} * payload, 1 << 20), 1 << 28));
+        g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED,
+                     "socket-buffer-size", size, nullptr);
+        SetUdpReceiveBuffer(arv_gv_stream_get_port(ARV_GV_STREAM(stream)), size);
+      }
     }
     for (int i = 0; i < options.n_buffers; ++i) {
       arv_stream_push_buffer(stream, arv_buffer_new_allocate(payload));
@@ -490,7 +557,7 @@ struct GigeFrameSource::Impl {
   // until the new connection takes control.
   void Disconnect(Worker* w, bool lost, const std::string& why, bool polite = true) {
     if (w->camera == nullptr) return;
-    if (lost) Event(w, "lost: " + why);
+    if (lost) Event(w, "lost: " + why + " [" + StreamCounters(w->stream) + "]");
     UpdateStreamStats(w);
     {
       std::lock_guard<std::mutex> lock(mu);
@@ -648,7 +715,7 @@ struct GigeFrameSource::Impl {
     }
     const std::string why = Connect(w);
     const double took_s = (SteadyNs() - t0) * 1e-9;
-    Event(w, why.empty() ? "reconnected in " + Ms(took_s)
+    Event(w, why.empty() ? "reconnected in " + Ms(took_s) + " [" + StreamCounters(w->stream) + "]"
                          : "reconnection failed in " + Ms(took_s) + ": " + why);
     std::lock_guard<std::mutex> lock(mu);
     if (why.empty()) {

@@ -23,14 +23,16 @@
 // address, answered in a millisecond, no answer within probe_timeout_ms = not back yet) before
 // every Aravis reconnection, so that arv_camera_new is only called on a camera that answers and
 // never straddles its return; a camera that answers as ours but gives no frame for
-// reconnect_after_missing sets in a row is reconnected too. Guarantee: a camera that answers again is back in the sets within
-// one GVCP try of a command pending on it (<= 0.5 s, Aravis), plus reconnect_interval_ms + 
-// probe_timeout_ms, plus the reconnection itself (~0.1-0.3 s on loopback), plus two set periods.
-// Open: under load, about 1 reconnection in 15 after a camera restarted gets a stream whose
-// packets Aravis ignores (no frame completes); the reconnect_after_missing rule then reconnects
-// once more (tests/fault_fixtures.h ReconnectionBoundSeconds counts that one retry). With Options::queue_sets,
-// a capture thread does the pacing and triggering, and Next() takes the sets from a bounded
-// queue (frontend/bounded_queue.h).
+// reconnect_after_missing sets in a row is reconnected too (a safety net: no known cause left
+// needs it). Guarantee, with ONE reconnection: a camera that answers again is back in the sets
+// within one GVCP try of a command pending on it (<= 0.5 s, Aravis), plus reconnect_interval_ms
+// + probe_timeout_ms, plus the reconnection itself (~0.01-0.1 s on loopback, up to ~0.9 s at
+// load 15 on two cores), plus two set periods; tests/fault_fixtures.h ReconnectionBoundSeconds
+// is this bound, and the fault tests hold the source to it. (Until session 8 about 1 first
+// reconnection in 15 after a restart got no frame, and needed a second: Aravis' packet-socket
+// receiver took other cameras' packets as its own, GigeSourceOptions::packet_socket.)
+// With Options::queue_sets, a capture thread does the pacing and triggering, and Next() takes the
+// sets from a bounded queue (frontend/bounded_queue.h).
 #ifndef COLLINEAR_FRONTEND_GIGE_SOURCE_H_
 #define COLLINEAR_FRONTEND_GIGE_SOURCE_H_
 
@@ -79,6 +81,15 @@ struct GigeSourceOptions {
   // against registers that changed under it). 0: never. With 2% packet loss a frame is missing
   // (leader or trailer lost) in ~3% of the sets: five in a row ~1e-8.
   int reconnect_after_missing = 5;
+  // Aravis' packet-socket receiver (an AF_PACKET ring on the interface, ARAVIS_HAS_PACKET_SOCKET,
+  // root only) instead of the stream's UDP socket. Off: Aravis 0.8 opens that ring for every
+  // packet on the interface and attaches its filter (source = the camera, port = the stream's)
+  // only after mapping the 32 MB ring, so a stream created while other cameras send there takes
+  // their packets as its own; the first foreign frame id becomes its "last frame", and its own
+  // camera's frames whose ids are up to 100 below that are all discarded as late (a camera that
+  // restarted counts from 65401 again, behind the others: no frame after its reconnection;
+  // benchmarks/README.md, "Session 8: flt8").
+  bool packet_socket = false;
   int64_t max_sets = 0;         // sets of the schedule (delivered or dropped); 0 = unlimited
   // Frame sets captured ahead of the consumer (fps > 0): a capture thread keeps the schedule
   // and queues up to this many sets, so that a consumer's transient stall (a slow frame set,

@@ -9,6 +9,7 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <fstream>
 #include <iterator>
@@ -512,6 +513,55 @@ TEST(GigeFrameSource, StalledCameraGivesMissingSlotsWhileTheOtherDeliversAndCome
   EXPECT_GE(stats[1].reconnects, 1);
   EXPECT_EQ(stats[1].missing + stats[1].errors, cam1_bad);
   EXPECT_EQ(rig.Stats()[1].stalls, 1);
+}
+
+// A stream opened while another camera streams on the same interface gets its own camera's frames.
+// CAM0 free-runs ahead (its GVSP block ids ~30-90 ahead of CAM1's, which has served no frame);
+// CAM1 is opened five times meanwhile and must deliver its triggered frames each time. With
+// Aravis' packet-socket receiver (GigeSourceOptions::packet_socket) the ring opened for CAM1's
+// stream took CAM0's packets until its filter was attached, the first such block id became its
+// last frame, and CAM1's own frames, with ids below it, were discarded as late: the restarted
+// camera of tracker_fault_test that got no frame after its reconnection (benchmarks/README.md,
+// "Session 8: flt8").
+TEST(GigeFrameSource, AStreamOpenedWhileAnotherCameraStreamsGetsItsOwnCamerasFrames) {
+  VirtualRig rig(RigOptions("127.0.0.52"));
+  START_RIG_OR_SKIP(rig);
+  GigeSourceOptions busy = SourceOptions(rig);
+  busy.cameras = {rig.Addresses()[0]};
+  busy.trigger = GigeTrigger::kFreeRun;
+  busy.fps = 30.0;
+  busy.queue_sets = 0;
+  GigeFrameSource source0(busy);
+  std::atomic<bool> stop{false};
+  std::atomic<int> cam0_frames{0};
+  std::thread consumer([&] {
+    FrameSet set;
+    while (!stop && source0.Next(&set)) cam0_frames += set.frames[0].status == FrameStatus::kOk;
+  });
+  const auto start = std::chrono::steady_clock::now();
+  while (cam0_frames < 30 && std::chrono::steady_clock::now() - start < std::chrono::seconds(20)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_GE(cam0_frames, 30) << "CAM0 does not free-run";
+  for (int session = 0; session < 5; ++session) {
+    GigeSourceOptions o = SourceOptions(rig);
+    o.cameras = {rig.Addresses()[1]};
+    o.queue_sets = 0;
+    o.frame_timeout_ms = 1000;
+    o.reconnect_after_missing = 0;  // no second chance: the first connection must work
+    GigeFrameSource source1(o);
+    int ok = 0;
+    for (int k = 0; k < 3; ++k) {
+      FrameSet set;
+      ASSERT_TRUE(source1.Next(&set));
+      ok += set.frames[0].status == FrameStatus::kOk;
+    }
+    const GigeCameraStats stats = source1.Stats()[0];
+    EXPECT_GE(ok, 2) << "session " << session << ": CAM1's frames did not come ("
+                     << stats.missing << " missing) while CAM0 streamed";
+  }
+  stop = true;
+  consumer.join();
 }
 
 TEST(GigeFrameSource, UnreachableAddressIsAnInputError) {

@@ -32,7 +32,7 @@ TEST(TrackerFaultsLong, OneCameraStopsForFiveSecondsAndComesBackByItself) {
   EXPECT_GE(health[3].longest_outage, 40) << text;
   EXPECT_LE(health[3].longest_outage, 50 + 25) << text;
   EXPECT_TRUE(health[3].recovered) << text;
-  // Back within what the source guarantees once the camera answers again, one retry included
+  // Back within what the source guarantees once the camera answers again, with one reconnection
   // (testing::ReconnectionBoundSeconds, as in tracker_fault_test).
   const double bound_s = testing::ReconnectionBoundSeconds(sc.source);
   const double recovery_s = testing::RecoverySeconds(run, 3);

@@ -133,12 +133,13 @@ TEST(TrackerFaults, OneCameraStopsForTwoSecondsAndComesBackByItself) {
   sc.max_run_s = 25.0;
   FaultRun run;
   RUN_OR_SKIP(sc, "127.0.0.60", run);
-  ASSERT_TRUE(BackForTen(run)) << "CAM1 did not come back within 25 s";
+  ASSERT_TRUE(BackForTen(run)) << "CAM1 did not come back within 25 s\n"
+                               << testing::FormatOutage(run, 1);
   const std::vector<CameraHealth> health = SummarizeCameraHealth(run.records);
   ASSERT_EQ(health.size(), 4u);
   const std::string timeline = testing::FormatOutage(run, 1);
-  // What the source guarantees once the camera answers again, one retry included
-  // (testing::ReconnectionBoundSeconds).
+  // What the source guarantees once the camera answers again, with one reconnection
+  // (testing::ReconnectionBoundSeconds, frontend/gige_source.h).
   const double period_s = 1.0 / sc.source.fps;
   const double bound_s = testing::ReconnectionBoundSeconds(sc.source);
   const double recovery_s = testing::RecoverySeconds(run, 1);

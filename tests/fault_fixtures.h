@@ -225,24 +225,17 @@ inline double RecoverySeconds(const FaultRun& run, int camera) {
   return -1.0;
 }
 
-// What GigeFrameSource guarantees from a camera answering again to its frame back in a set
-// (gige_source.h, "Reconnection"): a GVCP try pending on the old connection returns at its next
-// try (Aravis: every 0.5 s), the next probe (at once after the loss, then every
-// reconnect_interval_ms) finds the camera within probe_timeout_ms, the reconnection on loopback
-// takes 0.1-0.3 s (0.6 s allowed: CI load), and the frame comes with the set after it (two set
-// periods). Plus ONE retry by the reconnect_after_missing rule: under load, about 1 run in 15,
-// the first reconnection after a restart gets a stream whose packets Aravis ignores (its frames
-// never complete; cause open, session 7 flt7b: frame ids of the re-created fake device), and the
-// source reconnects after reconnect_after_missing sets in a row without a frame, each waited for
-// up to frame_timeout_ms. A second failed reconnection (what main had before 312d3bb: 6 s) fails.
+// The bound GigeFrameSource guarantees from a camera answering again to its frame back in a set,
+// with one reconnection (frontend/gige_source.h, "Reconnection, bounded", which states it): a GVCP
+// try pending on the old connection returns at its next try (Aravis: every 0.5 s), the next probe
+// (at once after the loss, then every reconnect_interval_ms) finds the camera within
+// probe_timeout_ms, the reconnection takes 0.6 s at most (0.01-0.1 s on loopback; CI load), and
+// the frame comes with the set after it (two set periods). No second reconnection fits in it:
+// a retry by the reconnect_after_missing rule takes that many sets of frame_timeout_ms more.
 inline double ReconnectionBoundSeconds(const GigeSourceOptions& source) {
   const double kAravisGvcpTryS = 0.5, kReconnectS = 0.6;
-  const double first_s = kAravisGvcpTryS + source.probe_timeout_ms / 1000.0 +
-                         source.reconnect_interval_ms / 1000.0 + kReconnectS + 2.0 / source.fps;
-  const double retry_s =
-      source.reconnect_after_missing * (source.frame_timeout_ms / 1000.0 + 1.0 / source.fps) +
-      kReconnectS;
-  return first_s + retry_s;
+  return kAravisGvcpTryS + source.probe_timeout_ms / 1000.0 +
+         source.reconnect_interval_ms / 1000.0 + kReconnectS + 2.0 / source.fps;
 }
 
 // The source's timeline of a camera (GigeCameraStats::events) against the rig's stall, in
@@ -255,6 +248,32 @@ inline std::string FormatOutage(const FaultRun& run, int camera) {
   os << run.served[camera].name << ": silent at 0, answering again at "
      << run.served[camera].last_back_s - down_s << " s; source:\n";
   for (const auto& [t_s, what] : run.gige[camera].events) os << "  " << t_s - down_s << " " << what << "\n";
+  // Each camera set by set: + in the fix, m missing, o out of step, i incomplete, b busy or
+  // late (the tracker), . otherwise left out; * marks a set without a fix.
+  for (size_t k = 0; k < run.served.size(); ++k) {
+    os << "  " << run.served[k].name << " ";
+    for (const TrackRecord& r : run.records) {
+      const CameraTrackState& c = r.cameras[k];
+      char ch = '.';
+      if (c.used) {
+        ch = '+';
+      } else if (c.mode == "out-of-step") {
+        ch = 'o';
+      } else if (c.status.rfind("missing", 0) == 0) {
+        ch = 'm';
+      } else if (c.status.rfind("incomplete", 0) == 0) {
+        ch = 'i';
+      } else if (c.status.find("busy") != std::string::npos ||
+                 c.status.find("timeout") != std::string::npos) {
+        ch = 'b';
+      }
+      os << ch;
+    }
+    os << "\n";
+  }
+  os << "  fix  ";
+  for (const TrackRecord& r : run.records) os << (r.has_fix ? ' ' : '*');
+  os << "\n";
   return os.str();
 }
 
