@@ -14,8 +14,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -109,6 +111,31 @@ BENCHMARK(BM_VirtualRig4Cameras)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// CPU seconds (user + system) of this process's threads whose name starts with `prefix` (Aravis
+// names its stream threads "arv_gv_stream"; the fake cameras' threads have no name of their own).
+double ThreadsCpuSeconds(const std::string& prefix) {
+  double s = 0.0;
+  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(e.path() / "comm");
+    std::string name;
+    std::getline(comm, name);
+    if (name.rfind(prefix, 0) != 0) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    std::getline(stat, line);
+    std::istringstream fields(line.substr(line.rfind(')') + 2));
+    std::string f;
+    double utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && fields >> f; ++i) {
+      if (i == 14) utime = std::stod(f);
+      if (i == 15) stime = std::stod(f);
+    }
+    s += (utime + stime) / tick;
+  }
+  return s;
+}
+
 // The live job's serving side alone: the virtual rig and GigE source configured exactly as
 // `collinear track --source=virtual:` configures them (BayerRG8, 65000-byte GVSP packets set by
 // the rig, a queue of 5 sets, 60 ms frame retention, 500 ms deadline), with a consumer that only
@@ -119,7 +146,9 @@ BENCHMARK(BM_VirtualRig4Cameras)
 // Counters: delivered sets/s (sets_hz from the first request, steady_sets_hz from the 5th set),
 // sets dropped (queue full) and triggered late by the source,
 // incomplete / missing frames, the end-to-end latency trigger -> set in the consumer's hands
-// p50 / p99 (ms) and the process's CPU in cores.
+// p50 / p99 (ms) and the process's CPU in cores; arg 4: Aravis' packet-socket receiver (1) or the
+// stream's UDP socket (0, the source's default, GigeSourceOptions::packet_socket), with the CPU
+// of the receiving (Aravis stream) threads per set, ms.
 void BM_VirtualRigServeOnly(benchmark::State& state) {
   const double rate_hz = static_cast<double>(state.range(0));
   VirtualRigOptions ro;
@@ -141,6 +170,7 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
     so.trigger_grid_hz = ro.trigger_poll_hz;
     so.trigger_grid_lead_ms = 0.1 * static_cast<double>(state.range(2));
   }
+  so.packet_socket = state.range(3) != 0;
   const int64_t n_sets = static_cast<int64_t>(5.0 * rate_hz) + 5;  // 5 s of sets + warm-up
   so.max_sets = n_sets;
   GigeFrameSource source(so);
@@ -195,14 +225,16 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   state.counters["e2e_p50_ms"] = pct(50);
   state.counters["e2e_p99_ms"] = pct(99);
   state.counters["cores"] = (cpu_s(r1) - cpu_s(r0)) / elapsed_s;
+  state.counters["recv_ms_per_set"] = 1e3 * ThreadsCpuSeconds("arv_gv_stream") / delivered;
 }
 
 void ServeOnlyArgs(benchmark::internal::Benchmark* b) {
   for (int rate : {30, 45, 60, 80, 100, 120, 150}) {
-    b->Args({rate, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
-    b->Args({rate, 1, 60});  // one check per set, phase-locked, triggered 6 ms ahead (track's)
+    b->Args({rate, 0, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
+    b->Args({rate, 1, 60, 0});  // one check per set, phase-locked, triggered 6 ms ahead (track's)
   }
-  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms"});
+  b->Args({60, 1, 60, 1});  // the packet-socket receiver, beside {60, 1, 60, 0}
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "packet_socket"});
 }
 BENCHMARK(BM_VirtualRigServeOnly)
     ->Apply(ServeOnlyArgs)
