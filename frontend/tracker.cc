@@ -475,16 +475,21 @@ TrackRecord Tracker::Process(const FrameSet& set) {
   for (int k = 0; k < n; ++k) {
     Worker& w = workers_[k];
     rec.cameras[k].camera = rig_.cameras[k].name();
+    // A camera without a frame in this set is "missing" whether or not its worker is still busy
+    // with an earlier set: the source's reason is the one to report (under load, a worker late
+    // from the set before made a missing frame read "late").
+    const bool has_frame =
+        k < static_cast<int>(set.frames.size()) && set.frames[k].status == FrameStatus::kOk;
     if (w.has_pending) {
       if (w.pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
         w.has_pending = false;  // a late result of an earlier set: discarded
-      } else {
+      } else if (has_frame) {
         rec.cameras[k].status = "busy with an earlier frame set (late)";
         rec.cameras[k].mode = "late";
         continue;
       }
     }
-    if (k >= static_cast<int>(set.frames.size()) || set.frames[k].status != FrameStatus::kOk) {
+    if (!has_frame) {
       rec.cameras[k].mode = "missing";
       rec.cameras[k].status = k < static_cast<int>(set.frames.size())
                                   ? FrameStatusWhy(set.frames[k].status)
