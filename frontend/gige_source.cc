@@ -175,7 +175,11 @@ bool SetUdpReceiveBuffer(uint16_t port, int bytes) {
         type != SOCK_DGRAM) {
       continue;
     }
-    done = setsockopt(static_cast<int>(fd), SOL_SOCKET, SO_RCVBUF, &bytes, sizeof(bytes)) == 0;
+    // SO_RCVBUFFORCE (CAP_NET_ADMIN, e.g. root) is not capped by net.core.rmem_max (Debian's
+    // default 208 kB is less than one frame's burst); SO_RCVBUF, capped, otherwise.
+    done = setsockopt(static_cast<int>(fd), SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof(bytes)) ==
+               0 ||
+           setsockopt(static_cast<int>(fd), SOL_SOCKET, SO_RCVBUF, &bytes, sizeof(bytes)) == 0;
     break;
   }
   closedir(dir);
@@ -505,7 +509,7 @@ struct GigeFrameSource::Impl {
         // The UDP socket must hold a whole frame's burst: Aravis sizes it only once the first
         // frame has begun, and the system's default (~208 kB) is a few of the 20 datagrams of a
         // 1292 x 964 frame at 65000-byte packets (set 0 came incomplete under load). Four
-        // frames' worth; the kernel caps it at net.core.rmem_max (4 MB here).
+        // frames' worth (SetUdpReceiveBuffer: not capped by net.core.rmem_max when we may force it).
         const gint size = static_cast<gint>(
             std::min<guint64>(std::max<guint64>(guint64{4} * payload, 1 << 20), 1 << 28));
         g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED,
