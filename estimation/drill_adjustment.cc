@@ -107,6 +107,16 @@ struct SolveState {
   int iterations = 0;
 };
 
+// One whitened scalar residual's row of a measured camera's axis or edge sample at an estimate, for
+// the covariance of the errors shared by all samples of one image (DrillCommonErrors).
+struct ImageRow {
+  int cam = -1;                                  // index into the adjustment's cameras
+  Eigen::Matrix<double, 1, 5> a = Eigen::Matrix<double, 1, 5>::Zero();  // whitened, robust
+  // d y / d (axis offset px, axis tilt rad, edge shift px, edge scale): the change of y for a
+  // unit common error of its image (DrillCommonErrors' four components).
+  Eigen::Vector4d p = Eigen::Vector4d::Zero();
+};
+
 class DrillSolver {
  public:
   DrillSolver(const Rig& rig,
@@ -121,6 +131,9 @@ class DrillSolver {
   // half-widths, the BWB centres and the priors as given. Only N changes (not rhs, ssr or the
   // normalised residuals).
   void set_image_covariance_scale(double scale) { image_scale_ = scale; }
+  // Linearize appends one ImageRow per scalar residual of the measured cameras' axis and edge
+  // samples here (nullptr: none).
+  void set_image_rows(std::vector<ImageRow>* rows) { rows_ = rows; }
 
   // Linearises at (c, a); fills N and rhs, the robustly weighted ssr and every sample's
   // normalised residual. Throws GeometryError when the model is behind a camera.
@@ -151,6 +164,27 @@ class DrillSolver {
       }
       // The information of this camera's image samples in N (set_image_covariance_scale).
       const double image_info = cd.num_centres > 0 ? 1.0 : 1.0 / (image_scale_ * image_scale_);
+      // The common errors' patterns (ImageRow::p): across / along the imaged axis by one pixel,
+      // the along-axis coordinate t (px) of a sample from the tilt's pivot (axis samples) or
+      // from the edges' mean (edge samples).
+      const int cam_index = static_cast<int>(&cd - cams_.data());
+      const bool record = rows_ != nullptr && cd.num_centres == 0;
+      const double ps = cam.pixel_size_mm();
+      const Eigen::Vector2d along_axis(-axis_normal.y(), axis_normal.x());
+      Eigen::Vector2d mean_axis = Eigen::Vector2d::Zero(), mean_edge = Eigen::Vector2d::Zero();
+      if (record) {
+        int na = 0, ne = 0;
+        for (const Sample& sm : cd.samples) {
+          if (sm.width) continue;
+          (sm.edge ? mean_edge : mean_axis) += sm.ideal;
+          ++(sm.edge ? ne : na);
+        }
+        if (na > 0) mean_axis /= na;
+        if (ne > 0) mean_edge /= ne;
+      }
+      // The tilt turns the imaged axis about the stripes (the chuck, the BWB centre's image)
+      // when the camera has edge samples: the measured slopes' errors do not move the line there.
+      const Eigen::Vector2d tilt_pivot = mean_edge.isZero() ? mean_axis : mean_edge;
       for (Sample& sm : cd.samples) {
         if (sm.width) {
           // Measured minus modelled half-width; derivatives by automatic differentiation.
@@ -190,6 +224,16 @@ class DrillSolver {
           row << dc, da * b;
           row *= wgt;
           const double y = -h * wgt;
+          if (record) {
+            // A measured point moved by d raises h by nrm . d: y = -h wgt falls by wgt nrm . d.
+            const double t_px = along_axis.dot(sm.ideal - tilt_pivot) / ps;
+            const double across = -wgt * nrm.dot(axis_normal) * ps;
+            ImageRow r;
+            r.cam = cam_index;
+            r.a = row;
+            r.p << across, across * t_px, 0.0, 0.0;
+            rows_->push_back(r);
+          }
           n->noalias() += image_info * row.transpose() * row;
           *rhs += row.transpose() * y;
           *ssr += y * y;
@@ -220,6 +264,18 @@ class DrillSolver {
           rows << w * dc, w * da * b;
           rows *= sw;
           const Eigen::Vector2d y = e * sw;
+          if (record) {
+            // A measured point moved by d changes e = W (ideal - model) by W d.
+            const double t_px = along_axis.dot(sm.ideal - mean_edge) / ps;
+            const Eigen::Vector2d shift = sw * w * along_axis * ps;
+            for (int i = 0; i < 2; ++i) {
+              ImageRow r;
+              r.cam = cam_index;
+              r.a = rows.row(i);
+              r.p << 0.0, 0.0, shift[i], shift[i] * t_px;
+              rows_->push_back(r);
+            }
+          }
           n->noalias() += image_info * rows.transpose() * rows;
           *rhs += rows.transpose() * y;
           *ssr += y.squaredNorm();
@@ -314,6 +370,7 @@ class DrillSolver {
   const DrillPrior& prior_;
   bool damped_ = false;
   double image_scale_ = 1.0;
+  std::vector<ImageRow>* rows_ = nullptr;
 };
 
 // Per camera: rms of the normalised residuals over its scalar residuals, each clipped at `clip`
@@ -414,6 +471,50 @@ bool CanDrop(const Rig& rig,
   return ok;
 }
 
+// The sandwich covariance of (C, u1, u2) at the solution (DrillCommonErrors): the estimate's
+// N^-1 A^T W with W the samples' own weights (Huber included), applied to the image samples'
+// independent errors at their sigmas times independent_scale, to the widths', centres' and
+// priors' at theirs, and to each measured camera's common errors (the ImageRow patterns).
+Matrix5d CommonErrorCovariance(const Rig& rig,
+                               std::vector<CameraData>* cams,
+                               const DrillAdjustmentOptions& options,
+                               const DrillPrior& prior,
+                               const SolveState& state) {
+  Eigen::Vector3d prior_axis = Eigen::Vector3d::UnitZ();
+  if (prior.axis) {
+    prior_axis = prior.axis->normalized();
+    if (prior_axis.dot(state.axis) < 0.0) prior_axis = -prior_axis;
+  }
+  std::vector<ImageRow> rows;
+  DrillSolver solver(rig, cams, options, prior);
+  solver.set_image_rows(&rows);
+  Matrix5d n;
+  Vector5d rhs;
+  double ssr;
+  int num;
+  solver.Linearize(state.centre, state.axis, prior_axis, &n, &rhs, &ssr, &num);
+  const NormalFactor factor(n, LessOptions().rank_tolerance,
+                            [](int i) { return "parameter " + std::to_string(i); },
+                            "drill adjustment");
+  const Matrix5d ninv = factor.Inverse();
+  Matrix5d image = Matrix5d::Zero();
+  for (const ImageRow& r : rows) image.noalias() += r.a.transpose() * r.a;
+  const DrillCommonErrors& c = options.common;
+  const double s2 = c.independent_scale * c.independent_scale;
+  Matrix5d middle = n + (s2 - 1.0) * image;
+  const Eigen::Vector4d var(c.across_px * c.across_px, c.tilt_rad * c.tilt_rad,
+                            c.along_px * c.along_px, c.scale * c.scale);
+  for (size_t k = 0; k < cams->size(); ++k) {
+    // A^T W p per component: the normal equations' right-hand side of a unit common error.
+    Eigen::Matrix<double, 5, 4> g = Eigen::Matrix<double, 5, 4>::Zero();
+    for (const ImageRow& r : rows) {
+      if (r.cam == static_cast<int>(k)) g.noalias() += r.a.transpose() * r.p.transpose();
+    }
+    middle.noalias() += g * var.asDiagonal() * g.transpose();
+  }
+  return ninv * middle * ninv;
+}
+
 }  // namespace
 
 bool DrillGeometry::Check(std::string* error) const {
@@ -453,9 +554,46 @@ DrillCovariance DrillCovarianceFromName(const std::string& name) {
                    "unknown '" + name + "' (a_priori, estimated or larger)");
 }
 
+bool DrillCommonErrors::Check(std::string* error) const {
+  for (double v : {across_px, tilt_rad, along_px, scale}) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      *error = "common: across_px, tilt_rad, along_px and scale must be finite and >= 0";
+      return false;
+    }
+  }
+  if (!(independent_scale > 0.0) || !std::isfinite(independent_scale)) {
+    *error = "common: independent_scale must be finite and > 0";
+    return false;
+  }
+  if (min_cameras < 1) {
+    *error = "common: min_cameras must be >= 1";
+    return false;
+  }
+  return true;
+}
+
+double ChiSquareQuantile(int r, double p) {
+  // The standard normal's (1 - p) quantile by bisection on erfc, then Wilson-Hilferty.
+  double lo = 0.0, hi = 40.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
+  }
+  const double z = 0.5 * (lo + hi);
+  const double k = 2.0 / (9.0 * r);
+  const double c = 1.0 - k + z * std::sqrt(k);
+  return r * c * c * c;
+}
+
 bool DrillAdjustmentOptions::Check(std::string* error) const {
   if (!geometry.Check(error)) {
     *error = "geometry: " + *error;
+    return false;
+  }
+  if (!common.Check(error)) return false;
+  if (!(two_camera_gate_probability == 0.0 ||
+        (two_camera_gate_probability > 0.0 && two_camera_gate_probability < 0.5))) {
+    *error = "two_camera_gate_probability must be 0 (no gate) or in (0, 0.5)";
     return false;
   }
   if (max_iterations < 1) {
@@ -914,8 +1052,28 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
     int num;
     report.Linearize(state.centre, state.axis, prior_axis, &report_normal, &rhs, &ssr, &num);
   }
+  int planes_used = 0;
+  bool centres_used = false;
+  for (const CameraData& cd : cams) {
+    if (!cd.active) continue;
+    planes_used += cd.has_plane;
+    centres_used |= cd.num_centres > 0;
+  }
+  if (options.two_camera_gate_probability > 0.0 && planes_used == 2 && result.redundancy > 0 &&
+      state.ssr > ChiSquareQuantile(result.redundancy, options.two_camera_gate_probability)) {
+    std::ostringstream msg;
+    msg << "drill adjustment: the two cameras " << Names(rig, cams, true)
+        << " do not fit each other (sigma0_hat " << result.sigma0_hat << ", redundancy "
+        << result.redundancy << ": chi-square beyond its "
+        << 1.0 - options.two_camera_gate_probability << " quantile) and neither can be left out";
+    throw GeometryError(msg.str());
+  }
   const NormalFactor factor(report_normal, LessOptions().rank_tolerance, namer, "drill adjustment");
   result.cofactor = factor.Inverse();
+  if (options.common.enabled() && planes_used >= options.common.min_cameras) {
+    result.cofactor = CommonErrorCovariance(rig, &cams, options, prior, state);
+    result.common_errors = true;
+  }
   result.tangent = TangentBasis(state.axis);
   const double s0 = result.sigma0_hat;
   switch (options.covariance) {
@@ -935,16 +1093,11 @@ DrillAdjustmentResult AdjustDrill(const Rig& rig,
   result.axis_covariance = k * b * result.cofactor.bottomRightCorner<2, 2>() * b.transpose();
   const Eigen::Matrix<double, 3, 5> jt = DrillTipJacobian(b, options.geometry.bit_length_m);
   result.tip_covariance = k * jt * result.cofactor * jt.transpose();
-  int planes_used = 0;
-  bool centres_used = false;
   for (const CameraData& cd : cams) {
     for (const Sample& s : cd.samples) {
       if (cd.active && s.huber < 1.0) ++result.num_downweighted;
     }
-    if (!cd.active) continue;
-    result.num_widths += cd.num_widths;
-    planes_used += cd.has_plane;
-    centres_used |= cd.num_centres > 0;
+    if (cd.active) result.num_widths += cd.num_widths;
   }
   result.monocular = planes_used == 1 && !centres_used;
   // A dropped camera's residuals at the final estimate (without it).

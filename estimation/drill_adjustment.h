@@ -64,6 +64,37 @@ const char* DrillCovarianceName(DrillCovariance c);  // "a_priori", "estimated",
 // Throws InputError for an unknown name.
 DrillCovariance DrillCovarianceFromName(const std::string& name);
 
+// Errors shared by all axis / edge samples of one image (per camera, independent between
+// cameras), in the reported covariance of a fix of at least min_cameras measured cameras: the
+// sandwich Sigma_x = N^-1 (A^T W (s^2 Sigma_samples + Sigma_common) W A) N^-1 of the estimate
+// made with the samples' own weights W = Sigma_samples^-1 (s = independent_scale, the
+// silhouette half-widths, BWB centres and priors with their own sigmas), instead of a scalar on
+// the image samples' information (image_covariance_scale): a scalar scales every direction
+// alike, whereas an error common to one image moves the 3D point along the directions the
+// cameras' geometry gives it (two cameras: no redundancy averages it out). The four components
+// of one camera's common error, each with its sigma (0: not modelled):
+//   across_px  the imaged axis line's offset normal to itself (every axis sample), px
+//   tilt_rad   its angle, about the stripe edges' mean (the chuck; the axis samples' mean
+//              without edges): an axis sample t px along from there moves by t tilt, rad
+//   along_px   the stripe edges' shift along the imaged axis (every edge sample), px
+//   scale      the stripe edges' spacing scale (edge at t px from the edges' mean: t scale)
+// Measured against the truth on the rendered room sequences (benchmarks/README.md, "Session 8:
+// sig8"); the tracker's values are TrackerOptions::drill_common_errors.
+struct DrillCommonErrors {
+  double across_px = 0.0;
+  double tilt_rad = 0.0;
+  double along_px = 0.0;
+  double scale = 0.0;
+  // The image samples' own sigmas times this in the sandwich (dimensionless, > 0).
+  double independent_scale = 1.0;
+  // Fixes with fewer measured cameras (axis planes) keep image_covariance_scale, >= 1.
+  int min_cameras = 2;
+  bool enabled() const {
+    return across_px > 0.0 || tilt_rad > 0.0 || along_px > 0.0 || scale > 0.0;
+  }
+  bool Check(std::string* error) const;
+};
+
 struct DrillAdjustmentOptions {
   DrillGeometry geometry;
   WeightModel weight_model = WeightModel::kPropagated;
@@ -99,6 +130,16 @@ struct DrillAdjustmentOptions {
   // model's: scaling the whole covariance made single-camera fixes, whose depth rests on the
   // width and the prior, too conservative (room150 BayerRG8: rms(err/sigma) 0.44 along the ray).
   double image_covariance_scale = 1.0;
+  // The reported covariance of fixes of two or more measured cameras with errors shared within
+  // each image (see DrillCommonErrors; disabled by default: a scalar image_covariance_scale).
+  DrillCommonErrors common;
+  // A fix of exactly two measured cameras (axis planes) whose weighted residuals' chi-square
+  // sigma0_hat^2 r exceeds its (1 - this) quantile (r = redundancy) is a GeometryError: with two
+  // cameras no camera can be left out to find the wrong one (DrillAdjustmentOptions::
+  // max_camera_rms needs the rest to fit), and the a priori covariance would claim the fix as
+  // good as any (b200 frame 342: 9 mm off, sigma 0.7 mm, sigma0_hat 2.56 at r ~ 40; the other
+  // two-camera fixes of the Bayer sets stay below 1.33). 0: no gate; in (0, 0.5).
+  double two_camera_gate_probability = 0.0;
   // A single camera without an axis prior is adjusted when it gives at least this many
   // silhouette half-widths (DrillAxisSample::half_width_px), >= 1.
   int min_monocular_widths = 1;
@@ -148,11 +189,13 @@ struct DrillAdjustmentResult {
   Eigen::Matrix3d centre_covariance = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d axis_covariance = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d tip_covariance = Eigen::Matrix3d::Zero();
-  // N^-1 of (C, u1, u2) at the solution (a priori sigma0 = 1), with the tangent basis used.
+  // N^-1 of (C, u1, u2) at the solution (a priori sigma0 = 1), with the tangent basis used; with
+  // DrillAdjustmentOptions::common (and enough cameras) the sandwich covariance instead.
   Eigen::Matrix<double, 5, 5> cofactor = Eigen::Matrix<double, 5, 5>::Zero();
   Eigen::Matrix<double, 3, 2> tangent = Eigen::Matrix<double, 3, 2>::Zero();
   double sigma0_hat = 0.0;  // estimated, from the (robustly weighted) residuals; NaN if r == 0
   double covariance_scale = 1.0;  // the factor applied to N^-1 in the reported covariances
+  bool common_errors = false;     // the cofactor is DrillCommonErrors' sandwich
   int redundancy = 0;       // scalar observations (incl. priors) - 5
   int num_observations = 0;
   int iterations = 0;       // over all solves
@@ -306,6 +349,10 @@ bool DrillEdgeIdealPhoto(const Camera& camera,
                          Eigen::Vector2d* ideal_mm,
                          Eigen::Matrix<double, 2, 3>* d_centre,
                          Eigen::Matrix<double, 2, 3>* d_axis);
+
+// The (1 - p) quantile of the chi-square distribution with r > 0 degrees of freedom
+// (Wilson-Hilferty, within 1 % of the exact one for r >= 10 and p >= 1e-6), p in (0, 0.5).
+double ChiSquareQuantile(int r, double p);
 
 // An orthonormal basis (columns) of the plane perpendicular to the unit vector a.
 Eigen::Matrix<double, 3, 2> TangentBasis(const Eigen::Vector3d& a);

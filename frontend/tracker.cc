@@ -249,6 +249,15 @@ bool TrackerOptions::Check(std::string* error) const {
              "track_max_coast_sets, template_sigma_floor_m >= 0";
     return false;
   }
+  if (!drill_common_errors.Check(error) || !drill_common_errors_bayer.Check(error)) {
+    *error = "drill_common_errors(_bayer): " + *error;
+    return false;
+  }
+  if (!(drill_two_camera_gate_probability == 0.0 ||
+        (drill_two_camera_gate_probability > 0.0 && drill_two_camera_gate_probability < 0.5))) {
+    *error = "drill_two_camera_gate_probability must be 0 (no gate) or in (0, 0.5)";
+    return false;
+  }
   if (!(drill_single_centre_along_sigma_px > 0.0) ||
       !(drill_single_centre_across_sigma_px > 0.0)) {
     *error = "drill_single_centre_along_sigma_px, drill_single_centre_across_sigma_px must be > 0";
@@ -768,6 +777,14 @@ TrackRecord Tracker::Process(const FrameSet& set) {
     // (DrillAdjustmentOptions::image_covariance_scale).
     DrillAdjustmentOptions drill_options = options_.drill;
     drill_options.image_covariance_scale *= options_.drill_sigma_scale;
+    // Fixes of two or more measured cameras: errors shared within each image instead, by the
+    // frames' format (TrackerOptions::drill_common_errors_bayer).
+    const bool bayer = std::any_of(set.frames.begin(), set.frames.end(), [](const Frame& f) {
+      return f.format == PixelFormat::kBayerRg8;
+    });
+    drill_options.common =
+        bayer ? options_.drill_common_errors_bayer : options_.drill_common_errors;
+    drill_options.two_camera_gate_probability = options_.drill_two_camera_gate_probability;
     // One attempt at the drill fix from a guess of the centre.
     auto attempt = [&](const Eigen::Vector3d& guess) {
       std::vector<int> to_measure;

@@ -252,6 +252,26 @@ struct TrackerOptions {
   // cameras' shared truth), which their scatter does not show. (1.85 before drill_measure
   // calibrated its own sample sigmas.) Checked on cluttered300 in benchmarks/README.md.
   double drill_sigma_scale = 1.4;
+  // Drill fixes of two or more measured cameras on BayerRG8 frames report instead the sandwich
+  // covariance with errors shared by each image's samples (DrillAdjustmentOptions::common,
+  // DrillCommonErrors): the samples' own sigmas (independent_scale 1) plus per camera a common
+  // offset of the imaged axis line (across_px) and a common shift of the stripe edges along it
+  // (along_px), px. Fitted to the drill fixes' errors against the truth (Gaussian likelihood
+  // over 538 fixes of two and three cameras on four BayerRG8 sequences, benchmarks/README.md
+  // "Session 8: sig8"; the per-view residuals against the true pose give 0.006-0.014 /
+  // 0.013-0.026 px). drill_sigma_scale scaled every direction alike: two-camera Z 0.69-0.82
+  // with X / Y ~1. On RGB8 / Mono8 frames drill_common_errors (default: disabled, the scalar
+  // drill_sigma_scale: room1022's likelihood fit gives scale 1.3 with commons of 0.005 / 0.01
+  // px, no better than the scalar 1.4). Single-camera fixes keep drill_sigma_scale (min_cameras).
+  DrillCommonErrors drill_common_errors;
+  DrillCommonErrors drill_common_errors_bayer{0.015, 0.0, 0.03, 0.0, 1.0, 2};
+  // A drill fix of exactly two measured cameras whose residuals' chi-square exceeds its
+  // (1 - this) quantile at the fix's redundancy r is no fix (DrillAdjustmentOptions::
+  // two_camera_gate_probability; 0: no gate): sigma0_hat above 1.70 at r 27, 1.57 at r 40, 1.50
+  // at r 50. b200 frame 342: sigma0_hat 2.56 at r ~40, 9 mm off with a 0.7 mm sigma. The good
+  // fixes' sigma0_hat has a heavier tail than chi-square (the errors shared within an image):
+  // room1022's two-camera fixes reach 1.59 at r 27 (frame 628, 0.3 mm off), hence 1e-6.
+  double drill_two_camera_gate_probability = 1e-6;
   // Where the cameras' drill measurements run (CameraProcessor::MeasureDrill): true, on the
   // tracker's thread and the cameras' worker threads together, each taking the next measurement
   // left (each stage has its own frame and buffers, and its worker is idle between its Process

@@ -11,7 +11,10 @@
 // rms(error / sigma) per axis within [1 - b, 1 + 2 b], b = 2.5 / sqrt(2 n) (1.96 / sqrt(2 n) is
 // ~95 % for independent errors; these are correlated from set to set, and this segment's X
 // stays high, 1.34: a regression guard, not the 20 % target), and both statistics farther
-// from their expectation without the factor.
+// from their expectation without the factor. Since session 8 the two- and three-camera fixes
+// report the sandwich covariance with errors shared within each image
+// (TrackerOptions::drill_common_errors_bayer): 1.34 / 1.16 / 1.23, median d^2 3.05 here (the
+// scalar drill_sigma_scale: 1.34 / 1.11 / 1.10, 2.88).
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
