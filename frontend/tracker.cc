@@ -170,6 +170,113 @@ std::vector<RecoveryGuess> RecoveryGuesses(const Rig& rig, const std::vector<Cam
   return guesses;
 }
 
+// The largest eigenvalue of a covariance, >= 0 (the axis' is rank 2).
+double LargestEigenvalue(const Eigen::Matrix3d& c) {
+  return std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(c).eigenvalues().maxCoeff());
+}
+
+// The previous drill fix's axis as the next adjustment's prior: the turn since (turn_sigma_rad
+// per tangent component) and the fix's own axis uncertainty, its largest variance (the tangent
+// plane is not split by the isotropic prior, DrillPrior::axis_sigma_rad). Without the latter a
+// chain of single-camera fixes, each one's axis poorly determined out of its image plane and the
+// prior of the next, walked 15-28 deg off with 3-4 deg sigmas (room1022 frames 54-111 seen by
+// one camera at a time, benchmarks/README.md Session 8: tip8): each prior was taken as exact.
+double PriorAxisSigmaRad(const DrillAdjustmentResult& last, double turn_sigma_rad) {
+  return std::sqrt(turn_sigma_rad * turn_sigma_rad + LargestEigenvalue(last.axis_covariance));
+}
+
+// The cameras a drill fix measured (not those that joined with BWB centres only).
+int MeasuredCameras(const DrillAdjustmentResult& r) {
+  return static_cast<int>(
+      std::count_if(r.cameras.begin(), r.cameras.end(),
+                    [](const DrillCameraFit& f) { return f.used && !f.centre_only; }));
+}
+
+// A single measured camera's drill fix: the axis' tilt out of that camera's image plane (towards
+// or away from it) is seen only through the stripes' foreshortening, ~ sin of the axis' angle to
+// the ray, and the adjustment's linearised covariance of it is too small in two ways (measured on
+// room1022 and room1022 frames 200-499 mosaicked to BayerRG8 with three cameras blanked in turn,
+// and room150 RGB8 / BayerRG8; benchmarks/README.md, Session 8: tip8):
+//  - the tilt mirrored about side-on (the axis' component along the ray reversed) fits the image
+//    about as well (its weighted ssr within kMirrorMaxSsrIncrease in ~95 % of the fixes): the
+//    adjustment converges to the branch of its guess, the previous fix's axis, and that is the
+//    wrong one in ~4 % of them (chains of fixes 20-38 deg off in the axis with 2.5-5 deg sigmas).
+//    The mirrored branch's solution d away then joins the covariance as kMirrorWeight d d^T: the
+//    second moment about the chosen branch of a mixture that picks the wrong one with that
+//    probability; not when a two-camera axis prior puts the mirror beyond kMirrorMaxPriorChi
+//    sigmas.
+//  - without a mirror, the tilt still misses by more than its sigma where it is small, at 40-70
+//    deg to the ray (room150 CAM2 at 53-58 deg: 1.6-4.8 deg with 0.7-1.2 deg sigmas): a floor,
+//    kSingleCameraTiltSigmaRad, in quadrature, propagated as a tilt eps towards the camera: the
+//    axis by eps n (n the unit direction from the axis to the camera, perpendicular to it), the tip
+//    by L eps n, and, when no other camera's BWB centre pins it, the centre by r eps a (the near
+//    side of the stripes stays where the image has it: C = E - r n).
+constexpr double kMirrorMaxSsrIncrease = 5.0;
+constexpr double kMirrorWeight = 0.1;
+constexpr double kMirrorMaxPriorChi = 3.0;
+constexpr double kSingleCameraTiltSigmaRad = 0.035;  // 2 deg
+
+void WidenSingleCameraTilt(const Rig& rig, const std::vector<DrillImageObservation>& obs,
+                           const std::vector<DrillCentreObservation>& centres, DrillPrior prior,
+                           bool prior_axis_measured, const DrillAdjustmentOptions& options,
+                           DrillAdjustmentResult* r) {
+  if (obs.size() != 1) return;
+  const bool pinned = std::any_of(r->cameras.begin(), r->cameras.end(),
+                                  [](const DrillCameraFit& f) { return f.used && f.centre_only; });
+  const Eigen::Vector3d v = rig.cameras[obs.front().camera].center() - r->centre;
+  const Eigen::Vector3d p = v - r->axis * r->axis.dot(v);
+  if (!(p.norm() > 1e-9)) return;  // end-on: no tilt direction (the adjustment fails there anyway)
+  const Eigen::Vector3d n = p.normalized();
+  const double l = options.geometry.bit_length_m;
+  const double radius = options.geometry.radius_m;
+  const Eigen::Vector3d g_centre =
+      pinned ? Eigen::Vector3d::Zero() : Eigen::Vector3d(radius * r->axis);
+  const Eigen::Vector3d g_tip = g_centre + l * n;
+  const double s2 = kSingleCameraTiltSigmaRad * kSingleCameraTiltSigmaRad;
+  // The mirrored branch, both solved without the axis prior (it is what picked the branch).
+  const Eigen::Vector3d u = -v.normalized();
+  const Eigen::Vector3d mirrored = (r->axis - 2.0 * r->axis.dot(u) * u).normalized();
+  const std::optional<Eigen::Vector3d> prior_axis = prior.axis;
+  const double prior_axis_sigma_rad = prior.axis_sigma_rad;
+  prior.axis.reset();
+  std::optional<DrillAdjustmentResult> here, there;
+  try {
+    here = AdjustDrill(rig, obs, r->centre, r->axis, options, prior, centres);
+    there = AdjustDrill(rig, obs, r->centre, mirrored, options, prior, centres);
+  } catch (const GeometryError&) {
+    here.reset();
+  }
+  r->centre_covariance += s2 * g_centre * g_centre.transpose();
+  r->axis_covariance += s2 * n * n.transpose();
+  r->tip_covariance += s2 * g_tip * g_tip.transpose();
+  if (!here || !there) return;
+  auto ssr = [](const DrillAdjustmentResult& a) {
+    return a.redundancy > 0 ? a.sigma0_hat * a.sigma0_hat * a.redundancy : 0.0;
+  };
+  // The same branch (near side-on the two coincide: the covariance covers the rest).
+  const double apart_rad = std::acos(std::clamp(here->axis.dot(there->axis), -1.0, 1.0));
+  if (!(apart_rad > 2.0 * std::sqrt(LargestEigenvalue(here->axis_covariance) +
+                                     LargestEigenvalue(there->axis_covariance))) ||
+      !(ssr(*there) - ssr(*here) <= kMirrorMaxSsrIncrease)) {
+    return;
+  }
+  // Nor when the axis prior, the previous fix's of two or more measured cameras (its axis seen
+  // from two sides), excludes it: the drill turns 4-8 deg per frame set, a mirror 75 deg away is
+  // not what it did (room150 CAM2). A single camera's prior may be on the mirrored branch itself
+  // (room1022 frames 362-379 seen by CAM1 alone, crossing side-on: 13-36 deg off).
+  if (prior_axis && prior_axis_measured &&
+      std::acos(std::min(1.0, std::abs(prior_axis->dot(there->axis)))) >
+          kMirrorMaxPriorChi * prior_axis_sigma_rad) {
+    return;
+  }
+  const Eigen::Vector3d dc = there->centre - r->centre;
+  const Eigen::Vector3d da = there->axis - r->axis;
+  const Eigen::Vector3d dt = there->tip - r->tip;
+  r->centre_covariance += kMirrorWeight * dc * dc.transpose();
+  r->axis_covariance += kMirrorWeight * da * da.transpose();
+  r->tip_covariance += kMirrorWeight * dt * dt.transpose();
+}
+
 // The drill adjustment of the cameras' measurements and BWB centres; when it fails (diverges:
 // one camera measured or matched something else, cluttered300 frames 44-47: CAM3's template
 // tracked an occluder next to the chuck, 10 px off) and there are three or more cameras, again
@@ -803,7 +910,8 @@ TrackRecord Tracker::Process(const FrameSet& set) {
           drill_recent && sets_ - last_drill_set_ <= options_.drill_prior_max_age;
       if (prior_recent) {
         prior.axis = last_drill_->axis;
-        prior.axis_sigma_rad = options_.drill_prior_axis_sigma_rad;
+        prior.axis_sigma_rad =
+            PriorAxisSigmaRad(*last_drill_, options_.drill_prior_axis_sigma_rad);
         // After a fix of two or more cameras, its centre.
         if (obs.size() == 1 && last_drill_->num_cameras_used() >= 2) {
           const double s = options_.drill_prior_sigma_m;
@@ -854,6 +962,9 @@ TrackRecord Tracker::Process(const FrameSet& set) {
           DrillAdjustmentResult r = AdjustDrillLeavingOneOut(rig_, obs, guess, *axis,
                                                              drill_options, prior, centres,
                                                              &drill_status);
+          WidenSingleCameraTilt(rig_, obs, centres, prior,
+                                prior_recent && MeasuredCameras(*last_drill_) >= 2, drill_options,
+                                &r);
           // Off by at most drill_max_shift_m from the refinement's point, or from the prediction
           // per frame set since the last drill fix.
           double shift_m = ref.has_fix ? (r.centre - ref.point).norm()
@@ -1108,9 +1219,7 @@ TrackRecord Tracker::Process(const FrameSet& set) {
                            drill->tip_covariance;
       rec.bwb_axis = drill->axis;
       rec.drill_sigma0 = drill->sigma0_hat;
-      rec.drill_cameras = static_cast<int>(
-          std::count_if(drill->cameras.begin(), drill->cameras.end(),
-                        [](const DrillCameraFit& f) { return f.used && !f.centre_only; }));
+      rec.drill_cameras = MeasuredCameras(*drill);
     } else if (options_.estimate_tip && last_drill_ &&
                sets_ - last_drill_set_ <= options_.drill_axis_max_age) {
       // No drill fix this time, a recent one: its axis is a better bit direction than this
