@@ -181,8 +181,12 @@ double LargestEigenvalue(const Eigen::Matrix3d& c) {
 // chain of single-camera fixes, each one's axis poorly determined out of its image plane and the
 // prior of the next, walked 15-28 deg off with 3-4 deg sigmas (room1022 frames 54-111 seen by
 // one camera at a time, benchmarks/README.md Session 8: tip8): each prior was taken as exact.
+// The fix's own variance is taken up to turn_sigma_rad^2 (the prior's sigma at most sqrt(2) x the
+// turn's): behind a looser prior the single camera's adjustment often does not converge (the tilt
+// is nearly free), and there the fix's own widening (WidenSingleCameraTilt) covers the rest.
 double PriorAxisSigmaRad(const DrillAdjustmentResult& last, double turn_sigma_rad) {
-  return std::sqrt(turn_sigma_rad * turn_sigma_rad + LargestEigenvalue(last.axis_covariance));
+  const double turn2 = turn_sigma_rad * turn_sigma_rad;
+  return std::sqrt(turn2 + std::min(turn2, LargestEigenvalue(last.axis_covariance)));
 }
 
 // The cameras a drill fix measured (not those that joined with BWB centres only).

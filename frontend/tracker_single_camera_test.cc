@@ -10,8 +10,9 @@
 // rms(error / sigma) per axis within 1 +- b, b = 2.5 / sqrt(2 n) (1.96 / sqrt(2 n) is ~95 % for
 // independent errors; a stretch's errors are correlated from set to set, so this is a regression
 // guard on the 20 % target, which the whole-sequence runs in benchmarks/README.md, Session 8:
-// tip8, measure). Main before session 8 (the tilt's linearised sigma alone, the previous fix's
-// axis taken as an exact prior) fails the tip's band: 1.45-1.55 on these stretches.
+// tip8, measure). Measured: 37 fixes, tip 0.89 / 0.98 / 0.97, BWB 1.14 / 1.18 / 1.26 (band
+// +-0.29). Main before session 8 (the tilt's linearised sigma alone, the previous fix's axis taken
+// as an exact prior) fails both: 40 fixes, tip 1.46 / 1.49 / 1.52, BWB 1.41 / 1.40 / 1.39.
 #include <gtest/gtest.h>
 
 #include <cmath>
