@@ -88,6 +88,10 @@ DEFINE_bool(trigger_lock, false,
             "virtual: the virtual cameras look for a trigger once per frame set and the source "
             "triggers each set trigger_lead_ms before that look (false: they look at 100 Hz, "
             "each look ~0.5 ms of spinning, and a frame leaves up to 10 ms after its trigger)");
+DEFINE_int32(realtime_priority, 0,
+             "gige/virtual: SCHED_FIFO priority (1-99) of the source's pacing, trigger and "
+             "stream threads and of the virtual rig's camera threads (0: normal priority; "
+             "needs root or CAP_SYS_NICE, else a warning and normal priority)");
 DEFINE_double(trigger_lead_ms, 6.0,
               "virtual with --trigger_lock: trigger this long before the cameras' check, ms "
               "(at most 0.4 of a period)");
@@ -257,6 +261,7 @@ int TrackMain() {
                                                      : 500;
     g.max_sets = FLAGS_frames;
     g.queue_sets = QueueSets(g.fps);
+    g.realtime_priority = FLAGS_realtime_priority;
     if (loopback && FLAGS_trigger_lock) {
       // The virtual rig's cameras check for a trigger at g.fps on the wall-clock grid
       // (VirtualRigOptions::trigger_poll_hz): the schedule is phase-locked to it.
@@ -303,6 +308,7 @@ int TrackMain() {
     // Large GVSP packets: the fake cameras cannot resend lost ones (virtual_rig.h).
     v.packet_size_bytes = 65000;
     v.lost_packet_ratio = FLAGS_lost_packet_ratio;
+    v.realtime_priority = FLAGS_realtime_priority;
     // One trigger check per set, the source's schedule locked to it (--trigger_lock): a check
     // costs a fake camera ~1 ms of spinning (virtual_rig.h), 100 per second unlocked.
     if (FLAGS_trigger_lock) v.trigger_poll_hz = fps;
@@ -502,11 +508,26 @@ int TrackMain() {
                     pct(queue_wait_ms, 99));
       report << line;
     }
+    const GigeSourceTiming timing = gige->Timing();
+    if (timing.sets > 0) {
+      char line[240];
+      std::snprintf(line, sizeof(line),
+                    "source timing (%lld sets): pacing woke late median %.2f / p99 %.2f ms, "
+                    "TriggerSoftware median %.2f / p99 %.2f ms, trigger -> set complete median "
+                    "%.2f / p99 %.2f ms\n",
+                    static_cast<long long>(timing.sets), timing.wake_late_p50_ms,
+                    timing.wake_late_p99_ms, timing.trigger_p50_ms, timing.trigger_p99_ms,
+                    timing.capture_p50_ms, timing.capture_p99_ms);
+      report << line;
+    }
     report << "GigE cameras:\n";
     for (const GigeCameraStats& s : gige->Stats()) {
       report << "  " << s.name << " (" << s.id << "): " << s.ok << " complete, " << s.incomplete
              << " incomplete, " << s.missing << " missing, " << s.reconnects << " reconnects, "
              << s.disconnects << " losses, " << s.resent_packets << " packets resent"
+             << (s.no_buffer > 0 ? ", " + std::to_string(s.no_buffer) +
+                                       " sets not triggered: no free frame buffer"
+                                 : std::string())
              << (s.last_error.empty() ? "" : "; last loss: " + s.last_error) << "\n";
     }
   }

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -120,7 +121,14 @@ BENCHMARK(BM_VirtualRig4Cameras)
 // sets dropped (queue full) and triggered late by the source,
 // incomplete / missing frames, the end-to-end latency trigger -> set in the consumer's hands
 // p50 / p99 (ms) and the process's CPU in cores.
+// Optional args 4 and 5 (session 8, zc8): copy (1: the consumer clones every frame, the copy out
+// of the Aravis buffer the source made before its frames became zero-copy), and the SCHED_FIFO
+// priority of the source's and the rig's serving threads (0: normal). Counters added with them:
+// the process's CPU per delivered set (ms), the source's pacing wake-up, TriggerSoftware and
+// trigger -> set complete p50 / p99 (GigeFrameSource::Timing), and frame buffers allocated.
 void BM_VirtualRigServeOnly(benchmark::State& state) {
+  const bool copy = state.range(3) != 0;
+  const int priority = static_cast<int>(state.range(4));
   const double rate_hz = static_cast<double>(state.range(0));
   VirtualRigOptions ro;
   ro.dataset_dir = g_dataset;
@@ -129,6 +137,7 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   ro.pixel_format = PixelFormat::kBayerRg8;
   ro.packet_size_bytes = 65000;
   if (state.range(1) > 0) ro.trigger_poll_hz = rate_hz * static_cast<double>(state.range(1));
+  ro.realtime_priority = priority;
   VirtualRig rig(ro);
   rig.Start();
   GigeSourceOptions so;
@@ -137,6 +146,8 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   so.fps = rate_hz;
   so.frame_retention_ms = 60;
   so.frame_timeout_ms = 500;
+  so.realtime_priority = priority;
+  so.queue_sets = std::max(5, static_cast<int>(std::ceil(0.5 * rate_hz)));  // track's default
   if (state.range(2) > 0) {
     so.trigger_grid_hz = ro.trigger_poll_hz;
     so.trigger_grid_lead_ms = 0.1 * static_cast<double>(state.range(2));
@@ -151,8 +162,16 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   getrusage(RUSAGE_SELF, &r0);
   const auto start = std::chrono::steady_clock::now();
   auto steady_start = start;  // after the acquisition's slow first sets
+  int64_t checksum = 0;
   for (auto _ : state) {
     while (source.Next(&set)) {
+      if (copy) {
+        for (const Frame& f : set.frames) {
+          if (f.image.empty()) continue;
+          const cv::Mat c = f.image.clone();
+          checksum += c.data[c.total() / 2];
+        }
+      }
       const double ms = (std::chrono::duration_cast<std::chrono::nanoseconds>(
                              std::chrono::system_clock::now().time_since_epoch())
                              .count() -
@@ -195,17 +214,51 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   state.counters["e2e_p50_ms"] = pct(50);
   state.counters["e2e_p99_ms"] = pct(99);
   state.counters["cores"] = (cpu_s(r1) - cpu_s(r0)) / elapsed_s;
+  state.counters["cpu_ms_per_set"] = 1e3 * (cpu_s(r1) - cpu_s(r0)) / std::max<int64_t>(1, delivered);
+  const GigeSourceTiming t = source.Timing();
+  state.counters["wake_p99_ms"] = t.wake_late_p99_ms;
+  state.counters["trigger_p50_ms"] = t.trigger_p50_ms;
+  state.counters["trigger_p99_ms"] = t.trigger_p99_ms;
+  state.counters["capture_p50_ms"] = t.capture_p50_ms;
+  state.counters["capture_p99_ms"] = t.capture_p99_ms;
+  int pool = 0;
+  int64_t no_buffer = 0;
+  for (const GigeCameraStats& s : source.Stats()) {
+    pool = std::max(pool, s.pool_buffers);
+    no_buffer += s.no_buffer;
+  }
+  state.counters["pool_buffers"] = pool;
+  state.counters["no_buffer"] = static_cast<double>(no_buffer);
+  benchmark::DoNotOptimize(checksum);
 }
 
 void ServeOnlyArgs(benchmark::internal::Benchmark* b) {
   for (int rate : {30, 45, 60, 80, 100, 120, 150}) {
-    b->Args({rate, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
-    b->Args({rate, 1, 60});  // one check per set, phase-locked, triggered 6 ms ahead (track's)
+    b->Args({rate, 0, 0, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
+    b->Args({rate, 1, 60, 0, 0});  // one check per set, phase-locked, triggered 6 ms ahead
   }
-  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms"});
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt"});
 }
 BENCHMARK(BM_VirtualRigServeOnly)
     ->Apply(ServeOnlyArgs)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// Session 8 (zc8): at the live rates, the rig's default checks (100 Hz, unlocked, as `collinear
+// track` runs it), with and without the consumer's copy of every frame, at normal and at
+// SCHED_FIFO 10 priority.
+void ZeroCopyArgs(benchmark::internal::Benchmark* b) {
+  for (int rate : {90, 100, 110}) {
+    for (int copy : {1, 0}) {
+      for (int priority : {0, 10}) b->Args({rate, 0, 0, copy, priority});
+    }
+  }
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt"});
+}
+BENCHMARK(BM_VirtualRigServeOnly)
+    ->Name("BM_VirtualRigServeOnlyZeroCopy")
+    ->Apply(ZeroCopyArgs)
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

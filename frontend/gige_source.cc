@@ -20,6 +20,7 @@
 
 #include "estimation/errors.h"
 #include "frontend/bounded_queue.h"
+#include "frontend/thread_priority.h"
 
 namespace collinear {
 namespace {
@@ -202,6 +203,10 @@ bool GigeSourceOptions::Check(std::string* error) const {
     *error = "max_sets: negative";
   } else if (queue_sets < 0) {
     *error = "queue_sets: negative";
+  } else if (consumer_sets < 0) {
+    *error = "consumer_sets: negative";
+  } else if (realtime_priority < 0 || realtime_priority > 99) {
+    *error = "realtime_priority: must be in [0, 99] (0: normal priority)";
   } else if (!(trigger_grid_hz >= 0.0 && trigger_grid_hz <= 10000.0)) {
     *error = "trigger_grid_hz: must be in [0, 10000] Hz";
   } else if (trigger_grid_hz > 0.0 && fps > trigger_grid_hz) {
@@ -238,6 +243,20 @@ struct GigeFrameSource::Impl {
     int64_t next_reconnect_ns = 0;
     int missing_in_a_row = 0;  // consecutive sets triggered in time that got no frame
     uint64_t base_resend_requests = 0, base_resent = 0, base_missing_packets = 0;
+    // The zero-copy frame pool of the current stream (owned by the worker thread): each slot's
+    // memory is a cv::Mat (block) that an ArvBuffer wraps (arv_buffer_new_full) and that the
+    // buffer keeps a reference to (its user data); a delivered Frame's image is a view of the
+    // block, sharing its reference count. So a block's count is 2 exactly when only the pool and
+    // its buffer refer to it, and only then does the buffer go back to the stream.
+    struct Slot {
+      cv::Mat block;               // 1 x payload bytes
+      ArvBuffer* buffer = nullptr;  // ours while !in_stream, the stream's while in_stream
+      bool in_stream = false;
+    };
+    std::vector<Slot> slots;
+    size_t payload = 0;
+    bool pool_dry = false;  // the last capture found every buffer held (for the timeline)
+    double trigger_ms = 0;  // the last TriggerSoftware round trip; guarded by Impl::mu
     // Guarded by Impl::mu.
     int64_t requested = -1;     // newest set asked for
     bool busy = false;          // working on a request (maybe one of a closed set)
@@ -266,6 +285,10 @@ struct GigeFrameSource::Impl {
   std::thread capture;
   std::mutex stop_mu;
   std::condition_variable stop_cv;  // wakes the capture thread's pacing for a stop
+  // GigeSourceTiming's samples, ms (guarded by mu; the last kTimingSamples sets).
+  static constexpr size_t kTimingSamples = 100000;
+  std::vector<double> wake_late_ms, trigger_ms, capture_ms;
+  int64_t due_ns = 0;  // the due time of the set being paced (Pace), steady ns
   // Threads tearing lost cameras down (see Disconnect), joined by the destructor.
   std::mutex reaper_mu;
   std::vector<std::thread> reapers;
@@ -337,6 +360,7 @@ struct GigeFrameSource::Impl {
       while (due < now) due += GridNs();
       schedule_start_ns = due - index * period_ns;
     }
+    due_ns = due;
     if (due <= now) return !stop_requested;
     std::unique_lock<std::mutex> lock(stop_mu);
     stop_cv.wait_for(lock, std::chrono::nanoseconds(due - now),
@@ -345,6 +369,7 @@ struct GigeFrameSource::Impl {
   }
 
   void CaptureLoop() {
+    SetCurrentThreadRealtimeOrWarn(options.realtime_priority, "gige-source");
     for (int64_t index = 0; options.max_sets == 0 || index < options.max_sets; ++index) {
       if (!Pace(index)) break;
       // Single producer: the queue cannot fill between this test and the push.
@@ -433,7 +458,8 @@ struct GigeFrameSource::Impl {
     }
     const guint payload = arv_camera_get_payload(camera, &error);
     if (error != nullptr || payload == 0) return fail("PayloadSize");
-    ArvStream* stream = arv_camera_create_stream(camera, nullptr, nullptr, &error);
+    ArvStream* stream = arv_camera_create_stream(
+        camera, options.realtime_priority > 0 ? &Impl::OnStreamEvent : nullptr, this, &error);
     if (stream == nullptr || error != nullptr) {
       if (stream != nullptr) g_object_unref(stream);
       return fail("stream");
@@ -446,9 +472,10 @@ struct GigeFrameSource::Impl {
                    "frame-retention", static_cast<guint>(options.frame_retention_ms * 1000),
                    nullptr);
     }
-    for (int i = 0; i < options.n_buffers; ++i) {
-      arv_stream_push_buffer(stream, arv_buffer_new_allocate(payload));
-    }
+    w->slots.clear();
+    w->payload = payload;
+    w->pool_dry = false;
+    for (int i = 0; i < options.n_buffers; ++i) AddSlot(w, stream);
     ArvDevice* device = arv_camera_get_device(camera);
     w->control_lost = false;
     w->control_lost_handler =
@@ -465,7 +492,66 @@ struct GigeFrameSource::Impl {
     w->name = name;
     w->stats.name = name;
     w->stats.connected = true;
+    w->stats.pool_buffers = static_cast<int>(w->slots.size());
     return "";
+  }
+
+  // Aravis' stream thread, at its start: real-time priority (options.realtime_priority > 0).
+  static void OnStreamEvent(void* data, ArvStreamCallbackType type, ArvBuffer*) {
+    if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
+    SetCurrentThreadRealtimeOrWarn(static_cast<Impl*>(data)->options.realtime_priority,
+                                   "gige-source");
+  }
+
+  // The most frame buffers a camera's pool holds: the stream's own, the queued sets', the
+  // consumer's and the set being collected.
+  size_t MaxSlots() const {
+    return static_cast<size_t>(options.n_buffers + std::max(0, options.queue_sets) +
+                               options.consumer_sets + 1);
+  }
+
+  static void ReleaseBlock(gpointer data) { delete static_cast<cv::Mat*>(data); }
+
+  // A new pool buffer, given to `stream`; false when the pool is at its size.
+  bool AddSlot(Worker* w, ArvStream* stream) {
+    if (w->slots.size() >= MaxSlots()) return false;
+    Worker::Slot slot;
+    slot.block.create(1, static_cast<int>(w->payload), CV_8UC1);
+    slot.buffer = arv_buffer_new_full(w->payload, slot.block.data, new cv::Mat(slot.block),
+                                      &Impl::ReleaseBlock);
+    slot.in_stream = true;
+    arv_stream_push_buffer(stream, slot.buffer);
+    w->slots.push_back(std::move(slot));
+    return true;
+  }
+
+  // Gives the stream back every pool buffer no Frame refers to any more, and new ones while it
+  // has fewer than n_buffers and the pool may grow. Returns the buffers the stream now has.
+  int RecycleSlots(Worker* w) {
+    int in_stream = 0;
+    for (Worker::Slot& slot : w->slots) {
+      if (!slot.in_stream && __atomic_load_n(&slot.block.u->refcount, __ATOMIC_ACQUIRE) == 2) {
+        arv_stream_push_buffer(w->stream, slot.buffer);
+        slot.in_stream = true;
+      }
+      in_stream += slot.in_stream ? 1 : 0;
+    }
+    const size_t before = w->slots.size();
+    while (in_stream < options.n_buffers && AddSlot(w, w->stream)) ++in_stream;
+    if (w->slots.size() != before) {
+      std::lock_guard<std::mutex> lock(mu);
+      w->stats.pool_buffers = static_cast<int>(w->slots.size());
+    }
+    return in_stream;
+  }
+
+  // The stream is gone (or going, on a reaper thread, which releases the buffers it holds): the
+  // buffers out of it are released here. Frames still holding a block keep it alive.
+  static void ReleaseSlots(Worker* w) {
+    for (Worker::Slot& slot : w->slots) {
+      if (!slot.in_stream) g_object_unref(slot.buffer);
+    }
+    w->slots.clear();
   }
 
   // Stream counters (this stream plus the ones before it).
@@ -510,6 +596,7 @@ struct GigeFrameSource::Impl {
     ArvStream* stream = nullptr;
     std::swap(camera, w->camera);
     std::swap(stream, w->stream);
+    ReleaseSlots(w);
     if (lost) {
       // The first probe at the next set: it costs a datagram, not Aravis' timeouts.
       w->next_reconnect_ns = SteadyNs();
@@ -528,8 +615,9 @@ struct GigeFrameSource::Impl {
     w->next_reconnect_ns = SteadyNs() + int64_t{options.reconnect_interval_ms} * 1000000;
   }
 
-  // Converts a complete buffer to a frame image (a copy; the buffer goes back to the pool).
-  static bool CopyImage(ArvBuffer* buffer, Frame* frame) {
+  // Makes a complete buffer of pool slot `slot` the frame's image, without a copy: a view of the
+  // slot's block (sharing its reference count). False when the buffer holds no image we serve.
+  static bool TakeImage(ArvBuffer* buffer, const Worker::Slot& slot, Frame* frame) {
     size_t size = 0;
     const void* data = arv_buffer_get_image_data(buffer, &size);
     const int w = arv_buffer_get_image_width(buffer);
@@ -548,8 +636,18 @@ struct GigeFrameSource::Impl {
     }
     const size_t need = static_cast<size_t>(w) * h * CV_MAT_CN(type);
     if (data == nullptr || w <= 0 || h <= 0 || size < need) return false;
-    frame->image = cv::Mat(h, w, type, const_cast<void*>(data)).clone();
+    const ptrdiff_t offset = static_cast<const uint8_t*>(data) - slot.block.data;
+    if (offset < 0 || static_cast<size_t>(offset) + need > slot.block.total()) return false;
+    frame->image = slot.block.colRange(static_cast<int>(offset), static_cast<int>(offset + need))
+                       .reshape(CV_MAT_CN(type), h);
     return true;
+  }
+
+  Worker::Slot* FindSlot(Worker* w, ArvBuffer* buffer) {
+    for (Worker::Slot& slot : w->slots) {
+      if (slot.buffer == buffer) return &slot;
+    }
+    return nullptr;
   }
 
   // Triggers the camera (in software mode) and waits for its frame until deadline_ns.
@@ -561,12 +659,32 @@ struct GigeFrameSource::Impl {
       ++*stale;
       arv_stream_push_buffer(w->stream, old);
     }
+    if (RecycleSlots(w) == 0) {
+      // Every frame buffer is held by delivered Frames: a trigger now would have its frame
+      // dropped by Aravis (or, with a buffer taken back, overwrite a Frame's image). Not
+      // triggered; not a camera fault (missing_in_a_row unchanged).
+      if (!w->pool_dry) {
+        Event(w, "no free frame buffer: all " + std::to_string(w->slots.size()) +
+                     " held by delivered frames (consumer_sets " +
+                     std::to_string(options.consumer_sets) + "); not triggered");
+      }
+      w->pool_dry = true;
+      std::lock_guard<std::mutex> lock(mu);
+      ++w->stats.no_buffer;
+      return f;
+    }
+    if (w->pool_dry) Event(w, "frame buffers free again");
+    w->pool_dry = false;
     const uint64_t request_real_ns = static_cast<uint64_t>(g_get_real_time()) * 1000;
     if (options.trigger == GigeTrigger::kSoftware) {
       GError* error = nullptr;
       const int64_t t0 = SteadyNs();
       arv_camera_software_trigger(w->camera, &error);
       const double took_s = (SteadyNs() - t0) * 1e-9;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        w->trigger_ms = took_s * 1e3;
+      }
       // Aravis retries an unanswered GVCP command every 500 ms: a trigger that took that long
       // waited for a camera that did not answer (and may have come back since).
       if (took_s > 0.4) Event(w, "TriggerSoftware took " + Ms(took_s));
@@ -590,13 +708,17 @@ struct GigeFrameSource::Impl {
       f.frame_id = static_cast<int64_t>(arv_buffer_get_frame_id(buffer));
       f.t_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
       f.received_t_ns = SteadyNs();
-      if (arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS && CopyImage(buffer, &f)) {
+      Worker::Slot* slot = FindSlot(w, buffer);
+      if (slot != nullptr && arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS &&
+          TakeImage(buffer, *slot, &f)) {
         f.status = FrameStatus::kOk;
+        slot->in_stream = false;  // the Frame has it now; back to the stream when released
+        RecycleSlots(w);          // the stream gets a free buffer in its place at once
       } else {
         f.status = FrameStatus::kIncomplete;
         f.image.release();
+        arv_stream_push_buffer(w->stream, buffer);
       }
-      arv_stream_push_buffer(w->stream, buffer);
       break;
     }
     if (w->control_lost) {
@@ -660,6 +782,7 @@ struct GigeFrameSource::Impl {
   }
 
   void WorkerLoop(Worker* w) {
+    SetCurrentThreadRealtimeOrWarn(options.realtime_priority, "gige-source");
     int64_t handled = -1;
     while (true) {
       int64_t set = 0;
@@ -814,8 +937,9 @@ void GigeFrameSource::Impl::CaptureSet(int64_t index, FrameSet* set) {
   set->t_ns = g_get_real_time() * 1000;
   set->frames.clear();
   std::unique_lock<std::mutex> lock(m.mu);
+  const int64_t start_ns = SteadyNs();
   m.current_set = index;
-  m.set_deadline_ns = SteadyNs() + int64_t{m.options.frame_timeout_ms} * 1000000;
+  m.set_deadline_ns = start_ns + int64_t{m.options.frame_timeout_ms} * 1000000;
   // A worker still busy with an earlier set (blocked on a camera that stopped answering, or
   // reconnecting) is not waited for: its slot is missing unless it answers in time anyway.
   std::vector<const Impl::Worker*> wait_for;
@@ -834,6 +958,15 @@ void GigeFrameSource::Impl::CaptureSet(int64_t index, FrameSet* set) {
     }
     return true;
   });
+  if (m.options.fps > 0.0 && m.capture_ms.size() < kTimingSamples) {
+    double trigger = 0.0;
+    for (auto& w : m.workers) {
+      if (w->result_set == index) trigger = std::max(trigger, w->trigger_ms);
+    }
+    m.wake_late_ms.push_back(std::max<int64_t>(0, start_ns - m.due_ns) * 1e-6);
+    m.trigger_ms.push_back(trigger);
+    m.capture_ms.push_back((SteadyNs() - start_ns) * 1e-6);
+  }
   for (auto& w : m.workers) {
     Frame f;
     if (w->result_set == index) {
@@ -869,6 +1002,22 @@ void GigeFrameSource::Impl::CountDeliveredLocked(const FrameSet& set) {
 }
 
 int64_t GigeFrameSource::LateSets() const { return impl_->late_sets.load(); }
+
+GigeSourceTiming GigeFrameSource::Timing() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  GigeSourceTiming t;
+  t.sets = static_cast<int64_t>(impl_->capture_ms.size());
+  auto pct = [](std::vector<double> v, double* p50, double* p99) {
+    if (v.empty()) return;
+    std::sort(v.begin(), v.end());
+    *p50 = v[v.size() / 2];
+    *p99 = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * v.size()))];
+  };
+  pct(impl_->wake_late_ms, &t.wake_late_p50_ms, &t.wake_late_p99_ms);
+  pct(impl_->trigger_ms, &t.trigger_p50_ms, &t.trigger_p99_ms);
+  pct(impl_->capture_ms, &t.capture_p50_ms, &t.capture_p99_ms);
+  return t;
+}
 
 int64_t GigeFrameSource::DroppedSets() const {
   return impl_->QueueMode() ? impl_->dropped_sets.load() : impl_->late_sets.load();

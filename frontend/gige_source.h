@@ -100,6 +100,19 @@ struct GigeSourceOptions {
   // 100 Hz, each check costing it ~1 ms of spinning (virtual_rig.h, trigger_poll_hz).
   double trigger_grid_hz = 0.0;
   double trigger_grid_lead_ms = 3.0;  // trigger this long before a grid instant, ms (< a period)
+  // Zero-copy frames: Aravis writes each frame into memory that the delivered Frame's image then
+  // owns (no copy out of the stream buffer). Each camera has a pool of such buffers, grown on
+  // demand up to n_buffers + queue_sets + consumer_sets + 1; a buffer goes back to the stream
+  // once no Frame refers to it any more (cv::Mat reference count). This is how many frame sets
+  // the consumer may hold besides the queue (the one it works on, the previous ones it keeps);
+  // when it holds more, the pool runs dry: the camera is not triggered for that set, its slot is
+  // kMissing and GigeCameraStats::no_buffer counts it (never a frame overwritten under a Frame).
+  int consumer_sets = 4;
+  // SCHED_FIFO priority (1..99) of the source's light, latency-bound threads: the capture
+  // (pacing) thread, the camera workers (trigger, hand-over of the frame) and Aravis' stream
+  // receivers. 0: normal priority. When the process may not (no CAP_SYS_NICE), one line on
+  // stderr and normal priority.
+  int realtime_priority = 0;
 
   bool Check(std::string* error) const;
 };
@@ -118,12 +131,26 @@ struct GigeCameraStats {
   uint64_t resend_requests = 0;  // GVSP packet resend requests sent (this and earlier streams)
   uint64_t resent_packets = 0;   // packets recovered by resend
   uint64_t missing_packets = 0;  // packets never recovered
+  // Sets (also counted in `missing`) for which the camera was not triggered because every frame
+  // buffer of its pool was still held by delivered Frames (GigeSourceOptions::consumer_sets).
+  int64_t no_buffer = 0;
+  int pool_buffers = 0;        // frame buffers allocated for the current stream (zero-copy pool)
   bool connected = false;
   std::string last_error;      // why the camera was last declared lost
   // The connection's timeline, oldest first (at most the last 64 events): steady-clock seconds
   // and what happened (lost and why, probes unanswered, reconnection and how long it took), to
   // explain an outage in a test's failure message or a live log.
   std::vector<std::pair<double, std::string>> events;
+};
+
+// Where a set's time goes on the serving side (fps > 0), ms, p50 / p99 over the sets so far:
+// how late the pacing thread woke for a set's due time, the TriggerSoftware GVCP round trips of
+// a set (the slowest camera's), and trigger -> the set's last frame in (or its deadline).
+struct GigeSourceTiming {
+  int64_t sets = 0;
+  double wake_late_p50_ms = 0, wake_late_p99_ms = 0;
+  double trigger_p50_ms = 0, trigger_p99_ms = 0;
+  double capture_p50_ms = 0, capture_p99_ms = 0;
 };
 
 class GigeFrameSource : public FrameSource {
@@ -149,6 +176,7 @@ class GigeFrameSource : public FrameSource {
   // the consumer (= DroppedSets); with one, by the capture thread itself, i.e. the cameras'
   // frames took longer than the period (the source, not the consumer, limits the rate).
   int64_t LateSets() const;
+  GigeSourceTiming Timing() const;
 
   // Stops after the current set: Next() then returns false (safe from another thread).
   void RequestStop();

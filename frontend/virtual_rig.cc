@@ -26,6 +26,7 @@
 #include "estimation/errors.h"
 #include "estimation/rig_io.h"
 #include "frontend/image_io.h"
+#include "frontend/thread_priority.h"
 
 namespace collinear {
 namespace {
@@ -199,6 +200,8 @@ bool VirtualRigOptions::Check(std::string* error) const {
     *error = "pixel_format: only Mono8 and BayerRG8 are served";
   } else if (!(exposure_us >= 10.0 && exposure_us <= 1e7)) {
     *error = "exposure_us: must be in [10, 1e7] us";
+  } else if (realtime_priority < 0 || realtime_priority > 99) {
+    *error = "realtime_priority: must be in [0, 99] (0: normal priority)";
   } else if (!(lost_packet_ratio >= 0.0 && lost_packet_ratio <= 1.0)) {
     *error = "lost_packet_ratio: must be in [0, 1]";
   } else if (!(trigger_poll_hz >= 1.0 && trigger_poll_hz <= 10000.0)) {
@@ -354,6 +357,7 @@ struct VirtualRig::Impl {
   // 1 / trigger_poll_hz). Under `mu`, so that a reading races neither the device's destruction
   // nor Fill's consumption of it (the device clears the register before calling Fill).
   void TriggerMonitor() {
+    SetCurrentThreadRealtimeOrWarn(options.realtime_priority, "virtual-rig");
     std::unique_lock<std::mutex> lock(mu);
     while (!stop_monitor) {
       const int64_t now = SteadyNs();
@@ -380,6 +384,13 @@ struct VirtualRig::Impl {
                    ArvPixelFormat pixel_format) {
     auto* cam = static_cast<Camera*>(data);
     Impl* rig = cam->rig;
+    // The fake camera's thread (a new one for every device, i.e. after a stall), at its first
+    // frame: its priority (it handled only GVCP before).
+    thread_local bool priority_set = false;
+    if (!priority_set) {
+      SetCurrentThreadRealtimeOrWarn(rig->options.realtime_priority, "virtual-rig");
+      priority_set = true;
+    }
     const int w = arv_buffer_get_image_width(buffer);
     const int h = arv_buffer_get_image_height(buffer);
     const int x0 = arv_buffer_get_image_x(buffer);

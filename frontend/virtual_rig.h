@@ -100,6 +100,11 @@ struct VirtualRigOptions {
   double trigger_poll_hz = 100.0;
   int packet_size_bytes = 0;  // GevSCPSPacketSize the devices start with, bytes; 0: Aravis'
                               // default (the host may change it unless it keeps the camera's)
+  // SCHED_FIFO priority (1..99) of the rig's camera threads (Aravis' fake cameras: GVCP,
+  // trigger checks, filling and sending GVSP) and its trigger monitor, so that the simulated
+  // cameras, which would be hardware of their own, are not starved of the host's cores by a busy
+  // consumer in the same process. 0: normal priority; when not permitted, one line on stderr.
+  int realtime_priority = 0;
   bool add_loopback_addresses = true;  // run `ip addr add A/32 dev lo` for missing addresses
   int64_t max_cache_bytes = int64_t{2} << 30;  // decoded images kept in memory; beyond that the
                                                // PNGs are decoded when served

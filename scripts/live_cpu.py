@@ -75,5 +75,6 @@ for tid, name, cpu in sorted(rows):
         print(f"  tid {tid:7d} {name:14s} {cpu:6.2f} s {100 * cpu / window:5.1f}% of a core "
               f"{100 * cpu / total:5.1f}% of the CPU")
 for line in report.splitlines():
-    if line.startswith(("frame sets:", "latency", "served at", "end to end")) or "complete," in line:
+    if line.startswith(("frame sets:", "latency", "served at", "end to end",
+                                                   "source timing")) or "complete," in line:
         print("  " + line.strip())
