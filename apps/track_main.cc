@@ -88,10 +88,14 @@ DEFINE_bool(trigger_lock, false,
             "virtual: the virtual cameras look for a trigger once per frame set and the source "
             "triggers each set trigger_lead_ms before that look (false: they look at 100 Hz, "
             "each look ~0.5 ms of spinning, and a frame leaves up to 10 ms after its trigger)");
+// The source's threads only: the virtual rig's camera threads (Aravis' fake cameras) spin in
+// poll(0) for the last millisecond before each trigger check, and at SCHED_FIFO that spinning
+// took the tracker's cores (demo 110 Hz: 140 sets "busy with an earlier frame set", 0.44 cores
+// left to the process at load 13; benchmarks/README.md, Session 8: zc8).
 DEFINE_int32(realtime_priority, 0,
-             "gige/virtual: SCHED_FIFO priority (1-99) of the source's pacing, trigger and "
-             "stream threads and of the virtual rig's camera threads (0: normal priority; "
-             "needs root or CAP_SYS_NICE, else a warning and normal priority)");
+             "gige/virtual: SCHED_FIFO priority (1-99) of the GigE source's pacing, trigger and "
+             "stream threads (0: normal priority; needs root or CAP_SYS_NICE, else a warning "
+             "and normal priority)");
 DEFINE_double(trigger_lead_ms, 6.0,
               "virtual with --trigger_lock: trigger this long before the cameras' check, ms "
               "(at most 0.4 of a period)");
@@ -308,7 +312,6 @@ int TrackMain() {
     // Large GVSP packets: the fake cameras cannot resend lost ones (virtual_rig.h).
     v.packet_size_bytes = 65000;
     v.lost_packet_ratio = FLAGS_lost_packet_ratio;
-    v.realtime_priority = FLAGS_realtime_priority;
     // One trigger check per set, the source's schedule locked to it (--trigger_lock): a check
     // costs a fake camera ~1 ms of spinning (virtual_rig.h), 100 per second unlocked.
     if (FLAGS_trigger_lock) v.trigger_poll_hz = fps;

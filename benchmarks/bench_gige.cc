@@ -246,14 +246,18 @@ BENCHMARK(BM_VirtualRigServeOnly)
     ->Unit(benchmark::kMillisecond);
 
 // Session 8 (zc8): at the live rates, the rig's default checks (100 Hz, unlocked, as `collinear
-// track` runs it), with and without the consumer's copy of every frame, at normal and at
-// SCHED_FIFO 10 priority.
+// track` runs it by default), with and without the consumer's copy of every frame, at normal and
+// at SCHED_FIFO 10 priority; then locked to the checks (`--trigger_lock`, one check per set,
+// the lead track gives it: min(6 ms, 0.4 period)); and at 60 Hz (no set late) for the CPU per
+// set with and without the copy.
 void ZeroCopyArgs(benchmark::internal::Benchmark* b) {
   for (int rate : {90, 100, 110}) {
     for (int copy : {1, 0}) {
       for (int priority : {0, 10}) b->Args({rate, 0, 0, copy, priority});
     }
+    for (int priority : {0, 10}) b->Args({rate, 1, std::min(60, 4000 / rate), 0, priority});
   }
+  for (int copy : {1, 0}) b->Args({60, 0, 0, copy, 0});
   b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt"});
 }
 BENCHMARK(BM_VirtualRigServeOnly)
