@@ -475,7 +475,11 @@ struct GigeFrameSource::Impl {
     w->slots.clear();
     w->payload = payload;
     w->pool_dry = false;
-    for (int i = 0; i < options.n_buffers; ++i) AddSlot(w, stream);
+    // The whole pool now, its pages touched: allocated (and faulted in) while the tracker runs,
+    // 1.25 MB blocks cost the receive threads or the workers about what the copy did
+    // (benchmarks/README.md, Session 8: zc8).
+    while (AddSlot(w, stream)) {
+    }
     ArvDevice* device = arv_camera_get_device(camera);
     w->control_lost = false;
     w->control_lost_handler =
@@ -517,6 +521,9 @@ struct GigeFrameSource::Impl {
     if (w->slots.size() >= MaxSlots()) return false;
     Worker::Slot slot;
     slot.block.create(1, static_cast<int>(w->payload), CV_8UC1);
+    // Its pages faulted in and zeroed here, not by Aravis' receive thread while a frame's
+    // packets arrive (it then lost packets: gige_source_test's LostPackets missed frames).
+    std::memset(slot.block.data, 0, w->payload);
     slot.buffer = arv_buffer_new_full(w->payload, slot.block.data, new cv::Mat(slot.block),
                                       &Impl::ReleaseBlock);
     slot.in_stream = true;
@@ -525,8 +532,9 @@ struct GigeFrameSource::Impl {
     return true;
   }
 
-  // Gives the stream back every pool buffer no Frame refers to any more, and new ones while it
-  // has fewer than n_buffers and the pool may grow. Returns the buffers the stream now has.
+  // Gives the stream back every pool buffer no Frame refers to any more (the pool is allocated
+  // whole at connection; the top-up below is for a pool that was not). Returns the buffers the
+  // stream now has.
   int RecycleSlots(Worker* w) {
     int in_stream = 0;
     for (Worker::Slot& slot : w->slots) {

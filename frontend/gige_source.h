@@ -101,12 +101,13 @@ struct GigeSourceOptions {
   double trigger_grid_hz = 0.0;
   double trigger_grid_lead_ms = 3.0;  // trigger this long before a grid instant, ms (< a period)
   // Zero-copy frames: Aravis writes each frame into memory that the delivered Frame's image then
-  // owns (no copy out of the stream buffer). Each camera has a pool of such buffers, grown on
-  // demand up to n_buffers + queue_sets + consumer_sets + 1; a buffer goes back to the stream
-  // once no Frame refers to it any more (cv::Mat reference count). This is how many frame sets
-  // the consumer may hold besides the queue (the one it works on, the previous ones it keeps);
-  // when it holds more, the pool runs dry: the camera is not triggered for that set, its slot is
-  // kMissing and GigeCameraStats::no_buffer counts it (never a frame overwritten under a Frame).
+  // owns (no copy out of the stream buffer). Each camera has a pool of n_buffers + queue_sets +
+  // consumer_sets + 1 such buffers, allocated and touched at connection; a buffer goes back to
+  // the stream once no Frame refers to it any more (cv::Mat reference count). consumer_sets:
+  // the sets the consumer may hold besides the queue (the one it works on, the previous ones it
+  // keeps); when it holds more, the pool runs dry: the camera is not triggered for that set, its
+  // slot is kMissing and GigeCameraStats::no_buffer counts it (never a frame overwritten under a
+  // Frame).
   int consumer_sets = 4;
   // SCHED_FIFO priority (1..99) of the source's light, latency-bound threads: the capture
   // (pacing) thread, the camera workers (trigger, hand-over of the frame) and Aravis' stream

@@ -68,7 +68,7 @@ bool HasEvent(const GigeCameraStats& s, const std::string& what) {
 }
 
 // Frames held across many later sets keep their content bit for bit, while the stream goes on
-// with other buffers; the pool grows by the frames held, no more.
+// with the pool's other buffers.
 TEST(GigeZeroCopy, HeldFramesKeepTheirContentAcrossManyLaterSets) {
   VirtualRig rig(RigOptions("127.0.0.60"));
   START_RIG_OR_SKIP(rig);
@@ -112,10 +112,9 @@ TEST(GigeZeroCopy, HeldFramesKeepTheirContentAcrossManyLaterSets) {
   for (const GigeCameraStats& s : source.Stats()) {
     EXPECT_EQ(s.ok, kHeld + kLater) << s.name;
     EXPECT_EQ(s.no_buffer, 0) << s.name;
-    // The stream's 3, the 6 held, the queue's and the set in the consumer's hands: recycled,
-    // not one buffer per frame (30 sets).
-    EXPECT_GE(s.pool_buffers, o.n_buffers + kHeld) << s.name;
-    EXPECT_LE(s.pool_buffers, o.n_buffers + kHeld + o.queue_sets + 2) << s.name;
+    // The pool: n_buffers + queue_sets + consumer_sets + 1 = 14 buffers for 30 frames held
+    // 6 at a time (recycled, not one buffer per frame).
+    EXPECT_EQ(s.pool_buffers, o.n_buffers + o.queue_sets + o.consumer_sets + 1) << s.name;
   }
 }
 
