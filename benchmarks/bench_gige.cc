@@ -15,8 +15,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -110,6 +112,31 @@ BENCHMARK(BM_VirtualRig4Cameras)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// CPU seconds (user + system) of this process's threads whose name starts with `prefix` (Aravis
+// names its stream threads "arv_gv_stream"; the fake cameras' threads have no name of their own).
+double ThreadsCpuSeconds(const std::string& prefix) {
+  double s = 0.0;
+  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(e.path() / "comm");
+    std::string name;
+    std::getline(comm, name);
+    if (name.rfind(prefix, 0) != 0) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string line;
+    std::getline(stat, line);
+    std::istringstream fields(line.substr(line.rfind(')') + 2));
+    std::string f;
+    double utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && fields >> f; ++i) {
+      if (i == 14) utime = std::stod(f);
+      if (i == 15) stime = std::stod(f);
+    }
+    s += (utime + stime) / tick;
+  }
+  return s;
+}
+
 // The live job's serving side alone: the virtual rig and GigE source configured exactly as
 // `collinear track --source=virtual:` configures them (BayerRG8, 65000-byte GVSP packets set by
 // the rig, a queue of 5 sets, 60 ms frame retention, 500 ms deadline), with a consumer that only
@@ -121,11 +148,14 @@ BENCHMARK(BM_VirtualRig4Cameras)
 // sets dropped (queue full) and triggered late by the source,
 // incomplete / missing frames, the end-to-end latency trigger -> set in the consumer's hands
 // p50 / p99 (ms) and the process's CPU in cores.
-// Optional args 4 and 5 (session 8, zc8): copy (1: the consumer clones every frame, the copy out
-// of the Aravis buffer the source made before its frames became zero-copy), and the SCHED_FIFO
+// Args 4 and 5 (session 8, zc8): copy (1: the consumer clones every frame, the copy out of the
+// Aravis buffer the source made before its frames became zero-copy), and the SCHED_FIFO
 // priority of the source's and the rig's serving threads (0: normal). Counters added with them:
 // the process's CPU per delivered set (ms), the source's pacing wake-up, TriggerSoftware and
 // trigger -> set complete p50 / p99 (GigeFrameSource::Timing), and frame buffers allocated.
+// Arg 6 (flt8): Aravis' packet-socket receiver (1) or the stream's UDP socket (0, the source's
+// default, GigeSourceOptions::packet_socket), with the CPU of the receiving (Aravis stream)
+// threads per set, ms.
 void BM_VirtualRigServeOnly(benchmark::State& state) {
   const bool copy = state.range(3) != 0;
   const int priority = static_cast<int>(state.range(4));
@@ -152,6 +182,7 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
     so.trigger_grid_hz = ro.trigger_poll_hz;
     so.trigger_grid_lead_ms = 0.1 * static_cast<double>(state.range(2));
   }
+  so.packet_socket = state.range(5) != 0;
   const int64_t n_sets = static_cast<int64_t>(5.0 * rate_hz) + 5;  // 5 s of sets + warm-up
   so.max_sets = n_sets;
   GigeFrameSource source(so);
@@ -229,15 +260,17 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   }
   state.counters["pool_buffers"] = pool;
   state.counters["no_buffer"] = static_cast<double>(no_buffer);
+  state.counters["recv_ms_per_set"] = 1e3 * ThreadsCpuSeconds("arv_gv_stream") / delivered;
   benchmark::DoNotOptimize(checksum);
 }
 
 void ServeOnlyArgs(benchmark::internal::Benchmark* b) {
   for (int rate : {30, 45, 60, 80, 100, 120, 150}) {
-    b->Args({rate, 0, 0, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
-    b->Args({rate, 1, 60, 0, 0});  // one check per set, phase-locked, triggered 6 ms ahead
+    b->Args({rate, 0, 0, 0, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
+    b->Args({rate, 1, 60, 0, 0, 0});  // one check per set, phase-locked, triggered 6 ms ahead
   }
-  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt"});
+  b->Args({60, 1, 60, 0, 0, 1});  // the packet-socket receiver, beside {60, 1, 60, 0, 0, 0}
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt", "packet_socket"});
 }
 BENCHMARK(BM_VirtualRigServeOnly)
     ->Apply(ServeOnlyArgs)
@@ -253,12 +286,14 @@ BENCHMARK(BM_VirtualRigServeOnly)
 void ZeroCopyArgs(benchmark::internal::Benchmark* b) {
   for (int rate : {90, 100, 110}) {
     for (int copy : {1, 0}) {
-      for (int priority : {0, 10}) b->Args({rate, 0, 0, copy, priority});
+      for (int priority : {0, 10}) b->Args({rate, 0, 0, copy, priority, 0});
     }
-    for (int priority : {0, 10}) b->Args({rate, 1, std::min(60, 4000 / rate), 0, priority});
+    for (int priority : {0, 10}) b->Args({rate, 1, std::min(60, 4000 / rate), 0, priority, 0});
   }
-  for (int copy : {1, 0}) b->Args({60, 0, 0, copy, 0});
-  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt"});
+  for (int copy : {1, 0}) b->Args({60, 0, 0, copy, 0, 0});
+  // flt8's packet-socket receiver against the UDP socket (the default), zero-copy, 90 Hz.
+  for (int packet_socket : {1, 0}) b->Args({90, 0, 0, 0, 0, packet_socket});
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt", "packet_socket"});
 }
 BENCHMARK(BM_VirtualRigServeOnly)
     ->Name("BM_VirtualRigServeOnlyZeroCopy")
