@@ -92,6 +92,14 @@ DEFINE_bool(trigger_lock, false,
             "virtual: the virtual cameras look for a trigger once per frame set and the source "
             "triggers each set trigger_lead_ms before that look (false: they look at 100 Hz, "
             "each look ~0.5 ms of spinning, and a frame leaves up to 10 ms after its trigger)");
+// The source's threads only: the virtual rig's camera threads (Aravis' fake cameras) spin in
+// poll(0) for the last millisecond before each trigger check, and at SCHED_FIFO that spinning
+// took the tracker's cores (demo 110 Hz: 140 sets "busy with an earlier frame set", 0.44 cores
+// left to the process at load 13; benchmarks/README.md, Session 8: zc8).
+DEFINE_int32(realtime_priority, 0,
+             "gige/virtual: SCHED_FIFO priority (1-99) of the GigE source's pacing, trigger and "
+             "stream threads (0: normal priority; needs root or CAP_SYS_NICE, else a warning "
+             "and normal priority)");
 DEFINE_double(trigger_lead_ms, 6.0,
               "virtual with --trigger_lock: trigger this long before the cameras' check, ms "
               "(at most 0.4 of a period)");
@@ -261,6 +269,7 @@ int TrackMain() {
                                                      : 500;
     g.max_sets = FLAGS_frames;
     g.queue_sets = QueueSets(g.fps);
+    g.realtime_priority = FLAGS_realtime_priority;
     if (loopback && FLAGS_trigger_lock) {
       // The virtual rig's cameras check for a trigger at g.fps on the wall-clock grid
       // (VirtualRigOptions::trigger_poll_hz): the schedule is phase-locked to it.
@@ -509,11 +518,26 @@ int TrackMain() {
                     pct(queue_wait_ms, 99));
       report << line;
     }
+    const GigeSourceTiming timing = gige->Timing();
+    if (timing.sets > 0) {
+      char line[240];
+      std::snprintf(line, sizeof(line),
+                    "source timing (%lld sets): pacing woke late median %.2f / p99 %.2f ms, "
+                    "TriggerSoftware median %.2f / p99 %.2f ms, trigger -> set complete median "
+                    "%.2f / p99 %.2f ms\n",
+                    static_cast<long long>(timing.sets), timing.wake_late_p50_ms,
+                    timing.wake_late_p99_ms, timing.trigger_p50_ms, timing.trigger_p99_ms,
+                    timing.capture_p50_ms, timing.capture_p99_ms);
+      report << line;
+    }
     report << "GigE cameras:\n";
     for (const GigeCameraStats& s : gige->Stats()) {
       report << "  " << s.name << " (" << s.id << "): " << s.ok << " complete, " << s.incomplete
              << " incomplete, " << s.missing << " missing, " << s.reconnects << " reconnects, "
              << s.disconnects << " losses, " << s.resent_packets << " packets resent"
+             << (s.no_buffer > 0 ? ", " + std::to_string(s.no_buffer) +
+                                       " sets not triggered: no free frame buffer"
+                                 : std::string())
              << (s.last_error.empty() ? "" : "; last loss: " + s.last_error) << "\n";
     }
   }

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -146,10 +147,18 @@ double ThreadsCpuSeconds(const std::string& prefix) {
 // Counters: delivered sets/s (sets_hz from the first request, steady_sets_hz from the 5th set),
 // sets dropped (queue full) and triggered late by the source,
 // incomplete / missing frames, the end-to-end latency trigger -> set in the consumer's hands
-// p50 / p99 (ms) and the process's CPU in cores; arg 4: Aravis' packet-socket receiver (1) or the
-// stream's UDP socket (0, the source's default, GigeSourceOptions::packet_socket), with the CPU
-// of the receiving (Aravis stream) threads per set, ms.
+// p50 / p99 (ms) and the process's CPU in cores.
+// Args 4 and 5 (session 8, zc8): copy (1: the consumer clones every frame, the copy out of the
+// Aravis buffer the source made before its frames became zero-copy), and the SCHED_FIFO
+// priority of the source's and the rig's serving threads (0: normal). Counters added with them:
+// the process's CPU per delivered set (ms), the source's pacing wake-up, TriggerSoftware and
+// trigger -> set complete p50 / p99 (GigeFrameSource::Timing), and frame buffers allocated.
+// Arg 6 (flt8): Aravis' packet-socket receiver (1) or the stream's UDP socket (0, the source's
+// default, GigeSourceOptions::packet_socket), with the CPU of the receiving (Aravis stream)
+// threads per set, ms.
 void BM_VirtualRigServeOnly(benchmark::State& state) {
+  const bool copy = state.range(3) != 0;
+  const int priority = static_cast<int>(state.range(4));
   const double rate_hz = static_cast<double>(state.range(0));
   VirtualRigOptions ro;
   ro.dataset_dir = g_dataset;
@@ -158,6 +167,7 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   ro.pixel_format = PixelFormat::kBayerRg8;
   ro.packet_size_bytes = 65000;
   if (state.range(1) > 0) ro.trigger_poll_hz = rate_hz * static_cast<double>(state.range(1));
+  ro.realtime_priority = priority;
   VirtualRig rig(ro);
   rig.Start();
   GigeSourceOptions so;
@@ -166,11 +176,13 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   so.fps = rate_hz;
   so.frame_retention_ms = 60;
   so.frame_timeout_ms = 500;
+  so.realtime_priority = priority;
+  so.queue_sets = std::max(5, static_cast<int>(std::ceil(0.5 * rate_hz)));  // track's default
   if (state.range(2) > 0) {
     so.trigger_grid_hz = ro.trigger_poll_hz;
     so.trigger_grid_lead_ms = 0.1 * static_cast<double>(state.range(2));
   }
-  so.packet_socket = state.range(3) != 0;
+  so.packet_socket = state.range(5) != 0;
   const int64_t n_sets = static_cast<int64_t>(5.0 * rate_hz) + 5;  // 5 s of sets + warm-up
   so.max_sets = n_sets;
   GigeFrameSource source(so);
@@ -181,8 +193,16 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   getrusage(RUSAGE_SELF, &r0);
   const auto start = std::chrono::steady_clock::now();
   auto steady_start = start;  // after the acquisition's slow first sets
+  int64_t checksum = 0;
   for (auto _ : state) {
     while (source.Next(&set)) {
+      if (copy) {
+        for (const Frame& f : set.frames) {
+          if (f.image.empty()) continue;
+          const cv::Mat c = f.image.clone();
+          checksum += c.data[c.total() / 2];
+        }
+      }
       const double ms = (std::chrono::duration_cast<std::chrono::nanoseconds>(
                              std::chrono::system_clock::now().time_since_epoch())
                              .count() -
@@ -225,19 +245,59 @@ void BM_VirtualRigServeOnly(benchmark::State& state) {
   state.counters["e2e_p50_ms"] = pct(50);
   state.counters["e2e_p99_ms"] = pct(99);
   state.counters["cores"] = (cpu_s(r1) - cpu_s(r0)) / elapsed_s;
+  state.counters["cpu_ms_per_set"] = 1e3 * (cpu_s(r1) - cpu_s(r0)) / std::max<int64_t>(1, delivered);
+  const GigeSourceTiming t = source.Timing();
+  state.counters["wake_p99_ms"] = t.wake_late_p99_ms;
+  state.counters["trigger_p50_ms"] = t.trigger_p50_ms;
+  state.counters["trigger_p99_ms"] = t.trigger_p99_ms;
+  state.counters["capture_p50_ms"] = t.capture_p50_ms;
+  state.counters["capture_p99_ms"] = t.capture_p99_ms;
+  int pool = 0;
+  int64_t no_buffer = 0;
+  for (const GigeCameraStats& s : source.Stats()) {
+    pool = std::max(pool, s.pool_buffers);
+    no_buffer += s.no_buffer;
+  }
+  state.counters["pool_buffers"] = pool;
+  state.counters["no_buffer"] = static_cast<double>(no_buffer);
   state.counters["recv_ms_per_set"] = 1e3 * ThreadsCpuSeconds("arv_gv_stream") / delivered;
+  benchmark::DoNotOptimize(checksum);
 }
 
 void ServeOnlyArgs(benchmark::internal::Benchmark* b) {
   for (int rate : {30, 45, 60, 80, 100, 120, 150}) {
-    b->Args({rate, 0, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
-    b->Args({rate, 1, 60, 0});  // one check per set, phase-locked, triggered 6 ms ahead (track's)
+    b->Args({rate, 0, 0, 0, 0, 0});   // the rig's default: checks at 100 Hz, not phase-locked
+    b->Args({rate, 1, 60, 0, 0, 0});  // one check per set, phase-locked, triggered 6 ms ahead
   }
-  b->Args({60, 1, 60, 1});  // the packet-socket receiver, beside {60, 1, 60, 0}
-  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "packet_socket"});
+  b->Args({60, 1, 60, 0, 0, 1});  // the packet-socket receiver, beside {60, 1, 60, 0, 0, 0}
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt", "packet_socket"});
 }
 BENCHMARK(BM_VirtualRigServeOnly)
     ->Apply(ServeOnlyArgs)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// Session 8 (zc8): at the live rates, the rig's default checks (100 Hz, unlocked, as `collinear
+// track` runs it by default), with and without the consumer's copy of every frame, at normal and
+// at SCHED_FIFO 10 priority; then locked to the checks (`--trigger_lock`, one check per set,
+// the lead track gives it: min(6 ms, 0.4 period)); and at 60 Hz (no set late) for the CPU per
+// set with and without the copy.
+void ZeroCopyArgs(benchmark::internal::Benchmark* b) {
+  for (int rate : {90, 100, 110}) {
+    for (int copy : {1, 0}) {
+      for (int priority : {0, 10}) b->Args({rate, 0, 0, copy, priority, 0});
+    }
+    for (int priority : {0, 10}) b->Args({rate, 1, std::min(60, 4000 / rate), 0, priority, 0});
+  }
+  for (int copy : {1, 0}) b->Args({60, 0, 0, copy, 0, 0});
+  // flt8's packet-socket receiver against the UDP socket (the default), zero-copy, 90 Hz.
+  for (int packet_socket : {1, 0}) b->Args({90, 0, 0, 0, 0, packet_socket});
+  b->ArgNames({"rate_hz", "checks_per_set", "lead_0_1ms", "copy", "rt", "packet_socket"});
+}
+BENCHMARK(BM_VirtualRigServeOnly)
+    ->Name("BM_VirtualRigServeOnlyZeroCopy")
+    ->Apply(ZeroCopyArgs)
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
