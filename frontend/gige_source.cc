@@ -535,12 +535,14 @@ struct GigeFrameSource::Impl {
         // The UDP socket must hold a whole frame's burst: Aravis sizes it only once the first
         // frame has begun, and the system's default (~208 kB) is a few of the 20 datagrams of a
         // 1292 x 964 frame at 65000-byte packets (set 0 came incomplete under load). Four
-        // frames' worth (SetUdpReceiveBuffer: not capped by net.core.rmem_max when we may force it).
+        // frames' worth, sized here once (SetUdpReceiveBuffer: not capped by net.core.rmem_max
+        // when we may force it); FIXED with size 0 makes Aravis leave the socket alone, instead
+        // of re-sizing it, capped, at the first frame. Only when ours failed does Aravis size it.
         const gint size = static_cast<gint>(
             std::min<guint64>(std::max<guint64>(guint64{4} * payload, 1 << 20), 1 << 28));
+        const bool sized = SetUdpReceiveBuffer(arv_gv_stream_get_port(ARV_GV_STREAM(stream)), size);
         g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED,
-                     "socket-buffer-size", size, nullptr);
-        SetUdpReceiveBuffer(arv_gv_stream_get_port(ARV_GV_STREAM(stream)), size);
+                     "socket-buffer-size", sized ? 0 : size, nullptr);
       }
     }
     w->slots.clear();
